@@ -1,0 +1,59 @@
+//! # hmc-messages — the one contract of the hmc-cosim co-simulation
+//!
+//! Every payload that crosses Zenoh is one of the types in this crate, encoded as JSON (UTF-8,
+//! `serde_json`). Any client, in any language, that reads and writes these JSON documents can take part in a
+//! run: the JSON Schemas generated from these types are exported to `docs/schemas/` (`hmc schemas`).
+//!
+//! Conventions, for every type here:
+//! - SI units: m, s, kg, N, N m, rad, rad/s, W. Angles are radians unless a field name says otherwise.
+//! - Frames (MODEL.md §1): **G** global — origin at mean sea level on the crane slew axis, z up, y along the
+//!   vessel heading, x along the boom's projection. **H** hook — origin at the lower-block COG, axes fixed to
+//!   the lower block. **B** blade — origin at the blade+yoke COG, y^b along the blade axis (root at negative
+//!   y^b), z^b up at t = 0.
+//! - Euler angles `[roll α, pitch β, yaw γ]` with R = R3(γ)·R1(α)·R2(β) (study eq. 5.5).
+//! - Vectors are `[x, y, z]` arrays.
+//! - Every message carries [`SCHEMA_VERSION`] in `schema_version` and a per-publisher, per-topic sequence
+//!   number `seq` that starts at 0 and increases by one per message (the recorder checks it for gaps).
+//! - `step` is the exchange index k (sim time = k · exchange interval).
+//!
+//! Decoding goes through [`decode`], which rejects malformed JSON, wrong schemas, unknown fields, wrong schema
+//! versions and non-finite or out-of-range numbers with a [`Rejection`] whose [`Rejection::reason`] is a
+//! short stable tag, counted per topic in the server's status.
+
+pub mod scenario;
+pub mod topics;
+mod types;
+mod validate;
+
+pub use topics::Topics;
+pub use types::*;
+pub use validate::{decode, encode, Rejection, RejectReason, Validate, MAX_PAYLOAD_BYTES};
+
+/// Version of the message contract. Bumped on every incompatible change of any payload type.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// Names of the payload types with their JSON Schemas, generated from the Rust types (never hand-written).
+/// Used by `hmc schemas` (writes `docs/schemas/*.json`) and by the recorder (MCAP schema records).
+pub fn schemas() -> Vec<(&'static str, schemars::schema::RootSchema)> {
+    use schemars::schema_for;
+    vec![
+        ("PlantState", schema_for!(PlantState)),
+        ("WindLoads", schema_for!(WindLoads)),
+        ("HubWind", schema_for!(HubWind)),
+        ("Command", schema_for!(Command)),
+        ("Status", schema_for!(Status)),
+        ("Clock", schema_for!(Clock)),
+        ("Heartbeat", schema_for!(Heartbeat)),
+        ("ControlRequest", schema_for!(ControlRequest)),
+        ("ControlReply", schema_for!(ControlReply)),
+        ("NodeStatus", schema_for!(NodeStatus)),
+    ]
+}
+
+/// The JSON Schema of the named payload type, as a JSON string (for MCAP schema records).
+pub fn schema_json(name: &str) -> Option<String> {
+    schemas()
+        .into_iter()
+        .find(|(n, _)| *n == name)
+        .and_then(|(_, s)| serde_json::to_string_pretty(&s).ok())
+}

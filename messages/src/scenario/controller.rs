@@ -1,0 +1,18 @@
+//! `[controller]` section. (Owner fills in every parameter, each with unit and source in its doc comment.)
+
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use super::ScenarioError;
+
+/// `[controller]` section.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerParams {}
+
+impl ControllerParams {
+    /// Check ranges; errors name the key (`controller.<field>`).
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        Ok(())
+    }
+}

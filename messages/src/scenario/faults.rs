@@ -1,0 +1,18 @@
+//! `[faults]` section. (Owner fills in every parameter, each with unit and source in its doc comment.)
+
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use super::ScenarioError;
+
+/// `[faults]` section.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct FaultParams {}
+
+impl FaultParams {
+    /// Check ranges; errors name the key (`faults.<field>`).
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        Ok(())
+    }
+}

@@ -1,0 +1,198 @@
+//! Scenarios: every parameter of a run, in one TOML file.
+//!
+//! The embedded default ([`Scenario::default`]) is the study's reference case: U = 15 m/s, TI = 0.18,
+//! β₀ = 7°, HMC on, 600 s (MODEL.md §5–6). A file given with `--scenario FILE` only needs the keys it
+//! changes; `--set key=value` overrides single keys (dotted path, value in TOML syntax, e.g.
+//! `--set wind.mean_speed=12` or `--set run.pacing="real_time"`). Unknown keys and out-of-range values are
+//! rejected with the key named. `scenarios/reference.toml` lists every key with its default.
+//!
+//! One file per section: [`run`], [`plant`], [`wind`], [`controller`], [`sensors`], [`faults`].
+
+pub mod controller;
+pub mod faults;
+pub mod plant;
+pub mod run;
+pub mod sensors;
+pub mod wind;
+
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+pub use controller::ControllerParams;
+pub use faults::FaultParams;
+pub use plant::PlantParams;
+pub use run::RunParams;
+pub use sensors::SensorParams;
+pub use wind::WindParams;
+
+/// A whole scenario.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scenario {
+    /// Run control: duration, steps, pacing, timeouts, seed.
+    pub run: RunParams,
+    /// Plant: configuration, bodies, couplings, actuators.
+    pub plant: PlantParams,
+    /// Wind field and aerodynamics.
+    pub wind: WindParams,
+    /// Controller selection and gains.
+    pub controller: ControllerParams,
+    /// Sensor model seen by the controller.
+    pub sensors: SensorParams,
+    /// Injected physical faults.
+    pub faults: FaultParams,
+}
+
+/// A scenario that could not be read or is invalid. The message names the key.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("cannot read scenario file {path}: {source}")]
+    Io {
+        /// File path.
+        path: String,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// TOML syntax error.
+    #[error("scenario is not valid TOML: {0}")]
+    Syntax(String),
+    /// Unknown key or wrong type.
+    #[error("scenario key `{key}`: {message}")]
+    Key {
+        /// Dotted key path.
+        key: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// Value outside its range.
+    #[error("scenario key `{key}` = {value}: {message}")]
+    Range {
+        /// Dotted key path.
+        key: String,
+        /// Offending value.
+        value: String,
+        /// Allowed range.
+        message: String,
+    },
+    /// A `--set` argument that is not `key=value`.
+    #[error("override `{0}` is not of the form key=value")]
+    Override(String),
+}
+
+/// Check `lo <= v <= hi` (and finiteness) for key `key`.
+pub fn check_range(key: &str, v: f64, lo: f64, hi: f64) -> Result<(), ScenarioError> {
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(())
+    } else {
+        Err(ScenarioError::Range { key: key.into(), value: v.to_string(), message: format!("must be in [{lo}, {hi}]") })
+    }
+}
+
+impl Scenario {
+    /// The study's reference case (same as `Default`).
+    pub fn reference() -> Self {
+        Self::default()
+    }
+
+    /// Parse a TOML document (keys absent from it keep their defaults), then apply `overrides`
+    /// (`key=value` strings), then validate.
+    pub fn from_toml_with(text: &str, overrides: &[String]) -> Result<Self, ScenarioError> {
+        let mut value: toml::Value = text.parse::<toml::Table>().map(toml::Value::Table).map_err(|e| ScenarioError::Syntax(e.to_string()))?;
+        for o in overrides {
+            apply_override(&mut value, o)?;
+        }
+        let scenario: Scenario = serde_path_to_error::deserialize(value).map_err(|e| ScenarioError::Key {
+            key: e.path().to_string(),
+            message: e.inner().to_string(),
+        })?;
+        scenario.validate()?;
+        Ok(scenario)
+    }
+
+    /// Parse a TOML document and validate it.
+    pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
+        Self::from_toml_with(text, &[])
+    }
+
+    /// Read `path` (or the embedded default when `None`), apply overrides, validate.
+    pub fn load(path: Option<&std::path::Path>, overrides: &[String]) -> Result<Self, ScenarioError> {
+        let text = match path {
+            Some(p) => std::fs::read_to_string(p).map_err(|source| ScenarioError::Io { path: p.display().to_string(), source })?,
+            None => String::new(),
+        };
+        Self::from_toml_with(&text, overrides)
+    }
+
+    /// The scenario as TOML (every key).
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// Validate every section; the first error names its key.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        self.run.validate()?;
+        self.plant.validate()?;
+        self.wind.validate()?;
+        self.controller.validate()?;
+        self.sensors.validate()?;
+        self.faults.validate()?;
+        Ok(())
+    }
+}
+
+fn apply_override(root: &mut toml::Value, o: &str) -> Result<(), ScenarioError> {
+    let (key, raw) = o.split_once('=').ok_or_else(|| ScenarioError::Override(o.into()))?;
+    let key = key.trim();
+    let raw = raw.trim();
+    if key.is_empty() {
+        return Err(ScenarioError::Override(o.into()));
+    }
+    // Parse the value as TOML; a bare word that is not TOML (e.g. `hmc`) is taken as a string.
+    let value = format!("v = {raw}")
+        .parse::<toml::Table>()
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(raw.to_string()));
+    let mut node = root;
+    let parts: Vec<&str> = key.split('.').collect();
+    for (i, part) in parts.iter().enumerate() {
+        let table = node.as_table_mut().ok_or_else(|| ScenarioError::Key { key: parts[..i].join("."), message: "is not a table".into() })?;
+        if i + 1 == parts.len() {
+            table.insert((*part).to_string(), value);
+            return Ok(());
+        }
+        node = table.entry((*part).to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_is_valid_and_round_trips_through_toml() {
+        let s = Scenario::default();
+        s.validate().expect("default scenario is valid");
+        let back = Scenario::from_toml(&s.to_toml()).expect("dump parses");
+        assert_eq!(back, s);
+    }
+
+    #[test]
+    fn unknown_keys_are_named() {
+        let e = Scenario::from_toml("[run]\nduraton = 3.0\n").unwrap_err().to_string();
+        assert!(e.contains("run") && e.contains("duraton"), "{e}");
+        let e = Scenario::from_toml_with("", &["wind.nonsense=1".into()]).unwrap_err().to_string();
+        assert!(e.contains("nonsense"), "{e}");
+    }
+
+    #[test]
+    fn overrides_apply_and_ranges_are_checked() {
+        let s = Scenario::from_toml_with("", &["run.duration=12.5".into()]).unwrap();
+        assert_eq!(s.run.duration, 12.5);
+        let e = Scenario::from_toml_with("", &["run.duration=-1".into()]).unwrap_err().to_string();
+        assert!(e.contains("run.duration"), "{e}");
+        assert!(matches!(Scenario::from_toml_with("", &["nokey".into()]), Err(ScenarioError::Override(_))));
+    }
+}

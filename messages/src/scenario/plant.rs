@@ -1,0 +1,18 @@
+//! `[plant]` section. (Owner fills in every parameter, each with unit and source in its doc comment.)
+
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use super::ScenarioError;
+
+/// `[plant]` section.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlantParams {}
+
+impl PlantParams {
+    /// Check ranges; errors name the key (`plant.<field>`).
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        Ok(())
+    }
+}

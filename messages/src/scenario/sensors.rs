@@ -1,0 +1,18 @@
+//! `[sensors]` section. (Owner fills in every parameter, each with unit and source in its doc comment.)
+
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use super::ScenarioError;
+
+/// `[sensors]` section.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorParams {}
+
+impl SensorParams {
+    /// Check ranges; errors name the key (`sensors.<field>`).
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        Ok(())
+    }
+}

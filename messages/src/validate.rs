@@ -1,0 +1,292 @@
+//! Decoding with validation: every consumer of a topic goes through [`decode`].
+
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+use crate::types::*;
+use crate::SCHEMA_VERSION;
+
+/// Largest payload any node accepts [bytes]. A plant state is ~4 KB; 1 MiB leaves room for growth while a
+/// 10 MB garbage payload is rejected before parsing.
+pub const MAX_PAYLOAD_BYTES: usize = 1 << 20;
+
+/// Why a payload was rejected. [`RejectReason::as_str`] is the stable tag counted in status.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum RejectReason {
+    /// Larger than [`MAX_PAYLOAD_BYTES`].
+    TooLarge,
+    /// Not UTF-8 or not JSON at all.
+    Malformed,
+    /// Valid JSON, but not this payload type (missing, extra or mistyped fields).
+    WrongSchema,
+    /// `schema_version` differs from [`SCHEMA_VERSION`].
+    WrongVersion,
+    /// A number is NaN or infinite.
+    NonFinite,
+    /// A number is outside its physical range.
+    OutOfRange,
+    /// A step number that does not fit the exchange (from the past or the future).
+    WrongStep,
+}
+
+impl RejectReason {
+    /// Stable short tag.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Self::TooLarge => "too_large",
+            Self::Malformed => "malformed",
+            Self::WrongSchema => "wrong_schema",
+            Self::WrongVersion => "wrong_version",
+            Self::NonFinite => "non_finite",
+            Self::OutOfRange => "out_of_range",
+            Self::WrongStep => "wrong_step",
+        }
+    }
+}
+
+/// A rejected payload: the reason tag and a human-readable detail.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{} payload rejected ({}): {detail}", .type_name, .reason.as_str())]
+pub struct Rejection {
+    /// Reason tag.
+    pub reason: RejectReason,
+    /// Payload type that was expected.
+    pub type_name: &'static str,
+    /// What was wrong, naming the field where known.
+    pub detail: String,
+}
+
+impl Rejection {
+    /// A rejection of `type_name` for `reason`.
+    pub fn new(type_name: &'static str, reason: RejectReason, detail: impl Into<String>) -> Self {
+        Self { reason, type_name, detail: detail.into() }
+    }
+}
+
+/// Checks beyond the JSON shape: schema version, finiteness, physical ranges.
+pub trait Validate {
+    /// Type name used in rejections.
+    const NAME: &'static str;
+    /// The `schema_version` field.
+    fn schema_version(&self) -> u32;
+    /// Check finiteness and ranges; the default checks nothing beyond the version.
+    fn check(&self) -> Result<(), Rejection> {
+        Ok(())
+    }
+}
+
+/// Decode and validate a payload of type `T`.
+pub fn decode<T: DeserializeOwned + Validate>(bytes: &[u8]) -> Result<T, Rejection> {
+    if bytes.len() > MAX_PAYLOAD_BYTES {
+        return Err(Rejection::new(
+            T::NAME,
+            RejectReason::TooLarge,
+            format!("{} bytes > limit {MAX_PAYLOAD_BYTES}", bytes.len()),
+        ));
+    }
+    let text = std::str::from_utf8(bytes)
+        .map_err(|e| Rejection::new(T::NAME, RejectReason::Malformed, format!("not UTF-8: {e}")))?;
+    // First parse as untyped JSON to tell garbage apart from the wrong schema.
+    let value: serde_json::Value = serde_json::from_str(text)
+        .map_err(|e| Rejection::new(T::NAME, RejectReason::Malformed, format!("not JSON: {e}")))?;
+    let msg: T = serde_json::from_value(value)
+        .map_err(|e| Rejection::new(T::NAME, RejectReason::WrongSchema, e.to_string()))?;
+    if msg.schema_version() != SCHEMA_VERSION {
+        return Err(Rejection::new(
+            T::NAME,
+            RejectReason::WrongVersion,
+            format!("schema_version {} (this build speaks {SCHEMA_VERSION})", msg.schema_version()),
+        ));
+    }
+    msg.check()?;
+    Ok(msg)
+}
+
+/// Encode a payload as JSON bytes.
+pub fn encode<T: Serialize>(msg: &T) -> Vec<u8> {
+    // Serialising plain structs of numbers, strings and maps with string keys cannot fail.
+    serde_json::to_vec(msg).unwrap_or_default()
+}
+
+fn finite(name: &'static str, field: &str, values: &[f64]) -> Result<(), Rejection> {
+    match values.iter().position(|v| !v.is_finite()) {
+        Some(i) => Err(Rejection::new(
+            name,
+            RejectReason::NonFinite,
+            format!("{field}[{i}] = {}", values[i]),
+        )),
+        None => Ok(()),
+    }
+}
+
+fn bounded(name: &'static str, field: &str, values: &[f64], limit: f64) -> Result<(), Rejection> {
+    finite(name, field, values)?;
+    match values.iter().position(|v| v.abs() > limit) {
+        Some(i) => Err(Rejection::new(
+            name,
+            RejectReason::OutOfRange,
+            format!("{field}[{i}] = {} beyond ±{limit}", values[i]),
+        )),
+        None => Ok(()),
+    }
+}
+
+/// Plausibility bounds for incoming numbers. They reject garbage (1e300 N), not control decisions: a
+/// command inside these bounds but outside the actuator limits is clamped by the plant and flagged.
+pub mod bounds {
+    /// |force| on the blade [N]: 100× the largest load expected from a 50 m/s gust on the blade.
+    pub const MAX_FORCE: f64 = 1.0e8;
+    /// |moment| about the blade COG [N m].
+    pub const MAX_MOMENT: f64 = 1.0e10;
+    /// |wind speed| component [m/s].
+    pub const MAX_WIND: f64 = 200.0;
+    /// |stroke reference| [m].
+    pub const MAX_STROKE_REF: f64 = 100.0;
+    /// |rate reference| [rad/s].
+    pub const MAX_RATE_REF: f64 = 100.0;
+    /// |angle reference| [rad].
+    pub const MAX_ANGLE_REF: f64 = 100.0;
+}
+
+impl Validate for WindLoads {
+    const NAME: &'static str = "WindLoads";
+    fn schema_version(&self) -> u32 {
+        self.schema_version
+    }
+    fn check(&self) -> Result<(), Rejection> {
+        finite(Self::NAME, "sim_time", &[self.sim_time])?;
+        bounded(Self::NAME, "force", &self.force, bounds::MAX_FORCE)?;
+        bounded(Self::NAME, "moment", &self.moment, bounds::MAX_MOMENT)?;
+        bounded(Self::NAME, "hub_wind", &self.hub_wind, bounds::MAX_WIND)?;
+        if let Some(v) = &self.vanes {
+            bounded(Self::NAME, "vanes.force", &v.force, bounds::MAX_FORCE)?;
+            bounded(Self::NAME, "vanes.moment", &v.moment, bounds::MAX_MOMENT)?;
+        }
+        Ok(())
+    }
+}
+
+impl Validate for Command {
+    const NAME: &'static str = "Command";
+    fn schema_version(&self) -> u32 {
+        self.schema_version
+    }
+    fn check(&self) -> Result<(), Rejection> {
+        bounded(Self::NAME, "xy_table", &self.xy_table, bounds::MAX_STROKE_REF)?;
+        bounded(Self::NAME, "cog_shift", &[self.cog_shift], bounds::MAX_STROKE_REF)?;
+        bounded(Self::NAME, "gyro_rate", &[self.gyro_rate], bounds::MAX_RATE_REF)?;
+        bounded(Self::NAME, "power_swivel_rate", &[self.power_swivel_rate], bounds::MAX_RATE_REF)?;
+        bounded(Self::NAME, "wind_vane_angle", &[self.wind_vane_angle], bounds::MAX_ANGLE_REF)?;
+        if self.controller_id.is_empty() || self.controller_id.len() > 128 {
+            return Err(Rejection::new(
+                Self::NAME,
+                RejectReason::OutOfRange,
+                "controller_id must be 1..=128 characters",
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn body_finite(name: &'static str, field: &str, b: &BodyState) -> Result<(), Rejection> {
+    finite(name, &format!("{field}.position"), &b.position)?;
+    finite(name, &format!("{field}.euler"), &b.euler)?;
+    finite(name, &format!("{field}.quaternion"), &b.quaternion)?;
+    finite(name, &format!("{field}.velocity"), &b.velocity)?;
+    finite(name, &format!("{field}.angular_velocity"), &b.angular_velocity)
+}
+
+impl Validate for PlantState {
+    const NAME: &'static str = "PlantState";
+    fn schema_version(&self) -> u32 {
+        self.schema_version
+    }
+    fn check(&self) -> Result<(), Rejection> {
+        finite(Self::NAME, "sim_time", &[self.sim_time])?;
+        let b = &self.bodies;
+        body_finite(Self::NAME, "bodies.crane_tip", &b.crane_tip)?;
+        body_finite(Self::NAME, "bodies.lower_block", &b.lower_block)?;
+        body_finite(Self::NAME, "bodies.blade", &b.blade)?;
+        body_finite(Self::NAME, "bodies.xy_counterweight", &b.xy_counterweight)?;
+        body_finite(Self::NAME, "bodies.cog_counterweight", &b.cog_counterweight)?;
+        let m = &self.measurement;
+        finite(Self::NAME, "measurement.root_position", &m.root_position)?;
+        finite(Self::NAME, "measurement.root_velocity", &m.root_velocity)?;
+        finite(Self::NAME, "measurement.xy_strokes", &m.xy_strokes)?;
+        finite(
+            Self::NAME,
+            "measurement",
+            &[m.cog_shift_stroke, m.gyro_angle, m.gyro_rate, m.blade_yaw, m.blade_yaw_rate],
+        )?;
+        finite(Self::NAME, "blade_root.position", &self.blade_root.position)?;
+        finite(Self::NAME, "blade_root.velocity", &self.blade_root.velocity)
+    }
+}
+
+macro_rules! versioned {
+    ($($t:ty),*) => {$(
+        impl Validate for $t {
+            const NAME: &'static str = stringify!($t);
+            fn schema_version(&self) -> u32 { self.schema_version }
+        }
+    )*};
+}
+versioned!(HubWind, Status, Clock, Heartbeat, NodeStatus, ControlReply);
+
+impl Validate for ControlRequest {
+    const NAME: &'static str = "ControlRequest";
+    fn schema_version(&self) -> u32 {
+        SCHEMA_VERSION
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn command() -> Command {
+        Command {
+            schema_version: SCHEMA_VERSION,
+            controller_id: "test".into(),
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn a_valid_command_round_trips_exactly() {
+        let mut c = command();
+        c.xy_table = [0.1 + 0.2, -1.0 / 3.0];
+        let back: Command = decode(&encode(&c)).expect("valid");
+        assert_eq!(back, c);
+    }
+
+    #[test]
+    fn garbage_wrong_schema_and_nan_are_told_apart() {
+        let r = decode::<Command>(b"\xff\x00{{").unwrap_err();
+        assert_eq!(r.reason, RejectReason::Malformed);
+        let r = decode::<Command>(br#"{"hello": 1}"#).unwrap_err();
+        assert_eq!(r.reason, RejectReason::WrongSchema);
+        // JSON has no NaN literal: a NaN written by a sloppy encoder is malformed JSON.
+        let mut v = serde_json::to_value(command()).unwrap();
+        v["xy_table"] = serde_json::json!([1e300, 0.0]);
+        let r = decode::<Command>(v.to_string().as_bytes()).unwrap_err();
+        assert_eq!(r.reason, RejectReason::OutOfRange);
+        let text = serde_json::to_string(&command()).unwrap().replace("\"gyro_rate\":0.0", "\"gyro_rate\":NaN");
+        assert_eq!(decode::<Command>(text.as_bytes()).unwrap_err().reason, RejectReason::Malformed);
+        let mut v = serde_json::to_value(command()).unwrap();
+        v["extra"] = serde_json::json!(1);
+        assert_eq!(decode::<Command>(v.to_string().as_bytes()).unwrap_err().reason, RejectReason::WrongSchema);
+        let mut v = serde_json::to_value(command()).unwrap();
+        v["schema_version"] = serde_json::json!(99);
+        assert_eq!(decode::<Command>(v.to_string().as_bytes()).unwrap_err().reason, RejectReason::WrongVersion);
+        let big = vec![b' '; MAX_PAYLOAD_BYTES + 1];
+        assert_eq!(decode::<Command>(&big).unwrap_err().reason, RejectReason::TooLarge);
+    }
+
+    #[test]
+    fn control_requests_are_tagged() {
+        let r: ControlRequest = decode(br#"{"request":"pause"}"#).unwrap();
+        assert_eq!(r, ControlRequest::Pause);
+        assert!(decode::<ControlRequest>(br#"{"request":"explode"}"#).is_err());
+    }
+}
