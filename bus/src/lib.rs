@@ -1,1 +1,525 @@
-//! hmc-bus
+//! # hmc-bus — what every hmc-cosim node shares on Zenoh
+//!
+//! - [`CommonArgs`]: the command-line arguments every node flattens in (Zenoh endpoint/config, run prefix,
+//!   scenario and `--set` overrides, log level), like the shared arguments of Zenoh's own examples.
+//! - [`open_session`]: a Zenoh session that stays on this machine unless a config file says otherwise:
+//!   multicast scouting **off**, explicit `tcp/127.0.0.1:PORT` endpoints.
+//! - [`InputStats`]: per-topic counters of received / accepted / rejected input, with one log line per kind
+//!   of rejection (rate-limited), reported in status messages.
+//! - [`NodeHandle`]: liveliness token, heartbeat and a status publisher for a node.
+//! - [`shutdown_signal`]: Ctrl-C or SIGTERM.
+//!
+//! ## Topology
+//! sim-server opens its session as a Zenoh **router** listening on the endpoint (default
+//! `tcp/127.0.0.1:7447`); every other node is a **client** connecting to it. (Measured with zenoh 1.10: a
+//! peer acting as hub does not forward between two peers connected only to it; a router hub does.) For
+//! several hosts, give every node `--zenoh-config FILE.json5` (see `configs/`).
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use anyhow::{anyhow, Context, Result};
+use hmc_messages::scenario::Scenario;
+use hmc_messages::{InputCounters, Rejection, Topics};
+
+/// Default hub endpoint.
+pub const DEFAULT_ENDPOINT: &str = "tcp/127.0.0.1:7447";
+
+/// Role of a node's Zenoh session when no config file is given.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Mode {
+    /// Router: listens on the endpoint and forwards between its clients (sim-server's default).
+    Router,
+    /// Peer: listens on `tcp/127.0.0.1:0` and connects to the endpoint.
+    Peer,
+    /// Client: connects to the endpoint (every other node's default).
+    Client,
+}
+
+/// Zenoh and run-prefix arguments shared by every node.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ZenohArgs {
+    /// Zenoh endpoint of the hub: the router listens on it, the others connect to it.
+    #[arg(long, env = "HMC_ENDPOINT", default_value = DEFAULT_ENDPOINT)]
+    pub endpoint: String,
+    /// Session mode (default: router for sim-server, client for the others).
+    #[arg(long, value_enum)]
+    pub mode: Option<Mode>,
+    /// Zenoh JSON5 config file (multi-host, TLS, access control). Multicast scouting is forced off.
+    #[arg(long, value_name = "FILE.json5")]
+    pub zenoh_config: Option<PathBuf>,
+    /// Run name: topics live under `hmc/<run>/`.
+    #[arg(long, env = "HMC_RUN")]
+    pub run: Option<String>,
+    /// Full topic prefix instead of `hmc/<run>` (e.g. `lab/rig2`).
+    #[arg(long)]
+    pub prefix: Option<String>,
+}
+
+/// Arguments every node flattens in.
+#[derive(Debug, Clone, clap::Args)]
+pub struct CommonArgs {
+    /// Zenoh and topic arguments.
+    #[command(flatten)]
+    pub zenoh: ZenohArgs,
+    /// Scenario TOML file (default: the embedded reference scenario).
+    #[arg(long, value_name = "FILE.toml")]
+    pub scenario: Option<PathBuf>,
+    /// Override one scenario key, e.g. `--set wind.mean_speed=12` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
+    /// Log filter (tracing EnvFilter syntax), e.g. `info` or `hmc=debug`.
+    #[arg(long, env = "HMC_LOG", default_value = "info")]
+    pub log: String,
+}
+
+impl CommonArgs {
+    /// Load the scenario (file or embedded default) with the overrides applied.
+    pub fn scenario(&self) -> Result<Scenario> {
+        Scenario::load(self.scenario.as_deref(), &self.overrides).map_err(|e| anyhow!("{e}"))
+    }
+    /// Topic keys of the run: `--prefix`, else `hmc/<--run>`, else `hmc/<scenario run.name>`.
+    pub fn topics(&self, scenario: &Scenario) -> Topics {
+        self.zenoh.topics(&scenario.run.name)
+    }
+}
+
+impl ZenohArgs {
+    /// Topic keys: `--prefix`, else `hmc/<--run>`, else `hmc/<default_run>`.
+    pub fn topics(&self, default_run: &str) -> Topics {
+        match (&self.prefix, &self.run) {
+            (Some(p), _) => Topics::with_prefix(p),
+            (None, Some(r)) => Topics::for_run(r),
+            (None, None) => Topics::for_run(default_run),
+        }
+    }
+}
+
+/// Set up `tracing` with the given filter, logging to stderr.
+pub fn init_tracing(filter: &str) {
+    let filter = tracing_subscriber::EnvFilter::try_new(filter)
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).with_target(false).try_init();
+}
+
+/// True when `endpoint` stays on this machine (loopback TCP/TLS or a unix socket).
+pub fn is_local_endpoint(endpoint: &str) -> bool {
+    let ep = endpoint.split('#').next().unwrap_or(endpoint);
+    if ep.starts_with("unixsock-stream/") {
+        return true;
+    }
+    let Some((_, addr)) = ep.split_once('/') else { return false };
+    addr.starts_with("127.") || addr.starts_with("[::1]") || addr.starts_with("localhost:")
+}
+
+/// Build the Zenoh config of a node. `default_mode` applies when `--mode` is not given.
+pub fn zenoh_config(args: &ZenohArgs, default_mode: Mode) -> Result<zenoh::Config> {
+    let mut config = match &args.zenoh_config {
+        Some(path) => zenoh::Config::from_file(path)
+            .map_err(|e| anyhow!("cannot load Zenoh config {}: {e}", path.display()))?,
+        None => {
+            if !is_local_endpoint(&args.endpoint) {
+                return Err(anyhow!(
+                    "endpoint {} is not on this machine; use a tcp/127.0.0.1:PORT endpoint, or give a \
+                     --zenoh-config file for a multi-host setup (see docs/security.md)",
+                    args.endpoint
+                ));
+            }
+            let mode = args.mode.unwrap_or(default_mode);
+            let mut c = zenoh::Config::default();
+            let ep = serde_json::to_string(&args.endpoint)?;
+            let set = |c: &mut zenoh::Config, k: &str, v: &str| {
+                c.insert_json5(k, v).map_err(|e| anyhow!("zenoh config {k} = {v}: {e}"))
+            };
+            match mode {
+                Mode::Router => {
+                    set(&mut c, "mode", "\"router\"")?;
+                    set(&mut c, "listen/endpoints", &format!("[{ep}]"))?;
+                }
+                Mode::Peer => {
+                    set(&mut c, "mode", "\"peer\"")?;
+                    set(&mut c, "listen/endpoints", "[\"tcp/127.0.0.1:0\"]")?;
+                    set(&mut c, "connect/endpoints", &format!("[{ep}]"))?;
+                }
+                Mode::Client => {
+                    set(&mut c, "mode", "\"client\"")?;
+                    set(&mut c, "connect/endpoints", &format!("[{ep}]"))?;
+                    // Wait for the hub instead of failing when it is not up yet; retry quickly.
+                    set(&mut c, "connect/timeout_ms", "{ router: -1, peer: -1, client: 30000 }")?;
+                }
+            }
+            set(&mut c, "connect/retry", "{ period_init_ms: 50, period_max_ms: 500, period_increase_factor: 2 }")?;
+            set(&mut c, "scouting/gossip/enabled", "false")?;
+            // A node that dies is noticed by its closed socket; a hung one within the lease.
+            set(&mut c, "transport/link/tx/lease", "3000")?;
+            c
+        }
+    };
+    // Never scout by multicast: it sends packets off this machine.
+    config
+        .insert_json5("scouting/multicast/enabled", "false")
+        .map_err(|e| anyhow!("zenoh config: {e}"))?;
+    Ok(config)
+}
+
+/// Open a Zenoh session for a node.
+pub async fn open_session(args: &ZenohArgs, default_mode: Mode) -> Result<zenoh::Session> {
+    let config = zenoh_config(args, default_mode)?;
+    zenoh::open(config)
+        .await
+        .map_err(|e| anyhow!("cannot open Zenoh session on {}: {e} (is sim-server running?)", args.endpoint))
+}
+
+/// Resolve when the process gets Ctrl-C or SIGTERM.
+pub async fn shutdown_signal() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let term = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let term = std::future::pending::<()>();
+    tokio::select! {
+        _ = ctrl_c => {},
+        _ = term => {},
+    }
+}
+
+// ------------------------------------------------------------------------------------------------
+// Input counters with rate-limited rejection logs
+// ------------------------------------------------------------------------------------------------
+
+/// How often a repeated kind of rejection is logged again (with its count since the last line).
+pub const REJECTION_LOG_INTERVAL: Duration = Duration::from_secs(10);
+
+#[derive(Debug, Default)]
+struct TopicStats {
+    counters: InputCounters,
+    last_logged: BTreeMap<String, (Instant, u64)>,
+}
+
+/// Per-topic input counters of a node. Cheap to clone (shared).
+#[derive(Debug, Clone, Default)]
+pub struct InputStats {
+    inner: Arc<Mutex<BTreeMap<String, TopicStats>>>,
+}
+
+impl InputStats {
+    /// Empty counters.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    fn with<R>(&self, topic: &str, f: impl FnOnce(&mut TopicStats) -> R) -> R {
+        let mut map = self.inner.lock().unwrap_or_else(|p| p.into_inner());
+        let entry = map.entry(topic.to_string()).or_insert_with(|| TopicStats {
+            counters: InputCounters { topic: topic.to_string(), ..Default::default() },
+            ..Default::default()
+        });
+        f(entry)
+    }
+
+    /// Count a received message.
+    pub fn received(&self, topic: &str) {
+        self.with(topic, |t| t.counters.received += 1);
+    }
+    /// Count an accepted message.
+    pub fn accepted(&self, topic: &str) {
+        self.with(topic, |t| t.counters.accepted += 1);
+    }
+    /// Count a late message.
+    pub fn late(&self, topic: &str) {
+        self.with(topic, |t| t.counters.late += 1);
+    }
+    /// Count an exchange without a fresh message.
+    pub fn missing(&self, topic: &str) {
+        self.with(topic, |t| t.counters.missing += 1);
+    }
+    /// Count a stale message.
+    pub fn stale(&self, topic: &str) {
+        self.with(topic, |t| t.counters.stale += 1);
+    }
+
+    /// Count a rejection and log it: the first of each (topic, reason) at once, then at most once per
+    /// [`REJECTION_LOG_INTERVAL`] with the number suppressed meanwhile.
+    pub fn rejected(&self, topic: &str, rejection: &Rejection) {
+        let tag = rejection.reason.as_str().to_string();
+        let log = self.with(topic, |t| {
+            *t.counters.rejected.entry(tag.clone()).or_insert(0) += 1;
+            let now = Instant::now();
+            match t.last_logged.get_mut(&tag) {
+                None => {
+                    t.last_logged.insert(tag.clone(), (now, 0));
+                    Some(0)
+                }
+                Some((at, suppressed)) if now.duration_since(*at) >= REJECTION_LOG_INTERVAL => {
+                    let n = *suppressed;
+                    *at = now;
+                    *suppressed = 0;
+                    Some(n)
+                }
+                Some((_, suppressed)) => {
+                    *suppressed += 1;
+                    None
+                }
+            }
+        });
+        if let Some(suppressed) = log {
+            tracing::warn!(
+                topic,
+                reason = tag.as_str(),
+                suppressed,
+                "rejected input: {rejection}. Check the publisher against docs/schemas/ (further rejections of this kind are counted in status, logged every {}s)",
+                REJECTION_LOG_INTERVAL.as_secs()
+            );
+        }
+    }
+
+    /// Total rejections over all topics and reasons.
+    pub fn total_rejected(&self) -> u64 {
+        let map = self.inner.lock().unwrap_or_else(|p| p.into_inner());
+        map.values().map(|t| t.counters.rejected.values().sum::<u64>()).sum()
+    }
+
+    /// Snapshot of all counters, sorted by topic.
+    pub fn snapshot(&self) -> Vec<InputCounters> {
+        let map = self.inner.lock().unwrap_or_else(|p| p.into_inner());
+        map.values().map(|t| t.counters.clone()).collect()
+    }
+}
+
+/// Decode a payload received on `topic`, counting it in `stats`.
+pub fn decode_counted<T>(stats: &InputStats, topic: &str, bytes: &[u8]) -> Option<T>
+where
+    T: serde::de::DeserializeOwned + hmc_messages::Validate,
+{
+    stats.received(topic);
+    match hmc_messages::decode::<T>(bytes) {
+        Ok(m) => {
+            stats.accepted(topic);
+            Some(m)
+        }
+        Err(r) => {
+            stats.rejected(topic, &r);
+            None
+        }
+    }
+}
+
+// ------------------------------------------------------------------------------------------------
+// Node presence and status
+// ------------------------------------------------------------------------------------------------
+
+/// A running node's presence on the bus: liveliness token `alive/<name>`, heartbeat at 10 Hz and status at
+/// 1 Hz (`node/<name>/status`). Dropping it (or [`NodeHandle::close`]) withdraws the token.
+pub struct NodeHandle {
+    name: String,
+    topics: Topics,
+    session: zenoh::Session,
+    _token: zenoh::liveliness::LivelinessToken,
+    /// Input counters reported in this node's status.
+    pub stats: InputStats,
+    published: Arc<Mutex<BTreeMap<String, u64>>>,
+    state: Arc<Mutex<(String, Option<String>)>>,
+    tasks: Vec<tokio::task::JoinHandle<()>>,
+}
+
+impl NodeHandle {
+    /// Declare the node on the bus and start its heartbeat and status tasks.
+    pub async fn declare(session: &zenoh::Session, topics: &Topics, name: &str) -> Result<Self> {
+        let token = session
+            .liveliness()
+            .declare_token(topics.alive(name))
+            .await
+            .map_err(|e| anyhow!("cannot declare liveliness token for {name}: {e}"))?;
+        let stats = InputStats::new();
+        let published = Arc::new(Mutex::new(BTreeMap::new()));
+        let state = Arc::new(Mutex::new(("running".to_string(), None)));
+        let mut tasks = Vec::new();
+        {
+            let session = session.clone();
+            let key = topics.heartbeat(name);
+            let node = name.to_string();
+            tasks.push(tokio::spawn(async move {
+                let start = Instant::now();
+                let mut seq = 0u64;
+                let mut tick = tokio::time::interval(Duration::from_millis(100));
+                loop {
+                    tick.tick().await;
+                    let hb = hmc_messages::Heartbeat {
+                        schema_version: hmc_messages::SCHEMA_VERSION,
+                        seq,
+                        node: node.clone(),
+                        uptime: start.elapsed().as_secs_f64(),
+                    };
+                    seq += 1;
+                    if session.put(&key, hmc_messages::encode(&hb)).await.is_err() {
+                        break;
+                    }
+                }
+            }));
+        }
+        let handle = Self {
+            name: name.to_string(),
+            topics: topics.clone(),
+            session: session.clone(),
+            _token: token,
+            stats,
+            published,
+            state,
+            tasks,
+        };
+        let status_task = {
+            let session = session.clone();
+            let key = topics.node_status(name);
+            let snapshot = handle.status_source();
+            tokio::spawn(async move {
+                let mut seq = 0u64;
+                let mut tick = tokio::time::interval(Duration::from_secs(1));
+                loop {
+                    tick.tick().await;
+                    let st = snapshot(seq);
+                    seq += 1;
+                    if session.put(&key, hmc_messages::encode(&st)).await.is_err() {
+                        break;
+                    }
+                }
+            })
+        };
+        let mut handle = handle;
+        handle.tasks.push(status_task);
+        Ok(handle)
+    }
+
+    fn status_source(&self) -> impl Fn(u64) -> hmc_messages::NodeStatus + Send + 'static {
+        let name = self.name.clone();
+        let stats = self.stats.clone();
+        let published = self.published.clone();
+        let state = self.state.clone();
+        move |seq| {
+            let (st, err) = state.lock().map(|s| s.clone()).unwrap_or_default();
+            hmc_messages::NodeStatus {
+                schema_version: hmc_messages::SCHEMA_VERSION,
+                seq,
+                node: name.clone(),
+                published: published.lock().map(|p| p.clone()).unwrap_or_default(),
+                inputs: stats.snapshot(),
+                state: st,
+                error: err,
+            }
+        }
+    }
+
+    /// Count one message published on `topic` (relative key) for the status.
+    pub fn count_published(&self, topic: &str) {
+        if let Ok(mut p) = self.published.lock() {
+            *p.entry(topic.to_string()).or_insert(0) += 1;
+        }
+    }
+
+    /// Set the free-form state and error reported in the status.
+    pub fn set_state(&self, state: &str, error: Option<String>) {
+        if let Ok(mut s) = self.state.lock() {
+            *s = (state.to_string(), error);
+        }
+    }
+
+    /// The node's name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Publish a final status, stop the tasks and withdraw the liveliness token.
+    pub async fn close(self) {
+        let st = (self.status_source())(u64::MAX);
+        let _ = self.session.put(self.topics.node_status(&self.name), hmc_messages::encode(&st)).await;
+        for t in &self.tasks {
+            t.abort();
+        }
+    }
+}
+
+/// Wait until the run's sim-server reports a terminal state (finished, stopped, failed) on `sim/status`,
+/// or until `shutdown_signal`. Nodes use it to exit with the run.
+pub async fn wait_for_run_end(session: &zenoh::Session, topics: &Topics) -> Result<()> {
+    let sub = session
+        .declare_subscriber(topics.status())
+        .await
+        .map_err(|e| anyhow!("subscribe {}: {e}", topics.status()))?;
+    loop {
+        tokio::select! {
+            _ = shutdown_signal() => return Ok(()),
+            s = sub.recv_async() => {
+                let sample = s.map_err(|e| anyhow!("status subscriber closed: {e}"))?;
+                if let Ok(st) = hmc_messages::decode::<hmc_messages::Status>(&sample.payload().to_bytes()) {
+                    use hmc_messages::RunState::*;
+                    if matches!(st.state, Finished | Stopped | Failed) {
+                        return Ok(());
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Convert a Zenoh error (a boxed error) into `anyhow` with context.
+pub fn zerr<E: std::fmt::Display>(context: &str) -> impl FnOnce(E) -> anyhow::Error + '_ {
+    move |e| anyhow!("{context}: {e}")
+}
+
+/// Read a file with a clear error naming it.
+pub fn read_file(path: &std::path::Path) -> Result<Vec<u8>> {
+    std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_loopback_and_unix_sockets_are_local() {
+        assert!(is_local_endpoint("tcp/127.0.0.1:7447"));
+        assert!(is_local_endpoint("tls/127.0.0.1:7448"));
+        assert!(is_local_endpoint("tcp/[::1]:7447"));
+        assert!(is_local_endpoint("unixsock-stream//tmp/hmc.sock"));
+        assert!(!is_local_endpoint("tcp/0.0.0.0:7447"));
+        assert!(!is_local_endpoint("tcp/192.168.1.4:7447"));
+        assert!(!is_local_endpoint("tcp/[::]:7447"));
+    }
+
+    #[test]
+    fn generated_configs_disable_multicast_and_refuse_remote_endpoints() {
+        let args = ZenohArgs { endpoint: DEFAULT_ENDPOINT.into(), mode: None, zenoh_config: None, run: None, prefix: None };
+        for mode in [Mode::Router, Mode::Peer, Mode::Client] {
+            let c = zenoh_config(&args, mode).expect("config");
+            let text = format!("{c}");
+            assert!(text.contains("127.0.0.1:7447"), "{text}");
+            let v: serde_json::Value = serde_json::from_str(&text).expect("config prints as JSON");
+            assert_eq!(v["scouting"]["multicast"]["enabled"], serde_json::json!(false));
+        }
+        let remote = ZenohArgs { endpoint: "tcp/10.0.0.1:7447".into(), ..args };
+        assert!(zenoh_config(&remote, Mode::Client).is_err());
+    }
+
+    #[test]
+    fn rejections_are_counted_per_topic_and_reason() {
+        let s = InputStats::new();
+        assert!(decode_counted::<hmc_messages::Command>(&s, "controller/command", b"nope").is_none());
+        assert!(decode_counted::<hmc_messages::Command>(&s, "controller/command", b"{}").is_none());
+        assert!(decode_counted::<hmc_messages::Command>(&s, "controller/command", b"nope").is_none());
+        let snap = s.snapshot();
+        assert_eq!(snap[0].received, 3);
+        assert_eq!(snap[0].rejected.get("malformed"), Some(&2));
+        assert_eq!(snap[0].rejected.get("wrong_schema"), Some(&1));
+        assert_eq!(s.total_rejected(), 3);
+    }
+}

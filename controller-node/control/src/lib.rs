@@ -1,1 +1,109 @@
-//! hmc-control
+//! # hmc-control — the study's HMC controller, the controller contract in Rust, and a linear design toolkit
+//!
+//! No I/O, no async: the controller-node binary wires this library to Zenoh.
+//!
+//! - [`Controller`]: what every controller implements — one [`hmc_messages::Command`] per
+//!   [`hmc_messages::PlantState`]. [`from_scenario`] builds the one the scenario names (`controller.kind`).
+//! - [`Pid`]: discrete PID with filtered derivative, output and rate limits, anti-windup, bumpless start.
+//! - [`HmcController`]: the study's HMC controller (MODEL.md §6, study §5.2): XY-table PIDs on e₁ₓ, e₁ᵧ,
+//!   a gyroscope PID on e₁z, a slow COG-shift PI on the gyroscope angle.
+//! - [`design`]: the study's 1-DOF linear models (chapter 3, appendix C), poles, eigenmodes, Hautus tests,
+//!   Bode data of plant × PID, gain/phase margins and bandwidth.
+//!
+//! ```
+//! use hmc_control::{from_scenario, Controller};
+//! use hmc_messages::{scenario::Scenario, PlantState};
+//! let scenario = Scenario::default();
+//! let mut c = from_scenario(&scenario).unwrap();
+//! let mut state = PlantState::default();
+//! state.blade_root.target = [41.87, -28.62, 150.0];
+//! state.measurement.root_position = [41.87, -28.62, 150.0];
+//! let cmd = c.update(&state).expect("the default controller is on");
+//! assert_eq!(cmd.controller_id, "hmc-pid");
+//! assert_eq!(cmd.xy_table, [0.0, 0.0]); // no error, no stroke
+//! ```
+
+pub mod design;
+mod hmc;
+mod pid;
+
+pub use hmc::HmcController;
+pub use pid::{pid_response, Pid, PidTerms};
+
+use hmc_messages::scenario::controller::ControllerKind;
+use hmc_messages::scenario::Scenario;
+use hmc_messages::{Command, PlantState};
+
+/// Errors of this crate.
+#[derive(Debug, thiserror::Error)]
+pub enum ControlError {
+    /// A parameter is out of range (names it).
+    #[error("controller parameter: {0}")]
+    Parameter(String),
+    /// The scenario asks for an external controller: nothing to build here.
+    #[error("controller.kind = external: the built-in controller does not run; start your own (see docs/controller-contract.md)")]
+    External,
+    /// A linear-algebra step failed (singular matrix, no convergence), with context.
+    #[error("linear analysis: {0}")]
+    Numeric(String),
+}
+
+/// What every controller implements.
+pub trait Controller: Send {
+    /// Controller identity (goes into `Command.controller_id`).
+    fn id(&self) -> &str;
+    /// Forget all internal state (integrators, filters); the next update starts bumpless.
+    fn reset(&mut self);
+    /// Called once per exchange with the plant state k; returns the command answering step k
+    /// (None = controller off).
+    fn update(&mut self, state: &PlantState) -> Option<Command>;
+}
+
+/// The controller of the baseline configuration: never commands anything.
+#[derive(Debug, Clone)]
+pub struct OffController {
+    id: String,
+}
+
+impl OffController {
+    /// An off controller with identity `id`.
+    pub fn new(id: &str) -> Self {
+        Self { id: id.to_string() }
+    }
+}
+
+impl Controller for OffController {
+    fn id(&self) -> &str {
+        &self.id
+    }
+    fn reset(&mut self) {}
+    fn update(&mut self, _state: &PlantState) -> Option<Command> {
+        None
+    }
+}
+
+/// The controller the scenario names: `off` ⇒ [`OffController`], `hmc` ⇒ [`HmcController`], `external` ⇒
+/// [`ControlError::External`].
+pub fn from_scenario(s: &Scenario) -> Result<Box<dyn Controller>, ControlError> {
+    let c = &s.controller;
+    match c.kind {
+        ControllerKind::Off => Ok(Box::new(OffController::new(&c.id))),
+        ControllerKind::Hmc => Ok(Box::new(HmcController::new(c, s.run.exchange_interval)?)),
+        ControllerKind::External => Err(ControlError::External),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn off_controller_commands_nothing_and_external_is_refused() {
+        let mut s = Scenario::default();
+        s.controller.kind = ControllerKind::Off;
+        let mut c = from_scenario(&s).unwrap();
+        assert!(c.update(&PlantState::default()).is_none());
+        s.controller.kind = ControllerKind::External;
+        assert!(matches!(from_scenario(&s), Err(ControlError::External)));
+    }
+}

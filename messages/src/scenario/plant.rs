@@ -1,18 +1,584 @@
-//! `[plant]` section. (Owner fills in every parameter, each with unit and source in its doc comment.)
+//! `[plant]`: configuration, bodies, couplings and actuators of the 6-DOF single-blade installation system.
+//!
+//! Every default is the study's value (M.J. van der Bend 2023, appendix E, tables E.1–E.3, sections 3.3,
+//! 4.1.3) as collected in MODEL.md §2–4; the doc comment of each field names unit, frame and source.
+//! Frames: G global (z up, x along the boom's projection), H hook (lower block), B blade, C crane tip.
 
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use super::ScenarioError;
+use super::{check_range, ScenarioError};
+
+/// Which actuation method(s) the plant has (study section 2.4, table E.2 columns).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Configuration {
+    /// No actuation method, UQC locked (table E.2 "Baseline").
+    Baseline,
+    /// Combined HMC: XY table with counterweight + gyroscopes + COG shifting with a second counterweight (chapter 5).
+    #[default]
+    Hmc,
+    /// AM1: XY table with counterweight moved by −u_h (section 2.4.1).
+    XyTable,
+    /// AM2: power swivel, UQC rotation about z^h by a motor-gearbox (section 2.4.2).
+    PowerSwivel,
+    /// AM3: two wind vanes turned by a motor-gearbox (section 2.4.3).
+    WindVanes,
+    /// AM4: two counter-rotating gyroscopes precessing about z^h (section 2.4.4).
+    Gyroscopes,
+    /// AM5(A): COG shifting by moving the blade itself along y^h relative to the lower block (section 2.4.5).
+    CogShift,
+    /// AM5.B: COG shifting by moving a counterweight along y^h (section 2.4.5).
+    CogShiftCounterweight,
+}
+
+impl Configuration {
+    /// All configurations, in table E.2 order.
+    pub const ALL: [Configuration; 8] = [
+        Self::Baseline,
+        Self::XyTable,
+        Self::PowerSwivel,
+        Self::WindVanes,
+        Self::Gyroscopes,
+        Self::CogShift,
+        Self::CogShiftCounterweight,
+        Self::Hmc,
+    ];
+
+    /// The snake_case name used in scenarios and in `PlantState.configuration`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Baseline => "baseline",
+            Self::Hmc => "hmc",
+            Self::XyTable => "xy_table",
+            Self::PowerSwivel => "power_swivel",
+            Self::WindVanes => "wind_vanes",
+            Self::Gyroscopes => "gyroscopes",
+            Self::CogShift => "cog_shift",
+            Self::CogShiftCounterweight => "cog_shift_counterweight",
+        }
+    }
+    /// Has the XY table (cylinders between lower block and yoke, counterweight moved by −u_h).
+    pub fn has_xy_table(&self) -> bool {
+        matches!(self, Self::XyTable | Self::Hmc)
+    }
+    /// Has gyroscopes.
+    pub fn has_gyroscopes(&self) -> bool {
+        matches!(self, Self::Gyroscopes | Self::Hmc)
+    }
+    /// Has a COG-shifting cylinder (moving the blade itself or a counterweight along y^h).
+    pub fn has_cog_shift(&self) -> bool {
+        matches!(self, Self::CogShift | Self::CogShiftCounterweight | Self::Hmc)
+    }
+    /// Has the power swivel.
+    pub fn has_power_swivel(&self) -> bool {
+        matches!(self, Self::PowerSwivel)
+    }
+    /// Has wind vanes.
+    pub fn has_wind_vanes(&self) -> bool {
+        matches!(self, Self::WindVanes)
+    }
+}
+
+/// Mass properties of one configuration (one column of table E.2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MassSet {
+    /// Blade + yoke mass M_b [kg] (table E.2; includes vanes/gyroscopes where the study put them on the yoke).
+    pub blade_mass: f64,
+    /// Blade + yoke inertia about its COG, B axes `[I_x, I_y, I_z]` [kg m²] (table E.2).
+    pub blade_inertia: [f64; 3],
+    /// Lower block (+ XY frame, gyroscopes, COG-shift rail) mass M_h [kg] (table E.2).
+    pub lower_block_mass: f64,
+    /// Lower block inertia about its COG, H axes [kg m²] (table E.2).
+    pub lower_block_inertia: [f64; 3],
+    /// XY-table counterweight mass M_cw [kg] (table E.2; 0 = no such body).
+    pub xy_counterweight_mass: f64,
+    /// COG-shifting counterweight mass [kg] (table E.2 M_cw.2 for HMC; for AM5.B the study lists its 125 t
+    /// under M_cw, here it is the COG counterweight because it is the one shifted along y^h). 0 = no such body.
+    pub cog_counterweight_mass: f64,
+    /// Main hoist length L_mh between crane tip and lower-block COG [m] (table E.2).
+    pub hoist_length: f64,
+}
+
+impl MassSet {
+    fn new(mb: f64, ib: [f64; 3], mh: f64, ih: [f64; 3], mcw: f64, mcw2: f64, l: f64) -> Self {
+        Self {
+            blade_mass: mb,
+            blade_inertia: ib,
+            lower_block_mass: mh,
+            lower_block_inertia: ih,
+            xy_counterweight_mass: mcw,
+            cog_counterweight_mass: mcw2,
+            hoist_length: l,
+        }
+    }
+
+    fn validate(&self, key: &str) -> Result<(), ScenarioError> {
+        check_range(&format!("{key}.blade_mass"), self.blade_mass, 1.0, 1e7)?;
+        check_range(&format!("{key}.lower_block_mass"), self.lower_block_mass, 1.0, 1e7)?;
+        check_range(&format!("{key}.xy_counterweight_mass"), self.xy_counterweight_mass, 0.0, 1e7)?;
+        check_range(&format!("{key}.cog_counterweight_mass"), self.cog_counterweight_mass, 0.0, 1e7)?;
+        check_range(&format!("{key}.hoist_length"), self.hoist_length, 3.0, 150.0)?;
+        for i in 0..3 {
+            check_range(&format!("{key}.blade_inertia[{i}]"), self.blade_inertia[i], 1.0, 1e11)?;
+            check_range(&format!("{key}.lower_block_inertia[{i}]"), self.lower_block_inertia[i], 1.0, 1e11)?;
+        }
+        Ok(())
+    }
+}
+
+/// Table E.2: mass properties per configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct MassTable {
+    /// Baseline column.
+    pub baseline: MassSet,
+    /// AM1 column (XY table).
+    pub xy_table: MassSet,
+    /// AM2 column (power swivel).
+    pub power_swivel: MassSet,
+    /// AM3 column (wind vanes).
+    pub wind_vanes: MassSet,
+    /// AM4 column (gyroscopes).
+    pub gyroscopes: MassSet,
+    /// AM5 column (COG shifting, blade moved).
+    pub cog_shift: MassSet,
+    /// AM5.B column (COG shifting with counterweight).
+    pub cog_shift_counterweight: MassSet,
+    /// HMC column.
+    pub hmc: MassSet,
+}
+
+impl Default for MassTable {
+    fn default() -> Self {
+        // Table E.2 (tonnes → kg, ×1e7 / ×1e6 factors applied).
+        let ib = [4.68e7, 5.18e5, 4.68e7];
+        let ih0 = [1.27e6, 0.126e6, 1.3e6];
+        let ih1 = [2.55e6, 1.40e6, 2.02e6];
+        Self {
+            baseline: MassSet::new(114e3, ib, 147e3, ih0, 0.0, 0.0, 38.34),
+            xy_table: MassSet::new(114e3, ib, 234e3, ih1, 125e3, 0.0, 33.89),
+            power_swivel: MassSet::new(114e3, ib, 147e3, ih0, 0.0, 0.0, 38.34),
+            wind_vanes: MassSet::new(149e3, [6.08e7, 5.18e5, 6.07e7], 147e3, ih0, 0.0, 0.0, 38.34),
+            gyroscopes: MassSet::new(203e3, [5.41e7, 5.18e5, 5.40e7], 147e3, ih0, 0.0, 0.0, 38.34),
+            cog_shift: MassSet::new(114e3, ib, 191e3, ih1, 0.0, 0.0, 33.89),
+            cog_shift_counterweight: MassSet::new(114e3, ib, 234e3, ih1, 0.0, 125e3, 33.89),
+            hmc: MassSet::new(114e3, ib, 323e3, [9.71e6, 1.33e6, 9.20e6], 125e3, 100e3, 33.89),
+        }
+    }
+}
+
+impl MassTable {
+    /// The column of configuration `c`.
+    pub fn get(&self, c: Configuration) -> &MassSet {
+        match c {
+            Configuration::Baseline => &self.baseline,
+            Configuration::XyTable => &self.xy_table,
+            Configuration::PowerSwivel => &self.power_swivel,
+            Configuration::WindVanes => &self.wind_vanes,
+            Configuration::Gyroscopes => &self.gyroscopes,
+            Configuration::CogShift => &self.cog_shift,
+            Configuration::CogShiftCounterweight => &self.cog_shift_counterweight,
+            Configuration::Hmc => &self.hmc,
+        }
+    }
+}
+
+/// Geometry: initial positions (table E.3) and mounting points.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct Geometry {
+    /// Crane tip (centre) nominal position in G [m] (table E.3: (41.87, 0, 193.34)).
+    pub crane_tip: [f64; 3],
+    /// Blade+yoke COG nominal position in G [m] (table E.3: (41.87, 0, 150.00), hub height).
+    /// **(choice)** The blade COG is at hub height in every configuration; the lower block sits L_mh below the
+    /// crane tip, so the LB–yoke offset is L_cog = 193.34 − L_mh − 150 (9.45 m for L_mh = 33.89 m as in
+    /// table E.1; 5.0 m for the 38.34 m hoist of the configurations without XY frame).
+    pub blade_cog: [f64; 3],
+    /// Blade root (guide pin) in B [m] (MODEL.md §2: y^b = −28.62 m; root target p_hub = (41.87, −28.62, 150)).
+    pub blade_root: [f64; 3],
+    /// Blade tip in B [m] (117.18 m blade: y^b = +88.56 m).
+    pub blade_tip: [f64; 3],
+    /// Lower block width W_lb [m] (table E.1); hoist and tugger mountings at ±W_lb/2 along y^h.
+    pub lower_block_width: f64,
+    /// Height of the main-hoist mounting above the LB COG along z^h [m] (table E.3: (0, ±5, 2)^h).
+    pub hoist_mount_height: f64,
+    /// XY counterweight COG below the LB COG along −z^h [m] (table E.3: 159.45 − 154.73).
+    pub xy_counterweight_drop: f64,
+    /// COG counterweight COG below the LB COG along −z^h [m] (table E.3: 159.45 − 157.09).
+    pub cog_counterweight_drop: f64,
+    /// Density of the counterweights, modelled as solid cubes for their (small) inertia [kg/m³] (choice: steel).
+    pub counterweight_density: f64,
+}
+
+impl Default for Geometry {
+    fn default() -> Self {
+        Self {
+            crane_tip: [41.87, 0.0, 193.34],
+            blade_cog: [41.87, 0.0, 150.0],
+            blade_root: [0.0, -28.62, 0.0],
+            blade_tip: [0.0, 88.56, 0.0],
+            lower_block_width: 10.0,
+            hoist_mount_height: 2.0,
+            xy_counterweight_drop: 4.72,
+            cog_counterweight_drop: 2.36,
+            counterweight_density: 7850.0,
+        }
+    }
+}
+
+/// Crane tip equivalent model (eq. 4.15, table E.3), about the initial tip pose, G axes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct CraneParams {
+    /// Equivalent mass `[m_x, m_y, m_z, I_x, I_y, I_z]` [kg, kg m²] (M_c, table E.3).
+    pub mass: [f64; 6],
+    /// Stiffness K_c [N/m, N m/rad] (eq. 4.15, table E.3).
+    pub stiffness: [f64; 6],
+    /// Damping D_c [N s/m, N m s/rad] (eq. 4.15, table E.3).
+    pub damping: [f64; 6],
+}
+
+impl Default for CraneParams {
+    fn default() -> Self {
+        Self {
+            mass: [3.65e5, 2.86e5, 5.88e6, 1.06e9, 6.92e7, 9.10e6],
+            stiffness: [2.00e7, 3.00e6, 5.70e7, 1.01e10, 3.70e9, 1.65e8],
+            damping: [2.70e5, 4.00e4, 1.83e6, 1.31e8, 2.02e7, 1.55e6],
+        }
+    }
+}
+
+/// Main hoist: two 6-fall bundles, tension-only springs (eq. 4.19–4.28).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct HoistParams {
+    /// Axial stiffness of one bundle k_mh [N/m] (table E.1).
+    pub stiffness: f64,
+    /// Axial damping of one bundle c_mh [N s/m] (table E.1).
+    pub damping: f64,
+}
+
+impl Default for HoistParams {
+    fn default() -> Self {
+        Self { stiffness: 8.05e6, damping: 2.23e5 }
+    }
+}
+
+/// Tugger lines: two horizontal tension-only lines from the boom to the LB (eq. 4.29–4.35).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct TuggerParams {
+    /// Tugger lines present (false for the "without tuggers" verification case VC1, appendix D).
+    pub enabled: bool,
+    /// Axial stiffness of one line k_t [N/m] (table E.1).
+    pub stiffness: f64,
+    /// Axial damping of one line c_t [N s/m] (table E.1).
+    pub damping: f64,
+    /// Static pretension of each line at the start F_pre [N] (section 2.2.3: 40 kN; the winch then holds
+    /// the length, so the tension varies). 0 = lines just taut.
+    pub pretension: f64,
+    /// x of the crane-side mounting in G [m] (table E.3: 33.42); its height follows the LB COG (horizontal line).
+    pub crane_mount_x: f64,
+    /// Width between the two crane-side mountings W_c [m] (table E.1: 10; sensitivity S5: 20).
+    pub crane_width: f64,
+    /// Crane height above the hinge H_c [m] (table E.1), for φ_t (eq. 4.29).
+    pub crane_height: f64,
+    /// Pedestal height H_pd [m] (table E.1), for φ_t (eq. 4.29).
+    pub pedestal_height: f64,
+}
+
+impl Default for TuggerParams {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            stiffness: 4.737e5,
+            damping: 2.22e4,
+            pretension: 40e3,
+            crane_mount_x: 33.42,
+            crane_width: 10.0,
+            crane_height: 168.34,
+            pedestal_height: 32.5,
+        }
+    }
+}
+
+/// Universal quick connector between yoke and lower block (eq. 4.37–4.44, 2.4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct UqcParams {
+    /// Stiffness k_uqc in all six DOF [N/m, N m/rad] (table E.1).
+    pub stiffness: f64,
+    /// Damping c_uqc in all six DOF [N s/m, N m s/rad] (table E.1).
+    pub damping: f64,
+    /// Friction coefficient of the slip coupling μ [-] (eq. 2.4, MODEL.md §7).
+    pub friction: f64,
+    /// Effective slip radius r_slip [m] (back-computed from table 5.2, MODEL.md §7).
+    pub slip_radius: f64,
+}
+
+impl Default for UqcParams {
+    fn default() -> Self {
+        Self { stiffness: 5e8, damping: 5e8, friction: 0.1, slip_radius: 0.32 }
+    }
+}
+
+/// One set of hydraulic cylinders (servo valve + inner loop, section 3.3.1, eq. 4.45–4.50).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CylinderParams {
+    /// Cylinder (oil column) stiffness k_h [N/m] (table E.1).
+    pub stiffness: f64,
+    /// Cylinder damping c_h [N s/m] (table E.1).
+    pub damping: f64,
+    /// Servo-valve + inner-loop bandwidth [Hz]; first order d/d_ref = 1/(τs+1), τ = 1/(2π f) (section 3.3.1).
+    pub bandwidth: f64,
+    /// Stroke limit ±d_max about neutral [m] (table 2.6: 0.5 m for the XY table).
+    pub stroke_limit: f64,
+    /// Force limit ±F_max [N] (section 3.3.1: 100 kN). Above it the relief valve lets the piston yield.
+    pub force_limit: f64,
+}
+
+impl CylinderParams {
+    fn validate(&self, key: &str) -> Result<(), ScenarioError> {
+        check_range(&format!("{key}.stiffness"), self.stiffness, 1e3, 1e10)?;
+        check_range(&format!("{key}.damping"), self.damping, 0.0, 1e10)?;
+        check_range(&format!("{key}.bandwidth"), self.bandwidth, 0.01, 100.0)?;
+        check_range(&format!("{key}.stroke_limit"), self.stroke_limit, 1e-3, 20.0)?;
+        check_range(&format!("{key}.force_limit"), self.force_limit, 1.0, 1e9)?;
+        Ok(())
+    }
+}
+
+fn xy_cylinders() -> CylinderParams {
+    CylinderParams { stiffness: 1.506e7, damping: 3.93e5, bandwidth: 5.0, stroke_limit: 0.5, force_limit: 100e3 }
+}
+
+fn cog_cylinder() -> CylinderParams {
+    // (choice) Same cylinder technology as the XY table (table E.1); stroke 4 m because the study needed
+    // 3.43 m (table 5.2) and gives no design value for the COG-shift rail.
+    CylinderParams { stiffness: 1.506e7, damping: 3.93e5, bandwidth: 5.0, stroke_limit: 4.0, force_limit: 100e3 }
+}
+
+/// Gyroscope pair (section 2.4.4, 3.3.2, eq. 4.64–4.65, tables B.2, E.1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct GyroParams {
+    /// Number of gyroscopes n [-] (counter-rotating pair).
+    pub count: u32,
+    /// Spin inertia of one wheel I_s [kg m²] (table 2.7 disc: 14.8e3).
+    pub spin_inertia: f64,
+    /// Spin speed ω_s [rad/s]. **(choice)** 400 rad/s so that H_s = I_s·ω_s = 5.92e6 N m s (table E.1), the
+    /// value the study simulated with (table 2.7's 400 rpm would give only 6.2e5).
+    pub spin_speed: f64,
+    /// Inertia of one gyroscope about its precession axis I_gy [kg m²] (table E.1).
+    pub precession_inertia: f64,
+    /// Gearbox inertia J_gb [kg m²] (table E.1).
+    pub gearbox_inertia: f64,
+    /// Gearbox stiffness k_gb [N m/rad] (table E.1).
+    pub gearbox_stiffness: f64,
+    /// Gearbox damping c_gb,gy [N m s/rad] (table E.1).
+    pub gearbox_damping: f64,
+    /// Motor speed-loop time constant τ [s] (table B.2: 0.098 s).
+    pub speed_loop_time_constant: f64,
+    /// Precession-rate reference limit [rad/s] (choice: 1 rad/s ≈ 57°/s, above what the study's runs used).
+    pub rate_limit: f64,
+    /// Precession angle beyond which `flags.gyro_saturated` is raised [rad] (choice: 85°; the moment
+    /// n·H_s·θ̇·cos θ itself falls to 0 at 90° — that saturation is physical and always on).
+    pub saturation_angle: f64,
+}
+
+impl Default for GyroParams {
+    fn default() -> Self {
+        Self {
+            count: 2,
+            spin_inertia: 14.8e3,
+            spin_speed: 400.0,
+            precession_inertia: 1.10e4,
+            gearbox_inertia: 5.4e3,
+            gearbox_stiffness: 1.63e7,
+            gearbox_damping: 5.16e4,
+            speed_loop_time_constant: 0.098,
+            rate_limit: 1.0,
+            saturation_angle: 85f64.to_radians(),
+        }
+    }
+}
+
+/// A motor-gearbox drive (power swivel, wind vanes): section 3.3.2, tables 3.2, B.2, B.3, E.1.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct DriveParams {
+    /// Gearbox stiffness k_gb [N m/rad] (table E.1).
+    pub gearbox_stiffness: f64,
+    /// Gearbox damping [N m s/rad] (table E.1: 2.76e6 swivel, 3.56e4 vanes).
+    pub gearbox_damping: f64,
+    /// Inertia of the driven part (vanes I_v, table E.1) [kg m²]; unused for the swivel (the yoke is driven).
+    pub inertia: f64,
+    /// Inner-loop time constant τ [s] (table B.3: 39.6 s swivel speed loop, 0.896 s vane position loop).
+    pub time_constant: f64,
+    /// Reference limit (swivel: rate [rad/s]; vanes: angle [rad]).
+    pub reference_limit: f64,
+}
+
+impl DriveParams {
+    fn validate(&self, key: &str) -> Result<(), ScenarioError> {
+        check_range(&format!("{key}.gearbox_stiffness"), self.gearbox_stiffness, 1.0, 1e12)?;
+        check_range(&format!("{key}.gearbox_damping"), self.gearbox_damping, 0.0, 1e12)?;
+        check_range(&format!("{key}.inertia"), self.inertia, 1e-3, 1e9)?;
+        check_range(&format!("{key}.time_constant"), self.time_constant, 1e-3, 1e3)?;
+        check_range(&format!("{key}.reference_limit"), self.reference_limit, 0.0, 10.0)?;
+        Ok(())
+    }
+}
+
+fn swivel_drive() -> DriveParams {
+    // reference limit (choice): 0.1 rad/s; table 3.2 gives a rated speed of the same order.
+    DriveParams { gearbox_stiffness: 1.63e7, gearbox_damping: 2.76e6, inertia: 5.4e3, time_constant: 39.6, reference_limit: 0.1 }
+}
+
+fn vane_drive() -> DriveParams {
+    // reference limit (choice): ±90° vane angle.
+    DriveParams {
+        gearbox_stiffness: 1.63e7,
+        gearbox_damping: 3.56e4,
+        inertia: 1.21e4,
+        time_constant: 0.896,
+        reference_limit: std::f64::consts::FRAC_PI_2,
+    }
+}
 
 /// `[plant]` section.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
-pub struct PlantParams {}
+pub struct PlantParams {
+    /// Actuation configuration (default: the study's HMC, chapter 5).
+    pub configuration: Configuration,
+    /// Gravitational acceleration g [m/s²] (table E.1).
+    pub gravity: f64,
+    /// Mass properties per configuration (table E.2).
+    pub masses: MassTable,
+    /// Initial positions and mountings (table E.3).
+    pub geometry: Geometry,
+    /// Crane tip equivalent model (eq. 4.15).
+    pub crane: CraneParams,
+    /// Main hoist (eq. 4.19–4.28).
+    pub hoist: HoistParams,
+    /// Tugger lines (eq. 4.29–4.35).
+    pub tugger: TuggerParams,
+    /// UQC (eq. 4.37–4.44).
+    pub uqc: UqcParams,
+    /// XY-table cylinders (and the counterweight cylinders that mirror them), eq. 4.45–4.50.
+    pub xy_table: CylinderParams,
+    /// COG-shifting cylinder.
+    pub cog_shift: CylinderParams,
+    /// Gyroscopes.
+    pub gyroscope: GyroParams,
+    /// Power swivel drive (eq. 4.38, 4.42).
+    pub power_swivel: DriveParams,
+    /// Wind-vane drive (eq. 4.60–4.63).
+    pub wind_vanes: DriveParams,
+}
+
+impl Default for PlantParams {
+    fn default() -> Self {
+        Self {
+            configuration: Configuration::Hmc,
+            gravity: 9.81,
+            masses: MassTable::default(),
+            geometry: Geometry::default(),
+            crane: CraneParams::default(),
+            hoist: HoistParams::default(),
+            tugger: TuggerParams::default(),
+            uqc: UqcParams::default(),
+            xy_table: xy_cylinders(),
+            cog_shift: cog_cylinder(),
+            gyroscope: GyroParams::default(),
+            power_swivel: swivel_drive(),
+            wind_vanes: vane_drive(),
+        }
+    }
+}
+
+impl Default for CylinderParams {
+    fn default() -> Self {
+        xy_cylinders()
+    }
+}
+
+impl Default for DriveParams {
+    fn default() -> Self {
+        swivel_drive()
+    }
+}
 
 impl PlantParams {
     /// Check ranges; errors name the key (`plant.<field>`).
     pub fn validate(&self) -> Result<(), ScenarioError> {
+        check_range("plant.gravity", self.gravity, 0.0, 100.0)?;
+        for c in Configuration::ALL {
+            self.masses.get(c).validate(&format!("plant.masses.{}", c.name()))?;
+        }
+        let g = &self.geometry;
+        for i in 0..3 {
+            check_range(&format!("plant.geometry.crane_tip[{i}]"), g.crane_tip[i], -1e4, 1e4)?;
+            check_range(&format!("plant.geometry.blade_cog[{i}]"), g.blade_cog[i], -1e4, 1e4)?;
+            check_range(&format!("plant.geometry.blade_root[{i}]"), g.blade_root[i], -500.0, 500.0)?;
+            check_range(&format!("plant.geometry.blade_tip[{i}]"), g.blade_tip[i], -500.0, 500.0)?;
+        }
+        check_range("plant.geometry.lower_block_width", g.lower_block_width, 0.1, 100.0)?;
+        check_range("plant.geometry.hoist_mount_height", g.hoist_mount_height, -20.0, 20.0)?;
+        check_range("plant.geometry.xy_counterweight_drop", g.xy_counterweight_drop, -50.0, 50.0)?;
+        check_range("plant.geometry.cog_counterweight_drop", g.cog_counterweight_drop, -50.0, 50.0)?;
+        check_range("plant.geometry.counterweight_density", g.counterweight_density, 100.0, 50_000.0)?;
+        let m = self.masses.get(self.configuration);
+        let drop = g.crane_tip[2] - m.hoist_length - g.blade_cog[2];
+        if drop <= 0.1 {
+            return Err(ScenarioError::Range {
+                key: format!("plant.masses.{}.hoist_length", self.configuration.name()),
+                value: m.hoist_length.to_string(),
+                message: format!(
+                    "the lower block would sit {drop:.2} m above the blade COG; needs crane_tip.z − hoist_length − blade_cog.z > 0.1 m"
+                ),
+            });
+        }
+        for i in 0..6 {
+            check_range(&format!("plant.crane.mass[{i}]"), self.crane.mass[i], 1.0, 1e13)?;
+            check_range(&format!("plant.crane.stiffness[{i}]"), self.crane.stiffness[i], 0.0, 1e14)?;
+            check_range(&format!("plant.crane.damping[{i}]"), self.crane.damping[i], 0.0, 1e14)?;
+        }
+        check_range("plant.hoist.stiffness", self.hoist.stiffness, 1e3, 1e11)?;
+        check_range("plant.hoist.damping", self.hoist.damping, 0.0, 1e10)?;
+        let t = &self.tugger;
+        check_range("plant.tugger.stiffness", t.stiffness, 1.0, 1e10)?;
+        check_range("plant.tugger.damping", t.damping, 0.0, 1e10)?;
+        check_range("plant.tugger.pretension", t.pretension, 0.0, 1e7)?;
+        check_range("plant.tugger.crane_mount_x", t.crane_mount_x, -1e4, g.blade_cog[0] - 0.5)?;
+        check_range("plant.tugger.crane_width", t.crane_width, 0.0, 100.0)?;
+        check_range("plant.tugger.crane_height", t.crane_height, 1.0, 1e3)?;
+        check_range("plant.tugger.pedestal_height", t.pedestal_height, 0.0, t.crane_height - 1.0)?;
+        check_range("plant.uqc.stiffness", self.uqc.stiffness, 1e5, 1e11)?;
+        check_range("plant.uqc.damping", self.uqc.damping, 0.0, 1e11)?;
+        check_range("plant.uqc.friction", self.uqc.friction, 0.0, 2.0)?;
+        check_range("plant.uqc.slip_radius", self.uqc.slip_radius, 0.0, 10.0)?;
+        self.xy_table.validate("plant.xy_table")?;
+        self.cog_shift.validate("plant.cog_shift")?;
+        let gy = &self.gyroscope;
+        if gy.count > 16 {
+            return Err(ScenarioError::Range { key: "plant.gyroscope.count".into(), value: gy.count.to_string(), message: "must be in [0, 16]".into() });
+        }
+        check_range("plant.gyroscope.spin_inertia", gy.spin_inertia, 0.0, 1e8)?;
+        check_range("plant.gyroscope.spin_speed", gy.spin_speed, 0.0, 1e4)?;
+        check_range("plant.gyroscope.precession_inertia", gy.precession_inertia, 1e-3, 1e8)?;
+        check_range("plant.gyroscope.gearbox_inertia", gy.gearbox_inertia, 0.0, 1e8)?;
+        check_range("plant.gyroscope.gearbox_stiffness", gy.gearbox_stiffness, 1.0, 1e12)?;
+        check_range("plant.gyroscope.gearbox_damping", gy.gearbox_damping, 0.0, 1e12)?;
+        check_range("plant.gyroscope.speed_loop_time_constant", gy.speed_loop_time_constant, 1e-3, 100.0)?;
+        check_range("plant.gyroscope.rate_limit", gy.rate_limit, 0.0, 10.0)?;
+        check_range("plant.gyroscope.saturation_angle", gy.saturation_angle, 0.0, std::f64::consts::FRAC_PI_2)?;
+        self.power_swivel.validate("plant.power_swivel")?;
+        self.wind_vanes.validate("plant.wind_vanes")?;
         Ok(())
     }
 }

@@ -1,0 +1,499 @@
+//! Linear design toolkit: state-space models, poles, eigenmodes, Hautus tests, Bode data of plant × PID,
+//! gain and phase margins, bandwidth and closed-loop stability (study §3.5).
+//!
+//! The study's 1-DOF models are in [`models`]. Any other linear model (e.g. a linearisation of the 6-DOF plant)
+//! can be analysed the same way by building a [`StateSpace`] from its matrices.
+
+pub mod models;
+
+use nalgebra::{Complex, DMatrix, DVector};
+
+use crate::pid::pid_response;
+use crate::ControlError;
+
+type C64 = Complex<f64>;
+
+/// ẋ = A x + B u, y = C x + D u, with names for reports.
+#[derive(Debug, Clone)]
+pub struct StateSpace {
+    /// System matrix A (n × n).
+    pub a: DMatrix<f64>,
+    /// Input matrix B (n × m).
+    pub b: DMatrix<f64>,
+    /// Output matrix C (p × n).
+    pub c: DMatrix<f64>,
+    /// Feed-through D (p × m).
+    pub d: DMatrix<f64>,
+    /// State names (n), e.g. `x_b`, `x_b_dot`.
+    pub states: Vec<String>,
+    /// Input names (m), e.g. `d_ref [m]`, `F_w [N]`.
+    pub inputs: Vec<String>,
+    /// Output names (p).
+    pub outputs: Vec<String>,
+}
+
+/// One pole λ with its damping ratio and frequency.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pole {
+    /// λ [1/s].
+    pub value: C64,
+    /// Damping ratio ζ = −Re λ/|λ| [-] (1 for a real pole, 0 for λ = 0).
+    pub damping: f64,
+    /// Natural frequency |λ|/(2π) [Hz] (the study's tables list this "f").
+    pub frequency_hz: f64,
+}
+
+impl Pole {
+    fn new(value: C64) -> Self {
+        let r = value.norm();
+        Self {
+            value,
+            damping: if r > 0.0 { -value.re / r } else { 0.0 },
+            frequency_hz: r / (2.0 * std::f64::consts::PI),
+        }
+    }
+}
+
+/// An eigenmode: a pole (upper half plane or real) and the relative amplitudes of the state coordinates.
+#[derive(Debug, Clone)]
+pub struct Mode {
+    /// The pole.
+    pub pole: Pole,
+    /// Natural period 2π/|Im λ| for an oscillatory mode, 1/|λ| time constant for a real one [s].
+    pub period: f64,
+    /// |v_i| / max |v_j| over the listed coordinates (name, amplitude) — the study's tables 3.3, 3.6, ....
+    pub amplitudes: Vec<(String, f64)>,
+}
+
+/// Result of the Hautus tests (study theorem 1).
+#[derive(Debug, Clone)]
+pub struct Hautus {
+    /// rank [A − λI, B] = n for every eigenvalue.
+    pub controllable: bool,
+    /// rank [A − λI, B] = n for every eigenvalue with Re λ ≥ 0.
+    pub stabilisable: bool,
+    /// Every eigenvalue with the rank it gave.
+    pub ranks: Vec<(C64, usize)>,
+    /// The state dimension n.
+    pub n: usize,
+}
+
+/// PID gains for an analysis: C(s) = K_p (1 + 1/(T_i s) + T_d s/(1 + T_d s/N)); T_i = 0 or T_d = 0 drop
+/// the term, N = ∞ is the ideal derivative of study eq. 3.90.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PidGains {
+    /// K_p [output unit / error unit].
+    pub kp: f64,
+    /// T_i [s].
+    pub ti: f64,
+    /// T_d [s].
+    pub td: f64,
+    /// Derivative filter ratio N [-].
+    pub n: f64,
+}
+
+impl PidGains {
+    /// C(jω), ω in rad/s.
+    pub fn response(&self, omega: f64) -> C64 {
+        pid_response(self.kp, self.ti, self.td, self.n, omega)
+    }
+
+    /// A state-space realisation (A_c, B_c, C_c, D_c) of the PID (proper only with a finite N).
+    fn realisation(&self) -> Result<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, f64), ControlError> {
+        // u = K_p e + (K_p/T_i) x_i + K_p N (e − x_d), ẋ_i = e, ẋ_d = (e − x_d)/τ, τ = T_d/N.
+        let mut ac = Vec::new();
+        let mut bc = Vec::new();
+        let mut cc = Vec::new();
+        let mut dc = self.kp;
+        let with_i = self.ti > 0.0;
+        let with_d = self.td > 0.0;
+        if with_d && !self.n.is_finite() {
+            return Err(ControlError::Numeric("an ideal derivative (N = ∞) has no state-space realisation".into()));
+        }
+        let nc = with_i as usize + with_d as usize;
+        let mut a = DMatrix::zeros(nc, nc);
+        let mut i = 0;
+        if with_i {
+            ac.push(0.0);
+            bc.push(1.0);
+            cc.push(self.kp / self.ti);
+            i += 1;
+        }
+        if with_d {
+            let tau = self.td / self.n;
+            a[(i, i)] = -1.0 / tau;
+            bc.push(1.0 / tau);
+            cc.push(-self.kp * self.n);
+            dc += self.kp * self.n;
+        }
+        let _ = ac;
+        Ok((a, DMatrix::from_column_slice(nc, 1, &bc), DMatrix::from_row_slice(1, nc, &cc), dc))
+    }
+}
+
+/// One frequency of a Bode analysis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BodePoint {
+    /// Frequency [Hz].
+    pub frequency_hz: f64,
+    /// Plant |G| [dB].
+    pub plant_db: f64,
+    /// Plant ∠G, unwrapped [deg].
+    pub plant_deg: f64,
+    /// Open loop |L| = |C G| [dB].
+    pub loop_db: f64,
+    /// Open loop ∠L, unwrapped [deg].
+    pub loop_deg: f64,
+    /// Closed loop |T| = |L/(1 + L)| [dB].
+    pub closed_db: f64,
+}
+
+/// Margins, bandwidth and closed-loop stability of plant × PID.
+#[derive(Debug, Clone)]
+pub struct LoopAnalysis {
+    /// Smallest gain margin over all phase crossovers [dB]; None = no phase crossover (∞).
+    pub gain_margin_db: Option<f64>,
+    /// Frequency of that phase crossover [Hz].
+    pub phase_crossover_hz: Option<f64>,
+    /// Smallest phase margin over all gain crossovers [deg]; None = no gain crossover.
+    pub phase_margin_deg: Option<f64>,
+    /// Frequency of that gain crossover [Hz].
+    pub gain_crossover_hz: Option<f64>,
+    /// Closed-loop bandwidth: first frequency where |T| falls below −3 dB [Hz] (None if never on the grid).
+    pub bandwidth_hz: Option<f64>,
+    /// All closed-loop poles strictly in the left half plane.
+    pub stable: bool,
+    /// Closed-loop poles (plant + PID states; needs a finite N).
+    pub closed_loop_poles: Vec<Pole>,
+    /// The Bode data the margins were read from.
+    pub bode: Vec<BodePoint>,
+}
+
+impl StateSpace {
+    /// State dimension n.
+    pub fn order(&self) -> usize {
+        self.a.nrows()
+    }
+
+    /// Eigenvalues of A, sorted by |λ| then by Im λ (conjugates together, upper first).
+    pub fn poles(&self) -> Vec<Pole> {
+        let mut p: Vec<Pole> = self.a.clone().complex_eigenvalues().iter().map(|&l| Pole::new(l)).collect();
+        p.sort_by(|x, y| {
+            x.value
+                .norm()
+                .partial_cmp(&y.value.norm())
+                .unwrap_or(std::cmp::Ordering::Equal)
+                .then(y.value.im.partial_cmp(&x.value.im).unwrap_or(std::cmp::Ordering::Equal))
+        });
+        p
+    }
+
+    /// Eigenmodes: one per real pole and per conjugate pair, with the relative amplitude of each state named
+    /// in `coordinates` (typically the positions), from the eigenvector found by inverse iteration.
+    pub fn eigenmodes(&self, coordinates: &[&str]) -> Result<Vec<Mode>, ControlError> {
+        let n = self.order();
+        let idx: Vec<usize> = coordinates
+            .iter()
+            .map(|c| {
+                self.states
+                    .iter()
+                    .position(|s| s == c)
+                    .ok_or_else(|| ControlError::Numeric(format!("no state named {c}")))
+            })
+            .collect::<Result<_, _>>()?;
+        let ac: DMatrix<C64> = self.a.map(|v| C64::new(v, 0.0));
+        let mut modes = Vec::new();
+        for pole in self.poles() {
+            if pole.value.im < 0.0 {
+                continue;
+            }
+            let lambda = pole.value;
+            // Inverse iteration with a shift just off λ: (A − μI) v_{k+1} = v_k converges to the eigenvector.
+            let mu = lambda + C64::new(1e-9 * (1.0 + lambda.norm()), 1e-9 * (1.0 + lambda.norm()));
+            let m = &ac - DMatrix::<C64>::identity(n, n) * mu;
+            let lu = m.lu();
+            let mut v = DVector::<C64>::from_fn(n, |i, _| C64::new(1.0 + i as f64 * 0.1, 0.3));
+            for _ in 0..4 {
+                v = lu.solve(&v).ok_or_else(|| ControlError::Numeric("singular inverse iteration".into()))?;
+                let nv = v.norm();
+                if !(nv.is_finite() && nv > 0.0) {
+                    return Err(ControlError::Numeric("inverse iteration diverged".into()));
+                }
+                v /= C64::new(nv, 0.0);
+            }
+            let amps: Vec<f64> = idx.iter().map(|&i| v[i].norm()).collect();
+            let max = amps.iter().cloned().fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+            let period = if lambda.im.abs() > 1e-12 {
+                2.0 * std::f64::consts::PI / lambda.im.abs()
+            } else if lambda.norm() > 0.0 {
+                1.0 / lambda.norm()
+            } else {
+                f64::INFINITY
+            };
+            modes.push(Mode {
+                pole,
+                period,
+                amplitudes: coordinates.iter().zip(amps).map(|(c, a)| (c.to_string(), a / max)).collect(),
+            });
+        }
+        Ok(modes)
+    }
+
+    /// Hautus tests for the inputs `inputs` (column indices of B).
+    pub fn hautus(&self, inputs: &[usize]) -> Hautus {
+        let n = self.order();
+        let b = DMatrix::from_fn(n, inputs.len(), |i, j| self.b[(i, inputs[j])]);
+        let scale = self.a.norm().max(b.norm()).max(1.0);
+        let mut ranks = Vec::new();
+        let (mut controllable, mut stabilisable) = (true, true);
+        for pole in self.poles() {
+            let l = pole.value;
+            let m = DMatrix::<C64>::from_fn(n, n + inputs.len(), |i, j| {
+                if j < n {
+                    C64::new(self.a[(i, j)], 0.0) - if i == j { l } else { C64::new(0.0, 0.0) }
+                } else {
+                    C64::new(b[(i, j - n)], 0.0)
+                }
+            });
+            let rank = m.svd(false, false).rank(1e-10 * scale);
+            if rank < n {
+                controllable = false;
+                if l.re >= 0.0 {
+                    stabilisable = false;
+                }
+            }
+            ranks.push((l, rank));
+        }
+        Hautus { controllable, stabilisable, ranks, n }
+    }
+
+    /// G(jω) from input `input` to output `output`, ω in rad/s.
+    pub fn response(&self, input: usize, output: usize, omega: f64) -> Result<C64, ControlError> {
+        let n = self.order();
+        let m = DMatrix::<C64>::from_fn(n, n, |i, j| {
+            (if i == j { C64::new(0.0, omega) } else { C64::new(0.0, 0.0) }) - C64::new(self.a[(i, j)], 0.0)
+        });
+        let b = DVector::<C64>::from_fn(n, |i, _| C64::new(self.b[(i, input)], 0.0));
+        let x = m
+            .lu()
+            .solve(&b)
+            .ok_or_else(|| ControlError::Numeric(format!("jωI − A singular at ω = {omega} rad/s (a pole on the axis)")))?;
+        let mut g = C64::new(self.d[(output, input)], 0.0);
+        for i in 0..n {
+            g += x[i] * self.c[(output, i)];
+        }
+        Ok(g)
+    }
+
+    /// Closed loop of this plant (input `input` → output `output`) with the PID on e = r − y: poles.
+    pub fn closed_loop_poles(&self, input: usize, output: usize, pid: &PidGains) -> Result<Vec<Pole>, ControlError> {
+        let (ac, bc, cc, dc) = pid.realisation()?;
+        let n = self.order();
+        let nc = ac.nrows();
+        let bu = self.b.column(input).into_owned();
+        let cy = self.c.row(output).into_owned();
+        // ẋ = A x + B (C_c x_c + D_c (−C y x)), ẋ_c = A_c x_c + B_c (−C y x).
+        let mut a = DMatrix::zeros(n + nc, n + nc);
+        a.view_mut((0, 0), (n, n)).copy_from(&(&self.a - &bu * &cy * dc));
+        a.view_mut((0, n), (n, nc)).copy_from(&(&bu * &cc));
+        a.view_mut((n, 0), (nc, n)).copy_from(&(-&bc * &cy));
+        a.view_mut((n, n), (nc, nc)).copy_from(&ac);
+        let mut p: Vec<Pole> = a.complex_eigenvalues().iter().map(|&l| Pole::new(l)).collect();
+        p.sort_by(|x, y| x.value.norm().partial_cmp(&y.value.norm()).unwrap_or(std::cmp::Ordering::Equal));
+        Ok(p)
+    }
+
+    /// Bode data, margins, bandwidth and closed-loop stability of this plant × `pid` from `input` to
+    /// `output`, on `points_per_decade` log-spaced frequencies between `f_min` and `f_max` [Hz].
+    pub fn analyse_loop(
+        &self,
+        input: usize,
+        output: usize,
+        pid: &PidGains,
+        f_min: f64,
+        f_max: f64,
+        points_per_decade: usize,
+    ) -> Result<LoopAnalysis, ControlError> {
+        if !(f_min > 0.0 && f_max > f_min && points_per_decade >= 10) {
+            return Err(ControlError::Numeric(format!(
+                "frequency grid {f_min}..{f_max} Hz with {points_per_decade}/decade is invalid"
+            )));
+        }
+        let decades = (f_max / f_min).log10();
+        let npts = (decades * points_per_decade as f64).ceil() as usize + 1;
+        let mut bode = Vec::with_capacity(npts);
+        let (mut gp_prev, mut lp_prev): (Option<f64>, Option<f64>) = (None, None);
+        for k in 0..npts {
+            let f = f_min * 10f64.powf(k as f64 / points_per_decade as f64);
+            let w = 2.0 * std::f64::consts::PI * f;
+            let g = self.response(input, output, w)?;
+            let l = pid.response(w) * g;
+            let t = l / (C64::new(1.0, 0.0) + l);
+            let gp = unwrap(gp_prev, g.arg().to_degrees());
+            let lp = unwrap(lp_prev, l.arg().to_degrees());
+            gp_prev = Some(gp);
+            lp_prev = Some(lp);
+            bode.push(BodePoint {
+                frequency_hz: f,
+                plant_db: db(g.norm()),
+                plant_deg: gp,
+                loop_db: db(l.norm()),
+                loop_deg: lp,
+                closed_db: db(t.norm()),
+            });
+        }
+        let (mut gm, mut gm_f, mut pm, mut pm_f, mut bw) = (None::<f64>, None, None::<f64>, None, None);
+        for w in bode.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let frac = |ya: f64, yb: f64, y: f64| if yb != ya { (y - ya) / (yb - ya) } else { 0.0 };
+            let lerp_f = |t: f64| 10f64.powf(a.frequency_hz.log10() + t * (b.frequency_hz.log10() - a.frequency_hz.log10()));
+            // Phase crossovers: ∠L crosses −180° + k·360°.
+            let ka = ((a.loop_deg + 180.0) / 360.0).floor();
+            let kb = ((b.loop_deg + 180.0) / 360.0).floor();
+            if ka != kb {
+                let level = -180.0 + 360.0 * ka.max(kb);
+                let t = frac(a.loop_deg, b.loop_deg, level);
+                let margin = -(a.loop_db + t * (b.loop_db - a.loop_db));
+                if gm.is_none_or(|g| margin < g) {
+                    gm = Some(margin);
+                    gm_f = Some(lerp_f(t));
+                }
+            }
+            // Gain crossovers: |L| crosses 0 dB.
+            if (a.loop_db >= 0.0) != (b.loop_db >= 0.0) {
+                let t = frac(a.loop_db, b.loop_db, 0.0);
+                let phase = a.loop_deg + t * (b.loop_deg - a.loop_deg);
+                let margin = (phase + 180.0).rem_euclid(360.0);
+                let margin = if margin > 180.0 { margin - 360.0 } else { margin };
+                if pm.is_none_or(|p| margin < p) {
+                    pm = Some(margin);
+                    pm_f = Some(lerp_f(t));
+                }
+            }
+            let minus3 = -3.0103;
+            if bw.is_none() && a.closed_db >= minus3 && b.closed_db < minus3 {
+                bw = Some(lerp_f(frac(a.closed_db, b.closed_db, minus3)));
+            }
+        }
+        let closed = self.closed_loop_poles(input, output, pid)?;
+        let stable = closed.iter().all(|p| p.value.re < 0.0);
+        Ok(LoopAnalysis {
+            gain_margin_db: gm,
+            phase_crossover_hz: gm_f,
+            phase_margin_deg: pm,
+            gain_crossover_hz: pm_f,
+            bandwidth_hz: bw,
+            stable,
+            closed_loop_poles: closed,
+            bode,
+        })
+    }
+
+    /// This system with a first-order lag 1/(τ s + 1) in series with input `input` (the actuators' inner
+    /// loops, study eq. 3.17 / 3.23): a new last state `name` follows the new input `input_name`.
+    pub fn with_input_lag(&self, input: usize, tau: f64, name: &str, input_name: &str) -> StateSpace {
+        let n = self.order();
+        let m = self.b.ncols();
+        let mut a = DMatrix::zeros(n + 1, n + 1);
+        a.view_mut((0, 0), (n, n)).copy_from(&self.a);
+        for i in 0..n {
+            a[(i, n)] = self.b[(i, input)];
+        }
+        a[(n, n)] = -1.0 / tau;
+        let mut b = DMatrix::zeros(n + 1, m);
+        b.view_mut((0, 0), (n, m)).copy_from(&self.b);
+        for i in 0..n {
+            b[(i, input)] = 0.0;
+        }
+        b[(n, input)] = 1.0 / tau;
+        let mut c = DMatrix::zeros(self.c.nrows(), n + 1);
+        c.view_mut((0, 0), (self.c.nrows(), n)).copy_from(&self.c);
+        let mut states = self.states.clone();
+        states.push(name.to_string());
+        let mut inputs = self.inputs.clone();
+        inputs[input] = input_name.to_string();
+        StateSpace { a, b, c, d: self.d.clone(), states, inputs, outputs: self.outputs.clone() }
+    }
+}
+
+fn db(x: f64) -> f64 {
+    20.0 * x.max(1e-300).log10()
+}
+
+fn unwrap(prev: Option<f64>, principal: f64) -> f64 {
+    match prev {
+        None => principal,
+        Some(p) => {
+            let mut v = principal;
+            while v - p > 180.0 {
+                v -= 360.0;
+            }
+            while v - p < -180.0 {
+                v += 360.0;
+            }
+            v
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A mass-spring-damper m ẍ + c ẋ + k x = u: G(s) = 1/(m s² + c s + k), poles −ζω ± jω√(1−ζ²).
+    fn msd(m: f64, c: f64, k: f64) -> StateSpace {
+        StateSpace {
+            a: DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -k / m, -c / m]),
+            b: DMatrix::from_row_slice(2, 1, &[0.0, 1.0 / m]),
+            c: DMatrix::from_row_slice(1, 2, &[1.0, 0.0]),
+            d: DMatrix::zeros(1, 1),
+            states: vec!["x".into(), "x_dot".into()],
+            inputs: vec!["u".into()],
+            outputs: vec!["x".into()],
+        }
+    }
+
+    #[test]
+    fn mass_spring_damper_poles_and_response_are_analytic() {
+        let (m, c, k) = (2.0, 0.4, 50.0);
+        let ss = msd(m, c, k);
+        let wn = (k / m).sqrt();
+        let zeta = c / (2.0 * (k * m).sqrt());
+        let p = ss.poles();
+        // Eigenvalues from a 2×2 Schur decomposition: rounding-level agreement, 1e-12 relative.
+        assert!((p[0].damping - zeta).abs() < 1e-12 && (p[0].frequency_hz * 2.0 * std::f64::consts::PI - wn).abs() < 1e-12);
+        for w in [0.1, 3.0, 5.0, 40.0] {
+            let g = ss.response(0, 0, w).unwrap();
+            let exact = C64::new(1.0, 0.0) / C64::new(k - m * w * w, c * w);
+            assert!((g - exact).norm() < 1e-12 * exact.norm());
+        }
+        let h = ss.hautus(&[0]);
+        assert!(h.controllable && h.stabilisable);
+    }
+
+    #[test]
+    fn margins_of_a_known_loop() {
+        // Plant 1/(s+1)³ with P gain K: phase −180° at ω = √3 where |G| = 1/8 ⇒ GM = 8/K; K = 4 ⇒ 6.02 dB.
+        // Realised as three first-order lags in series.
+        let mut ss = StateSpace {
+            a: DMatrix::from_row_slice(1, 1, &[-1.0]),
+            b: DMatrix::from_row_slice(1, 1, &[1.0]),
+            c: DMatrix::from_row_slice(1, 1, &[1.0]),
+            d: DMatrix::zeros(1, 1),
+            states: vec!["x1".into()],
+            inputs: vec!["u".into()],
+            outputs: vec!["y".into()],
+        };
+        ss = ss.with_input_lag(0, 1.0, "x2", "u").with_input_lag(0, 1.0, "x3", "u");
+        let pid = PidGains { kp: 4.0, ti: 0.0, td: 0.0, n: 10.0 };
+        let la = ss.analyse_loop(0, 0, &pid, 1e-3, 1e2, 2000).unwrap();
+        let gm = la.gain_margin_db.unwrap();
+        // Linear interpolation on a 2000/decade grid: ≪ 0.01 dB.
+        assert!((gm - 20.0 * 2f64.log10()).abs() < 0.01, "GM {gm}");
+        assert!((la.phase_crossover_hz.unwrap() - 3f64.sqrt() / (2.0 * std::f64::consts::PI)).abs() < 1e-3);
+        assert!(la.stable);
+        // K = 9 > 8: unstable, negative gain margin.
+        let la = ss.analyse_loop(0, 0, &PidGains { kp: 9.0, ..pid }, 1e-3, 1e2, 2000).unwrap();
+        assert!(!la.stable && la.gain_margin_db.unwrap() < 0.0);
+    }
+}

@@ -1,0 +1,249 @@
+//! The study's HMC controller (MODEL.md §6, study §5.2, figure 5.3).
+//!
+//! Inputs (from `PlantState.measurement` and `blade_root.target` only):
+//! e₁ = p_hub − p_root (G) [m]; θ_gy gyroscope precession angle [rad]; γ measured blade yaw [rad].
+//!
+//! Loops and signs (frames MODEL.md §1; actuator conventions of `hmc_messages::Actuators`):
+//! - XY table: e_h = R₃(γ) [e₁ₓ, e₁ᵧ] (the study's passive R₃ of eq. 5.5, G → H); d_ref = PID(e_h). A positive
+//!   stroke moves the table (and the blade) along +x^h / +y^h relative to the frame, so the sign is +1.
+//! - Gyroscopes: a positive precession rate gives a positive moment about x^h (n H_s θ̇ cos θ, eq. 4.65);
+//!   a positive roll about x moves the root (at −y) down. So the root error maps to the roll error
+//!   e_φ = −e₁z/ℓ (ℓ = `root_lever_arm`) and θ̇_ref = PID(e_φ).
+//! - COG shift: e₂ = 0 − θ_gy; s_ref = PI(e₂). A gyroscope that has precessed to θ > 0 has been delivering a
+//!   positive moment about x, i.e. it fights a steady negative wind moment; a counterweight at s < 0 along y^h
+//!   adds the positive gravity moment −s·M_cw2·g about x^h and lets the gyroscope PID bring θ back to 0.
+//! - Angle guard: a rate reference that would drive |θ_gy| beyond `gyro_angle_guard` is set to 0 (the PID's
+//!   anti-windup sees it as a limit).
+
+use hmc_messages::scenario::controller::ControllerParams;
+use hmc_messages::{Command, PlantState, SCHEMA_VERSION};
+
+use crate::{ControlError, Controller, Pid};
+
+/// The HMC controller: XY-table PIDs, gyroscope PID, COG-shift PI.
+#[derive(Debug, Clone)]
+pub struct HmcController {
+    id: String,
+    h: f64,
+    lever_arm: f64,
+    angle_guard: f64,
+    hook_frame: bool,
+    xy: [Pid; 2],
+    gyro: Pid,
+    cog: Pid,
+    last_step: Option<u64>,
+    last_command: Option<Command>,
+    seq: u64,
+}
+
+impl HmcController {
+    /// Build from the `[controller]` section, stepping every `exchange_interval` [s].
+    pub fn new(p: &ControllerParams, exchange_interval: f64) -> Result<Self, ControlError> {
+        if p.id.is_empty() || p.id.len() > 128 {
+            return Err(ControlError::Parameter("controller.id must be 1..=128 characters".into()));
+        }
+        if !(p.root_lever_arm.is_finite() && p.root_lever_arm > 0.0) {
+            return Err(ControlError::Parameter(format!("controller.root_lever_arm = {}", p.root_lever_arm)));
+        }
+        let ctx = |name: &'static str| move |e: ControlError| ControlError::Parameter(format!("controller.{name}: {e}"));
+        Ok(Self {
+            id: p.id.clone(),
+            h: exchange_interval,
+            lever_arm: p.root_lever_arm,
+            angle_guard: p.gyro_angle_guard,
+            hook_frame: p.error_in_hook_frame,
+            xy: [
+                Pid::new(&p.xy_table, exchange_interval).map_err(ctx("xy_table"))?,
+                Pid::new(&p.xy_table, exchange_interval).map_err(ctx("xy_table"))?,
+            ],
+            gyro: Pid::new(&p.gyroscope, exchange_interval).map_err(ctx("gyroscope"))?,
+            cog: Pid::new(&p.cog_shift, exchange_interval).map_err(ctx("cog_shift"))?,
+            last_step: None,
+            last_command: None,
+            seq: 0,
+        })
+    }
+
+    /// The loop errors for a state: ([e_x^h, e_y^h] [m], e_φ [rad], e₂ [rad]).
+    pub fn errors(&self, state: &PlantState) -> ([f64; 2], f64, f64) {
+        let m = &state.measurement;
+        let t = &state.blade_root.target;
+        let e = [t[0] - m.root_position[0], t[1] - m.root_position[1], t[2] - m.root_position[2]];
+        let exy = if self.hook_frame {
+            let (s, c) = m.blade_yaw.sin_cos();
+            [c * e[0] + s * e[1], -s * e[0] + c * e[1]]
+        } else {
+            [e[0], e[1]]
+        };
+        (exy, -e[2] / self.lever_arm, -m.gyro_angle)
+    }
+
+    /// The PIDs (x, y, gyroscope, COG shift), for inspection.
+    pub fn loops(&self) -> (&[Pid; 2], &Pid, &Pid) {
+        (&self.xy, &self.gyro, &self.cog)
+    }
+}
+
+impl Controller for HmcController {
+    fn id(&self) -> &str {
+        &self.id
+    }
+
+    fn reset(&mut self) {
+        for p in self.xy.iter_mut() {
+            p.reset();
+        }
+        self.gyro.reset();
+        self.cog.reset();
+        self.last_step = None;
+        self.last_command = None;
+    }
+
+    fn update(&mut self, state: &PlantState) -> Option<Command> {
+        let dt = match self.last_step {
+            // The same state again (a re-delivery): answer with the same command.
+            Some(k) if k == state.step => return self.last_command.clone(),
+            // A step from the past: the plant was reset; start again bumpless.
+            Some(k) if state.step < k => {
+                self.reset();
+                self.h
+            }
+            Some(k) => (state.step - k) as f64 * self.h,
+            None => self.h,
+        };
+        let (exy, ephi, e2) = self.errors(state);
+        let m = &state.measurement;
+        if self.last_step.is_none() {
+            // Bumpless start from the actuators' present positions / rate.
+            self.xy[0].initialise(exy[0], m.xy_strokes[0]);
+            self.xy[1].initialise(exy[1], m.xy_strokes[1]);
+            self.gyro.initialise(ephi, m.gyro_rate);
+            self.cog.initialise(e2, m.cog_shift_stroke);
+        }
+        let inf = f64::INFINITY;
+        let dx = self.xy[0].update_bounded(exy[0], dt, -inf, inf);
+        let dy = self.xy[1].update_bounded(exy[1], dt, -inf, inf);
+        // Angle guard: no rate that drives |θ| further beyond the guard.
+        let (lo, hi) = if m.gyro_angle >= self.angle_guard {
+            (-inf, 0.0)
+        } else if m.gyro_angle <= -self.angle_guard {
+            (0.0, inf)
+        } else {
+            (-inf, inf)
+        };
+        let rate = self.gyro.update_bounded(ephi, dt, lo, hi);
+        let shift = self.cog.update_bounded(e2, dt, -inf, inf);
+        let cmd = Command {
+            schema_version: SCHEMA_VERSION,
+            seq: self.seq,
+            step: state.step,
+            controller_id: self.id.clone(),
+            xy_table: [dx, dy],
+            gyro_rate: rate,
+            cog_shift: shift,
+            power_swivel_rate: 0.0,
+            wind_vane_angle: 0.0,
+        };
+        self.seq += 1;
+        self.last_step = Some(state.step);
+        self.last_command = Some(cmd.clone());
+        Some(cmd)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hmc_messages::scenario::Scenario;
+
+    const HUB: [f64; 3] = [41.87, -28.62, 150.0];
+
+    fn state(step: u64, root: [f64; 3]) -> PlantState {
+        let mut s = PlantState { step, ..Default::default() };
+        s.blade_root.target = HUB;
+        s.measurement.root_position = root;
+        s
+    }
+
+    fn controller() -> HmcController {
+        let s = Scenario::default();
+        HmcController::new(&s.controller, s.run.exchange_interval).unwrap()
+    }
+
+    #[test]
+    fn errors_drive_the_actuators_the_right_way() {
+        let mut c = controller();
+        // Root 5 cm short in +x, 2 cm too far in +y, 3 cm too low: steady errors for 1 s.
+        let root = [HUB[0] - 0.05, HUB[1] + 0.02, HUB[2] - 0.03];
+        let mut cmd = None;
+        for k in 0..100 {
+            cmd = c.update(&state(k, root));
+        }
+        let cmd = cmd.unwrap();
+        assert!(cmd.xy_table[0] > 0.0, "+x error ⇒ +x stroke: {cmd:?}");
+        assert!(cmd.xy_table[1] < 0.0, "−y error ⇒ −y stroke: {cmd:?}");
+        assert!(cmd.gyro_rate < 0.0, "root low ⇒ negative roll ⇒ negative precession rate: {cmd:?}");
+        assert_eq!(cmd.step, 99);
+        assert_eq!(cmd.seq, 99);
+        // Bumpless start: the integrator starts at −K_p e₀ so the first output is 0; afterwards only the
+        // integral grows for a constant error (the derivative of a constant is zero):
+        // d = K_p e t/T_i with t = 99 updates · 0.01 s (rate 0.0025 m/step stays under the 0.005 m/step limit).
+        let expected = 1.0 * 0.05 * 0.99 / 0.2;
+        assert!((cmd.xy_table[0] - expected).abs() < 1e-9, "{} vs {expected}", cmd.xy_table[0]);
+    }
+
+    #[test]
+    fn the_horizontal_error_is_rotated_into_the_hook_frame() {
+        let mut c = controller();
+        let mut s = state(0, [HUB[0] - 0.05, HUB[1], HUB[2]]);
+        s.measurement.blade_yaw = std::f64::consts::FRAC_PI_2;
+        let (exy, _, _) = c.errors(&s);
+        // R₃(90°) maps +x^G to −y^h: e = (0.05, 0) in G is (0, −0.05) in H.
+        assert!(exy[0].abs() < 1e-12 && (exy[1] + 0.05).abs() < 1e-12, "{exy:?}");
+        assert!(c.update(&s).is_some());
+    }
+
+    #[test]
+    fn cog_shift_moves_against_a_precessed_gyroscope_and_the_guard_holds() {
+        let mut c = controller();
+        let mut s = state(0, HUB);
+        s.measurement.gyro_angle = 0.3;
+        let mut last = None;
+        for k in 0..500 {
+            s.step = k;
+            last = c.update(&s);
+        }
+        let cmd = last.unwrap();
+        assert!(cmd.cog_shift < 0.0, "θ > 0 ⇒ counterweight to −y^h: {cmd:?}");
+        // Guard: at θ beyond 85° a root-high error (which asks for a positive rate) gets rate 0.
+        let mut c = controller();
+        let mut s = state(0, [HUB[0], HUB[1], HUB[2] + 0.2]);
+        s.measurement.gyro_angle = 86f64.to_radians();
+        for k in 0..50 {
+            s.step = k;
+            let cmd = c.update(&s).unwrap();
+            assert!(cmd.gyro_rate <= 0.0, "rate {} would push past the guard", cmd.gyro_rate);
+        }
+    }
+
+    #[test]
+    fn repeated_and_past_steps_are_handled_and_reset_is_bumpless() {
+        let mut c = controller();
+        let root = [HUB[0] - 0.1, HUB[1], HUB[2]];
+        let a = c.update(&state(0, root)).unwrap();
+        let b = c.update(&state(1, root)).unwrap();
+        let again = c.update(&state(1, root)).unwrap();
+        assert_eq!(b, again, "a re-delivered state gets the same command");
+        assert!(b.xy_table[0] > a.xy_table[0]);
+        // Step 0 again (plant reset): start from scratch, same as the very first answer (bar seq).
+        let restarted = c.update(&state(0, root)).unwrap();
+        assert_eq!(restarted.xy_table, a.xy_table);
+        assert!(restarted.seq > b.seq, "seq keeps increasing across resets");
+        c.reset();
+        let mut s = state(5, root);
+        s.measurement.xy_strokes = [0.2, 0.0];
+        let after_reset = c.update(&s).unwrap();
+        // Bumpless: the first command equals the present stroke (within one rate-limit step).
+        assert!((after_reset.xy_table[0] - 0.2).abs() < 1e-12, "{after_reset:?}");
+    }
+}

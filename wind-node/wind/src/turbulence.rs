@@ -1,0 +1,284 @@
+//! IEC Kaimal turbulence on a y–z grid by Veers' method (Veers 1988, as TurbSim does it).
+//!
+//! For every frequency f_k = k/T (k = 1 … NT/2 − 1) the cross-spectral matrix of a component over the N grid
+//! points is S_jl(f) = S(f) · Coh(r_jl, f) (one Kaimal spectrum for all points: the IEC length scale is the
+//! same at every height above 60 m, and the grid is at hub height). With its Cholesky factor H (H Hᵀ = Coh),
+//! the Fourier coefficients are X_j = √(2 S Δf) Σ_l H_jl e^{iφ_l}, φ_l uniform random phases (seeded
+//! ChaCha8), and x_j(t) = Re Σ_k X_j(f_k) e^{2πi f_k t} — periodic with period T, zero mean, one-sided PSD S.
+//! The mean profile U (z/z_hub)^α is added afterwards.
+
+use hmc_messages::scenario::{wind::ScaleIec, WindParams};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rustfft::num_complex::Complex;
+use rustfft::FftPlanner;
+
+use crate::flowbox::FlowBox;
+use crate::iec;
+use crate::WindError;
+
+/// Everything the generator needs (built from the `[wind]` section with [`TurbulenceSpec::from_params`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TurbulenceSpec {
+    /// Mean wind speed at hub height [m/s].
+    pub mean_speed: f64,
+    /// Standard deviation of u (NTM or explicit TI) [m/s]; σ_v = 0.8 σ_u, σ_w = 0.5 σ_u.
+    pub sigma_u: f64,
+    /// Hub height, the height of the grid centre [m].
+    pub z_hub: f64,
+    /// Power-law shear exponent of the mean profile [-].
+    pub shear_exponent: f64,
+    /// Lateral grid width [m].
+    pub grid_width: f64,
+    /// Grid height [m].
+    pub grid_height: f64,
+    /// Grid points across [-].
+    pub ny: usize,
+    /// Grid points over the height [-].
+    pub nz: usize,
+    /// Time step [s].
+    pub dt: f64,
+    /// Box length [s] (rounded up to an even number of steps).
+    pub duration: f64,
+    /// Seed of the phase generator [-].
+    pub seed: u64,
+    /// Apply the IEC coherence to v and w as well [-].
+    pub coherent_vw: bool,
+    /// Scaling to the target standard deviations.
+    pub scale: ScaleIec,
+}
+
+impl TurbulenceSpec {
+    /// The generator settings of a `[wind]` section for a run of `run_duration` [s] with master seed `seed`.
+    pub fn from_params(w: &WindParams, run_duration: f64, seed: u64) -> Self {
+        Self {
+            mean_speed: w.mean_speed,
+            sigma_u: w.sigma_u(),
+            z_hub: w.box_center[2],
+            shear_exponent: w.shear_exponent,
+            grid_width: w.grid_width,
+            grid_height: w.grid_height,
+            ny: w.grid_ny as usize,
+            nz: w.grid_nz as usize,
+            dt: w.time_step,
+            duration: w.box_length(run_duration),
+            seed: seed.wrapping_add(w.seed_offset),
+            coherent_vw: w.coherent_vw,
+            scale: w.scale_iec,
+        }
+    }
+
+    /// Target standard deviations (σ_u, σ_v, σ_w) [m/s].
+    pub fn sigmas(&self) -> [f64; 3] {
+        iec::sigmas(self.sigma_u)
+    }
+
+    fn check(&self) -> Result<(), WindError> {
+        let pos = |key: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(WindError::param(key, format!("must be finite and > 0, got {v}")))
+            }
+        };
+        pos("wind.mean_speed", self.mean_speed)?;
+        pos("wind.box_center[2]", self.z_hub)?;
+        pos("wind.grid_width", self.grid_width)?;
+        pos("wind.grid_height", self.grid_height)?;
+        pos("wind.time_step", self.dt)?;
+        pos("wind.box_duration", self.duration)?;
+        if !(self.sigma_u.is_finite() && self.sigma_u >= 0.0) {
+            return Err(WindError::param("wind.ti", format!("σ_u must be finite and ≥ 0, got {}", self.sigma_u)));
+        }
+        if self.ny < 2 || self.nz < 2 {
+            return Err(WindError::param("wind.grid_ny", "the grid needs at least 2 × 2 points"));
+        }
+        if self.z_hub - self.grid_height / 2.0 <= 0.0 {
+            return Err(WindError::param("wind.grid_height", "the grid must stay above z = 0"));
+        }
+        if self.duration / self.dt < 8.0 || self.duration / self.dt > 2.0e7 {
+            return Err(WindError::param("wind.box_duration", "box_duration / time_step must be in [8, 2e7]"));
+        }
+        Ok(())
+    }
+}
+
+/// Generate a turbulence box (total velocities, mean profile included) on the grid of `spec`.
+pub fn generate(spec: &TurbulenceSpec) -> Result<FlowBox, WindError> {
+    spec.check()?;
+    let (ny, nz) = (spec.ny, spec.nz);
+    let n = ny * nz;
+    let mut nt = (spec.duration / spec.dt).ceil() as usize;
+    nt += nt % 2;
+    let dy = spec.grid_width / (ny - 1) as f64;
+    let dz = spec.grid_height / (nz - 1) as f64;
+    let y_first = -spec.grid_width / 2.0;
+    let z_first = spec.z_hub - spec.grid_height / 2.0;
+    let u = spec.mean_speed;
+    let df = 1.0 / (nt as f64 * spec.dt);
+    let sigmas = spec.sigmas();
+    let lengths = iec::kaimal_lengths(spec.z_hub);
+
+    // Point positions (j = iz·ny + iy) and the lower triangle of their distances.
+    let pos: Vec<(f64, f64)> =
+        (0..n).map(|j| (y_first + (j % ny) as f64 * dy, z_first + (j / ny) as f64 * dz)).collect();
+    let mut dist = vec![0.0f64; n * n];
+    let mut r_min = f64::INFINITY;
+    for j in 0..n {
+        for l in 0..j {
+            let r = ((pos[j].0 - pos[l].0).powi(2) + (pos[j].1 - pos[l].1).powi(2)).sqrt();
+            dist[j * n + l] = r;
+            r_min = r_min.min(r);
+        }
+    }
+
+    // Fourier coefficients: one buffer of nt per (component, point).
+    let mut spectra = vec![Complex::<f32>::new(0.0, 0.0); 3 * n * nt];
+    let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
+    let mut chol = vec![0.0f64; n * n];
+    let mut phasors = vec![Complex::<f64>::new(0.0, 0.0); n];
+    for k in 1..nt / 2 {
+        let f = k as f64 * df;
+        let kappa = iec::coherence_decay(f, u, spec.z_hub);
+        // Above this decay every off-diagonal coherence is < 1e-12: the factor is the identity.
+        let identity = kappa * r_min > 27.6;
+        if !identity {
+            cholesky_of_coherence(&dist, kappa, n, &mut chol)?;
+        }
+        for c in 0..3 {
+            let amp = (2.0 * iec::kaimal_psd(f, sigmas[c], lengths[c], u) * df).sqrt();
+            for p in phasors.iter_mut() {
+                let phi = rng.gen::<f64>() * std::f64::consts::TAU;
+                *p = Complex::new(phi.cos(), phi.sin());
+            }
+            let coherent = c == 0 || spec.coherent_vw;
+            for j in 0..n {
+                let x = if identity || !coherent {
+                    phasors[j]
+                } else {
+                    let row = &chol[j * n..j * n + j + 1];
+                    let mut acc = Complex::new(0.0, 0.0);
+                    for (h, p) in row.iter().zip(&phasors[..=j]) {
+                        acc += p * *h;
+                    }
+                    acc
+                };
+                let v = x * amp;
+                spectra[(c * n + j) * nt + k] = Complex::new(v.re as f32, v.im as f32);
+            }
+        }
+    }
+
+    // Back to time: x(t_m) = Re Σ_k X_k e^{2πi k m / nt} (rustfft's inverse is unnormalised).
+    let mut planner = FftPlanner::<f32>::new();
+    let ifft = planner.plan_fft_inverse(nt);
+    let mut scratch = vec![Complex::<f32>::new(0.0, 0.0); ifft.get_inplace_scratch_len()];
+    for chunk in spectra.chunks_mut(nt) {
+        ifft.process_with_scratch(chunk, &mut scratch);
+    }
+    let series = |c: usize, j: usize| &spectra[(c * n + j) * nt..(c * n + j + 1) * nt];
+
+    // Scaling to the NTM standard deviations (TurbSim ScaleIEC).
+    let std_of = |c: usize, j: usize| {
+        let s = series(c, j);
+        let mean = s.iter().map(|x| x.re as f64).sum::<f64>() / nt as f64;
+        (s.iter().map(|x| (x.re as f64 - mean).powi(2)).sum::<f64>() / nt as f64).sqrt()
+    };
+    let hub = {
+        let iy = ((0.0 - y_first) / dy).round() as usize;
+        let iz = ((spec.z_hub - z_first) / dz).round() as usize;
+        iz.min(nz - 1) * ny + iy.min(ny - 1)
+    };
+    let mut scale = vec![1.0f64; 3 * n];
+    for c in 0..3 {
+        match spec.scale {
+            ScaleIec::None => {}
+            ScaleIec::Hub => {
+                let s = std_of(c, hub);
+                let factor = if s > 0.0 { sigmas[c] / s } else { 1.0 };
+                scale[c * n..(c + 1) * n].iter_mut().for_each(|x| *x = factor);
+            }
+            ScaleIec::All => {
+                for j in 0..n {
+                    let s = std_of(c, j);
+                    scale[c * n + j] = if s > 0.0 { sigmas[c] / s } else { 1.0 };
+                }
+            }
+        }
+    }
+
+    let mut data = vec![0.0f32; nt * n * 3];
+    for j in 0..n {
+        let z = pos[j].1;
+        let mean_u = u * (z / spec.z_hub).powf(spec.shear_exponent);
+        for c in 0..3 {
+            let s = series(c, j);
+            let f = scale[c * n + j];
+            let offset = if c == 0 { mean_u } else { 0.0 };
+            for (it, x) in s.iter().enumerate() {
+                data[(it * n + j) * 3 + c] = (x.re as f64 * f + offset) as f32;
+            }
+        }
+    }
+    Ok(FlowBox { ny, nz, nt, dy, dz, dt: spec.dt, y_first, z_first, advection_speed: u, data })
+}
+
+/// Lower Cholesky factor of Coh_jl = exp(−κ r_jl) into `out` (row-major, n × n). A tiny diagonal jitter is
+/// added if round-off makes the (positive definite) matrix look indefinite, as TurbSim does.
+fn cholesky_of_coherence(dist: &[f64], kappa: f64, n: usize, out: &mut [f64]) -> Result<(), WindError> {
+    for jitter in [0.0, 1e-12, 1e-9, 1e-6] {
+        if cholesky_try(dist, kappa, n, jitter, out) {
+            return Ok(());
+        }
+    }
+    Err(WindError::param("wind.grid_ny", "coherence matrix is not positive definite (grid too dense?)"))
+}
+
+fn cholesky_try(dist: &[f64], kappa: f64, n: usize, jitter: f64, l: &mut [f64]) -> bool {
+    for j in 0..n {
+        for k in 0..=j {
+            let a = if j == k { 1.0 + jitter } else { (-kappa * dist[j * n + k]).exp() };
+            let (rj, rk) = (&l[j * n..j * n + k], &l[k * n..k * n + k]);
+            let s = a - rj.iter().zip(rk).map(|(x, y)| x * y).sum::<f64>();
+            if j == k {
+                if s <= 0.0 || !s.is_finite() {
+                    return false;
+                }
+                l[j * n + j] = s.sqrt();
+            } else {
+                l[j * n + k] = s / l[k * n + k];
+            }
+        }
+        for k in j + 1..n {
+            l[j * n + k] = 0.0;
+        }
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cholesky_reproduces_the_coherence_matrix() {
+        // Three points on a line 0, 10, 40 m: H Hᵀ must equal exp(−κ r) to round-off (1e-12).
+        let n = 3;
+        let x = [0.0, 10.0, 40.0];
+        let mut dist = vec![0.0; 9];
+        for j in 0..n {
+            for k in 0..j {
+                dist[j * n + k] = (x[j] - x[k]).abs();
+            }
+        }
+        let mut l = vec![0.0; 9];
+        cholesky_of_coherence(&dist, 0.01, n, &mut l).expect("positive definite");
+        for j in 0..n {
+            for k in 0..=j {
+                let hh: f64 = (0..n).map(|m| l[j * n + m] * l[k * n + m]).sum();
+                let want = if j == k { 1.0 } else { (-0.01 * dist[j * n + k]).exp() };
+                assert!((hh - want).abs() < 1e-12, "{j} {k}: {hh} vs {want}");
+            }
+        }
+    }
+}
