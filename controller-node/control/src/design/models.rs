@@ -1,0 +1,556 @@
+//! The study's 1-DOF linear models (chapter 3, appendix C), built from the parameters of table C.1 plus the
+//! actuator inner loops of §3.3 / appendix B, and the study's PID for each (tables 3.5, 3.8, 3.11, 3.14, 3.17).
+//!
+//! Each model is the appendix-C matrix transcribed as printed (signs and all), with the actuator inner loop
+//! (first order, eq. 3.17 / 3.23) put in series with the control input as an extra state, the way the study's
+//! pole tables list it (e.g. the −31.4 valve pole of table 3.4). Where the appendix is wrong or missing, the
+//! choice is stated on the model:
+//! - XY table: the B matrix of eq. C.1 has its entries one row too high (7 rows for 8 states); the simplified
+//!   B of eq. C.3 (d₂ = −d₁ = d) is used, entries in the acceleration rows.
+//! - COG shifting: appendix C has no C.5; the model is assembled from eq. 3.83–3.89. Taken literally, the
+//!   coupling equations 3.81 (m_cog ∋ L_cog M_b ẍ_h) and 3.82 (F_cog = I ẍ_b/L_cog) make the mass matrix
+//!   singular (det [[I, L M],[I/L, M]] = 0). Here the coupling is one way: m_cog = M_b g (x_h − x_lb) + L_cog F_h
+//!   with F_h the cylinder force on the blade (= M_b ẍ_h without F_cog), and F_cog = 0.
+
+use nalgebra::DMatrix;
+
+use super::{PidGains, StateSpace};
+
+/// Standard gravity g [m/s²] (MODEL.md §5).
+pub const GRAVITY: f64 = 9.81;
+
+/// The 1-DOF models of the study.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModelKind {
+    /// XY table, translation along x (study §3.4.2, eq. 3.32, C.1/C.3).
+    XyTable,
+    /// UQC power swivel, rotation about z (§3.4.3, eq. 3.46, C.4).
+    PowerSwivel,
+    /// Wind vanes, rotation about z (§3.4.4, eq. 3.55, C.6).
+    WindVanes,
+    /// Gyroscopes, rotation about x (§3.4.5, eq. 3.74, C.8).
+    Gyroscopes,
+    /// COG shifting, rotation about x coupled with translation along y (§3.4.6, eq. 3.83).
+    CogShifting,
+}
+
+impl ModelKind {
+    /// All five.
+    pub const ALL: [ModelKind; 5] =
+        [ModelKind::XyTable, ModelKind::PowerSwivel, ModelKind::WindVanes, ModelKind::Gyroscopes, ModelKind::CogShifting];
+
+    /// Short name used on the command line and in file names.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ModelKind::XyTable => "xy_table",
+            ModelKind::PowerSwivel => "power_swivel",
+            ModelKind::WindVanes => "wind_vanes",
+            ModelKind::Gyroscopes => "gyroscopes",
+            ModelKind::CogShifting => "cog_shifting",
+        }
+    }
+
+    /// Parse a short name.
+    pub fn from_name(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.name() == s)
+    }
+
+    /// The study's PID for this model (tables 3.5, 3.8, 3.11, 3.14, 3.17), ideal derivative as in eq. 3.90.
+    pub fn study_pid(&self) -> PidGains {
+        let inf = f64::INFINITY;
+        match self {
+            ModelKind::XyTable => PidGains { kp: 1.0, ti: 0.2, td: 0.15, n: inf },
+            ModelKind::PowerSwivel => PidGains { kp: 0.45, ti: 11.8, td: 2.0, n: inf },
+            ModelKind::WindVanes => PidGains { kp: 10.0, ti: 0.5, td: 10.0, n: inf },
+            ModelKind::Gyroscopes => PidGains { kp: 9.5, ti: 0.465, td: 0.8, n: inf },
+            ModelKind::CogShifting => PidGains { kp: 3.0, ti: 0.02, td: 0.0, n: inf },
+        }
+    }
+
+    /// The study's reported poles (tables 3.4, 3.7, 3.10, 3.13, 3.16), upper-half-plane members only [1/s].
+    pub fn study_poles(&self) -> &'static [(f64, f64)] {
+        match self {
+            ModelKind::XyTable => &[(-0.05, 1.47), (-0.42, 7.46), (-1.64, 11.10), (-3.38, 15.60), (-31.4, 0.0)],
+            ModelKind::PowerSwivel => &[(-0.03, 0.0), (-0.01, 0.45), (-0.22, 4.25), (-1.39, 5.62)],
+            ModelKind::WindVanes => &[(-0.01, 0.60), (-1.11, 0.0), (-0.17, 4.50), (-1.14, 22.80)],
+            ModelKind::Gyroscopes => &[(-0.19, 2.46), (-0.13, 3.21), (-10.0, 0.0), (-1.35, 27.0)],
+            ModelKind::CogShifting => &[
+                (-0.02, 0.63),
+                (-1.51, 0.0),
+                (-0.18, 2.64),
+                (-0.18, 3.27),
+                (-0.29, 3.52),
+                (-1.78, 11.8),
+                (-31.40, 0.0),
+            ],
+        }
+    }
+
+    /// The study's margins for its PID: (GM [dB] or None = ∞, PM [deg], BW [Hz]).
+    pub fn study_margins(&self) -> (Option<f64>, f64, f64) {
+        match self {
+            ModelKind::XyTable => (None, 60.0, 3.67),
+            ModelKind::PowerSwivel => (Some(6.6), 61.0, 0.0043),
+            ModelKind::WindVanes => (Some(55.5), 62.0, 0.102),
+            ModelKind::Gyroscopes => (Some(22.3), 61.0, 0.464),
+            ModelKind::CogShifting => (Some(8.4), 81.0, 0.104),
+        }
+    }
+
+    /// The position coordinates whose amplitudes the eigenmode tables list.
+    pub fn coordinates(&self) -> &'static [&'static str] {
+        match self {
+            ModelKind::XyTable => &["x_b", "x_cw", "x_lb", "x_c", "valve"],
+            ModelKind::PowerSwivel => &["x_b", "x_lb", "x_c", "gearbox"],
+            ModelKind::WindVanes => &["x_b", "x_c", "x_v", "gearbox"],
+            ModelKind::Gyroscopes => &["x_b", "x_c", "x_gy", "gearbox"],
+            ModelKind::CogShifting => &["x_b", "x_c", "x_h", "x_lb", "x_bm", "valve"],
+        }
+    }
+
+    /// Build the model from `p`. Inputs: 0 = the actuator reference, 1 = the wind disturbance; output x_b.
+    pub fn build(&self, p: &LinearParams) -> StateSpace {
+        match self {
+            ModelKind::XyTable => xy_table(p),
+            ModelKind::PowerSwivel => power_swivel(p),
+            ModelKind::WindVanes => wind_vanes(p),
+            ModelKind::Gyroscopes => gyroscopes(p),
+            ModelKind::CogShifting => cog_shifting(p),
+        }
+    }
+}
+
+/// Parameters of the linear models: study table C.1 (the values the study's state-space models used),
+/// tugger geometry (eq. 3.29–3.31), actuator inner loops (§3.3, appendix B). Units: SI; for the rotational
+/// models masses are inertias [kg m²], stiffnesses [N m/rad], dampings [N m s/rad].
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinearParams {
+    /// XY table (column "XY table" of table C.1): M_c, M_b*, M_lb, M_cw [kg].
+    pub xy_masses: [f64; 4],
+    /// XY table: k_c, k_l, k_t, k_h [N/m].
+    pub xy_stiffness: [f64; 4],
+    /// XY table: c_c, c_l, c_t, c_h [N s/m].
+    pub xy_damping: [f64; 4],
+    /// Power swivel (table C.1): I_c, I_b*, I_lb [kg m²].
+    pub swivel_inertias: [f64; 3],
+    /// Power swivel: k_c, k_l, k_t, k_gb [N m/rad].
+    pub swivel_stiffness: [f64; 4],
+    /// Power swivel: c_c, c_l, c_t, c_gb [N m s/rad].
+    pub swivel_damping: [f64; 4],
+    /// Wind vanes (table C.1): I_c, I_b*+lb, I_v [kg m²].
+    pub vane_inertias: [f64; 3],
+    /// Wind vanes: k_c, k_l, k_t, k_gb [N m/rad].
+    pub vane_stiffness: [f64; 4],
+    /// Wind vanes: c_c, c_l, c_t, c_gb [N m s/rad].
+    pub vane_damping: [f64; 4],
+    /// Gyroscopes (table C.1): I_c, I_b*, I_gy [kg m²].
+    pub gyro_inertias: [f64; 3],
+    /// Gyroscopes: k_c, k_l, k_gb, k_g [N m/rad].
+    pub gyro_stiffness: [f64; 4],
+    /// Gyroscopes: c_c, c_l, c_gb [N m s/rad].
+    pub gyro_damping: [f64; 3],
+    /// COG shifting (table C.1): I_c, I_b*+I_lb [kg m²]; M_bm (the "M_c" entry), M_b*, M_lb [kg].
+    pub cog_masses: [f64; 5],
+    /// COG shifting: k_c, k_l, k_g [N m/rad]; k_h, k_bm, k_p [N/m].
+    pub cog_stiffness: [f64; 6],
+    /// COG shifting: c_c, c_l [N m s/rad]; c_h, c_bm, c_p [N s/m].
+    pub cog_damping: [f64; 5],
+    /// Vertical offset between LB and blade COG, L_cog [m] (MODEL.md §3: 9.45 m).
+    pub l_cog: f64,
+    /// Crane tip height H_c [m] (eq. 4.29–4.31, MODEL.md §3: 168.34 m).
+    pub crane_tip_height: f64,
+    /// Tugger pad-eye height H_pd [m] (MODEL.md §3: 32.5 m).
+    pub tugger_height: f64,
+    /// Main hoist length L_mh [m] (MODEL.md §3: 33.89 m).
+    pub hoist_length: f64,
+    /// Motor-gearbox rotational inertia at the output J_gb = 2 J_m N² [kg m²] (eq. 3.26, MODEL.md §4: 5.4e3).
+    pub gearbox_inertia: f64,
+    /// Servo-valve inner-loop bandwidth [Hz] (§3.3.1: 5 Hz ⇒ τ = 1/(2π·5)).
+    pub valve_bandwidth_hz: f64,
+    /// Inner-loop time constants of the motor drives [s]: power swivel 39.6, vanes 0.896, gyroscope 0.098
+    /// (tables B.2, B.3).
+    pub drive_time_constants: [f64; 3],
+    /// Gyroscopes: number n and spin momentum H_s per wheel [N m s] (MODEL.md §4: 2, 5.92e6; K_gy = n H_s).
+    pub gyro_count: f64,
+    /// Spin momentum of one gyroscope H_s [N m s].
+    pub gyro_spin_momentum: f64,
+    /// Wind vanes: count n, height H_v [m], width W_v [m], arm r_v [m] (MODEL.md §4: 2, 7, 6, 20).
+    pub vane_geometry: [f64; 4],
+    /// Air density ρ [kg/m³] (1.225) and mean wind U [m/s] (15) for the vane gain K_v (eq. 3.60).
+    pub air_density: f64,
+    /// Mean wind speed U [m/s] for the vane gain.
+    pub mean_wind: f64,
+}
+
+impl Default for LinearParams {
+    fn default() -> Self {
+        Self {
+            xy_masses: [286e3, 114e3, 234e3, 125e3],
+            xy_stiffness: [19.5e6, 1.37e5, 4.74e5, 1.51e7],
+            xy_damping: [2.67e5, 1.02e4, 1.89e4, 3.93e5],
+            swivel_inertias: [9.06e6, 4.68e7, 1.30e6],
+            swivel_stiffness: [1.65e8, 1.67e6, 2.34e7, 1.63e7],
+            swivel_damping: [1.55e6, 3.58e5, 1.34e6, 2.76e6],
+            vane_inertias: [9.06e6, 6.21e7, 1.56e4],
+            vane_stiffness: [1.65e8, 1.89e6, 2.34e7, 1.63e7],
+            vane_damping: [1.55e6, 4.34e5, 1.52e6, 3.57e4],
+            gyro_inertias: [1.06e9, 5.53e7, 1.64e4],
+            gyro_stiffness: [1.01e10, 3.56e8, 1.63e7, 9.96e6],
+            gyro_damping: [1.31e8, 1.40e7, 5.16e4],
+            cog_masses: [1.06e9, 4.94e7, 286e3, 114e3, 191e3],
+            cog_stiffness: [1.01e10, 4.02e8, 1.06e7, 1.51e7, 2.72e6, 8.81e4],
+            cog_damping: [1.31e8, 1.41e7, 3.93e5, 3.53e4, 6.55e3],
+            l_cog: 9.45,
+            crane_tip_height: 168.34,
+            tugger_height: 32.5,
+            hoist_length: 33.89,
+            gearbox_inertia: 5.4e3,
+            valve_bandwidth_hz: 5.0,
+            drive_time_constants: [39.6, 0.896, 0.098],
+            gyro_count: 2.0,
+            gyro_spin_momentum: 5.92e6,
+            vane_geometry: [2.0, 7.0, 6.0, 20.0],
+            air_density: 1.225,
+            mean_wind: 15.0,
+        }
+    }
+}
+
+impl LinearParams {
+    /// Tugger lever ratio φ_t = L₁/(L₁ + L₂), L₁ = H_c − H_pd − L_mh, L₂ = L_mh (eq. 3.29–3.31).
+    pub fn phi_t(&self) -> f64 {
+        let l1 = self.crane_tip_height - self.tugger_height - self.hoist_length;
+        l1 / (l1 + self.hoist_length)
+    }
+    /// Servo-valve time constant τ = 1/(2π f_bw) [s].
+    pub fn valve_tau(&self) -> f64 {
+        1.0 / (2.0 * std::f64::consts::PI * self.valve_bandwidth_hz)
+    }
+    /// Vane gain K_v = 2 n ρ U² H_v W_v r_v / π [N m/rad] (eq. 3.54, 3.60).
+    pub fn vane_gain(&self) -> f64 {
+        let [n, hv, wv, rv] = self.vane_geometry;
+        2.0 * n * self.air_density * self.mean_wind.powi(2) * hv * wv * rv / std::f64::consts::PI
+    }
+    /// Gyroscope gain K_gy = n H_s [N m s/rad] (eq. 3.73, 3.79).
+    pub fn gyro_gain(&self) -> f64 {
+        self.gyro_count * self.gyro_spin_momentum
+    }
+}
+
+fn names(v: &[&str]) -> Vec<String> {
+    v.iter().map(|s| s.to_string()).collect()
+}
+
+fn first_output(n: usize) -> DMatrix<f64> {
+    let mut c = DMatrix::zeros(1, n);
+    c[(0, 0)] = 1.0;
+    c
+}
+
+/// XY table, eq. C.1 with the B of eq. C.3; states [x_b, ẋ_b, x_cw, ẋ_cw, x_lb, ẋ_lb, x_c, ẋ_c] + valve.
+pub fn xy_table(p: &LinearParams) -> StateSpace {
+    let [mc, mb, mlb, mcw] = p.xy_masses;
+    let [kc, kl, kt, kh] = p.xy_stiffness;
+    let [cc, cl, ct, ch] = p.xy_damping;
+    let ph = p.phi_t();
+    #[rustfmt::skip]
+    let a = DMatrix::from_row_slice(8, 8, &[
+        0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        -kh / mb, -ch / mb, 0.0, 0.0, kh / mb, ch / mb, 0.0, 0.0,
+        0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, -kh / mcw, -ch / mcw, kh / mcw, ch / mcw, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0,
+        kh / mlb, ch / mlb, kh / mlb, ch / mlb, (-2.0 * kh - kt - kl) / mlb, (-2.0 * ch - ct - cl) / mlb, (ph * kt + kl) / mlb, (ph * ct + cl) / mlb,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+        0.0, 0.0, 0.0, 0.0, (kt + kl) / mc, (ct + cl) / mc, (-ph * kt - kl - kc) / mc, (-ph * ct - cl - cc) / mc,
+    ]);
+    let mut b = DMatrix::zeros(8, 2);
+    b[(1, 0)] = kh / mb;
+    b[(3, 0)] = -kh / mcw;
+    b[(1, 1)] = 1.0 / mb;
+    StateSpace {
+        a,
+        b,
+        c: first_output(8),
+        d: DMatrix::zeros(1, 2),
+        states: names(&["x_b", "x_b_dot", "x_cw", "x_cw_dot", "x_lb", "x_lb_dot", "x_c", "x_c_dot"]),
+        inputs: names(&["d [m]", "F_w [N]"]),
+        outputs: names(&["x_b [m]"]),
+    }
+    .with_input_lag(0, p.valve_tau(), "valve", "d_ref [m]")
+}
+
+/// Power swivel, eq. C.4; states [x_b, ẋ_b, x_lb, ẋ_lb, x_c, ẋ_c] + motor inner loop (τ = 39.6 s).
+pub fn power_swivel(p: &LinearParams) -> StateSpace {
+    let [ic, ib, ilb] = p.swivel_inertias;
+    let [kc, kl, kt, kgb] = p.swivel_stiffness;
+    let [cc, cl, ct, cgb] = p.swivel_damping;
+    let ph = p.phi_t();
+    let mb = ib + p.gearbox_inertia;
+    #[rustfmt::skip]
+    let a = DMatrix::from_row_slice(6, 6, &[
+        0.0, 1.0, 0.0, 0.0, 0.0, 0.0,
+        -kgb / mb, -cgb / mb, kgb / mb, cgb / mb, 0.0, 0.0,
+        0.0, 0.0, 0.0, 1.0, 0.0, 0.0,
+        kgb / ilb, cgb / ilb, (-kgb - kt - kl) / ilb, (-cgb - ct - cl) / ilb, (ph * kt + kl) / ilb, (ph * ct + cl) / ilb,
+        0.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+        0.0, 0.0, (kt + kl) / ic, (ct + cl) / ic, (-ph * kt - kl - kc) / ic, (-ph * ct - cl - cc) / ic,
+    ]);
+    let mut b = DMatrix::zeros(6, 2);
+    b[(1, 0)] = kgb / mb;
+    b[(3, 0)] = -kgb / ilb;
+    b[(1, 1)] = 1.0 / mb;
+    StateSpace {
+        a,
+        b,
+        c: first_output(6),
+        d: DMatrix::zeros(1, 2),
+        states: names(&["x_b", "x_b_dot", "x_lb", "x_lb_dot", "x_c", "x_c_dot"]),
+        inputs: names(&["theta_m [rad]", "M_w [N m]"]),
+        outputs: names(&["x_b [rad]"]),
+    }
+    .with_input_lag(0, p.drive_time_constants[0], "gearbox", "theta_m_ref [rad]")
+}
+
+/// Wind vanes, eq. C.6; states [x_b, ẋ_b, x_c, ẋ_c, x_v, ẋ_v] + motor inner loop (τ = 0.896 s).
+pub fn wind_vanes(p: &LinearParams) -> StateSpace {
+    let [ic, ib, iv] = p.vane_inertias;
+    let [kc, kl, kt, kgb] = p.vane_stiffness;
+    let [cc, cl, ct, cgb] = p.vane_damping;
+    let ph = p.phi_t();
+    let kv = p.vane_gain();
+    let mv = p.gearbox_inertia + iv;
+    #[rustfmt::skip]
+    let a = DMatrix::from_row_slice(6, 6, &[
+        0.0, 1.0, 0.0, 0.0, 0.0, 0.0,
+        (-kt - kl) / ib, (-ct - cl) / ib, (ph * kt + kl) / ib, (ph * ct + cl) / ib, kv / ib, 0.0,
+        0.0, 0.0, 0.0, 1.0, 0.0, 0.0,
+        (kt + kl) / ic, (ct + cl) / ic, (-ph * kt - kl - kc) / ic, (-ph * ct - cl - cc) / ic, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+        0.0, 0.0, 0.0, 0.0, -kgb / mv, -cgb / mv,
+    ]);
+    let mut b = DMatrix::zeros(6, 2);
+    b[(5, 0)] = kgb / mv;
+    b[(1, 1)] = 1.0 / ib;
+    StateSpace {
+        a,
+        b,
+        c: first_output(6),
+        d: DMatrix::zeros(1, 2),
+        states: names(&["x_b", "x_b_dot", "x_c", "x_c_dot", "x_v", "x_v_dot"]),
+        inputs: names(&["theta_m [rad]", "M_w [N m]"]),
+        outputs: names(&["x_b [rad]"]),
+    }
+    .with_input_lag(0, p.drive_time_constants[1], "gearbox", "theta_m_ref [rad]")
+}
+
+/// Gyroscopes, eq. C.8; states [x_b, ẋ_b, x_c, ẋ_c, x_gy, ẋ_gy] + speed inner loop (τ = 0.098 s).
+pub fn gyroscopes(p: &LinearParams) -> StateSpace {
+    let [ic, ib, igy] = p.gyro_inertias;
+    let [kc, kl, kgb, kg] = p.gyro_stiffness;
+    let [cc, cl, cgb] = p.gyro_damping;
+    let kgy = p.gyro_gain();
+    let mb = ib + p.gearbox_inertia;
+    let mg = p.gearbox_inertia + igy;
+    #[rustfmt::skip]
+    let a = DMatrix::from_row_slice(6, 6, &[
+        0.0, 1.0, 0.0, 0.0, 0.0, 0.0,
+        (-kl - kg) / mb, -cl / mb, kl / mb, cl / mb, 0.0, kgy / mb,
+        0.0, 0.0, 0.0, 1.0, 0.0, 0.0,
+        kl / ic, cl / ic, (-kl - kc) / ic, (-cl - cc) / ic, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+        0.0, 0.0, 0.0, 0.0, -kgb / mg, -cgb / mg,
+    ]);
+    let mut b = DMatrix::zeros(6, 2);
+    b[(5, 0)] = cgb / mg;
+    b[(1, 1)] = 1.0 / mb;
+    StateSpace {
+        a,
+        b,
+        c: first_output(6),
+        d: DMatrix::zeros(1, 2),
+        states: names(&["x_b", "x_b_dot", "x_c", "x_c_dot", "x_gy", "x_gy_dot"]),
+        inputs: names(&["theta_m_dot [rad/s]", "M_w [N m]"]),
+        outputs: names(&["x_b [rad]"]),
+    }
+    .with_input_lag(0, p.drive_time_constants[2], "gearbox", "theta_m_dot_ref [rad/s]")
+}
+
+/// COG shifting, eq. 3.83–3.89 with the one-way coupling described in the module docs; states
+/// [x_b, ẋ_b, x_c, ẋ_c (rotations), x_h, ẋ_h, x_lb, ẋ_lb, x_bm, ẋ_bm (translations)] + valve.
+pub fn cog_shifting(p: &LinearParams) -> StateSpace {
+    let [ic, irot, mbm, mb, mlb] = p.cog_masses;
+    let [kc, kl, kg, kh, kbm, kp] = p.cog_stiffness;
+    let [cc, cl, ch, cbm, cp] = p.cog_damping;
+    let l = p.l_cog;
+    let w = mb * GRAVITY;
+    // Rotational: I ẍ_b = −M_w − m_cog − k_l (x_b − x_c) − c_l (ẋ_b − ẋ_c) − k_g x_b,
+    //   m_cog = W (x_h − x_lb) + L F_h, F_h = −k_h (x_h − x_lb − d) − c_h (ẋ_h − ẋ_lb).
+    // Translational: M_b ẍ_h = F_h; M_lb ẍ_lb = −k_p (x_lb − x_bm) − c_p (…) − F_h;
+    //   M_bm ẍ_bm = −k_bm x_bm − c_bm ẋ_bm + k_p (x_lb − x_bm) + c_p (…).
+    #[rustfmt::skip]
+    let a = DMatrix::from_row_slice(10, 10, &[
+        0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        (-kl - kg) / irot, -cl / irot, kl / irot, cl / irot, (-w + l * kh) / irot, l * ch / irot, (w - l * kh) / irot, -l * ch / irot, 0.0, 0.0,
+        0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        kl / ic, cl / ic, (-kl - kc) / ic, (-cl - cc) / ic, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, -kh / mb, -ch / mb, kh / mb, ch / mb, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, kh / mlb, ch / mlb, (-kh - kp) / mlb, (-ch - cp) / mlb, kp / mlb, cp / mlb,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, kp / mbm, cp / mbm, (-kp - kbm) / mbm, (-cp - cbm) / mbm,
+    ]);
+    let mut b = DMatrix::zeros(10, 2);
+    b[(1, 0)] = -l * kh / irot;
+    b[(5, 0)] = kh / mb;
+    b[(7, 0)] = -kh / mlb;
+    b[(1, 1)] = -1.0 / irot;
+    StateSpace {
+        a,
+        b,
+        c: first_output(10),
+        d: DMatrix::zeros(1, 2),
+        states: names(&["x_b", "x_b_dot", "x_c", "x_c_dot", "x_h", "x_h_dot", "x_lb", "x_lb_dot", "x_bm", "x_bm_dot"]),
+        inputs: names(&["d [m]", "M_w [N m]"]),
+        outputs: names(&["x_b [rad]"]),
+    }
+    .with_input_lag(0, p.valve_tau(), "valve", "d_ref [m]")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Complex;
+
+    /// Characteristic polynomial by Faddeev–LeVerrier (no eigen-solver involved), roots by Durand–Kerner:
+    /// an eigenvalue computation independent of the Schur decomposition used by `StateSpace::poles`.
+    fn independent_eigenvalues(a: &DMatrix<f64>) -> Vec<Complex<f64>> {
+        let n = a.nrows();
+        // Scale A by s so the roots are O(1) and the coefficients stay well-conditioned.
+        let s = a.abs().max().max(1.0);
+        let a = a / s;
+        let mut coeffs = vec![1.0; n + 1]; // p(λ) = λⁿ + c₁ λⁿ⁻¹ + … + cₙ
+        let mut m = DMatrix::<f64>::zeros(n, n);
+        let id = DMatrix::<f64>::identity(n, n);
+        for k in 1..=n {
+            m = &a * &m + &id * coeffs[k - 1];
+            let am = &a * &m;
+            coeffs[k] = -am.trace() / k as f64;
+        }
+        let eval = |z: Complex<f64>| coeffs.iter().fold(Complex::new(0.0, 0.0), |acc, &c| acc * z + c);
+        let mut roots: Vec<Complex<f64>> = (0..n).map(|k| Complex::new(0.4, 0.9).powi(k as i32)).collect();
+        for _ in 0..5000 {
+            let mut delta = 0.0;
+            for i in 0..n {
+                let mut den = Complex::new(1.0, 0.0);
+                for j in 0..n {
+                    if i != j {
+                        den *= roots[i] - roots[j];
+                    }
+                }
+                let step = eval(roots[i]) / den;
+                roots[i] -= step;
+                delta += step.norm();
+            }
+            if delta < 1e-15 {
+                break;
+            }
+        }
+        roots.into_iter().map(|r| r * s).collect()
+    }
+
+    #[test]
+    fn xy_table_poles_match_an_independent_eigenvalue_computation_of_c1() {
+        let p = LinearParams::default();
+        let ss = ModelKind::XyTable.build(&p);
+        // Appendix C.1 typed in again directly from table C.1 (φ_t = 101.95/135.84), plus the valve row.
+        let (mc, mb, mlb, mcw) = (286e3, 114e3, 234e3, 125e3);
+        let (kc, kl, kt, kh) = (19.5e6, 1.37e5, 4.74e5, 1.51e7);
+        let (cc, cl, ct, ch) = (2.67e5, 1.02e4, 1.89e4, 3.93e5);
+        let ph = (168.34 - 32.5 - 33.89) / (168.34 - 32.5);
+        let tau = 1.0 / (2.0 * std::f64::consts::PI * 5.0);
+        let mut a = DMatrix::<f64>::zeros(9, 9);
+        a[(0, 1)] = 1.0;
+        a[(1, 0)] = -kh / mb;
+        a[(1, 1)] = -ch / mb;
+        a[(1, 4)] = kh / mb;
+        a[(1, 5)] = ch / mb;
+        a[(1, 8)] = kh / mb;
+        a[(2, 3)] = 1.0;
+        a[(3, 2)] = -kh / mcw;
+        a[(3, 3)] = -ch / mcw;
+        a[(3, 4)] = kh / mcw;
+        a[(3, 5)] = ch / mcw;
+        a[(3, 8)] = -kh / mcw;
+        a[(4, 5)] = 1.0;
+        a[(5, 0)] = kh / mlb;
+        a[(5, 1)] = ch / mlb;
+        a[(5, 2)] = kh / mlb;
+        a[(5, 3)] = ch / mlb;
+        a[(5, 4)] = (-2.0 * kh - kt - kl) / mlb;
+        a[(5, 5)] = (-2.0 * ch - ct - cl) / mlb;
+        a[(5, 6)] = (ph * kt + kl) / mlb;
+        a[(5, 7)] = (ph * ct + cl) / mlb;
+        a[(6, 7)] = 1.0;
+        a[(7, 4)] = (kt + kl) / mc;
+        a[(7, 5)] = (ct + cl) / mc;
+        a[(7, 6)] = (-ph * kt - kl - kc) / mc;
+        a[(7, 7)] = (-ph * ct - cl - cc) / mc;
+        a[(8, 8)] = -1.0 / tau;
+        let mut indep = independent_eigenvalues(&a);
+        let poles = ss.poles();
+        assert_eq!(poles.len(), 9);
+        // Every toolkit pole has an independent root within 1e-6 relative (Durand–Kerner on a degree-9
+        // polynomial with simple roots converges to ~1e-12; 1e-6 leaves room for the coefficient rounding).
+        for p in &poles {
+            let (i, d) = indep
+                .iter()
+                .enumerate()
+                .map(|(i, r)| (i, (r - p.value).norm()))
+                .min_by(|a, b| a.1.partial_cmp(&b.1).unwrap())
+                .unwrap();
+            assert!(d < 1e-6 * p.value.norm().max(1.0), "pole {} unmatched (closest {})", p.value, indep[i]);
+            indep.remove(i);
+        }
+        // And the frequencies are those of table 3.4 to the study's two printed digits where the model is
+        // the same (pendulum 1.47, valve 31.4 rad/s): within 5 %.
+        let upper: Vec<f64> = poles.iter().filter(|p| p.value.im >= 0.0).map(|p| p.value.norm()).collect();
+        assert!(upper.iter().any(|w| (w - 31.4).abs() < 0.05 * 31.4), "{upper:?}");
+        assert!(upper.iter().any(|w| (w - 1.47).abs() < 0.05 * 1.47), "{upper:?}");
+    }
+
+    #[test]
+    fn every_model_is_stabilisable_and_controls_the_blade() {
+        let p = LinearParams::default();
+        for m in ModelKind::ALL {
+            let ss = m.build(&p);
+            let h = ss.hautus(&[0]);
+            assert!(h.stabilisable, "{}: not stabilisable", m.name());
+            assert!(ss.poles().iter().all(|p| p.value.re < 0.0), "{}: open-loop unstable", m.name());
+            let modes = ss.eigenmodes(m.coordinates()).unwrap();
+            assert!(!modes.is_empty());
+            for mode in &modes {
+                assert!(mode.amplitudes.iter().any(|(_, a)| (*a - 1.0).abs() < 1e-9));
+            }
+        }
+    }
+
+    #[test]
+    fn the_study_xy_pid_has_margins_and_an_unstable_gain_is_reported_unstable() {
+        let p = LinearParams::default();
+        let ss = ModelKind::XyTable.build(&p);
+        // The implemented controller has N = 10 (the study's ideal derivative has no realisation).
+        let pid = PidGains { n: 10.0, ..ModelKind::XyTable.study_pid() };
+        let la = ss.analyse_loop(0, 0, &pid, 1e-3, 50.0, 400).unwrap();
+        assert!(la.stable, "study gains must give a stable loop: {:?}", la.closed_loop_poles);
+        let pm = la.phase_margin_deg.expect("a gain crossover exists");
+        assert!(pm > 0.0 && pm < 180.0, "PM {pm}");
+        assert!(la.gain_crossover_hz.unwrap() > 0.1);
+        // 30× the gain: the cylinder mode (−180° near 1.8 Hz) is above 0 dB ⇒ unstable, GM < 0.
+        let hot = PidGains { kp: 30.0, ..pid };
+        let la = ss.analyse_loop(0, 0, &hot, 1e-3, 50.0, 400).unwrap();
+        assert!(!la.stable, "Kp = 30 must be unstable: {:?}", la.closed_loop_poles);
+        assert!(la.gain_margin_db.is_some_and(|g| g < 0.0), "GM {:?}", la.gain_margin_db);
+    }
+}

@@ -1,0 +1,1 @@
+//! hmc-live-bridge
