@@ -1,1 +1,124 @@
-//! hmc-controller-node
+//! # hmc-controller-node — an hmc-control controller on the bus, and the `hmc design` CLI
+//!
+//! [`run`] subscribes `plant/state`, answers every accepted state with one `controller/command` for the same
+//! step, declares liveliness `alive/controller-node`, publishes `node/controller-node/status` at 1 Hz, answers
+//! `<prefix>/controller/control` queries (`{"request":"reset"}`), and exits on Ctrl-C/SIGTERM or when
+//! `sim/status` reports finished/stopped/failed. docs/controller-contract.md is the contract it follows.
+//!
+//! [`design::run_design`] is the `hmc design` subcommand (linear design toolkit of `hmc_control::design`).
+
+pub mod design;
+
+use anyhow::{anyhow, Result};
+use hmc_bus::{decode_counted, CommonArgs, Mode, NodeHandle};
+use hmc_control::{from_scenario, ControlError};
+use hmc_messages::{ControlReply, ControlRequest, PlantState, SCHEMA_VERSION};
+
+/// Node name: liveliness `alive/<NODE_NAME>`, status `node/<NODE_NAME>/status`.
+pub const NODE_NAME: &str = "controller-node";
+
+/// Key (under the run prefix) of the controller node's control queryable.
+pub const CONTROL_KEY: &str = "controller/control";
+
+/// Arguments of the controller node.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ControllerNodeArgs {
+    /// Zenoh, run prefix, scenario and log arguments shared by every node.
+    #[command(flatten)]
+    pub common: CommonArgs,
+}
+
+/// Run the controller node until the run ends or the process is signalled.
+pub async fn run(args: ControllerNodeArgs) -> Result<()> {
+    hmc_bus::init_tracing(&args.common.log);
+    let scenario = args.common.scenario()?;
+    let topics = args.common.topics(&scenario);
+    let mut controller = match from_scenario(&scenario) {
+        Ok(c) => c,
+        Err(ControlError::External) => {
+            return Err(anyhow!(
+                "scenario has controller.kind = \"external\": the built-in controller-node does not run; \
+                 start your own controller (docs/controller-contract.md) or set controller.kind = \"hmc\""
+            ))
+        }
+        Err(e) => return Err(anyhow!("cannot build the controller: {e}")),
+    };
+    let session = hmc_bus::open_session(&args.common.zenoh, Mode::Client).await?;
+    let node = NodeHandle::declare(&session, &topics, NODE_NAME).await?;
+    let state_key = topics.plant_state();
+    let sub = session.declare_subscriber(&state_key).await.map_err(hmc_bus::zerr("subscribe plant/state"))?;
+    // Feed-forward controllers (hmc_control::FeedForwardController) read the wind loads; others ignore them.
+    let loads_sub =
+        session.declare_subscriber(topics.wind_loads()).await.map_err(hmc_bus::zerr("subscribe wind/loads"))?;
+    let publisher =
+        session.declare_publisher(topics.command()).await.map_err(hmc_bus::zerr("declare controller/command"))?;
+    let control_key = format!("{}/{CONTROL_KEY}", topics.prefix());
+    let queryable =
+        session.declare_queryable(&control_key).await.map_err(hmc_bus::zerr("declare controller/control"))?;
+    tracing::info!(
+        id = controller.id(),
+        kind = ?scenario.controller.kind,
+        prefix = topics.prefix(),
+        "controller-node running"
+    );
+    let run_end = hmc_bus::wait_for_run_end(&session, &topics);
+    tokio::pin!(run_end);
+    let mut seq = 0u64;
+    let mut result = Ok(());
+    loop {
+        tokio::select! {
+            r = &mut run_end => {
+                if let Err(e) = r {
+                    tracing::warn!("status watch ended: {e}");
+                }
+                break;
+            }
+            s = sub.recv_async() => {
+                let Ok(sample) = s else {
+                    result = Err(anyhow!("plant/state subscriber closed"));
+                    break;
+                };
+                let bytes = sample.payload().to_bytes();
+                let Some(state) = decode_counted::<PlantState>(&node.stats, "plant/state", &bytes) else { continue };
+                if let Some(mut cmd) = controller.update(&state) {
+                    cmd.seq = seq;
+                    seq += 1;
+                    if let Err(e) = publisher.put(hmc_messages::encode(&cmd)).await {
+                        tracing::warn!("publish controller/command for step {}: {e}", state.step);
+                    } else {
+                        node.count_published("controller/command");
+                    }
+                }
+            }
+            l = loads_sub.recv_async() => {
+                let Ok(sample) = l else { continue };
+                let bytes = sample.payload().to_bytes();
+                if let Some(loads) = decode_counted::<hmc_messages::WindLoads>(&node.stats, "wind/loads", &bytes) {
+                    controller.on_wind_loads(&loads);
+                }
+            }
+            q = queryable.recv_async() => {
+                let Ok(query) = q else { continue };
+                let bytes = query.payload().map(|p| p.to_bytes().to_vec()).unwrap_or_default();
+                let (ok, message) = match hmc_messages::decode::<ControlRequest>(&bytes) {
+                    Ok(ControlRequest::Reset) => {
+                        controller.reset();
+                        tracing::info!("controller reset on request");
+                        (true, "controller reset: integrators and filters cleared, next command bumpless".to_string())
+                    }
+                    Ok(other) => (false, format!("controller-node only accepts reset, not {other:?}")),
+                    Err(e) => (false, format!("bad request: {e}")),
+                };
+                let reply = ControlReply { schema_version: SCHEMA_VERSION, ok, message, status: None, scenario: None };
+                if let Err(e) = query.reply(query.key_expr().clone(), hmc_messages::encode(&reply)).await {
+                    tracing::warn!("reply on {control_key}: {e}");
+                }
+            }
+        }
+    }
+    node.set_state(if result.is_ok() { "finished" } else { "failed" }, result.as_ref().err().map(|e| e.to_string()));
+    node.close().await;
+    let _ = session.close().await;
+    tracing::info!(commands = seq, "controller-node stopped");
+    result
+}

@@ -24,6 +24,7 @@ pub mod scenario;
 pub mod topics;
 mod types;
 mod validate;
+pub mod viz;
 
 pub use topics::Topics;
 pub use types::*;
@@ -51,7 +52,12 @@ pub fn schemas() -> Vec<(&'static str, schemars::schema::RootSchema)> {
 }
 
 /// The JSON Schema of the named payload type, as a JSON string (for MCAP schema records).
+/// Also returns the vendored Foxglove schemas of the `viz/**` topics (`foxglove.FrameTransforms`,
+/// `foxglove.SceneUpdate`, see [`viz`]).
 pub fn schema_json(name: &str) -> Option<String> {
+    if let Some(s) = viz::foxglove_schema_json(name) {
+        return Some(s.to_string());
+    }
     schemas()
         .into_iter()
         .find(|(n, _)| *n == name)

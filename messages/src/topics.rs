@@ -110,6 +110,8 @@ impl Topics {
             "sim/clock" => "Clock",
             r if r.starts_with("node/") && r.ends_with("/status") => "NodeStatus",
             r if r.starts_with("heartbeat/") => "Heartbeat",
+            "viz/tf" => crate::viz::FRAME_TRANSFORMS_SCHEMA,
+            "viz/scene" => crate::viz::SCENE_UPDATE_SCHEMA,
             _ => return None,
         })
     }
@@ -128,5 +130,8 @@ mod tests {
         assert_eq!(t.relative("hmc/r2/wind/loads"), None);
         assert_eq!(t.payload_type("hmc/r1/node/wind-node/status"), Some("NodeStatus"));
         assert_eq!(Topics::with_prefix("lab/x/").plant_state(), "lab/x/plant/state");
+        assert_eq!(t.payload_type(&t.viz("tf")), Some("foxglove.FrameTransforms"));
+        assert_eq!(t.payload_type(&t.viz("scene")), Some("foxglove.SceneUpdate"));
+        assert!(crate::schema_json("foxglove.SceneUpdate").is_some_and(|s| s.contains("foxglove.SceneEntity")));
     }
 }

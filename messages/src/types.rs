@@ -427,6 +427,19 @@ pub struct Timing {
     pub exchanges_per_s: f64,
     /// Mean wall time per exchange spent in the plant step [µs].
     pub plant_step_us: f64,
+    /// Largest real-time lag seen since start [s] (real time).
+    #[serde(default)]
+    pub lag_max_s: f64,
+    /// State→command round trip, median [µs]: from publishing `plant/state` k to receiving the
+    /// `controller/command` answering k, measured in sim-server (real time and lockstep).
+    #[serde(default)]
+    pub command_latency_p50_us: f64,
+    /// State→command round trip, 99th percentile [µs].
+    #[serde(default)]
+    pub command_latency_p99_us: f64,
+    /// State→command round trip, maximum [µs].
+    #[serde(default)]
+    pub command_latency_max_us: f64,
 }
 
 /// Topic `sim/status`: what the server is doing, and what it rejected.

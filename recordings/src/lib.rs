@@ -1,1 +1,32 @@
-//! hmc-recordings
+//! # hmc-recordings — record, replay, re-simulate and report hmc-cosim runs
+//!
+//! Everything that crosses Zenoh in a run is recorded into one MCAP file (`runs/<run id>.mcap` by default),
+//! so that a run can be inspected in Foxglove, replayed to a new controller, re-simulated exactly and
+//! summarised as the study's tables and figures. See `docs/recordings.md`.
+//!
+//! - [`record`] (`hmc recorder`): subscribes to `<prefix>/**`; one channel per key expression, message
+//!   encoding `json`, schema encoding `jsonschema` with the schemas generated from `hmc-messages`; log time
+//!   = receive time, publish time = the payload's `sim_time`; metadata records `scenario` and `run` (seed,
+//!   version, run id, prefix, pacing) and, at the end, `gaps`; zstd chunks finished every ≤ 0.5 s.
+//! - [`replay`] (`hmc replay`): publishes a recording back under a new prefix, with its timing or faster.
+//! - [`resim`] (`hmc resim`): feeds the recorded inputs to a fresh plant and compares the states bit for bit.
+//! - [`info`] (`hmc info`): topics, counts, rates, duration, gaps.
+//! - [`report`] (`hmc report`): the KPIs ([`kpi`]) as a table like the study's table 5.2, figures, Markdown.
+
+pub mod info;
+pub mod kpi;
+pub mod read;
+pub mod record;
+pub mod replay;
+pub mod report;
+pub mod resim;
+pub mod sink;
+
+pub use info::{info, InfoArgs, RecordingInfo};
+pub use kpi::{kpis_from_mcap, Kpis};
+pub use read::Recording;
+pub use record::{record, record_run, RecordArgs, RecordSummary};
+pub use replay::{replay, replay_run, ReplayArgs, ReplaySummary};
+pub use report::{report, ReportArgs, ReportOutput};
+pub use resim::{resim, ResimArgs, ResimOutcome};
+pub use sink::McapSink;

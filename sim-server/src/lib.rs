@@ -1,1 +1,284 @@
-//! hmc-sim-server
+//! # hmc-sim-server — the co-simulation server
+//!
+//! Steps the plant ([`simulator::Simulator`], by default the 6-DOF model of `hmc-plant`) and meets the other
+//! nodes only on Zenoh:
+//!
+//! - publishes `plant/state` every exchange; subscribes to `wind/loads` and `controller/command`;
+//! - publishes `sim/status` and `sim/clock` at 10 Hz and on every change of run state;
+//! - answers `sim/control` queries (start, pause, resume, stop, reset, get scenario, get status);
+//! - declares `alive/sim-server` and watches `alive/*` to know which nodes are up.
+//!
+//! Pacing (`run.pacing`):
+//! - **lockstep**: publish state k, wait for the wind loads and the command answering k, advance. As fast as
+//!   the slowest node allows; deterministic (same scenario and seed ⇒ byte-identical state payloads). A
+//!   node that does not answer within `run.lockstep_timeout` stops the run with an error naming the node and
+//!   the step (`run.on_node_loss = "fail"`), or is waited for (`"wait"`).
+//! - **real time**: each exchange starts on the wall clock (scaled by `run.real_time_factor`) and uses the
+//!   newest inputs (zero-order hold), never waiting for a peer. Late, missing and stale inputs, overruns,
+//!   step-start jitter, lag and the state→command round trip are in the status and the final summary.
+//!
+//! Watchdog (real time): no valid command for `run.watchdog_timeout` (100 ms) ⇒ the plant is stepped with
+//! `command = None`, the actuators' safe state, and `flags.safe_state` is set in the published state until
+//! commands resume. Details in docs/runtime.md.
+
+pub mod control;
+pub mod histogram;
+pub mod inputs;
+pub mod simulator;
+pub mod stepper;
+
+use std::collections::BTreeSet;
+use std::path::PathBuf;
+use std::sync::{mpsc, Arc, Mutex};
+use std::time::Duration;
+
+use anyhow::{anyhow, Context, Result};
+use hmc_bus::{decode_counted, CommonArgs, InputStats, Mode, NodeHandle};
+use hmc_messages::scenario::Scenario;
+use hmc_messages::{decode, encode, Command, ControlReply, ControlRequest, RunState, Status, WindLoads, SCHEMA_VERSION};
+use zenoh::sample::SampleKind;
+use zenoh::Wait;
+
+use control::ControlShared;
+use inputs::{Arrival, Input};
+use simulator::{PlantSimulator, Simulator};
+use stepper::{Expectations, Stepper, COMMAND_TOPIC, WIND_TOPIC};
+
+/// Name of this node (liveliness token `alive/sim-server`).
+pub const NODE_NAME: &str = "sim-server";
+
+/// Time the server stays on the bus after the run ended, so that every node sees the final status [ms].
+pub const LINGER_MS: u64 = 300;
+
+/// Command-line arguments of `hmc sim-server`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct SimServerArgs {
+    /// Shared node arguments (Zenoh, run prefix, scenario, overrides, log level).
+    #[command(flatten)]
+    pub common: CommonArgs,
+    /// Wait for a `start` request on `sim/control` before stepping.
+    #[arg(long)]
+    pub wait_start: bool,
+    /// Also wait for this node's liveliness token before stepping (repeatable), e.g. `--require recorder`.
+    #[arg(long = "require", value_name = "NODE")]
+    pub require: Vec<String>,
+    /// Show a progress bar on stderr (lockstep).
+    #[arg(long)]
+    pub progress: bool,
+    /// Run id reported in status (default: the scenario's `run.name`).
+    #[arg(long)]
+    pub run_id: Option<String>,
+    /// Write the final status (JSON, the `Status` payload) to this file.
+    #[arg(long, value_name = "FILE.json")]
+    pub summary_json: Option<PathBuf>,
+}
+
+/// Run the server with the plant of `hmc-plant` until the run ends. Errors when the run failed.
+pub async fn run(args: SimServerArgs) -> Result<()> {
+    let scenario = args.common.scenario()?;
+    let sim = PlantSimulator::new(&scenario)?;
+    let status = serve(&args, scenario, Box::new(sim)).await?;
+    match status.state {
+        RunState::Failed => Err(anyhow!("run failed: {}", status.error.unwrap_or_default())),
+        _ => Ok(()),
+    }
+}
+
+/// Run the server with any [`Simulator`]; returns the final status (Finished, Stopped or Failed).
+pub async fn serve(args: &SimServerArgs, scenario: Scenario, sim: Box<dyn Simulator>) -> Result<Status> {
+    let topics = args.common.topics(&scenario);
+    let run_id = args.run_id.clone().unwrap_or_else(|| scenario.run.name.clone());
+    let session = hmc_bus::open_session(&args.common.zenoh, Mode::Router).await?;
+    tracing::info!(
+        "sim-server on {} (prefix {}), {:?}, {} s, exchange {} s, plant step {} s",
+        args.common.zenoh.endpoint,
+        topics.prefix(),
+        scenario.run.pacing,
+        scenario.run.duration,
+        scenario.run.exchange_interval,
+        scenario.run.plant_step
+    );
+
+    // Inputs: decode + count in the callback, hand valid messages to the stepping thread.
+    let node = NodeHandle::declare(&session, &topics, NODE_NAME).await?;
+    let (tx, rx) = mpsc::channel::<Input>();
+    let stats: InputStats = node.stats.clone();
+    let _wind_sub = {
+        let tx = tx.clone();
+        let stats = stats.clone();
+        session
+            .declare_subscriber(topics.wind_loads())
+            .callback(move |sample| {
+                let at = std::time::Instant::now();
+                if let Some(msg) = decode_counted::<WindLoads>(&stats, WIND_TOPIC, &sample.payload().to_bytes()) {
+                    let _ = tx.send(Input::Wind(Arrival { msg, at }));
+                }
+            })
+            .await
+            .map_err(|e| anyhow!("subscribe {}: {e}", topics.wind_loads()))?
+    };
+    let _cmd_sub = {
+        let tx = tx.clone();
+        let stats = stats.clone();
+        session
+            .declare_subscriber(topics.command())
+            .callback(move |sample| {
+                let at = std::time::Instant::now();
+                if let Some(msg) = decode_counted::<Command>(&stats, COMMAND_TOPIC, &sample.payload().to_bytes()) {
+                    let _ = tx.send(Input::Command(Arrival { msg, at }));
+                }
+            })
+            .await
+            .map_err(|e| anyhow!("subscribe {}: {e}", topics.command()))?
+    };
+    drop(tx);
+
+    // Presence of the other nodes.
+    let alive: Arc<Mutex<BTreeSet<String>>> = Arc::default();
+    let _alive_sub = {
+        let alive = alive.clone();
+        let topics2 = topics.clone();
+        session
+            .liveliness()
+            .declare_subscriber(topics.alive_all())
+            .history(true)
+            .callback(move |sample| {
+                let key = sample.key_expr().as_str();
+                let Some(name) = topics2.relative(key).and_then(|r| r.strip_prefix("alive/")) else { return };
+                if let Ok(mut a) = alive.lock() {
+                    match sample.kind() {
+                        SampleKind::Put => {
+                            if a.insert(name.to_string()) {
+                                tracing::info!("node up: {name}");
+                            }
+                        }
+                        SampleKind::Delete => {
+                            if a.remove(name) {
+                                tracing::warn!("node gone: {name}");
+                            }
+                        }
+                    }
+                }
+            })
+            .await
+            .map_err(|e| anyhow!("liveliness subscriber {}: {e}", topics.alive_all()))?
+    };
+
+    // Control queryable.
+    let initial = Status {
+        schema_version: SCHEMA_VERSION,
+        run_id: run_id.clone(),
+        pacing: scenario.run.pacing,
+        duration: scenario.run.duration,
+        real_time_factor: scenario.run.real_time_factor,
+        ..Default::default()
+    };
+    let scenario_json = serde_json::to_value(&scenario).context("scenario as JSON")?;
+    let control = Arc::new(ControlShared::new(args.wait_start, initial, scenario_json));
+    let queryable = session
+        .declare_queryable(topics.control())
+        .await
+        .map_err(|e| anyhow!("queryable {}: {e}", topics.control()))?;
+    let control_task = {
+        let control = control.clone();
+        tokio::spawn(async move {
+            while let Ok(query) = queryable.recv_async().await {
+                let bytes = query.payload().map(|p| p.to_bytes().to_vec()).unwrap_or_default();
+                let reply = match decode::<ControlRequest>(&bytes) {
+                    Ok(req) => {
+                        tracing::info!("control request: {req:?}");
+                        control.handle(&req)
+                    }
+                    Err(e) => ControlReply {
+                        schema_version: SCHEMA_VERSION,
+                        ok: false,
+                        message: format!("{e}; expected e.g. {{\"request\":\"pause\"}}"),
+                        status: Some(control.status()),
+                        scenario: None,
+                    },
+                };
+                if let Err(e) = query.reply(query.key_expr().clone(), encode(&reply)).await {
+                    tracing::warn!("cannot reply to control query: {e}");
+                }
+            }
+        })
+    };
+
+    // The stepping thread.
+    let pubs = stepper::publishers(&session, &topics, scenario.run.pacing)?;
+    let expect = Expectations::from_scenario(&scenario, &args.require);
+    let stepper = Stepper::new(
+        scenario,
+        run_id,
+        sim,
+        pubs,
+        rx,
+        stats.clone(),
+        alive,
+        control.clone(),
+        expect,
+        args.progress,
+    );
+    let (done_tx, done_rx) = tokio::sync::oneshot::channel();
+    std::thread::Builder::new()
+        .name("hmc-stepper".into())
+        .spawn(move || {
+            let outcome = stepper.run();
+            let _ = done_tx.send(outcome);
+        })
+        .context("cannot start the stepping thread")?;
+
+    let mut done_rx = done_rx;
+    let outcome = tokio::select! {
+        o = &mut done_rx => o,
+        _ = hmc_bus::shutdown_signal() => {
+            tracing::info!("signal: stopping");
+            control.request_stop();
+            done_rx.await
+        }
+    }
+    .map_err(|_| anyhow!("the stepping thread ended without an outcome"))?;
+    let status = outcome.status;
+    node.set_state(&format!("{:?}", status.state).to_lowercase(), status.error.clone());
+
+    print_summary(&status);
+    if let Some(path) = &args.summary_json {
+        std::fs::write(path, serde_json::to_vec_pretty(&status)?)
+            .with_context(|| format!("cannot write summary {}", path.display()))?;
+    }
+    // Let every node see the final status, then leave the bus.
+    tokio::time::sleep(Duration::from_millis(LINGER_MS)).await;
+    let _ = session.put(topics.status(), encode(&status)).congestion_control(zenoh::qos::CongestionControl::Block).wait();
+    node.close().await;
+    control_task.abort();
+    let _ = session.close().await;
+    Ok(status)
+}
+
+/// Print the end-of-run summary (stdout).
+pub fn print_summary(s: &Status) {
+    let t = &s.timing;
+    println!("sim-server: run {} {:?} at step {} (t = {:.2} s of {:.2} s), {:?}", s.run_id, s.state, s.step, s.sim_time, s.duration, s.pacing);
+    if let Some(e) = &s.error {
+        println!("  error: {e}");
+    }
+    println!("  exchanges/s {:.0}, plant step {:.1} µs/exchange", t.exchanges_per_s, t.plant_step_us);
+    if s.pacing == hmc_messages::Pacing::RealTime {
+        println!(
+            "  step-start jitter p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs; overruns {}; lag now {:.6} s, max {:.6} s",
+            t.jitter_p50_us, t.jitter_p99_us, t.jitter_max_us, t.overruns, t.lag_s, t.lag_max_s
+        );
+    }
+    println!(
+        "  state→command round trip p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs",
+        t.command_latency_p50_us, t.command_latency_p99_us, t.command_latency_max_us
+    );
+    for i in &s.inputs {
+        let rejected: u64 = i.rejected.values().sum();
+        println!(
+            "  {}: received {}, accepted {}, rejected {} {:?}, late {}, missing {}, stale {}",
+            i.topic, i.received, i.accepted, rejected, i.rejected, i.late, i.missing, i.stale
+        );
+    }
+    println!("  nodes alive at the end: {}", s.nodes_alive.join(", "));
+}

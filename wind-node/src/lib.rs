@@ -1,1 +1,104 @@
-//! hmc-wind-node
+//! # hmc-wind-node — the wind field and the aerodynamic loads on the bus
+//!
+//! [`run`] builds the scenario's [`WindField`] (Kaimal box, TurbSim file, steady or step flow) and [`Aero`]
+//! model, declares liveliness `alive/wind-node` once they are ready, subscribes `plant/state` and answers each
+//! accepted state with `wind/loads` for the same step (lockstep) and `wind/hub`. It publishes
+//! `node/wind-node/status` at 1 Hz and exits on Ctrl-C/SIGTERM or when `sim/status` reports
+//! finished/stopped/failed.
+//!
+//! Real-time pacing: the plant never waits for this node; when states queue up (the node fell behind), only
+//! the newest is answered and the skipped ones are counted as `stale` in the status, so the answer is always
+//! for the latest step.
+
+use anyhow::{anyhow, Context, Result};
+use hmc_bus::{decode_counted, CommonArgs, Mode, NodeHandle};
+use hmc_messages::{HubWind, Pacing, PlantState, SCHEMA_VERSION};
+use hmc_wind::{Aero, WindField};
+
+/// Node name: liveliness `alive/<NODE_NAME>`, status `node/<NODE_NAME>/status`.
+pub const NODE_NAME: &str = "wind-node";
+
+/// Arguments of the wind node.
+#[derive(Debug, Clone, clap::Args)]
+pub struct WindNodeArgs {
+    /// Zenoh, run prefix, scenario and log arguments shared by every node.
+    #[command(flatten)]
+    pub common: CommonArgs,
+}
+
+/// The hub-wind message for `state`'s step, from the loads' hub wind.
+pub fn hub_wind(seq: u64, step: u64, sim_time: f64, velocity: [f64; 3]) -> HubWind {
+    HubWind { schema_version: SCHEMA_VERSION, seq, step, sim_time, velocity, speed: velocity[0].hypot(velocity[1]) }
+}
+
+/// Run the wind node until the run ends or the process is signalled.
+pub async fn run(args: WindNodeArgs) -> Result<()> {
+    hmc_bus::init_tracing(&args.common.log);
+    let scenario = args.common.scenario()?;
+    let topics = args.common.topics(&scenario);
+    let started = std::time::Instant::now();
+    let field = WindField::from_scenario(&scenario).context("cannot build the wind field")?;
+    let aero = Aero::from_scenario(&scenario).context("cannot build the aerodynamic model")?;
+    tracing::info!(
+        model = ?scenario.wind.model,
+        mean_speed = field.mean_speed(),
+        sections = aero.sections(),
+        build_s = started.elapsed().as_secs_f64(),
+        "wind field ready"
+    );
+    let real_time = scenario.run.pacing == Pacing::RealTime;
+    let session = hmc_bus::open_session(&args.common.zenoh, Mode::Client).await?;
+    let node = NodeHandle::declare(&session, &topics, NODE_NAME).await?;
+    let sub = session.declare_subscriber(topics.plant_state()).await.map_err(hmc_bus::zerr("subscribe plant/state"))?;
+    let loads_pub =
+        session.declare_publisher(topics.wind_loads()).await.map_err(hmc_bus::zerr("declare wind/loads"))?;
+    let hub_pub = session.declare_publisher(topics.hub_wind()).await.map_err(hmc_bus::zerr("declare wind/hub"))?;
+    tracing::info!(prefix = topics.prefix(), real_time, "wind-node running");
+    let run_end = hmc_bus::wait_for_run_end(&session, &topics);
+    tokio::pin!(run_end);
+    let mut seq = 0u64;
+    let mut result = Ok(());
+    loop {
+        tokio::select! {
+            r = &mut run_end => {
+                if let Err(e) = r {
+                    tracing::warn!("status watch ended: {e}");
+                }
+                break;
+            }
+            s = sub.recv_async() => {
+                let Ok(mut sample) = s else {
+                    result = Err(anyhow!("plant/state subscriber closed"));
+                    break;
+                };
+                if real_time {
+                    // Answer only the newest state; the skipped ones are stale.
+                    while let Ok(Some(newer)) = sub.try_recv() {
+                        node.stats.received("plant/state");
+                        node.stats.stale("plant/state");
+                        sample = newer;
+                    }
+                }
+                let bytes = sample.payload().to_bytes();
+                let Some(state) = decode_counted::<PlantState>(&node.stats, "plant/state", &bytes) else { continue };
+                let mut loads = aero.loads(&field, &state);
+                loads.seq = seq;
+                let hub = hub_wind(seq, state.step, state.sim_time, loads.hub_wind);
+                seq += 1;
+                match loads_pub.put(hmc_messages::encode(&loads)).await {
+                    Ok(()) => node.count_published("wind/loads"),
+                    Err(e) => tracing::warn!("publish wind/loads for step {}: {e}", state.step),
+                }
+                match hub_pub.put(hmc_messages::encode(&hub)).await {
+                    Ok(()) => node.count_published("wind/hub"),
+                    Err(e) => tracing::warn!("publish wind/hub for step {}: {e}", state.step),
+                }
+            }
+        }
+    }
+    node.set_state(if result.is_ok() { "finished" } else { "failed" }, result.as_ref().err().map(|e| e.to_string()));
+    node.close().await;
+    let _ = session.close().await;
+    tracing::info!(answered = seq, "wind-node stopped");
+    result
+}

@@ -64,6 +64,17 @@ impl HmcController {
         })
     }
 
+    /// Build from a whole scenario: the `[controller]` gains with every output limit clipped to the
+    /// actuator limit the plant declares (`plant.xy_table.stroke_limit`, `plant.cog_shift.stroke_limit`,
+    /// `plant.gyroscope.rate_limit`), so the controller never asks for what the plant would clamp.
+    pub fn from_scenario(s: &hmc_messages::scenario::Scenario) -> Result<Self, ControlError> {
+        let mut c = s.controller.clone();
+        c.xy_table.output_limit = c.xy_table.output_limit.min(s.plant.xy_table.stroke_limit);
+        c.cog_shift.output_limit = c.cog_shift.output_limit.min(s.plant.cog_shift.stroke_limit);
+        c.gyroscope.output_limit = c.gyroscope.output_limit.min(s.plant.gyroscope.rate_limit);
+        Self::new(&c, s.run.exchange_interval)
+    }
+
     /// The loop errors for a state: ([e_x^h, e_y^h] [m], e_φ [rad], e₂ [rad]).
     pub fn errors(&self, state: &PlantState) -> ([f64; 2], f64, f64) {
         let m = &state.measurement;
@@ -188,7 +199,8 @@ mod tests {
         // Bumpless start: the integrator starts at −K_p e₀ so the first output is 0; afterwards only the
         // integral grows for a constant error (the derivative of a constant is zero):
         // d = K_p e t/T_i with t = 99 updates · 0.01 s (rate 0.0025 m/step stays under the 0.005 m/step limit).
-        let expected = 1.0 * 0.05 * 0.99 / 0.2;
+        let g = Scenario::default().controller.xy_table;
+        let expected = g.kp * 0.05 * 0.99 / g.ti;
         assert!((cmd.xy_table[0] - expected).abs() < 1e-9, "{} vs {expected}", cmd.xy_table[0]);
     }
 

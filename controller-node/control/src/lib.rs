@@ -24,9 +24,11 @@
 //! ```
 
 pub mod design;
+mod feedforward;
 mod hmc;
 mod pid;
 
+pub use feedforward::FeedForwardController;
 pub use hmc::HmcController;
 pub use pid::{pid_response, Pid, PidTerms};
 
@@ -57,6 +59,11 @@ pub trait Controller: Send {
     /// Called once per exchange with the plant state k; returns the command answering step k
     /// (None = controller off).
     fn update(&mut self, state: &PlantState) -> Option<Command>;
+    /// The aerodynamic loads the wind model computed for the state about to be passed to [`Controller::update`]
+    /// (topic `wind/loads`, same step). Feed-forward controllers use them; the default ignores them.
+    /// In-process runners call it before every `update`; a co-simulation controller node calls it for every
+    /// accepted `wind/loads` message.
+    fn on_wind_loads(&mut self, _loads: &hmc_messages::WindLoads) {}
 }
 
 /// The controller of the baseline configuration: never commands anything.
@@ -82,13 +89,19 @@ impl Controller for OffController {
     }
 }
 
-/// The controller the scenario names: `off` ⇒ [`OffController`], `hmc` ⇒ [`HmcController`], `external` ⇒
-/// [`ControlError::External`].
+/// The controller the scenario names: `off` (or `plant.configuration = "baseline"`) ⇒ [`OffController`],
+/// `hmc` ⇒ [`HmcController::from_scenario`] (output limits clipped to the plant's actuator limits),
+/// `external` ⇒ [`ControlError::External`].
 pub fn from_scenario(s: &Scenario) -> Result<Box<dyn Controller>, ControlError> {
     let c = &s.controller;
+    // The baseline configuration has no actuators: whatever the kind, nothing to command.
+    if s.plant.configuration == hmc_messages::scenario::plant::Configuration::Baseline {
+        return Ok(Box::new(OffController::new(&c.id)));
+    }
     match c.kind {
         ControllerKind::Off => Ok(Box::new(OffController::new(&c.id))),
-        ControllerKind::Hmc => Ok(Box::new(HmcController::new(c, s.run.exchange_interval)?)),
+        ControllerKind::Hmc if c.feedforward.enabled => Ok(Box::new(FeedForwardController::new(s)?)),
+        ControllerKind::Hmc => Ok(Box::new(HmcController::from_scenario(s)?)),
         ControllerKind::External => Err(ControlError::External),
     }
 }

@@ -60,6 +60,44 @@ pub struct PidParams {
     pub tracking_time: f64,
 }
 
+/// A `[controller.<loop>]` table as written in a scenario: every key optional, missing keys keep the loop's
+/// default (so `--set controller.cog_shift.ti=20` works on its own).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PartialPid {
+    kp: Option<f64>,
+    ti: Option<f64>,
+    td: Option<f64>,
+    derivative_filter: Option<f64>,
+    output_limit: Option<f64>,
+    rate_limit: Option<f64>,
+    tracking_time: Option<f64>,
+}
+
+impl PartialPid {
+    fn over(self, d: PidParams) -> PidParams {
+        PidParams {
+            kp: self.kp.unwrap_or(d.kp),
+            ti: self.ti.unwrap_or(d.ti),
+            td: self.td.unwrap_or(d.td),
+            derivative_filter: self.derivative_filter.unwrap_or(d.derivative_filter),
+            output_limit: self.output_limit.unwrap_or(d.output_limit),
+            rate_limit: self.rate_limit.unwrap_or(d.rate_limit),
+            tracking_time: self.tracking_time.unwrap_or(d.tracking_time),
+        }
+    }
+}
+
+fn de_xy<'de, D: serde::Deserializer<'de>>(d: D) -> Result<PidParams, D::Error> {
+    Ok(PartialPid::deserialize(d)?.over(ControllerParams::default().xy_table))
+}
+fn de_gyro<'de, D: serde::Deserializer<'de>>(d: D) -> Result<PidParams, D::Error> {
+    Ok(PartialPid::deserialize(d)?.over(ControllerParams::default().gyroscope))
+}
+fn de_cog<'de, D: serde::Deserializer<'de>>(d: D) -> Result<PidParams, D::Error> {
+    Ok(PartialPid::deserialize(d)?.over(ControllerParams::default().cog_shift))
+}
+
 impl PidParams {
     fn validate(&self, key: &str) -> Result<(), ScenarioError> {
         check_range(&format!("{key}.kp"), self.kp, -1e6, 1e6)?;
@@ -83,29 +121,41 @@ pub struct ControllerParams {
     pub id: String,
     /// XY-table loops (one PID per axis, same gains). Error e₁ₓ, e₁ᵧ in m (hook frame H), output stroke
     /// reference in m. Study table 3.5: K_p = 1, T_i = 0.2 s, T_d = 0.15 s (GM ∞, PM 60°, BW 3.67 Hz).
+    /// Default here K_p = 2, T_i = 0.5 s, T_d = 0.15 s: with the study's T_i = 0.2 s the x loop of the 6-DOF
+    /// plant drifts into a growing 0.5 Hz oscillation in steady 15 m/s wind (docs/controller-design.md);
+    /// the slower integrator removes it and the higher K_p recovers the rejection.
     /// Output limit 0.5 m: the concept cylinders' 0.5 m stroke (study table 2.6 / §3.3.1). Rate limit
     /// 0.5 m/s: our choice (the study gives none): 0.5 m in 1 s, well above what the 0.1 Hz wind content needs.
+    #[serde(deserialize_with = "de_xy")]
     pub xy_table: PidParams,
     /// Gyroscope loop. Error e_φ = −e₁z/`root_lever_arm` [rad] (equivalent blade roll), output precession-rate
     /// reference [rad/s]. Study table 3.14: K_p = 9.5, T_i = 0.465 s, T_d = 0.8 s (GM 22.3 dB, PM 61°,
     /// BW 0.464 Hz). Output limit 1 rad/s and rate limit 2 rad/s²: our choice (the study gives none; the
     /// table-5.2 run never needs more than a few tenths of a rad/s).
+    #[serde(deserialize_with = "de_gyro")]
     pub gyroscope: PidParams,
     /// COG-shift loop: error e₂ = 0 − θ_gy [rad] (gyroscope precession angle), output counterweight position
     /// reference along y^h [m]. Our tuning (see docs/controller-design.md): K_p = 2 m/rad, T_i = 10 s, no D —
-    /// a loop about ten times slower than the gyroscope loop. Output limit 3.5 m (the study needed a
-    /// 3.43 m stroke, table 5.2); rate limit 0.5 m/s (our choice).
+    /// a loop about ten times slower than the gyroscope loop. Output limit 4 m (the plant's COG-cylinder
+    /// stroke; the study needed 3.43 m, table 5.2); rate limit 0.2 m/s (our choice: faster moves of the
+    /// 100 t counterweight exceed the 100 kN cylinder force and shake the load in y).
+    #[serde(deserialize_with = "de_cog")]
     pub cog_shift: PidParams,
     /// Lever arm converting the vertical root error into blade roll, ℓ [m]: the root's distance from the blade
     /// COG along y^b, 28.62 m (MODEL.md §2). e_φ = −e₁z/ℓ because a positive roll about x moves the root
     /// (at −y) down.
     pub root_lever_arm: f64,
     /// Gyroscope precession-angle guard [rad]: a precession-rate reference that would drive |θ_gy| beyond this
-    /// is set to zero. 85° (the acceptance limit, below the 90° saturation of eq. 4.65).
+    /// is set to zero. 80°: 5° below the 85° acceptance limit (the precession overshoots the guard by the
+    /// rate it had when the guard engaged), 10° below the 90° saturation of eq. 4.65.
     pub gyro_angle_guard: f64,
     /// Rotate the horizontal root error from G into the hook frame H by the measured blade yaw before the
     /// XY-table PIDs (the cylinders act along x^h, y^h). True by default.
     pub error_in_hook_frame: bool,
+    /// Wind-load feed-forward on top of the HMC loops (`[controller.feedforward]`, off by default; see
+    /// [`FeedForwardParams`] and docs/STUDY.md). With `enabled = true` and `kind = "hmc"` the controller is
+    /// `hmc_control::FeedForwardController`.
+    pub feedforward: FeedForwardParams,
 }
 
 impl Default for ControllerParams {
@@ -114,8 +164,8 @@ impl Default for ControllerParams {
             kind: ControllerKind::Hmc,
             id: "hmc-pid".into(),
             xy_table: PidParams {
-                kp: 1.0,
-                ti: 0.2,
+                kp: 2.0,
+                ti: 0.5,
                 td: 0.15,
                 derivative_filter: 10.0,
                 output_limit: 0.5,
@@ -136,13 +186,14 @@ impl Default for ControllerParams {
                 ti: 10.0,
                 td: 0.0,
                 derivative_filter: 10.0,
-                output_limit: 3.5,
-                rate_limit: 0.5,
+                output_limit: 4.0,
+                rate_limit: 0.2,
                 tracking_time: 0.0,
             },
             root_lever_arm: 28.62,
-            gyro_angle_guard: 85.0_f64.to_radians(),
+            gyro_angle_guard: 80.0_f64.to_radians(),
             error_in_hook_frame: true,
+            feedforward: FeedForwardParams::default(),
         }
     }
 }
@@ -162,6 +213,87 @@ impl ControllerParams {
         self.cog_shift.validate("controller.cog_shift")?;
         check_range("controller.root_lever_arm", self.root_lever_arm, 0.1, 200.0)?;
         check_range("controller.gyro_angle_guard", self.gyro_angle_guard, 0.0, std::f64::consts::FRAC_PI_2)?;
+        self.feedforward.validate()?;
         Ok(())
+    }
+}
+
+/// `[controller.feedforward]`: wind-load feed-forward added to the HMC loops (our design, docs/STUDY.md).
+///
+/// The wind moment about the roll axis x^h, m_w = M_x cos γ + M_y sin γ (the blade-COG moment of `wind/loads`
+/// rotated into H by the measured yaw γ), is what the gyroscopes and the COG counterweight exist to carry
+/// (study §5.1). Instead of waiting for it to show as a root error, the controller commands it directly:
+/// - COG shift: s_ff = k_cog · LP(m_w) / (M_cw2 g), LP a first-order low-pass of time constant
+///   `cog_time_constant` — the counterweight carries the slow part of the moment (a counterweight at s adds
+///   −s M_cw2 g about x^h);
+/// - gyroscopes: θ̇_ff = k_gy · lead(−m_w − m_cw) / (n H_s cos θ), m_cw = −s_meas M_cw2 g the moment the
+///   counterweight actually carries now: the gyroscopes carry the rest (eq. 4.65 inverted), through a lead
+///   (τ s + 1)/(τ s/N + 1) that cancels the precession speed loop's lag τ (table B.2: 0.098 s).
+///
+/// The HMC's PIDs stay in place as feedback on what the feed-forward leaves. The loads come from the
+/// `wind/loads` topic (same step as the plant state); in-process runners pass them directly.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct FeedForwardParams {
+    /// Use the feed-forward controller (with `kind = "hmc"`).
+    pub enabled: bool,
+    /// Gain k_gy on the gyroscopes' share of the roll moment [-]; 1 cancels it exactly on the model.
+    pub gyro_gain: f64,
+    /// Lead time constant τ cancelling the gyroscope speed loop [s] (table B.2: 0.098 s); 0 = no lead.
+    pub gyro_lead: f64,
+    /// Lead ratio N of (τ s + 1)/(τ s/N + 1) [-] (5: the lead's own lag τ/N = 0.02 s, two exchange steps).
+    pub gyro_lead_ratio: f64,
+    /// Gain k_cog on the low-passed roll moment sent to the COG counterweight [-].
+    pub cog_gain: f64,
+    /// Time constant of the low-pass LP of the roll moment carried by the counterweight [s]. Slow, like
+    /// the study's slowed-down COG loop (§4.4.5): a fast counterweight excites the pendulum in y.
+    pub cog_time_constant: f64,
+    /// Smallest cos θ_gy the feed-forward divides by [-] (keeps it finite towards the 90° saturation).
+    pub min_cos: f64,
+}
+
+impl Default for FeedForwardParams {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            gyro_gain: 1.0,
+            gyro_lead: 0.098,
+            gyro_lead_ratio: 5.0,
+            cog_gain: 1.0,
+            cog_time_constant: 20.0,
+            min_cos: 0.3,
+        }
+    }
+}
+
+impl FeedForwardParams {
+    /// Check ranges; errors name the key (`controller.feedforward.<field>`).
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        check_range("controller.feedforward.gyro_gain", self.gyro_gain, 0.0, 10.0)?;
+        check_range("controller.feedforward.gyro_lead", self.gyro_lead, 0.0, 10.0)?;
+        check_range("controller.feedforward.gyro_lead_ratio", self.gyro_lead_ratio, 1.0, 100.0)?;
+        check_range("controller.feedforward.cog_gain", self.cog_gain, 0.0, 10.0)?;
+        check_range("controller.feedforward.cog_time_constant", self.cog_time_constant, 0.01, 1e4)?;
+        check_range("controller.feedforward.min_cos", self.min_cos, 0.01, 1.0)?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::scenario::Scenario;
+
+    #[test]
+    fn a_single_loop_key_can_be_overridden_and_bad_keys_are_named() {
+        let s = Scenario::from_toml_with("", &["controller.cog_shift.ti=20".into()]).unwrap();
+        assert_eq!(s.controller.cog_shift.ti, 20.0);
+        assert_eq!(s.controller.cog_shift.kp, super::ControllerParams::default().cog_shift.kp);
+        assert_eq!(s.controller.xy_table, super::ControllerParams::default().xy_table);
+        let e = Scenario::from_toml_with("", &["controller.xy_table.kpp=1".into()]).unwrap_err().to_string();
+        assert!(e.contains("controller.xy_table") && e.contains("kpp"), "{e}");
+        let e = Scenario::from_toml_with("", &["controller.gyroscope.ti=-1".into()]).unwrap_err().to_string();
+        assert!(e.contains("controller.gyroscope.ti"), "{e}");
+        let e = Scenario::from_toml_with("", &["controller.kind=\"nope\"".into()]).unwrap_err().to_string();
+        assert!(e.contains("controller.kind"), "{e}");
     }
 }

@@ -1,1 +1,231 @@
-//! hmc-studies
+//! # hmc-studies — the study's comparison and sensitivity sweeps, in one command
+//!
+//! What the study (van der Bend 2023, chapter 5) did by hand in Simulink: the baseline-vs-HMC comparison of
+//! table 5.2, the sensitivity cases S1–S7 of table 5.3 and the single-method comparison of tables 4.5/4.6 —
+//! here each a study file (`studies/*.toml`, also built in), run with `hmc study NAME`:
+//!
+//! - every (case, seed) is an independent run — in-process ([`runners::InProcess`], default) or the full
+//!   co-simulation ([`runners::CoSim`], `--cosim`) — spread over worker threads, with a progress bar;
+//! - resumable: a finished run leaves `OUT/runs/cNN_seedS.json` and is not run again (see [`engine`]);
+//! - every run's recording is kept as a compact CSV (`OUT/runs/cNN_seedS.csv`, 10 Hz by default);
+//! - results: `kpis.csv`, `summary.csv` (mean and spread over seeds), `summary.md`, `checks.csv` and a
+//!   four-panel bar chart like figures 5.10–5.15/5.18 (`OUT/NAME.svg`), see [`report`].
+//!
+//! ```no_run
+//! use clap::Parser;
+//! #[derive(Parser)]
+//! struct Cli {
+//!     #[command(flatten)]
+//!     study: hmc_studies::StudyArgs,
+//! }
+//! hmc_studies::run(Cli::parse_from(["hmc-study", "S1", "--quick"]).study).unwrap();
+//! ```
+
+pub mod engine;
+pub mod kpi;
+pub mod report;
+pub mod runners;
+pub mod spec;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+
+pub use engine::{execute, CaseRunner, ExecOptions, RunResult};
+pub use kpi::{KpiAccumulator, Kpis};
+pub use report::{CaseSummary, CheckOutcome};
+pub use spec::{Plan, PlanOptions, StudySpec};
+
+/// The built-in studies: name and study-file text (the same files as `studies/*.toml`).
+pub const BUILTIN: [(&str, &str); 10] = [
+    ("reference", include_str!("../../../studies/reference.toml")),
+    ("S1", include_str!("../../../studies/S1.toml")),
+    ("S2", include_str!("../../../studies/S2.toml")),
+    ("S3", include_str!("../../../studies/S3.toml")),
+    ("S4", include_str!("../../../studies/S4.toml")),
+    ("S5", include_str!("../../../studies/S5.toml")),
+    ("S6", include_str!("../../../studies/S6.toml")),
+    ("S7", include_str!("../../../studies/S7.toml")),
+    ("single-methods", include_str!("../../../studies/single-methods.toml")),
+    ("controllers", include_str!("../../../studies/controllers.toml")),
+];
+
+/// Arguments of `hmc study`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct StudyArgs {
+    /// A built-in study (`reference`, `S1` … `S7`, `single-methods`, `controllers`; see `--list`) or a study
+    /// file (TOML: base scenario, cases or sweep, seeds; see docs/STUDY.md).
+    #[arg(required_unless_present = "list")]
+    pub study: Option<String>,
+    /// List the built-in studies and exit.
+    #[arg(long)]
+    pub list: bool,
+    /// Run the reduced form of the study (its `[quick]` section: shorter runs, one seed, fewer cases), as CI does.
+    #[arg(long)]
+    pub quick: bool,
+    /// Seeds to run, replacing the study's (comma-separated).
+    #[arg(long, value_delimiter = ',')]
+    pub seeds: Option<Vec<u64>>,
+    /// Run duration [s], replacing the study's.
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Warm-up dropped from the KPIs [s], replacing the study's.
+    #[arg(long)]
+    pub warmup: Option<f64>,
+    /// Scenario override for every case, `key=value` (repeatable), e.g. `--set run.plant_step=0.005`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Run only the case with this label (repeatable).
+    #[arg(long = "case", value_name = "LABEL")]
+    pub cases: Vec<String>,
+    /// Output directory (default `target/studies/NAME`, or `NAME-quick`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Worker threads (default: the available cores).
+    #[arg(long, short = 'j')]
+    pub jobs: Option<usize>,
+    /// Run every case again, ignoring finished results.
+    #[arg(long)]
+    pub fresh: bool,
+    /// Run each case as the full co-simulation (separate processes over Zenoh, `hmc run`) instead of in-process.
+    #[arg(long)]
+    pub cosim: bool,
+    /// The `hmc` launcher used by `--cosim` (default: this executable).
+    #[arg(long)]
+    pub hmc_bin: Option<PathBuf>,
+    /// Base Zenoh port of `--cosim` runs (each case gets its own port above it).
+    #[arg(long, default_value_t = 17_500)]
+    pub base_port: u16,
+    /// Interval of the per-run CSV recording [s]; 0 records nothing.
+    #[arg(long, default_value_t = 0.1)]
+    pub record_interval: f64,
+    /// Exit with an error when an expectation of the study does not hold.
+    #[arg(long)]
+    pub strict: bool,
+    /// No progress bar.
+    #[arg(long)]
+    pub no_progress: bool,
+}
+
+impl StudyArgs {
+    /// Arguments for study `name` with every default (quick or not).
+    pub fn new(name: &str, quick: bool) -> Self {
+        Self {
+            study: Some(name.to_string()),
+            list: false,
+            quick,
+            seeds: None,
+            duration: None,
+            warmup: None,
+            set: Vec::new(),
+            cases: Vec::new(),
+            out: None,
+            jobs: None,
+            fresh: false,
+            cosim: false,
+            hmc_bin: None,
+            base_port: 17_500,
+            record_interval: 0.1,
+            strict: false,
+            no_progress: true,
+        }
+    }
+}
+
+/// A finished study: its plan, every run's result, the summaries, the checks, where it all went.
+#[derive(Debug, Clone)]
+pub struct StudyOutcome {
+    /// The expanded study.
+    pub plan: Plan,
+    /// Every run.
+    pub results: Vec<RunResult>,
+    /// Mean and spread per case.
+    pub summary: Vec<CaseSummary>,
+    /// The study's expectations.
+    pub checks: Vec<CheckOutcome>,
+    /// Output directory.
+    pub out: PathBuf,
+}
+
+impl StudyOutcome {
+    /// The summary of the case labelled `label`.
+    pub fn case(&self, label: &str) -> Option<&CaseSummary> {
+        self.summary.iter().find(|c| c.label == label)
+    }
+}
+
+/// Load a built-in study by name (case-insensitive) or a study file by path; returns the spec and the
+/// directory its `base` is relative to.
+pub fn load_study(name_or_path: &str) -> Result<(StudySpec, Option<PathBuf>)> {
+    if let Some((_, text)) = BUILTIN.iter().find(|(n, _)| n.eq_ignore_ascii_case(name_or_path)) {
+        return Ok((StudySpec::parse(text).with_context(|| format!("built-in study {name_or_path}"))?, None));
+    }
+    let p = Path::new(name_or_path);
+    if p.exists() {
+        let spec = spec::read_study(p)?;
+        return Ok((spec, p.parent().map(Path::to_path_buf)));
+    }
+    let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
+    bail!("`{name_or_path}` is neither a built-in study ({}) nor a study file", names.join(", "))
+}
+
+/// Run a study and write its outputs; returns everything for callers (tests, reports).
+pub fn run_study(args: &StudyArgs) -> Result<StudyOutcome> {
+    let name = args.study.as_deref().context("no study given")?;
+    let (spec, base_dir) = load_study(name)?;
+    let opts = PlanOptions {
+        quick: args.quick,
+        seeds: args.seeds.clone(),
+        duration: args.duration,
+        warmup: args.warmup,
+        set: args.set.clone(),
+        cases: args.cases.clone(),
+    };
+    let plan = spec.plan(base_dir.as_deref(), &opts)?;
+    let out = args.out.clone().unwrap_or_else(|| {
+        let dir = if args.quick { format!("{}-quick", spec.name) } else { spec.name.clone() };
+        PathBuf::from("target").join("studies").join(dir)
+    });
+    let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    let exec = ExecOptions { jobs, resume: !args.fresh, progress: !args.no_progress, record_interval: args.record_interval };
+    tracing::info!(study = %spec.name, runs = plan.runs.len(), jobs, out = %out.display(), "study");
+    let results = if args.cosim {
+        let hmc = match &args.hmc_bin {
+            Some(p) => p.clone(),
+            None => std::env::current_exe().context("cannot locate the hmc executable for --cosim; give --hmc-bin")?,
+        };
+        engine::execute(&plan, &runners::CoSim { hmc, base_port: args.base_port }, &out, &exec)?
+    } else {
+        engine::execute(&plan, &runners::InProcess, &out, &exec)?
+    };
+    let written = report::write_all(&plan, &results, &out)?;
+    Ok(StudyOutcome { plan, results, summary: written.summary, checks: written.checks, out })
+}
+
+/// `hmc study ...`: run, print the summary table and the checks.
+pub fn run(args: StudyArgs) -> Result<()> {
+    if args.list {
+        for (name, text) in BUILTIN {
+            let title = StudySpec::parse(text).map(|s| s.title).unwrap_or_default();
+            println!("{name:16} {title}");
+        }
+        return Ok(());
+    }
+    let o = run_study(&args)?;
+    let title = if o.plan.spec.title.is_empty() { o.plan.spec.name.clone() } else { o.plan.spec.title.clone() };
+    println!("{}", report::summary_md(&title, &o.summary, &o.plan.spec.study_values));
+    let failed_runs: Vec<&RunResult> = o.results.iter().filter(|r| r.error.is_some()).collect();
+    for r in &failed_runs {
+        println!("run `{}` seed {} failed: {}", r.label, r.seed, r.error.as_deref().unwrap_or(""));
+    }
+    let mut failed_checks = 0;
+    for c in &o.checks {
+        println!("[{}] {} (value {:.4})", if c.passed { "ok" } else { "FAILED" }, c.what, c.value);
+        failed_checks += (!c.passed) as usize;
+    }
+    println!("results in {}", o.out.display());
+    if args.strict && (failed_checks > 0 || !failed_runs.is_empty()) {
+        bail!("{failed_checks} expectation(s) of study {} do not hold, {} run(s) failed", o.plan.spec.name, failed_runs.len());
+    }
+    Ok(())
+}

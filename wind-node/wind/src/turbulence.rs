@@ -119,15 +119,24 @@ pub fn generate(spec: &TurbulenceSpec) -> Result<FlowBox, WindError> {
     let sigmas = spec.sigmas();
     let lengths = iec::kaimal_lengths(spec.z_hub);
 
-    // Point positions (j = iz·ny + iy) and the lower triangle of their distances.
+    // Point positions (j = iz·ny + iy). The Cholesky works on them in `order`, hub point first: its row of the
+    // factor is (1, 0, …), so the hub series has exactly the target amplitude at every frequency (random phase
+    // only, as TurbSim), and the other points follow through the coherence.
     let pos: Vec<(f64, f64)> =
         (0..n).map(|j| (y_first + (j % ny) as f64 * dy, z_first + (j / ny) as f64 * dz)).collect();
+    let hub = {
+        let iy = ((0.0 - y_first) / dy).round() as usize;
+        let iz = ((spec.z_hub - z_first) / dz).round() as usize;
+        iz.min(nz - 1) * ny + iy.min(ny - 1)
+    };
+    let order: Vec<usize> = std::iter::once(hub).chain((0..n).filter(|j| *j != hub)).collect();
     let mut dist = vec![0.0f64; n * n];
     let mut r_min = f64::INFINITY;
-    for j in 0..n {
-        for l in 0..j {
-            let r = ((pos[j].0 - pos[l].0).powi(2) + (pos[j].1 - pos[l].1).powi(2)).sqrt();
-            dist[j * n + l] = r;
+    for a in 0..n {
+        for b in 0..a {
+            let (pa, pb) = (pos[order[a]], pos[order[b]]);
+            let r = ((pa.0 - pb.0).powi(2) + (pa.1 - pb.1).powi(2)).sqrt();
+            dist[a * n + b] = r;
             r_min = r_min.min(r);
         }
     }
@@ -152,19 +161,19 @@ pub fn generate(spec: &TurbulenceSpec) -> Result<FlowBox, WindError> {
                 *p = Complex::new(phi.cos(), phi.sin());
             }
             let coherent = c == 0 || spec.coherent_vw;
-            for j in 0..n {
+            for (a, j) in order.iter().enumerate() {
                 let x = if identity || !coherent {
-                    phasors[j]
+                    phasors[a]
                 } else {
-                    let row = &chol[j * n..j * n + j + 1];
+                    let row = &chol[a * n..a * n + a + 1];
                     let mut acc = Complex::new(0.0, 0.0);
-                    for (h, p) in row.iter().zip(&phasors[..=j]) {
+                    for (h, p) in row.iter().zip(&phasors[..=a]) {
                         acc += p * *h;
                     }
                     acc
                 };
                 let v = x * amp;
-                spectra[(c * n + j) * nt + k] = Complex::new(v.re as f32, v.im as f32);
+                spectra[(c * n + *j) * nt + k] = Complex::new(v.re as f32, v.im as f32);
             }
         }
     }
@@ -183,11 +192,6 @@ pub fn generate(spec: &TurbulenceSpec) -> Result<FlowBox, WindError> {
         let s = series(c, j);
         let mean = s.iter().map(|x| x.re as f64).sum::<f64>() / nt as f64;
         (s.iter().map(|x| (x.re as f64 - mean).powi(2)).sum::<f64>() / nt as f64).sqrt()
-    };
-    let hub = {
-        let iy = ((0.0 - y_first) / dy).round() as usize;
-        let iz = ((spec.z_hub - z_first) / dz).round() as usize;
-        iz.min(nz - 1) * ny + iy.min(ny - 1)
     };
     let mut scale = vec![1.0f64; 3 * n];
     for c in 0..3 {
@@ -264,7 +268,7 @@ mod tests {
     fn cholesky_reproduces_the_coherence_matrix() {
         // Three points on a line 0, 10, 40 m: H Hᵀ must equal exp(−κ r) to round-off (1e-12).
         let n = 3;
-        let x = [0.0, 10.0, 40.0];
+        let x = [0.0f64, 10.0, 40.0];
         let mut dist = vec![0.0; 9];
         for j in 0..n {
             for k in 0..j {

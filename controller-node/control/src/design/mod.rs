@@ -161,8 +161,11 @@ pub struct LoopAnalysis {
     pub gain_crossover_hz: Option<f64>,
     /// Closed-loop bandwidth: first frequency where |T| falls below −3 dB [Hz] (None if never on the grid).
     pub bandwidth_hz: Option<f64>,
-    /// All closed-loop poles strictly in the left half plane.
+    /// All closed-loop poles strictly in the left half plane (Re λ < −1e-9·max|λ|).
     pub stable: bool,
+    /// Not stable, but no pole has Re λ > 1e-9·max|λ|: a pole on the imaginary axis, typically the PID
+    /// integrator cancelled by a plant zero at s = 0 (the gyroscope model of eq. C.8).
+    pub marginal: bool,
     /// Closed-loop poles (plant + PID states; needs a finite N).
     pub closed_loop_poles: Vec<Pole>,
     /// The Bode data the margins were read from.
@@ -376,7 +379,10 @@ impl StateSpace {
             }
         }
         let closed = self.closed_loop_poles(input, output, pid)?;
-        let stable = closed.iter().all(|p| p.value.re < 0.0);
+        let scale = closed.iter().map(|p| p.value.norm()).fold(1.0, f64::max);
+        let tol = 1e-9 * scale;
+        let stable = closed.iter().all(|p| p.value.re < -tol);
+        let marginal = !stable && closed.iter().all(|p| p.value.re <= tol);
         Ok(LoopAnalysis {
             gain_margin_db: gm,
             phase_crossover_hz: gm_f,
@@ -384,6 +390,7 @@ impl StateSpace {
             gain_crossover_hz: pm_f,
             bandwidth_hz: bw,
             stable,
+            marginal,
             closed_loop_poles: closed,
             bode,
         })

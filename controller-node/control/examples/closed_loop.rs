@@ -1,0 +1,199 @@
+//! In-process closed loop: plant (hmc-plant) + wind (hmc-wind) + the HMC controller (hmc-control), with the
+//! co-simulation's lockstep semantics, against the baseline on the same wind.
+//!
+//! `cargo run --release -p hmc-control --example closed_loop -- [--duration 600] [--seeds 1,2,3]
+//!  [--skip 0] [--results docs/RESULTS.md] [--set key=value ...]`
+//!
+//! For every seed: a baseline run (plant.configuration = baseline, controller off) and an HMC run
+//! (configuration hmc, controller hmc) on the same turbulence; prints max radial/axial root error and the
+//! reductions, the gyroscope's largest precession angle, stroke ranges and peak cylinder forces against the
+//! limits the scenario declares, and writes the table to `--results` when given.
+
+use std::fmt::Write as _;
+
+use hmc_messages::scenario::controller::ControllerKind;
+use hmc_messages::scenario::plant::Configuration;
+use hmc_messages::scenario::Scenario;
+use hmc_messages::PlantState;
+
+#[derive(Debug, Default, Clone)]
+struct Kpi {
+    max_radial: f64,
+    max_axial: f64,
+    max_root_speed: f64,
+    max_gyro_angle: f64,
+    stroke_min: [f64; 3],
+    stroke_max: [f64; 3],
+    max_force: [f64; 3],
+    clamped: u64,
+    stroke_limited: u64,
+    force_limited: u64,
+    mean_power: f64,
+    samples: u64,
+    wall_s: f64,
+}
+
+impl Kpi {
+    fn add(&mut self, s: &PlantState, skip: f64) {
+        if std::env::var_os("HMC_TRACE").is_some() && s.step % std::env::var("HMC_TRACE_EVERY").ok().and_then(|v| v.parse().ok()).unwrap_or(100u64) == 0 {
+            let a = &s.actuators;
+            eprintln!(
+                "t {:6.1} yaw {:+.2}° err [{:+.3} {:+.3} {:+.3}] xy [{:+.3} {:+.3}] gyro θ {:+6.1}° θ̇ {:+.3} cog {:+.3} F_cog {:+.0} flags {}{}{}",
+                s.sim_time,
+                s.bodies.blade.euler[2].to_degrees(),
+                s.blade_root.error[0],
+                s.blade_root.error[1],
+                s.blade_root.error[2],
+                a.xy_table[0].stroke,
+                a.xy_table[1].stroke,
+                a.gyroscope.angle.to_degrees(),
+                a.gyroscope.rate,
+                a.cog_shift.stroke,
+                a.cog_shift.force,
+                if s.flags.force_limit { "F" } else { "" },
+                if s.flags.stroke_limit { "S" } else { "" },
+                if s.flags.command_clamped { "C" } else { "" },
+            );
+        }
+        if s.sim_time < skip {
+            return;
+        }
+        let r = &s.blade_root;
+        self.max_radial = self.max_radial.max(r.radial_error);
+        self.max_axial = self.max_axial.max(r.axial_error);
+        let v = r.velocity;
+        self.max_root_speed = self.max_root_speed.max((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt());
+        let a = &s.actuators;
+        self.max_gyro_angle = self.max_gyro_angle.max(a.gyroscope.angle.abs());
+        for (i, c) in [&a.xy_table[0], &a.xy_table[1], &a.cog_shift].into_iter().enumerate() {
+            if self.samples == 0 {
+                self.stroke_min[i] = c.stroke;
+                self.stroke_max[i] = c.stroke;
+            }
+            self.stroke_min[i] = self.stroke_min[i].min(c.stroke);
+            self.stroke_max[i] = self.stroke_max[i].max(c.stroke);
+            self.max_force[i] = self.max_force[i].max(c.force.abs());
+        }
+        self.clamped += s.flags.command_clamped as u64;
+        self.stroke_limited += s.flags.stroke_limit as u64;
+        self.force_limited += s.flags.force_limit as u64;
+        self.mean_power += a.total_power;
+        self.samples += 1;
+    }
+}
+
+fn run(s: &Scenario, skip: f64) -> anyhow::Result<Kpi> {
+    let model = hmc_plant::PlantModel::new(s).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let field = hmc_wind::WindField::from_scenario(s).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let aero = hmc_wind::Aero::from_scenario(s).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut controller = hmc_control::from_scenario(s)?;
+    let mut kpi = Kpi::default();
+    let t0 = std::time::Instant::now();
+    let trace = std::env::var_os("HMC_TRACE").is_some();
+    let wind = |st: &PlantState| {
+        let l = aero.loads(&field, st);
+        if trace && st.step % 100 == 0 {
+            eprintln!("wind t {:6.1} F [{:+.0} {:+.0} {:+.0}] M [{:+.0} {:+.0} {:+.0}]", st.sim_time, l.force[0], l.force[1], l.force[2], l.moment[0], l.moment[1], l.moment[2]);
+        }
+        l
+    };
+    hmc_plant::runner::run(&model, wind, |st| controller.update(st), |st| kpi.add(st, skip))
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    kpi.wall_s = t0.elapsed().as_secs_f64();
+    if kpi.samples > 0 {
+        kpi.mean_power /= kpi.samples as f64;
+    }
+    Ok(kpi)
+}
+
+fn main() -> anyhow::Result<()> {
+    let mut duration = 600.0;
+    let mut seeds = vec![1u64, 2, 3];
+    let mut skip = 0.0;
+    let mut results: Option<String> = None;
+    let mut overrides = Vec::new();
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        let mut val = || args.next().ok_or_else(|| anyhow::anyhow!("{a} needs a value"));
+        match a.as_str() {
+            "--duration" => duration = val()?.parse()?,
+            "--seeds" => seeds = val()?.split(',').map(|x| x.trim().parse()).collect::<Result<_, _>>()?,
+            "--skip" => skip = val()?.parse()?,
+            "--results" => results = Some(val()?),
+            "--set" => overrides.push(val()?),
+            other => anyhow::bail!("unknown argument {other}"),
+        }
+    }
+    let mut base = Scenario::from_toml_with("", &overrides).map_err(|e| anyhow::anyhow!("{e}"))?;
+    base.run.duration = duration;
+    let mut table = String::new();
+    let _ = writeln!(
+        table,
+        "| seed | baseline max e_rad [mm] | HMC max e_rad [mm] | reduction | baseline max e_ax [mm] | HMC max e_ax [mm] | reduction | gyro max [deg] | stroke x / y / COG range [m] | peak force x / y / COG [kN] | clamped / stroke-limited / force-limited exchanges | HMC mean power [kW] |"
+    );
+    let _ = writeln!(table, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let (mut worst_rad, mut worst_ax, mut worst_gyro) = (f64::INFINITY, f64::INFINITY, 0.0f64);
+    for seed in &seeds {
+        let mut b = base.clone();
+        b.run.seed = *seed;
+        b.plant.configuration = Configuration::Baseline;
+        b.controller.kind = ControllerKind::Off;
+        let kb = run(&b, skip)?;
+        let mut h = base.clone();
+        h.run.seed = *seed;
+        h.plant.configuration = Configuration::Hmc;
+        h.controller.kind = ControllerKind::Hmc;
+        let kh = run(&h, skip)?;
+        let red_rad = 100.0 * (1.0 - kh.max_radial / kb.max_radial);
+        let red_ax = 100.0 * (1.0 - kh.max_axial / kb.max_axial);
+        worst_rad = worst_rad.min(red_rad);
+        worst_ax = worst_ax.min(red_ax);
+        worst_gyro = worst_gyro.max(kh.max_gyro_angle.to_degrees());
+        let range = |i: usize| kh.stroke_max[i] - kh.stroke_min[i];
+        let _ = writeln!(
+            table,
+            "| {seed} | {:.1} | {:.1} | {red_rad:.1} % | {:.1} | {:.1} | {red_ax:.1} % | {:.1} | {:.3} / {:.3} / {:.3} | {:.1} / {:.1} / {:.1} | {} / {} / {} | {:.2} |",
+            kb.max_radial * 1e3,
+            kh.max_radial * 1e3,
+            kb.max_axial * 1e3,
+            kh.max_axial * 1e3,
+            kh.max_gyro_angle.to_degrees(),
+            range(0),
+            range(1),
+            range(2),
+            kh.max_force[0] / 1e3,
+            kh.max_force[1] / 1e3,
+            kh.max_force[2] / 1e3,
+            kh.clamped,
+            kh.stroke_limited,
+            kh.force_limited,
+            kh.mean_power / 1e3,
+        );
+        eprintln!(
+            "seed {seed}: baseline {:.1} s wall, HMC {:.1} s wall for {duration} s simulated; strokes x [{:.3}, {:.3}] y [{:.3}, {:.3}] cog [{:.3}, {:.3}] m",
+            kb.wall_s, kh.wall_s, kh.stroke_min[0], kh.stroke_max[0], kh.stroke_min[1], kh.stroke_max[1], kh.stroke_min[2], kh.stroke_max[2]
+        );
+    }
+    let limits = format!(
+        "Limits declared by the scenario: XY stroke ±{} m, force ±{} kN; COG stroke ±{} m, force ±{} kN; gyro rate ±{} rad/s. Acceptance: e_rad reduction ≥ 80 %, e_ax ≥ 90 %, gyro < 85°.",
+        base.plant.xy_table.stroke_limit,
+        base.plant.xy_table.force_limit / 1e3,
+        base.plant.cog_shift.stroke_limit,
+        base.plant.cog_shift.force_limit / 1e3,
+        base.plant.gyroscope.rate_limit
+    );
+    let verdict = format!(
+        "Worst over seeds {seeds:?}: radial reduction {worst_rad:.1} %, axial reduction {worst_ax:.1} %, gyro max {worst_gyro:.1}° ⇒ {}",
+        if worst_rad >= 80.0 && worst_ax >= 90.0 && worst_gyro < 85.0 { "PASS" } else { "FAIL" }
+    );
+    println!("{table}\n{limits}\n{verdict}");
+    if let Some(path) = results {
+        let text = format!(
+            "# Closed-loop results: HMC against baseline\n\nGenerated by `cargo run --release -p hmc-control --example closed_loop -- --duration {duration} --seeds {} --skip {skip} --results {path}` (in-process lockstep: plant, wind and controller as libraries; same turbulence seed for baseline and HMC). Study, table 5.2: 85.5 % radial, 96.2 % axial, gyro max 77.6°.\n\n{table}\n{limits}\n\n{verdict}\n",
+            seeds.iter().map(|s| s.to_string()).collect::<Vec<_>>().join(","),
+        );
+        std::fs::write(&path, text)?;
+        eprintln!("wrote {path}");
+    }
+    Ok(())
+}

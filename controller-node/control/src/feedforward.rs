@@ -1,0 +1,343 @@
+//! Wind-moment feed-forward on top of the study's HMC loops (`[controller.feedforward]`, docs/STUDY.md).
+//!
+//! The study's controller (§5.2) only reacts once the wind has moved the root. But the roll moment the
+//! gyroscopes and the COG counterweight exist to carry is measured — it is the `wind/loads` message of the
+//! same step — and the actuators' moment is known in closed form:
+//! - counterweight at s along y^h: m_cw = −s · M_cw2 · g about x^h (hmc.rs sign conventions);
+//! - gyroscope pair: m_gy = n H_s θ̇ cos θ about x^h (study eq. 4.65), θ̇ following its reference through
+//!   the speed loop 1/(τ s + 1), τ = 0.098 s (table B.2).
+//!
+//! So the controller commands the moment directly (both signs: the actuators must produce −m_w):
+//! - s_ff = k_cog · LP(m_w)/(M_cw2 g) — the slow part, first-order low-pass LP of time constant T_c;
+//! - θ̇_ff = k_gy · lead(−m_w − m_cw,meas)/(n H_s max(cos θ, c_min)) — the rest, what the counterweight
+//!   does not carry yet, through the lead (τ s + 1)/(τ s/N + 1) that cancels the speed loop's lag.
+//!
+//! and the HMC's PIDs ([`HmcController`]) stay as feedback on what is left (model error, the wind's force on
+//! the pendulum, the yaw the HMC cannot act on). The commands are the sums, clamped to the PID output
+//! limits and the gyroscope angle guard. The loads arrive through [`Controller::on_wind_loads`]; without
+//! them (a co-simulation controller node that does not subscribe `wind/loads`) the controller is the HMC.
+//!
+//! Discretisation (exchange interval h): both filters by the bilinear (Tustin) transform, which keeps the
+//! lead's DC gain 1 and its high-frequency gain N exactly.
+
+use hmc_messages::scenario::controller::FeedForwardParams;
+use hmc_messages::scenario::Scenario;
+use hmc_messages::{Command, PlantState, WindLoads};
+
+use crate::{ControlError, Controller, HmcController};
+
+/// First-order section y = (b0 + b1 z⁻¹)/(1 + a1 z⁻¹) u, discretised by Tustin.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct FirstOrder {
+    b0: f64,
+    b1: f64,
+    a1: f64,
+    u_prev: f64,
+    y_prev: f64,
+    started: bool,
+}
+
+impl FirstOrder {
+    /// (t_num s + 1)/(t_den s + 1) at interval h (t_num = 0: a low-pass).
+    fn new(t_num: f64, t_den: f64, h: f64) -> Self {
+        let k = 2.0 / h;
+        let d = t_den * k + 1.0;
+        Self {
+            b0: (t_num * k + 1.0) / d,
+            b1: (1.0 - t_num * k) / d,
+            a1: (1.0 - t_den * k) / d,
+            u_prev: 0.0,
+            y_prev: 0.0,
+            started: false,
+        }
+    }
+
+    /// Start at rest on input `u` (output = DC gain × u = u).
+    fn initialise(&mut self, u: f64) {
+        self.u_prev = u;
+        self.y_prev = u;
+        self.started = true;
+    }
+
+    fn update(&mut self, u: f64) -> f64 {
+        if !self.started {
+            self.initialise(u);
+        }
+        let y = self.b0 * u + self.b1 * self.u_prev - self.a1 * self.y_prev;
+        self.u_prev = u;
+        self.y_prev = y;
+        y
+    }
+}
+
+/// The HMC with wind-moment feed-forward to the gyroscopes and the COG counterweight.
+#[derive(Debug, Clone)]
+pub struct FeedForwardController {
+    hmc: HmcController,
+    p: FeedForwardParams,
+    /// n H_s of the gyroscope pair [N m s].
+    gyro_momentum: f64,
+    /// M_cw2 g of the COG counterweight [N].
+    cog_weight: f64,
+    gyro_limit: f64,
+    cog_limit: f64,
+    /// Rate limits of the summed references (the PIDs' `rate_limit`) [rad/s², m/s].
+    gyro_rate_limit: f64,
+    cog_rate_limit: f64,
+    h: f64,
+    angle_guard: f64,
+    lead: FirstOrder,
+    low_pass: FirstOrder,
+    loads: Option<WindLoads>,
+    last: Option<(u64, Command)>,
+    /// Last feed-forward terms (θ̇_ff [rad/s], s_ff [m]), for inspection.
+    terms: (f64, f64),
+}
+
+impl FeedForwardController {
+    /// Build from the scenario: the `[controller]` loops and feed-forward gains, the gyroscope momentum
+    /// n I_s ω_s and the COG counterweight weight M_cw2 g of `[plant]` (the model the feed-forward inverts).
+    pub fn new(s: &Scenario) -> Result<Self, ControlError> {
+        let c = &s.controller;
+        let p = c.feedforward.clone();
+        p.validate().map_err(|e| ControlError::Parameter(e.to_string()))?;
+        let h = s.run.exchange_interval;
+        let gy = &s.plant.gyroscope;
+        let gyro_momentum = gy.count as f64 * gy.spin_inertia * gy.spin_speed;
+        let cog_weight = s.plant.masses.get(s.plant.configuration).cog_counterweight_mass * s.plant.gravity;
+        if !(gyro_momentum > 0.0 && cog_weight > 0.0) {
+            return Err(ControlError::Parameter(format!(
+                "controller.feedforward needs gyroscopes and a COG counterweight (n H_s = {gyro_momentum} N m s, M_cw2 g = {cog_weight} N)"
+            )));
+        }
+        let lead = if p.gyro_lead > 0.0 {
+            FirstOrder::new(p.gyro_lead, p.gyro_lead / p.gyro_lead_ratio, h)
+        } else {
+            FirstOrder::new(0.0, 0.0, h)
+        };
+        Ok(Self {
+            hmc: HmcController::new(c, h)?,
+            gyro_momentum,
+            cog_weight,
+            gyro_limit: c.gyroscope.output_limit,
+            cog_limit: c.cog_shift.output_limit,
+            gyro_rate_limit: c.gyroscope.rate_limit,
+            cog_rate_limit: c.cog_shift.rate_limit,
+            h,
+            angle_guard: c.gyro_angle_guard,
+            lead,
+            low_pass: FirstOrder::new(0.0, p.cog_time_constant, h),
+            p,
+            loads: None,
+            last: None,
+            terms: (0.0, 0.0),
+        })
+    }
+
+    /// The wind roll moment about x^h for a state: m_w = M_x cos γ + M_y sin γ [N m] (G → H by the measured
+    /// yaw, the rotation [`HmcController::errors`] uses).
+    pub fn roll_moment(loads: &WindLoads, state: &PlantState) -> f64 {
+        let (s, c) = state.measurement.blade_yaw.sin_cos();
+        c * loads.moment[0] + s * loads.moment[1]
+    }
+
+    /// The last feed-forward terms: (θ̇_ff [rad/s], s_ff [m]).
+    pub fn terms(&self) -> (f64, f64) {
+        self.terms
+    }
+}
+
+impl Controller for FeedForwardController {
+    fn id(&self) -> &str {
+        self.hmc.id()
+    }
+
+    fn reset(&mut self) {
+        self.hmc.reset();
+        self.lead.started = false;
+        self.low_pass.started = false;
+        self.loads = None;
+        self.last = None;
+        self.terms = (0.0, 0.0);
+    }
+
+    fn on_wind_loads(&mut self, loads: &WindLoads) {
+        self.loads = Some(loads.clone());
+    }
+
+    fn update(&mut self, state: &PlantState) -> Option<Command> {
+        if let Some((k, cmd)) = &self.last {
+            if *k == state.step {
+                return Some(cmd.clone());
+            }
+            if state.step < *k {
+                self.reset();
+            }
+        }
+        let mut cmd = self.hmc.update(state)?;
+        let m = &state.measurement;
+        // Loads for this very step only (a stale load would feed an old gust forward).
+        let loads = self.loads.as_ref().filter(|l| l.step == state.step);
+        if let Some(l) = loads {
+            let m_w = Self::roll_moment(l, state);
+            // Counterweight: the slow part of the moment.
+            let s_ff = self.p.cog_gain * self.low_pass.update(m_w) / self.cog_weight;
+            // Gyroscopes: what the counterweight does not carry now.
+            let m_cw = -m.cog_shift_stroke * self.cog_weight;
+            let need = self.lead.update(-m_w - m_cw);
+            let cos = m.gyro_angle.cos().max(self.p.min_cos);
+            let rate_ff = self.p.gyro_gain * need / (self.gyro_momentum * cos);
+            // The sums keep the PIDs' output and rate limits (a 100 t counterweight moved faster than the
+            // COG loop's rate limit needs more than the cylinder's 100 kN).
+            let (prev_rate, prev_shift) = match &self.last {
+                Some((_, c)) => (c.gyro_rate, c.cog_shift),
+                None => (m.gyro_rate, m.cog_shift_stroke),
+            };
+            let (dr, ds) = (self.gyro_rate_limit * self.h, self.cog_rate_limit * self.h);
+            cmd.cog_shift = (cmd.cog_shift + s_ff).clamp(-self.cog_limit, self.cog_limit).clamp(prev_shift - ds, prev_shift + ds);
+            let mut rate = (cmd.gyro_rate + rate_ff)
+                .clamp(-self.gyro_limit, self.gyro_limit)
+                .clamp(prev_rate - dr, prev_rate + dr);
+            if (m.gyro_angle >= self.angle_guard && rate > 0.0) || (m.gyro_angle <= -self.angle_guard && rate < 0.0) {
+                rate = 0.0;
+            }
+            cmd.gyro_rate = rate;
+            self.terms = (rate_ff, s_ff);
+        }
+        self.last = Some((state.step, cmd.clone()));
+        Some(cmd)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const HUB: [f64; 3] = [41.87, -28.62, 150.0];
+
+    fn scenario() -> Scenario {
+        let mut s = Scenario::default();
+        s.controller.feedforward.enabled = true;
+        s
+    }
+
+    fn state(step: u64) -> PlantState {
+        let mut s = PlantState { step, sim_time: step as f64 * 0.01, ..Default::default() };
+        s.blade_root.target = HUB;
+        s.measurement.root_position = HUB;
+        s
+    }
+
+    fn loads(step: u64, mx: f64) -> WindLoads {
+        WindLoads { step, moment: [mx, 0.0, 0.0], ..Default::default() }
+    }
+
+    #[test]
+    fn without_loads_it_is_the_hmc() {
+        let s = scenario();
+        let mut ff = FeedForwardController::new(&s).unwrap();
+        let mut hmc = HmcController::new(&s.controller, s.run.exchange_interval).unwrap();
+        for k in 0..50 {
+            let mut st = state(k);
+            st.measurement.root_position[2] = HUB[2] - 0.01 * k as f64 / 50.0;
+            assert_eq!(ff.update(&st), hmc.update(&st));
+        }
+    }
+
+    #[test]
+    fn a_steady_roll_moment_goes_to_the_counterweight_and_the_gyroscopes_take_the_rest() {
+        // m_w = 200 kN m about x (the order of the study's wind moments). Reference: the actuators must
+        // produce −m_w. Counterweight: s_ff → m_w/(M_cw2 g) = 2e5/(1e5·9.81) = 0.2039 m, approached as
+        // 1 − e^{−t/T_c}; gyroscopes at θ = 0 with the counterweight still at 0: θ̇_ff = −m_w/(n H_s)
+        // = −2e5/(2·14.8e3·400) = −0.01689 rad/s (DC gain of the lead is 1; Tustin keeps it exactly).
+        let s = scenario();
+        let mut ff = FeedForwardController::new(&s).unwrap();
+        let mx = 2e5;
+        let (mut rate, mut shift) = (0.0, 0.0);
+        let steps = 10_000; // 100 s = 5 T_c
+        for k in 0..steps {
+            let st = state(k);
+            ff.on_wind_loads(&loads(k, mx));
+            ff.update(&st).unwrap();
+            (rate, shift) = ff.terms();
+        }
+        let nh = 2.0 * 14.8e3 * 400.0;
+        // The low-pass starts at rest on its first input (bumpless), so s_ff is there from step 0.
+        assert!((shift - mx / (1e5 * 9.81)).abs() < 1e-9, "s_ff = {shift}");
+        assert!((rate + mx / nh).abs() < 1e-9, "θ̇_ff = {rate}");
+        // With the counterweight measured where the feed-forward put it, the gyroscopes have nothing to do.
+        let mut st = state(steps);
+        st.measurement.cog_shift_stroke = mx / (1e5 * 9.81);
+        ff.on_wind_loads(&loads(steps, mx));
+        ff.update(&st).unwrap();
+        // One lead step after the input drops to 0: y = b0·0 + b1·u_prev − a1·y_prev; the lead with
+        // τ = 0.098, N = 5, h = 0.01 gives b0 = (2τ/h + 1)/(2τ/(Nh) + 1) — check against the closed form.
+        let k = 2.0 / 0.01;
+        let (tn, td) = (0.098, 0.098 / 5.0);
+        let d = td * k + 1.0;
+        let (b0, b1, a1) = ((tn * k + 1.0) / d, (1.0 - tn * k) / d, (1.0 - td * k) / d);
+        let u_prev = -mx;
+        let expected = (b0 * 0.0 + b1 * u_prev - a1 * (-mx)) / nh;
+        assert!((ff.terms().0 - expected).abs() < 1e-12, "{} vs {expected}", ff.terms().0);
+    }
+
+    #[test]
+    fn the_lead_cancels_the_speed_loop_lag() {
+        // Analytic check of the design: a sinusoidal roll moment m_w = M sin ωt (0.2 Hz, a gust period
+        // of 5 s) through the feed-forward and a first-order speed loop 1/(τ s + 1), τ = 0.098 s, gives the
+        // gyroscope moment n H_s θ̇. Without the lead the residual m_w + m_gy has amplitude |τ jω/(τ jω + 1)| M
+        // = 0.122 M; with the lead (N = 5) |1 − (τ jω + 1)/((τ jω/N + 1)(τ jω + 1))| = |τ jω/N /(τ jω/N + 1)|
+        // = 0.0246 M. The discrete loops match these within 0.005 M (the Tustin warping and the one-step
+        // delay of the exchange at 0.2 Hz, h = 0.01 s, are below that).
+        for (lead, expected) in [(0.0, 0.1222), (0.098, 0.0246)] {
+            let mut s = scenario();
+            s.controller.feedforward.gyro_lead = lead;
+            s.controller.feedforward.cog_gain = 0.0;
+            // Feedback off: only the feed-forward acts.
+            s.controller.gyroscope.kp = 0.0;
+            s.controller.gyroscope.ti = 0.0;
+            s.controller.gyroscope.td = 0.0;
+            let mut ff = FeedForwardController::new(&s).unwrap();
+            let nh = 2.0 * 14.8e3 * 400.0;
+            let (h, tau, w, amp) = (0.01, 0.098, 2.0 * std::f64::consts::PI * 0.2, 2e5);
+            let mut rate = 0.0;
+            let mut worst: f64 = 0.0;
+            for k in 0..6000u64 {
+                let t = k as f64 * h;
+                let m_w = amp * (w * t).sin();
+                // The gyroscope moment now (from the rate reached so far), then the next command.
+                let residual = m_w + nh * rate;
+                if t > 20.0 {
+                    worst = worst.max(residual.abs());
+                }
+                ff.on_wind_loads(&loads(k, m_w));
+                let cmd = ff.update(&state(k)).unwrap();
+                // Speed loop, exact discretisation of 1/(τ s + 1) over h with the command held.
+                let a = (-h / tau).exp();
+                rate = a * rate + (1.0 - a) * cmd.gyro_rate;
+            }
+            assert!((worst / amp - expected).abs() < 0.005 + 0.5 * w * h, "lead {lead}: residual {} M, expected {expected} M", worst / amp);
+        }
+    }
+
+    #[test]
+    fn the_moment_is_rotated_into_the_hook_frame_and_stale_loads_are_ignored() {
+        let mut st = state(3);
+        st.measurement.blade_yaw = std::f64::consts::FRAC_PI_2;
+        let l = WindLoads { step: 3, moment: [0.0, 5.0, 0.0], ..Default::default() };
+        // R₃(90°): M_y in G is M_x in H.
+        assert!((FeedForwardController::roll_moment(&l, &st) - 5.0).abs() < 1e-12);
+        let s = scenario();
+        let mut ff = FeedForwardController::new(&s).unwrap();
+        ff.on_wind_loads(&loads(2, 1e6));
+        ff.update(&state(3)).unwrap();
+        assert_eq!(ff.terms(), (0.0, 0.0), "loads of step 2 do not drive step 3");
+    }
+
+    #[test]
+    fn a_plant_without_gyroscopes_or_counterweight_is_refused() {
+        let mut s = scenario();
+        s.plant.gyroscope.count = 0;
+        assert!(matches!(FeedForwardController::new(&s), Err(ControlError::Parameter(_))));
+    }
+}

@@ -1,0 +1,730 @@
+//! The 3D scene of a lift, as Foxglove well-known messages (`foxglove.FrameTransforms`,
+//! `foxglove.SceneUpdate`), built from a [`PlantState`] by pure functions.
+//!
+//! The live bridge publishes them on `<prefix>/viz/tf` and `<prefix>/viz/scene` (JSON, one message per
+//! exchange), so the recorder writes them into the MCAP with the Foxglove JSON Schemas vendored in
+//! `messages/schemas/foxglove/` (from the npm package `@foxglove/schemas` 2.1.0, MIT, see the README there),
+//! and the same Foxglove layout works live and on a file.
+//!
+//! ## Frames (all Foxglove frame ids)
+//! | frame id | parent | origin | axes |
+//! |---|---|---|---|
+//! | `world` | — | G: mean sea level on the crane slew axis | G (z up) |
+//! | `crane_tip` | `world` | crane tip (C) | C |
+//! | `lower_block` | `world` | lower-block COG (H) | H |
+//! | `blade` | `world` | blade+yoke COG (B) | B (y^b along the blade, root at −y^b) |
+//! | `xy_counterweight` | `world` | XY-table counterweight COG | W |
+//! | `cog_counterweight` | `world` | COG-shifting counterweight COG | W |
+//! | `hub_target` | `world` | root target p_hub | G |
+//!
+//! Every transform carries the body pose of the state (position and quaternion `[w, x, y, z]` body → G,
+//! re-ordered to Foxglove's `{x, y, z, w}`), stamped with the simulation time.
+//!
+//! ## Entities (ids)
+//! - `blade` (frame `blade`, frame-locked): a box along y^b from root to tip, the blade axis as a line, the
+//!   root (guide pin) as a sphere with a label.
+//! - `lower_block`, `xy_counterweight`, `cog_counterweight` (their frames): boxes; counterweights sized as
+//!   steel cubes of their mass (as the plant models their inertia), absent when the configuration has none.
+//! - `hoist` (frame `world`): the two main-hoist bundles, crane tip (0, ±W/2, 0)^c → lower block
+//!   (0, ±W/2, h_mount)^h (MODEL.md §3), red when slack.
+//! - `tuggers` (frame `world`): the two tugger lines, crane side (x_mount + φ_t·Δx_tip, ±W_c/2 + φ_t·Δy_tip,
+//!   z_LB) → lower block (0, ±W/2, 0)^h (eq. 4.29–4.31), red when slack; absent when the scenario has none.
+//! - `hub_target` (frame `world`): the target as a sphere, the 60 mm accuracy circle in the x–z plane (the
+//!   plane of the radial error, eq. 2.8) and the error vector root → target.
+
+use serde_json::{json, Value};
+
+use crate::scenario::Scenario;
+use crate::{PlantState, Vec3};
+
+/// Foxglove schema name of the transform topic `viz/tf`.
+pub const FRAME_TRANSFORMS_SCHEMA: &str = "foxglove.FrameTransforms";
+/// Foxglove schema name of the scene topic `viz/scene`.
+pub const SCENE_UPDATE_SCHEMA: &str = "foxglove.SceneUpdate";
+
+/// JSON Schema of `foxglove.FrameTransforms`, vendored from `@foxglove/schemas` 2.1.0 (MIT).
+pub const FRAME_TRANSFORMS_JSON_SCHEMA: &str = include_str!("../schemas/foxglove/FrameTransforms.json");
+/// JSON Schema of `foxglove.SceneUpdate`, vendored from `@foxglove/schemas` 2.1.0 (MIT).
+pub const SCENE_UPDATE_JSON_SCHEMA: &str = include_str!("../schemas/foxglove/SceneUpdate.json");
+
+/// The vendored Foxglove JSON Schema of `name` (`foxglove.FrameTransforms` or `foxglove.SceneUpdate`).
+pub fn foxglove_schema_json(name: &str) -> Option<&'static str> {
+    match name {
+        FRAME_TRANSFORMS_SCHEMA => Some(FRAME_TRANSFORMS_JSON_SCHEMA),
+        SCENE_UPDATE_SCHEMA => Some(SCENE_UPDATE_JSON_SCHEMA),
+        _ => None,
+    }
+}
+
+/// Required blade-root positioning accuracy: radius of the target circle [m]. The study: "A radial error of
+/// 60 millimetres is the assumed accuracy required for single-blade installation" (section 5.4, figure 5.9
+/// draws it as the red target circle).
+pub const ROOT_ACCURACY_RADIUS: f64 = 0.060;
+
+/// Frame id of the global frame G.
+pub const WORLD_FRAME: &str = "world";
+
+/// Display sizes of the scene. These are drawing choices only; the physics never reads them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneStyle {
+    /// Blade box chord (x^b) [m]: 5.77 m, the IEA 15 MW maximum chord (reference/iea15mw).
+    pub blade_chord: f64,
+    /// Blade box thickness (z^b) [m]: a display choice, about the root diameter's half.
+    pub blade_thickness: f64,
+    /// Lower block box size along x^h, z^h [m] (its y^h size is the hoist width W_lb).
+    pub lower_block_size: [f64; 2],
+    /// Diameter of the root and target spheres [m].
+    pub marker_diameter: f64,
+    /// Line thickness of cables and the circle [m] (world units, not scale invariant).
+    pub line_thickness: f64,
+    /// Number of vertices of the accuracy circle [-].
+    pub circle_segments: usize,
+}
+
+impl Default for SceneStyle {
+    fn default() -> Self {
+        Self {
+            blade_chord: 5.77,
+            blade_thickness: 2.6,
+            lower_block_size: [3.0, 2.0],
+            marker_diameter: 0.3,
+            line_thickness: 0.15,
+            circle_segments: 48,
+        }
+    }
+}
+
+/// The geometry the scene needs, taken from a scenario (plant section, configuration in force).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneGeometry {
+    /// Blade root (guide pin) in B [m].
+    pub blade_root: Vec3,
+    /// Blade tip in B [m].
+    pub blade_tip: Vec3,
+    /// Nominal crane tip position in G [m] (table E.3), the reference of the tugger-point motion.
+    pub crane_tip_nominal: Vec3,
+    /// Lower block width W_lb [m]: hoist mountings at (0, ±W_lb/2, 0)^c and (0, ±W_lb/2, h)^h, tugger
+    /// mountings at (0, ±W_lb/2, 0)^h (MODEL.md §3).
+    pub lower_block_width: f64,
+    /// Height h of the hoist mounting above the LB COG along z^h [m].
+    pub hoist_mount_height: f64,
+    /// Tugger lines present.
+    pub tuggers: bool,
+    /// x of the crane-side tugger mounting in G [m] (table E.3).
+    pub tugger_crane_mount_x: f64,
+    /// Width between the crane-side tugger mountings W_c [m].
+    pub tugger_crane_width: f64,
+    /// φ_t = (H_c − H_pd − L_mh)/(H_c − H_pd): share of the crane-tip motion the tugger points follow
+    /// (eq. 4.29) [-].
+    pub tugger_follow_ratio: f64,
+    /// Side of the XY counterweight cube [m] (0: none).
+    pub xy_counterweight_side: f64,
+    /// Side of the COG counterweight cube [m] (0: none).
+    pub cog_counterweight_side: f64,
+    /// Display sizes.
+    pub style: SceneStyle,
+}
+
+impl SceneGeometry {
+    /// The scene geometry of `scenario` (its configuration's mass column for L_mh and the counterweights).
+    pub fn from_scenario(scenario: &Scenario) -> Self {
+        let p = &scenario.plant;
+        let g = &p.geometry;
+        let m = p.masses.get(p.configuration);
+        let t = &p.tugger;
+        let cube = |mass: f64| if mass > 0.0 { (mass / g.counterweight_density).cbrt() } else { 0.0 };
+        let span = t.crane_height - t.pedestal_height;
+        Self {
+            blade_root: g.blade_root,
+            blade_tip: g.blade_tip,
+            crane_tip_nominal: g.crane_tip,
+            lower_block_width: g.lower_block_width,
+            hoist_mount_height: g.hoist_mount_height,
+            tuggers: t.enabled,
+            tugger_crane_mount_x: t.crane_mount_x,
+            tugger_crane_width: t.crane_width,
+            tugger_follow_ratio: if span.abs() > f64::EPSILON { (span - m.hoist_length) / span } else { 1.0 },
+            xy_counterweight_side: if p.configuration.has_xy_table() { cube(m.xy_counterweight_mass) } else { 0.0 },
+            cog_counterweight_side: cube(m.cog_counterweight_mass),
+            style: SceneStyle::default(),
+        }
+    }
+}
+
+impl Default for SceneGeometry {
+    fn default() -> Self {
+        Self::from_scenario(&Scenario::default())
+    }
+}
+
+/// Foxglove `time` of a simulation time [s]: `{sec, nsec}`, clamped to ≥ 0 (non-finite → 0).
+pub fn foxglove_time(sim_time: f64) -> Value {
+    let ns = sim_time_nanos(sim_time);
+    json!({ "sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000 })
+}
+
+/// Simulation time [s] in integer nanoseconds, rounded, clamped to ≥ 0 (non-finite → 0). This is the
+/// log time the bridge and the recorder stamp messages with.
+pub fn sim_time_nanos(sim_time: f64) -> u64 {
+    if sim_time.is_finite() && sim_time > 0.0 {
+        (sim_time * 1e9).round().min(u64::MAX as f64) as u64
+    } else {
+        0
+    }
+}
+
+/// Rotate `v` by the unit quaternion `q = [w, x, y, z]`.
+pub fn rotate(q: [f64; 4], v: Vec3) -> Vec3 {
+    let [w, x, y, z] = q;
+    let u = [x, y, z];
+    let c1 = cross(u, v);
+    let c2 = cross(u, c1);
+    [v[0] + 2.0 * (w * c1[0] + c2[0]), v[1] + 2.0 * (w * c1[1] + c2[1]), v[2] + 2.0 * (w * c1[2] + c2[2])]
+}
+
+fn cross(a: Vec3, b: Vec3) -> Vec3 {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+fn add(a: Vec3, b: Vec3) -> Vec3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+/// A point `p` given in a body's frame, expressed in G.
+fn to_world(position: Vec3, q: [f64; 4], p: Vec3) -> Vec3 {
+    add(position, rotate(normalized(q), p))
+}
+
+/// The quaternion normalised; identity when it is degenerate (a default-constructed state).
+fn normalized(q: [f64; 4]) -> [f64; 4] {
+    let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
+    if n.is_finite() && n > 1e-12 {
+        [q[0] / n, q[1] / n, q[2] / n, q[3] / n]
+    } else {
+        [1.0, 0.0, 0.0, 0.0]
+    }
+}
+
+fn vec3(v: Vec3) -> Value {
+    json!({ "x": v[0], "y": v[1], "z": v[2] })
+}
+
+/// Foxglove quaternion `{x, y, z, w}` of `[w, x, y, z]`.
+fn quat(q: [f64; 4]) -> Value {
+    let q = normalized(q);
+    json!({ "x": q[1], "y": q[2], "z": q[3], "w": q[0] })
+}
+
+fn identity_pose() -> Value {
+    json!({ "position": vec3([0.0; 3]), "orientation": quat([1.0, 0.0, 0.0, 0.0]) })
+}
+
+fn pose_at(p: Vec3) -> Value {
+    json!({ "position": vec3(p), "orientation": quat([1.0, 0.0, 0.0, 0.0]) })
+}
+
+fn color(r: f64, g: f64, b: f64, a: f64) -> Value {
+    json!({ "r": r, "g": g, "b": b, "a": a })
+}
+
+const BLADE_COLOR: [f64; 4] = [0.85, 0.85, 0.9, 0.9];
+const STEEL_COLOR: [f64; 4] = [0.35, 0.4, 0.45, 1.0];
+const CABLE_COLOR: [f64; 4] = [0.95, 0.75, 0.1, 1.0];
+const SLACK_COLOR: [f64; 4] = [0.9, 0.1, 0.1, 1.0];
+const TARGET_COLOR: [f64; 4] = [0.1, 0.8, 0.2, 1.0];
+const ROOT_COLOR: [f64; 4] = [0.9, 0.3, 0.1, 1.0];
+
+fn c(rgba: [f64; 4]) -> Value {
+    color(rgba[0], rgba[1], rgba[2], rgba[3])
+}
+
+/// Foxglove `LinePrimitive` type codes (schema `foxglove.LineType`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LineType {
+    /// Connected segments 0-1, 1-2, …
+    LineStrip = 0,
+    /// Closed polygon.
+    LineLoop = 1,
+    /// Independent segments 0-1, 2-3, …
+    LineList = 2,
+}
+
+fn line(kind: LineType, points: &[Vec3], thickness: f64, rgba: [f64; 4], colors: Option<Vec<[f64; 4]>>) -> Value {
+    json!({
+        "type": kind as u8,
+        "pose": identity_pose(),
+        "thickness": thickness,
+        "scale_invariant": false,
+        "points": points.iter().map(|p| vec3(*p)).collect::<Vec<_>>(),
+        "color": c(rgba),
+        "colors": colors.unwrap_or_default().into_iter().map(c).collect::<Vec<_>>(),
+        "indices": [],
+    })
+}
+
+fn cube(center: Vec3, size: Vec3, rgba: [f64; 4]) -> Value {
+    json!({ "pose": pose_at(center), "size": vec3(size), "color": c(rgba) })
+}
+
+fn sphere(center: Vec3, d: f64, rgba: [f64; 4]) -> Value {
+    json!({ "pose": pose_at(center), "size": vec3([d, d, d]), "color": c(rgba) })
+}
+
+fn text(at: Vec3, s: &str, rgba: [f64; 4]) -> Value {
+    json!({ "pose": pose_at(at), "billboard": true, "font_size": 14.0, "scale_invariant": true,
+            "color": c(rgba), "text": s })
+}
+
+/// A `foxglove.SceneEntity` with every required field; the primitive lists given are filled in.
+fn entity(stamp: &Value, frame: &str, id: &str, frame_locked: bool, prims: &[(&str, Vec<Value>)]) -> Value {
+    let mut e = json!({
+        "timestamp": stamp,
+        "frame_id": frame,
+        "id": id,
+        "lifetime": { "sec": 0, "nsec": 0 },
+        "frame_locked": frame_locked,
+        "metadata": [],
+        "arrows": [], "cubes": [], "spheres": [], "cylinders": [], "lines": [], "triangles": [],
+        "texts": [], "models": [],
+    });
+    for (k, v) in prims {
+        e[*k] = Value::Array(v.clone());
+    }
+    e
+}
+
+/// The frame ids published by [`frame_transforms`], children of [`WORLD_FRAME`].
+pub const FRAMES: [&str; 6] = ["crane_tip", "lower_block", "blade", "xy_counterweight", "cog_counterweight", "hub_target"];
+
+/// `foxglove.FrameTransforms` of a plant state: every body's pose in `world` (G), and the hub target.
+pub fn frame_transforms(state: &PlantState) -> Value {
+    let stamp = foxglove_time(state.sim_time);
+    let b = &state.bodies;
+    let tf = |child: &str, p: Vec3, q: [f64; 4]| {
+        json!({
+            "timestamp": stamp,
+            "parent_frame_id": WORLD_FRAME,
+            "child_frame_id": child,
+            "translation": vec3(p),
+            "rotation": quat(q),
+        })
+    };
+    json!({ "transforms": [
+        tf(FRAMES[0], b.crane_tip.position, b.crane_tip.quaternion),
+        tf(FRAMES[1], b.lower_block.position, b.lower_block.quaternion),
+        tf(FRAMES[2], b.blade.position, b.blade.quaternion),
+        tf(FRAMES[3], b.xy_counterweight.position, b.xy_counterweight.quaternion),
+        tf(FRAMES[4], b.cog_counterweight.position, b.cog_counterweight.quaternion),
+        tf(FRAMES[5], state.blade_root.target, [1.0, 0.0, 0.0, 0.0]),
+    ]})
+}
+
+/// End points in G of the two main-hoist bundles `[+y, −y]`: (crane side, lower-block side).
+pub fn hoist_points(state: &PlantState, geo: &SceneGeometry) -> [(Vec3, Vec3); 2] {
+    let ct = &state.bodies.crane_tip;
+    let lb = &state.bodies.lower_block;
+    let half = geo.lower_block_width / 2.0;
+    [half, -half].map(|y| {
+        (
+            to_world(ct.position, ct.quaternion, [0.0, y, 0.0]),
+            to_world(lb.position, lb.quaternion, [0.0, y, geo.hoist_mount_height]),
+        )
+    })
+}
+
+/// End points in G of the two tugger lines `[+y, −y]`: (crane side, lower-block side), eq. 4.29–4.31: the
+/// crane-side points follow the crane tip's horizontal displacement scaled by φ_t and sit at the LB COG
+/// height (horizontal lines).
+pub fn tugger_points(state: &PlantState, geo: &SceneGeometry) -> [(Vec3, Vec3); 2] {
+    let ct = &state.bodies.crane_tip;
+    let lb = &state.bodies.lower_block;
+    let phi = geo.tugger_follow_ratio;
+    let dx = ct.position[0] - geo.crane_tip_nominal[0];
+    let dy = ct.position[1] - geo.crane_tip_nominal[1];
+    let (wc, wl) = (geo.tugger_crane_width / 2.0, geo.lower_block_width / 2.0);
+    [(wc, wl), (-wc, -wl)].map(|(yc, yl)| {
+        (
+            [geo.tugger_crane_mount_x + phi * dx, yc + phi * dy, lb.position[2]],
+            to_world(lb.position, lb.quaternion, [0.0, yl, 0.0]),
+        )
+    })
+}
+
+/// The accuracy circle: `n` points at [`ROOT_ACCURACY_RADIUS`] around `target` in the x–z plane of G.
+pub fn accuracy_circle(target: Vec3, n: usize) -> Vec<Vec3> {
+    let n = n.max(3);
+    (0..n)
+        .map(|i| {
+            let a = std::f64::consts::TAU * i as f64 / n as f64;
+            [target[0] + ROOT_ACCURACY_RADIUS * a.cos(), target[1], target[2] + ROOT_ACCURACY_RADIUS * a.sin()]
+        })
+        .collect()
+}
+
+/// `foxglove.SceneUpdate` of a plant state: blade, lower block, counterweights, cables, tuggers and target.
+pub fn scene_update(state: &PlantState, geo: &SceneGeometry) -> Value {
+    let stamp = foxglove_time(state.sim_time);
+    let st = &geo.style;
+    let mut entities = Vec::with_capacity(7);
+
+    // Blade: a box from root to tip along y^b, the axis, the root marked.
+    let (r, t) = (geo.blade_root, geo.blade_tip);
+    let mid = [(r[0] + t[0]) / 2.0, (r[1] + t[1]) / 2.0, (r[2] + t[2]) / 2.0];
+    let len = ((t[0] - r[0]).powi(2) + (t[1] - r[1]).powi(2) + (t[2] - r[2]).powi(2)).sqrt();
+    entities.push(entity(
+        &stamp,
+        "blade",
+        "blade",
+        true,
+        &[
+            ("cubes", vec![cube(mid, [st.blade_chord, len, st.blade_thickness], BLADE_COLOR)]),
+            ("lines", vec![line(LineType::LineStrip, &[r, t], st.line_thickness, ROOT_COLOR, None)]),
+            ("spheres", vec![sphere(r, st.marker_diameter * 2.0, ROOT_COLOR)]),
+            ("texts", vec![text(r, "root", ROOT_COLOR)]),
+        ],
+    ));
+
+    let [lx, lz] = st.lower_block_size;
+    entities.push(entity(
+        &stamp,
+        "lower_block",
+        "lower_block",
+        true,
+        &[("cubes", vec![cube([0.0; 3], [lx, geo.lower_block_width, lz], STEEL_COLOR)])],
+    ));
+    for (id, side) in [("xy_counterweight", geo.xy_counterweight_side), ("cog_counterweight", geo.cog_counterweight_side)] {
+        if side > 0.0 {
+            entities.push(entity(&stamp, id, id, true, &[("cubes", vec![cube([0.0; 3], [side; 3], STEEL_COLOR)])]));
+        }
+    }
+
+    let segs = |pairs: &[(Vec3, Vec3); 2]| pairs.iter().flat_map(|(a, b)| [*a, *b]).collect::<Vec<_>>();
+    let seg_colors = |slack: [bool; 2]| slack.iter().flat_map(|s| {
+        let k = if *s { SLACK_COLOR } else { CABLE_COLOR };
+        [k, k]
+    }).collect::<Vec<_>>();
+    let hoist = hoist_points(state, geo);
+    let hs = state.flags.hoist_slack;
+    entities.push(entity(
+        &stamp,
+        WORLD_FRAME,
+        "hoist",
+        false,
+        &[("lines", vec![line(LineType::LineList, &segs(&hoist), st.line_thickness, CABLE_COLOR, Some(seg_colors([hs, hs])))])],
+    ));
+    if geo.tuggers {
+        let tug = tugger_points(state, geo);
+        entities.push(entity(
+            &stamp,
+            WORLD_FRAME,
+            "tuggers",
+            false,
+            &[(
+                "lines",
+                vec![line(LineType::LineList, &segs(&tug), st.line_thickness, CABLE_COLOR, Some(seg_colors(state.flags.tugger_slack)))],
+            )],
+        ));
+    }
+
+    let target = state.blade_root.target;
+    let within = state.blade_root.radial_error <= ROOT_ACCURACY_RADIUS;
+    entities.push(entity(
+        &stamp,
+        WORLD_FRAME,
+        "hub_target",
+        false,
+        &[
+            ("spheres", vec![sphere(target, st.marker_diameter, TARGET_COLOR)]),
+            (
+                "lines",
+                vec![
+                    line(LineType::LineLoop, &accuracy_circle(target, st.circle_segments), st.line_thickness / 10.0, TARGET_COLOR, None),
+                    line(
+                        LineType::LineStrip,
+                        &[state.blade_root.position, target],
+                        st.line_thickness / 10.0,
+                        if within { TARGET_COLOR } else { SLACK_COLOR },
+                        None,
+                    ),
+                ],
+            ),
+            ("texts", vec![text(add(target, [0.0, 0.0, 0.5]), &format!("radial error {:.0} mm", state.blade_root.radial_error * 1e3), TARGET_COLOR)]),
+        ],
+    ));
+
+    json!({ "deletions": [], "entities": entities })
+}
+
+// ------------------------------------------------------------------------------------------------
+// A validator for the JSON Schema subset the Foxglove schemas use
+// ------------------------------------------------------------------------------------------------
+
+/// Check `value` against a JSON Schema that uses only the keywords of the Foxglove schemas: `type`
+/// (object, array, string, number, integer, boolean), `properties`, `required`, `items`, `minimum`,
+/// `maximum`, `oneOf`, `const` (annotations such as `title`, `description`, `contentEncoding` are ignored).
+/// Any other keyword is an error, so a schema this cannot fully check is never silently accepted.
+/// Returns the first violation with its JSON path.
+pub fn validate_json_schema(schema: &Value, value: &Value) -> Result<(), String> {
+    check(schema, value, "$")
+}
+
+fn check(schema: &Value, v: &Value, path: &str) -> Result<(), String> {
+    let Some(s) = schema.as_object() else { return Err(format!("{path}: schema is not an object")) };
+    for k in s.keys() {
+        if !matches!(
+            k.as_str(),
+            "type" | "properties" | "required" | "items" | "minimum" | "maximum" | "oneOf" | "const" | "title"
+                | "description" | "$comment" | "$schema" | "contentEncoding"
+        ) {
+            return Err(format!("{path}: schema keyword `{k}` is not supported by this validator"));
+        }
+    }
+    if let Some(t) = s.get("type").and_then(Value::as_str) {
+        let ok = match t {
+            "object" => v.is_object(),
+            "array" => v.is_array(),
+            "string" => v.is_string(),
+            "boolean" => v.is_boolean(),
+            "number" => v.is_number(),
+            "integer" => v.is_i64() || v.is_u64() || v.as_f64().is_some_and(|f| f.fract() == 0.0),
+            other => return Err(format!("{path}: unsupported type `{other}`")),
+        };
+        if !ok {
+            return Err(format!("{path}: expected {t}, got {v}"));
+        }
+    }
+    if let Some(c) = s.get("const") {
+        let eq = match (c.as_f64(), v.as_f64()) {
+            (Some(a), Some(b)) => a == b,
+            _ => c == v,
+        };
+        if !eq {
+            return Err(format!("{path}: expected constant {c}, got {v}"));
+        }
+    }
+    if let (Some(n), Some(x)) = (v.as_f64(), s.get("minimum").and_then(Value::as_f64)) {
+        if n < x {
+            return Err(format!("{path}: {n} is below the minimum {x}"));
+        }
+    }
+    if let (Some(n), Some(x)) = (v.as_f64(), s.get("maximum").and_then(Value::as_f64)) {
+        if n > x {
+            return Err(format!("{path}: {n} is above the maximum {x}"));
+        }
+    }
+    if let Some(alts) = s.get("oneOf").and_then(Value::as_array) {
+        let n = alts.iter().filter(|a| check(a, v, path).is_ok()).count();
+        if n != 1 {
+            return Err(format!("{path}: {v} matches {n} of the oneOf alternatives (must be exactly 1)"));
+        }
+    }
+    if let Some(obj) = v.as_object() {
+        if let Some(req) = s.get("required").and_then(Value::as_array) {
+            for r in req.iter().filter_map(Value::as_str) {
+                if !obj.contains_key(r) {
+                    return Err(format!("{path}: missing required field `{r}`"));
+                }
+            }
+        }
+        if let Some(props) = s.get("properties").and_then(Value::as_object) {
+            for (k, sub) in props {
+                if let Some(x) = obj.get(k) {
+                    check(sub, x, &format!("{path}.{k}"))?;
+                }
+            }
+        }
+    }
+    if let (Some(arr), Some(items)) = (v.as_array(), s.get("items")) {
+        for (i, x) in arr.iter().enumerate() {
+            check(items, x, &format!("{path}[{i}]"))?;
+        }
+    }
+    Ok(())
+}
+
+/// Validate a message of Foxglove schema `schema_name` against the vendored schema.
+pub fn validate_foxglove(schema_name: &str, value: &Value) -> Result<(), String> {
+    let text = foxglove_schema_json(schema_name).ok_or_else(|| format!("no vendored schema `{schema_name}`"))?;
+    let schema: Value = serde_json::from_str(text).map_err(|e| format!("vendored schema {schema_name}: {e}"))?;
+    validate_json_schema(&schema, value)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::BodyState;
+
+    /// Geometric checks compare f64 results of a few additions/multiplications of O(100 m) values:
+    /// 1e-9 m is ~1e4 ulp at that magnitude, far above rounding and far below any visible error.
+    const TOL: f64 = 1e-9;
+
+    fn close(a: Vec3, b: Vec3) -> bool {
+        (0..3).all(|i| (a[i] - b[i]).abs() < TOL)
+    }
+
+    fn body(p: Vec3, q: [f64; 4]) -> BodyState {
+        BodyState { position: p, quaternion: q, ..Default::default() }
+    }
+
+    /// The plant at its nominal initial pose (table E.3): every body upright at its table position.
+    fn initial_state() -> PlantState {
+        let id = [1.0, 0.0, 0.0, 0.0];
+        let mut s = PlantState { sim_time: 12.345, ..Default::default() };
+        s.bodies.crane_tip = body([41.87, 0.0, 193.34], id);
+        s.bodies.lower_block = body([41.87, 0.0, 159.45], id);
+        s.bodies.blade = body([41.87, 0.0, 150.0], id);
+        s.bodies.xy_counterweight = body([41.87, 0.0, 154.73], id);
+        s.bodies.cog_counterweight = body([41.87, 0.0, 157.09], id);
+        s.blade_root.position = [41.87, -28.62, 150.0];
+        s.blade_root.target = [41.87, -28.62, 150.0];
+        s
+    }
+
+    fn xyz(v: &Value) -> Vec3 {
+        [v["x"].as_f64().unwrap_or(f64::NAN), v["y"].as_f64().unwrap_or(f64::NAN), v["z"].as_f64().unwrap_or(f64::NAN)]
+    }
+
+    #[test]
+    fn rotation_by_quaternion_matches_the_analytic_quarter_turn() {
+        // 90° about z: x → y, y → −x, z unchanged.
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let q = [h, 0.0, 0.0, h];
+        assert!(close(rotate(q, [1.0, 0.0, 0.0]), [0.0, 1.0, 0.0]));
+        assert!(close(rotate(q, [0.0, 2.0, 0.0]), [-2.0, 0.0, 0.0]));
+        assert!(close(rotate(q, [0.0, 0.0, 3.0]), [0.0, 0.0, 3.0]));
+    }
+
+    #[test]
+    fn transforms_carry_each_body_pose_in_foxglove_order_stamped_with_sim_time() {
+        let mut s = initial_state();
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        s.bodies.blade.quaternion = [h, 0.0, 0.0, h];
+        let tf = frame_transforms(&s);
+        let list = tf["transforms"].as_array().expect("array");
+        assert_eq!(list.len(), FRAMES.len());
+        let blade = list.iter().find(|t| t["child_frame_id"] == "blade").expect("blade frame");
+        assert_eq!(blade["parent_frame_id"], WORLD_FRAME);
+        assert!(close(xyz(&blade["translation"]), [41.87, 0.0, 150.0]));
+        let r = &blade["rotation"];
+        assert!((r["w"].as_f64().unwrap_or(0.0) - h).abs() < TOL && (r["z"].as_f64().unwrap_or(0.0) - h).abs() < TOL);
+        // 12.345 s = 12 s + 345 000 000 ns exactly (rounded to the nanosecond).
+        assert_eq!(blade["timestamp"], json!({"sec": 12, "nsec": 345_000_000}));
+        let target = list.iter().find(|t| t["child_frame_id"] == "hub_target").expect("target frame");
+        assert!(close(xyz(&target["translation"]), [41.87, -28.62, 150.0]));
+    }
+
+    #[test]
+    fn hoist_lines_run_between_the_table_e3_mountings() {
+        let s = initial_state();
+        let geo = SceneGeometry::default();
+        let [p, m] = hoist_points(&s, &geo);
+        // MODEL.md §3: crane tip (0, ±5, 0)^c, lower block (0, ±5, 2)^h, both bodies upright.
+        assert!(close(p.0, [41.87, 5.0, 193.34]) && close(p.1, [41.87, 5.0, 161.45]), "{p:?}");
+        assert!(close(m.0, [41.87, -5.0, 193.34]) && close(m.1, [41.87, -5.0, 161.45]), "{m:?}");
+        // A yawed lower block (90° about z) moves its mountings to (∓5, 0) around its COG.
+        let mut s2 = s.clone();
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        s2.bodies.lower_block.quaternion = [h, 0.0, 0.0, h];
+        let [p2, _] = hoist_points(&s2, &geo);
+        assert!(close(p2.1, [41.87 - 5.0, 0.0, 161.45]), "{p2:?}");
+    }
+
+    #[test]
+    fn tugger_crane_points_follow_the_tip_by_phi_t() {
+        let mut s = initial_state();
+        let geo = SceneGeometry::default();
+        let [p, m] = tugger_points(&s, &geo);
+        // MODEL.md §3: crane side (33.42, ±5, 159.45), LB side (0, ±5, 0)^h.
+        assert!(close(p.0, [33.42, 5.0, 159.45]) && close(p.1, [41.87, 5.0, 159.45]), "{p:?}");
+        assert!(close(m.0, [33.42, -5.0, 159.45]) && close(m.1, [41.87, -5.0, 159.45]), "{m:?}");
+        // eq. 4.29 with H_c = 168.34, H_pd = 32.5, L_mh = 33.89 (HMC column of table E.2).
+        let phi = (168.34 - 32.5 - 33.89) / (168.34 - 32.5);
+        assert!((geo.tugger_follow_ratio - phi).abs() < 1e-12);
+        s.bodies.crane_tip.position = [41.87 + 1.0, -0.5, 193.34];
+        s.bodies.lower_block.position[2] = 159.0;
+        let [p, _] = tugger_points(&s, &geo);
+        assert!(close(p.0, [33.42 + phi, 5.0 - 0.5 * phi, 159.0]), "{p:?}");
+    }
+
+    #[test]
+    fn accuracy_circle_lies_at_60_mm_in_the_xz_plane() {
+        let t = [41.87, -28.62, 150.0];
+        let pts = accuracy_circle(t, 48);
+        assert_eq!(pts.len(), 48);
+        for p in pts {
+            let r = ((p[0] - t[0]).powi(2) + (p[2] - t[2]).powi(2)).sqrt();
+            assert!((r - 0.060).abs() < 1e-12 && p[1] == t[1], "{p:?}");
+        }
+    }
+
+    #[test]
+    fn scene_marks_the_root_and_draws_every_part() {
+        let s = initial_state();
+        let scene = scene_update(&s, &SceneGeometry::default());
+        let ents = scene["entities"].as_array().expect("entities");
+        let ids: Vec<&str> = ents.iter().filter_map(|e| e["id"].as_str()).collect();
+        for id in ["blade", "lower_block", "xy_counterweight", "cog_counterweight", "hoist", "tuggers", "hub_target"] {
+            assert!(ids.contains(&id), "missing entity {id}: {ids:?}");
+        }
+        let blade = ents.iter().find(|e| e["id"] == "blade").expect("blade");
+        assert_eq!(blade["frame_id"], "blade");
+        assert!(close(xyz(&blade["spheres"][0]["pose"]["position"]), [0.0, -28.62, 0.0]));
+        // Box from root (−28.62) to tip (+88.56): centre 29.97, length 117.18 (the blade length).
+        assert!(close(xyz(&blade["cubes"][0]["pose"]["position"]), [0.0, 29.97, 0.0]));
+        assert!((blade["cubes"][0]["size"]["y"].as_f64().unwrap_or(0.0) - 117.18).abs() < TOL);
+        // 125 t of steel (7850 kg/m³) is a cube of side ∛(125000/7850) m.
+        let cw = ents.iter().find(|e| e["id"] == "xy_counterweight").expect("cw");
+        let side = (125_000.0f64 / 7850.0).cbrt();
+        assert!((cw["cubes"][0]["size"]["x"].as_f64().unwrap_or(0.0) - side).abs() < TOL);
+    }
+
+    #[test]
+    fn scene_without_tuggers_or_counterweights_omits_them() {
+        let mut sc = Scenario::default();
+        sc.plant.tugger.enabled = false;
+        sc.plant.configuration = crate::scenario::plant::Configuration::Baseline;
+        let geo = SceneGeometry::from_scenario(&sc);
+        let scene = scene_update(&initial_state(), &geo);
+        let ids: Vec<&str> = scene["entities"].as_array().expect("entities").iter().filter_map(|e| e["id"].as_str()).collect();
+        assert!(!ids.contains(&"tuggers") && !ids.contains(&"xy_counterweight"), "{ids:?}");
+    }
+
+    #[test]
+    fn scene_and_transforms_validate_against_the_foxglove_schemas() {
+        let mut s = initial_state();
+        s.flags.tugger_slack = [true, false];
+        s.blade_root.radial_error = 0.1;
+        let geo = SceneGeometry::default();
+        validate_foxglove(FRAME_TRANSFORMS_SCHEMA, &frame_transforms(&s)).expect("transforms valid");
+        validate_foxglove(SCENE_UPDATE_SCHEMA, &scene_update(&s, &geo)).expect("scene valid");
+        // A default state (zero quaternions, t = 0) still gives valid messages.
+        let d = PlantState::default();
+        validate_foxglove(FRAME_TRANSFORMS_SCHEMA, &frame_transforms(&d)).expect("default transforms valid");
+        validate_foxglove(SCENE_UPDATE_SCHEMA, &scene_update(&d, &geo)).expect("default scene valid");
+    }
+
+    #[test]
+    fn validator_rejects_what_the_schemas_forbid() {
+        let s = initial_state();
+        let good = frame_transforms(&s);
+        let mut missing = good.clone();
+        missing["transforms"][0].as_object_mut().map(|o| o.remove("rotation"));
+        assert!(validate_foxglove(FRAME_TRANSFORMS_SCHEMA, &missing).unwrap_err().contains("rotation"));
+        let mut nsec = good.clone();
+        nsec["transforms"][0]["timestamp"]["nsec"] = json!(1_000_000_000u64);
+        assert!(validate_foxglove(FRAME_TRANSFORMS_SCHEMA, &nsec).unwrap_err().contains("maximum"));
+        let mut ty = good;
+        ty["transforms"][1]["translation"]["x"] = json!("41.87");
+        assert!(validate_foxglove(FRAME_TRANSFORMS_SCHEMA, &ty).unwrap_err().contains("expected number"));
+        let mut scene = scene_update(&s, &SceneGeometry::default());
+        scene["entities"][0]["lines"][0]["type"] = json!(7);
+        assert!(validate_foxglove(SCENE_UPDATE_SCHEMA, &scene).unwrap_err().contains("oneOf"));
+    }
+
+    #[test]
+    fn negative_or_non_finite_times_clamp_to_zero() {
+        assert_eq!(foxglove_time(-1.0), json!({"sec": 0, "nsec": 0}));
+        assert_eq!(foxglove_time(f64::NAN), json!({"sec": 0, "nsec": 0}));
+        assert_eq!(sim_time_nanos(600.01), 600_010_000_000);
+    }
+}

@@ -1,0 +1,266 @@
+//! The recorder node: subscribes to `<prefix>/**` and writes everything to one MCAP file per run.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use anyhow::{anyhow, Context, Result};
+use hmc_bus::{CommonArgs, Mode, NodeHandle};
+use hmc_messages::scenario::Scenario;
+use hmc_messages::{ControlReply, ControlRequest, RunState, Status, Topics};
+
+use crate::sink::{format_gaps, wall_ns, GapReport, McapSink, RunInfo};
+
+/// Default folder of the recordings (git-ignored).
+pub const DEFAULT_DIR: &str = "runs";
+
+/// Name of the recorder node (liveliness `alive/recorder`, status `node/recorder/status`).
+pub const NODE_NAME: &str = "recorder";
+
+/// `hmc recorder`: record every topic of a run into an MCAP file.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RecordArgs {
+    /// Zenoh, run prefix and scenario arguments shared by every node.
+    #[command(flatten)]
+    pub common: CommonArgs,
+    /// Output file (default: `<dir>/<run id>.mcap`). An existing file is replaced.
+    #[arg(long, short = 'o', value_name = "FILE.mcap")]
+    pub output: Option<PathBuf>,
+    /// Folder of the recordings when no --output is given.
+    #[arg(long, default_value = DEFAULT_DIR, value_name = "DIR")]
+    pub dir: PathBuf,
+    /// Finish and flush a chunk at least this often [s]: a killed recorder loses at most this much.
+    #[arg(long, default_value_t = 0.5, value_name = "SECONDS")]
+    pub flush_interval: f64,
+    /// After sim/status reports a terminal state, keep recording this long for the nodes' final status [s].
+    #[arg(long, default_value_t = 1.0, value_name = "SECONDS")]
+    pub drain: f64,
+    /// How long to wait for sim-server's `get_scenario` answer before using our own scenario arguments [s].
+    #[arg(long, default_value_t = 2.0, value_name = "SECONDS")]
+    pub scenario_timeout: f64,
+    /// Receive queue length [messages]. Zenoh blocks (never drops) when it is full.
+    #[arg(long, default_value_t = 65536)]
+    pub queue: usize,
+    /// Do not stop at the end of the run (only on Ctrl-C / SIGTERM).
+    #[arg(long)]
+    pub no_stop_at_end: bool,
+}
+
+/// What a recording session produced.
+#[derive(Debug, Clone)]
+pub struct RecordSummary {
+    /// File written.
+    pub path: PathBuf,
+    /// Messages written.
+    pub messages: u64,
+    /// Payload bytes written (before compression).
+    pub payload_bytes: u64,
+    /// Size of the file [bytes].
+    pub file_bytes: u64,
+    /// Gap report per relative topic.
+    pub gaps: GapReport,
+    /// Wall time recorded [s].
+    pub wall_time: f64,
+}
+
+impl RecordSummary {
+    /// Messages lost over all topics.
+    pub fn lost(&self) -> u64 {
+        self.gaps.values().map(|g| g.lost).sum()
+    }
+}
+
+/// The run id of a prefix: the part after `hmc/`, with `/` replaced by `_` (a file name).
+pub fn run_id(topics: &Topics) -> String {
+    let p = topics.prefix();
+    let id = p.strip_prefix(&format!("{}/", hmc_messages::topics::ROOT)).unwrap_or(p);
+    id.replace('/', "_")
+}
+
+/// Ask sim-server for the scenario in force (`sim/control` `get_scenario`).
+async fn scenario_from_server(session: &zenoh::Session, topics: &Topics, timeout: Duration) -> Option<Scenario> {
+    let request = hmc_messages::encode(&ControlRequest::GetScenario);
+    let replies = session.get(topics.control()).payload(request).timeout(timeout).await.ok()?;
+    let deadline = tokio::time::Instant::now() + timeout;
+    while let Ok(Ok(reply)) = tokio::time::timeout_at(deadline, replies.recv_async()).await {
+        let Ok(sample) = reply.result() else { continue };
+        let Ok(r) = hmc_messages::decode::<ControlReply>(&sample.payload().to_bytes()) else { continue };
+        if let Some(v) = r.scenario {
+            match serde_json::from_value::<Scenario>(v) {
+                Ok(s) => return Some(s),
+                Err(e) => tracing::warn!("sim-server's scenario does not parse ({e}); using the recorder's arguments"),
+            }
+        }
+    }
+    None
+}
+
+/// `hmc recorder`: record until Ctrl-C / SIGTERM, or until sim/status reports a terminal state (then after
+/// `--drain`). Always closes the file properly (summary and footer) on these paths.
+pub async fn record(args: RecordArgs) -> Result<()> {
+    hmc_bus::init_tracing(&args.common.log);
+    let summary = record_run(args).await?;
+    println!(
+        "recorded {} messages ({:.1} MB of payload) in {:.1} s to {} ({:.1} MB); lost {}",
+        summary.messages,
+        summary.payload_bytes as f64 / 1e6,
+        summary.wall_time,
+        summary.path.display(),
+        summary.file_bytes as f64 / 1e6,
+        summary.lost()
+    );
+    print!("{}", format_gaps(&summary.gaps));
+    Ok(())
+}
+
+/// The recorder as a library call (what [`record`] runs), returning the summary.
+pub async fn record_run(args: RecordArgs) -> Result<RecordSummary> {
+    if !(args.flush_interval > 0.0 && args.flush_interval.is_finite()) {
+        return Err(anyhow!("--flush-interval must be a positive number of seconds"));
+    }
+    let own_scenario = args.common.scenario()?;
+    let topics = args.common.topics(&own_scenario);
+    let session = hmc_bus::open_session(&args.common.zenoh, Mode::Client).await?;
+    // Subscribe first: everything published from here on is queued while we ask for the scenario.
+    let subscriber = session
+        .declare_subscriber(topics.all())
+        .with(zenoh::handlers::FifoChannel::new(args.queue.max(16)))
+        .await
+        .map_err(|e| anyhow!("cannot subscribe to {}: {e}", topics.all()))?;
+    let node = NodeHandle::declare(&session, &topics, NODE_NAME).await?;
+    let (scenario, source) =
+        match scenario_from_server(&session, &topics, Duration::from_secs_f64(args.scenario_timeout.max(0.0))).await {
+            Some(s) => (s, "sim-server"),
+            None => {
+                tracing::info!("no scenario from sim-server within {} s; recording the recorder's own scenario arguments", args.scenario_timeout);
+                (own_scenario, "args")
+            }
+        };
+    let id = run_id(&topics);
+    let path = args.output.clone().unwrap_or_else(|| args.dir.join(format!("{id}.mcap")));
+    if path.exists() {
+        tracing::warn!("replacing existing recording {}", path.display());
+    }
+    let run = RunInfo {
+        run_id: id,
+        prefix: topics.prefix().to_string(),
+        seed: scenario.run.seed,
+        pacing: serde_json::to_value(scenario.run.pacing).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default(),
+        scenario_toml: scenario.to_toml(),
+        scenario_source: source.to_string(),
+    };
+    let sink = McapSink::create(&path, &topics, &run, Duration::from_secs_f64(args.flush_interval))?;
+    tracing::info!(file = %path.display(), prefix = topics.prefix(), "recording");
+
+    let stop = Arc::new(AtomicBool::new(false));
+    let stats = node.stats.clone();
+    let writer = {
+        let stop = stop.clone();
+        let topics = topics.clone();
+        let drain = Duration::from_secs_f64(args.drain.max(0.0));
+        let stop_at_end = !args.no_stop_at_end;
+        let flush_interval = Duration::from_secs_f64(args.flush_interval);
+        std::thread::Builder::new()
+            .name("mcap-writer".into())
+            .spawn(move || -> Result<(RecordSummary, bool)> {
+                let start = Instant::now();
+                let mut sink = sink;
+                let status_key = topics.status();
+                let mut end_at: Option<Instant> = None;
+                let mut run_ended = false;
+                loop {
+                    if stop.load(Ordering::Relaxed) {
+                        break;
+                    }
+                    if let Some(t) = end_at {
+                        if Instant::now() >= t {
+                            run_ended = true;
+                            break;
+                        }
+                    }
+                    let wait = flush_interval.min(Duration::from_millis(100));
+                    match subscriber.recv_timeout(wait) {
+                        Ok(Some(sample)) => {
+                            let log_time = wall_ns();
+                            let key = sample.key_expr().as_str().to_string();
+                            let payload = sample.payload().to_bytes();
+                            let rel = topics.relative(&key).unwrap_or(&key).to_string();
+                            stats.received(&rel);
+                            stats.accepted(&rel);
+                            sink.write(&key, &payload, log_time)?;
+                            if stop_at_end && end_at.is_none() && key == status_key {
+                                if let Ok(st) = hmc_messages::decode::<Status>(&payload) {
+                                    if matches!(st.state, RunState::Finished | RunState::Stopped | RunState::Failed) {
+                                        tracing::info!(state = ?st.state, "run ended; draining for {:?}", drain);
+                                        end_at = Some(Instant::now() + drain);
+                                    }
+                                }
+                            }
+                        }
+                        Ok(None) => sink.maybe_flush()?,
+                        Err(_) => break,
+                    }
+                }
+                // Drain what is already queued, then close the file.
+                while let Ok(Some(sample)) = subscriber.try_recv() {
+                    let key = sample.key_expr().as_str().to_string();
+                    sink.write(&key, &sample.payload().to_bytes(), wall_ns())?;
+                }
+                let path = sink.path().to_path_buf();
+                let (messages, payload_bytes) = (sink.messages(), sink.payload_bytes());
+                let gaps = sink.finish()?;
+                let file_bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+                Ok((RecordSummary { path, messages, payload_bytes, file_bytes, gaps, wall_time: start.elapsed().as_secs_f64() }, run_ended))
+            })
+            .context("cannot start the writer thread")?
+    };
+
+    // Wait for a signal or for the writer to stop by itself (end of run, error).
+    let writer = Arc::new(std::sync::Mutex::new(Some(writer)));
+    let finished = {
+        let writer = writer.clone();
+        async move {
+            loop {
+                let done = writer.lock().map(|w| w.as_ref().map(|h| h.is_finished()).unwrap_or(true)).unwrap_or(true);
+                if done {
+                    return;
+                }
+                tokio::time::sleep(Duration::from_millis(50)).await;
+            }
+        }
+    };
+    tokio::select! {
+        _ = hmc_bus::shutdown_signal() => tracing::info!("signal: closing the recording"),
+        _ = finished => {},
+    }
+    stop.store(true, Ordering::Relaxed);
+    let handle = writer.lock().map_err(|_| anyhow!("writer lock poisoned"))?.take().ok_or_else(|| anyhow!("writer gone"))?;
+    let joined = tokio::task::spawn_blocking(move || handle.join()).await.map_err(|e| anyhow!("join writer: {e}"))?;
+    let result = joined.map_err(|_| anyhow!("the MCAP writer thread panicked"))?;
+    match result {
+        Ok((summary, _ended)) => {
+            for (topic, g) in &summary.gaps {
+                for _ in 0..g.lost {
+                    node.stats.missing(topic);
+                }
+                for _ in 0..g.out_of_order {
+                    node.stats.stale(topic);
+                }
+                if g.lost > 0 || g.out_of_order > 0 {
+                    tracing::warn!(topic, lost = g.lost, gaps = g.gaps, out_of_order = g.out_of_order, "sequence gaps");
+                }
+            }
+            node.set_state("finished", None);
+            node.close().await;
+            let _ = session.close().await;
+            Ok(summary)
+        }
+        Err(e) => {
+            node.set_state("failed", Some(e.to_string()));
+            node.close().await;
+            let _ = session.close().await;
+            Err(e)
+        }
+    }
+}

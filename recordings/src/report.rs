@@ -1,0 +1,370 @@
+//! `hmc report FILE.mcap [--baseline OTHER.mcap]`: the study's KPI table and figures, and a Markdown
+//! report linking them.
+//!
+//! Figures (SVG and PNG, plotters), after the skipped transient, with the baseline drawn in grey when given:
+//! - `root_xz`: blade-root error in the XZ plane with the 60 mm pin-accuracy circle (study fig. 5.6);
+//! - `root_error`: radial and axial root error over time (fig. 5.5a);
+//! - `strokes`: XY-table and COG-shift cylinder strokes (fig. 5.8a);
+//! - `power`: actuator power |P| per group and total (fig. 5.8b);
+//! - `tuggers`: tugger-line tensions (fig. 5.5b, 5.7);
+//! - `uqc`: |UQC moment about z| against the slip limit (fig. 5.5b, 5.7);
+//! - `gyro`: gyroscope precession angle (fig. 5.8a).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::{anyhow, Context, Result};
+use hmc_messages::PlantState;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::kpi::{default_skip, Kpis, PIN_ACCURACY};
+use crate::read::Recording;
+
+/// `hmc report`: KPIs, figures and a Markdown report of a recording.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ReportArgs {
+    /// The recording.
+    pub file: PathBuf,
+    /// A baseline recording (e.g. the same wind without compensation): adds the % reduction.
+    #[arg(long, value_name = "OTHER.mcap")]
+    pub baseline: Option<PathBuf>,
+    /// Output folder (default: `<file without .mcap>-report/` next to the recording).
+    #[arg(long, short = 'o', value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Transient to skip [s] (default: the study's 400 s for runs longer than that, else 0).
+    #[arg(long, value_name = "SECONDS")]
+    pub skip_before: Option<f64>,
+    /// Use the messages recovered from truncated files.
+    #[arg(long)]
+    pub allow_truncated: bool,
+    /// Do not draw figures (KPI table and Markdown only).
+    #[arg(long)]
+    pub no_figures: bool,
+}
+
+/// What `report` wrote.
+#[derive(Debug, Clone)]
+pub struct ReportOutput {
+    /// The Markdown report.
+    pub markdown: PathBuf,
+    /// Figure files written (SVG and PNG).
+    pub figures: Vec<PathBuf>,
+    /// KPIs of the run.
+    pub kpis: Kpis,
+    /// KPIs of the baseline, when given.
+    pub baseline: Option<Kpis>,
+}
+
+struct Run {
+    name: String,
+    states: Vec<PlantState>,
+    kpis: Kpis,
+    recording: Recording,
+}
+
+fn load(path: &Path, skip: Option<f64>, allow_truncated: bool) -> Result<Run> {
+    let recording = Recording::open(path)?;
+    recording.require_complete(allow_truncated)?;
+    let states = recording.plant_states()?;
+    let duration = states.last().map(|s| s.sim_time).unwrap_or(0.0);
+    let skip = skip.unwrap_or_else(|| default_skip(duration));
+    let kpis = Kpis::from_states(states.iter(), skip);
+    let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "run".into());
+    Ok(Run { name, states, kpis, recording })
+}
+
+type Series = (String, Vec<(f64, f64)>, RGBColor);
+
+/// Keep at most ~2·`buckets` points: for each bucket the min and the max (in time order), so peaks survive.
+fn decimate(points: Vec<(f64, f64)>, buckets: usize) -> Vec<(f64, f64)> {
+    if points.len() <= 2 * buckets || buckets == 0 {
+        return points;
+    }
+    let n = points.len().div_ceil(buckets);
+    let mut out = Vec::with_capacity(2 * buckets + 2);
+    for chunk in points.chunks(n) {
+        let lo = chunk.iter().enumerate().min_by(|a, b| a.1 .1.total_cmp(&b.1 .1)).map(|x| x.0).unwrap_or(0);
+        let hi = chunk.iter().enumerate().max_by(|a, b| a.1 .1.total_cmp(&b.1 .1)).map(|x| x.0).unwrap_or(0);
+        let (a, b) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+        out.push(chunk[a]);
+        if b != a {
+            out.push(chunk[b]);
+        }
+    }
+    out
+}
+
+const PALETTE: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(23, 190, 207),
+];
+const GREY: RGBColor = RGBColor(150, 150, 150);
+
+fn bounds(series: &[Series], hlines: &[(String, f64)]) -> (f64, f64, f64, f64) {
+    let mut x = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut y = (f64::INFINITY, f64::NEG_INFINITY);
+    for (_, pts, _) in series {
+        for &(a, b) in pts {
+            if a.is_finite() && b.is_finite() {
+                x = (x.0.min(a), x.1.max(a));
+                y = (y.0.min(b), y.1.max(b));
+            }
+        }
+    }
+    for (_, v) in hlines {
+        if v.is_finite() {
+            y = (y.0.min(*v), y.1.max(*v));
+        }
+    }
+    if !x.0.is_finite() {
+        x = (0.0, 1.0);
+        y = (0.0, 1.0);
+    }
+    if x.1 <= x.0 {
+        x.1 = x.0 + 1.0;
+    }
+    let pad = ((y.1 - y.0) * 0.05).max(1e-9);
+    (x.0, x.1, y.0 - pad, y.1 + pad)
+}
+
+fn draw_lines<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    series: &[Series],
+    hlines: &[(String, f64)],
+    equal_axes_circle: Option<f64>,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing {title}: {e}");
+    root.fill(&WHITE).map_err(e)?;
+    let (mut x0, mut x1, mut y0, mut y1) = bounds(series, hlines);
+    if let Some(r) = equal_axes_circle {
+        // Square axes that contain the trajectory and the circle.
+        let m = [x0.abs(), x1.abs(), y0.abs(), y1.abs(), r * 1.2].into_iter().fold(0.0, f64::max);
+        (x0, x1, y0, y1) = (-m, m, -m, m);
+    }
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(e)?;
+    chart.configure_mesh().x_desc(x_desc).y_desc(y_desc).draw().map_err(e)?;
+    for (name, pts, color) in series {
+        let c = *color;
+        chart
+            .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(1)))
+            .map_err(e)?
+            .label(name.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+    }
+    for (i, (name, v)) in hlines.iter().enumerate() {
+        let c = PALETTE[(i + 3) % PALETTE.len()];
+        chart
+            .draw_series(DashedLineSeries::new(vec![(x0, *v), (x1, *v)], 8, 4, c.stroke_width(2)))
+            .map_err(e)?
+            .label(name.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+    }
+    if let Some(r) = equal_axes_circle {
+        let circle: Vec<(f64, f64)> = (0..=360).map(|d| {
+            let a = (d as f64).to_radians();
+            (r * a.cos(), r * a.sin())
+        }).collect();
+        chart
+            .draw_series(LineSeries::new(circle, BLACK.stroke_width(2)))
+            .map_err(e)?
+            .label(format!("pin accuracy {:.0} mm", r))
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// Draw one figure as `<dir>/<name>.svg` and `<dir>/<name>.png`.
+fn figure(
+    dir: &Path,
+    name: &str,
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    series: &[Series],
+    hlines: &[(String, f64)],
+    circle: Option<f64>,
+    written: &mut Vec<PathBuf>,
+) -> Result<()> {
+    let size = if circle.is_some() { (800, 800) } else { (1100, 500) };
+    let svg = dir.join(format!("{name}.svg"));
+    {
+        let root = SVGBackend::new(&svg, size).into_drawing_area();
+        draw_lines(&root, title, x_desc, y_desc, series, hlines, circle)?;
+    }
+    written.push(svg);
+    let png = dir.join(format!("{name}.png"));
+    {
+        let root = BitMapBackend::new(&png, size).into_drawing_area();
+        draw_lines(&root, title, x_desc, y_desc, series, hlines, circle)?;
+    }
+    written.push(png);
+    Ok(())
+}
+
+fn ts(states: &[PlantState], skip: f64, f: impl Fn(&PlantState) -> f64) -> Vec<(f64, f64)> {
+    decimate(states.iter().filter(|s| s.sim_time >= skip).map(|s| (s.sim_time, f(s))).collect(), 2500)
+}
+
+fn draw_all(dir: &Path, run: &Run, base: Option<&Run>) -> Result<Vec<PathBuf>> {
+    let mut w = Vec::new();
+    let skip = run.kpis.skip_before;
+    let bskip = base.map(|b| b.kpis.skip_before).unwrap_or(skip);
+    let deg = 180.0 / std::f64::consts::PI;
+    let with_base = |mut s: Vec<Series>, f: &dyn Fn(&PlantState) -> f64, label: &str| {
+        if let Some(b) = base {
+            s.insert(0, (format!("{label} ({})", b.name), ts(&b.states, bskip, f), GREY));
+        }
+        s
+    };
+
+    // Root motion in the XZ plane, relative to the hub (fig. 5.6).
+    let xz = |states: &[PlantState], skip: f64| -> Vec<(f64, f64)> {
+        let pts: Vec<(f64, f64)> = states
+            .iter()
+            .filter(|s| s.sim_time >= skip)
+            .map(|s| ((s.blade_root.position[0] - s.blade_root.target[0]) * 1e3, (s.blade_root.position[2] - s.blade_root.target[2]) * 1e3))
+            .collect();
+        let stride = pts.len().div_ceil(20_000).max(1);
+        pts.into_iter().step_by(stride).collect()
+    };
+    let mut s: Vec<Series> = vec![(run.name.clone(), xz(&run.states, skip), PALETTE[0])];
+    if let Some(b) = base {
+        s.insert(0, (b.name.clone(), xz(&b.states, bskip), GREY));
+    }
+    figure(dir, "root_xz", "Blade-root motion in the XZ plane (fig. 5.6)", "x − x_hub [mm]", "z − z_hub [mm]", &s, &[], Some(PIN_ACCURACY * 1e3), &mut w)?;
+
+    let s = with_base(
+        vec![
+            ("radial error".into(), ts(&run.states, skip, |s| s.blade_root.radial_error * 1e3), PALETTE[0]),
+            ("axial error".into(), ts(&run.states, skip, |s| s.blade_root.axial_error * 1e3), PALETTE[1]),
+        ],
+        &|s: &PlantState| s.blade_root.radial_error * 1e3,
+        "radial error",
+    );
+    figure(dir, "root_error", "Blade-root error", "t [s]", "error [mm]", &s, &[("pin accuracy 60 mm".into(), PIN_ACCURACY * 1e3)], None, &mut w)?;
+
+    let s = vec![
+        ("XY table x".into(), ts(&run.states, skip, |s| s.actuators.xy_table[0].stroke), PALETTE[0]),
+        ("XY table y".into(), ts(&run.states, skip, |s| s.actuators.xy_table[1].stroke), PALETTE[1]),
+        ("COG shift".into(), ts(&run.states, skip, |s| s.actuators.cog_shift.stroke), PALETTE[2]),
+    ];
+    figure(dir, "strokes", "Actuator strokes (fig. 5.8a)", "t [s]", "stroke [m]", &s, &[], None, &mut w)?;
+
+    let s = vec![
+        ("XY table".into(), ts(&run.states, skip, |s| (s.actuators.xy_table[0].power.abs() + s.actuators.xy_table[1].power.abs()) / 1e3), PALETTE[0]),
+        ("COG shift".into(), ts(&run.states, skip, |s| s.actuators.cog_shift.power.abs() / 1e3), PALETTE[1]),
+        ("gyroscopes".into(), ts(&run.states, skip, |s| s.actuators.gyroscope.power.abs() / 1e3), PALETTE[2]),
+        ("total".into(), ts(&run.states, skip, |s| s.actuators.total_power / 1e3), PALETTE[4]),
+    ];
+    figure(dir, "power", "Actuator power |P| (fig. 5.8b)", "t [s]", "power [kW]", &s, &[], None, &mut w)?;
+
+    let s = with_base(
+        vec![
+            ("tugger +y".into(), ts(&run.states, skip, |s| s.lines.tuggers[0] / 1e3), PALETTE[0]),
+            ("tugger −y".into(), ts(&run.states, skip, |s| s.lines.tuggers[1] / 1e3), PALETTE[1]),
+        ],
+        &|s: &PlantState| s.lines.tuggers[0].min(s.lines.tuggers[1]) / 1e3,
+        "min tugger",
+    );
+    figure(dir, "tuggers", "Tugger-line tensions", "t [s]", "tension [kN]", &s, &[], None, &mut w)?;
+
+    let s = with_base(
+        vec![("|m_z| UQC".into(), ts(&run.states, skip, |s| s.uqc.moment[2].abs() / 1e3), PALETTE[0])],
+        &|s: &PlantState| s.uqc.moment[2].abs() / 1e3,
+        "|m_z| UQC",
+    );
+    let mut h = vec![("slip limit".to_string(), run.kpis.uqc_slip_limit.min / 1e3)];
+    if let Some(b) = base {
+        h.push((format!("slip limit ({})", b.name), b.kpis.uqc_slip_limit.min / 1e3));
+    }
+    figure(dir, "uqc", "UQC moment about z against the slip limit (eq. 2.4)", "t [s]", "moment [kNm]", &s, &h, None, &mut w)?;
+
+    let s = vec![("precession angle".into(), ts(&run.states, skip, |s| s.actuators.gyroscope.angle * deg), PALETTE[0])];
+    figure(dir, "gyro", "Gyroscope precession angle (fig. 5.8a)", "t [s]", "angle [deg]", &s, &[], None, &mut w)?;
+    Ok(w)
+}
+
+/// `hmc report`: compute, draw and write; prints the KPI table.
+pub fn report(args: ReportArgs) -> Result<ReportOutput> {
+    let run = load(&args.file, args.skip_before, args.allow_truncated)?;
+    let base = match &args.baseline {
+        Some(p) => Some(load(p, Some(run.kpis.skip_before), args.allow_truncated).with_context(|| format!("baseline {}", p.display()))?),
+        None => None,
+    };
+    let dir = args.out.clone().unwrap_or_else(|| {
+        let stem = args.file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "run".into());
+        args.file.with_file_name(format!("{stem}-report"))
+    });
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create report folder {}", dir.display()))?;
+    let figures = if args.no_figures { Vec::new() } else { draw_all(&dir, &run, base.as_ref())? };
+
+    let table = run.kpis.table(base.as_ref().map(|b| &b.kpis));
+    let mut md = String::new();
+    let _ = writeln!(md, "# Run report: {}\n", run.name);
+    let _ = writeln!(md, "- recording: `{}`", args.file.display());
+    for (k, label) in [("run_id", "run id"), ("seed", "seed"), ("pacing", "pacing"), ("version", "hmc-cosim version")] {
+        if let Some(v) = run.recording.meta(crate::read::meta::RUN, k) {
+            let _ = writeln!(md, "- {label}: {v}");
+        }
+    }
+    if let Some(b) = &base {
+        let _ = writeln!(md, "- baseline: `{}` ({})", b.recording.path.display(), b.kpis.configuration);
+    }
+    let _ = writeln!(md, "- configuration: {}", run.kpis.configuration);
+    let _ = writeln!(md, "\n## KPIs (MODEL.md §7, study table 5.2)\n\n{table}");
+    if !figures.is_empty() {
+        let _ = writeln!(md, "## Figures\n");
+        for f in figures.iter().filter(|f| f.extension().is_some_and(|e| e == "svg")) {
+            let name = f.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            let png = name.replace(".svg", ".png");
+            let _ = writeln!(md, "![{name}]({name})\n\n[PNG]({png})\n");
+        }
+    }
+    let markdown = dir.join("report.md");
+    std::fs::write(&markdown, md).with_context(|| format!("cannot write {}", markdown.display()))?;
+    println!("{table}");
+    println!("report: {}", markdown.display());
+    Ok(ReportOutput { markdown, figures, kpis: run.kpis, baseline: base.map(|b| b.kpis) })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decimation_keeps_the_peaks() {
+        // A single spike among 100 000 samples must survive min/max decimation to ~5000 points.
+        let mut pts: Vec<(f64, f64)> = (0..100_000).map(|i| (i as f64, 0.0)).collect();
+        pts[54_321].1 = 7.0;
+        pts[12_345].1 = -3.0;
+        let d = decimate(pts, 2500);
+        assert!(d.len() <= 5002);
+        assert!(d.iter().any(|p| p.1 == 7.0) && d.iter().any(|p| p.1 == -3.0));
+        assert!(d.windows(2).all(|w| w[0].0 <= w[1].0), "time order kept");
+    }
+}

@@ -1,0 +1,286 @@
+//! Writing a recording: one MCAP channel per key expression, JSON messages with JSON-Schema schemas
+//! generated from `hmc-messages`, chunked and zstd-compressed, a chunk finished at least every
+//! `flush_interval` so that a killed recorder leaves a readable file.
+//!
+//! The chunk is assembled in memory and written whole (`disable_seeking`), so the file on disk only ever
+//! holds complete chunks, each followed by a flush to the operating system: `kill -9` loses at most the
+//! messages of the chunk being assembled (≤ `flush_interval`).
+
+use std::collections::{BTreeMap, HashMap};
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::{anyhow, Context, Result};
+use hmc_messages::Topics;
+use mcap::records::{MessageHeader, Metadata};
+use mcap::{Compression, WriteOptions, Writer};
+
+use crate::read::PayloadHeader;
+
+/// Message encoding of every channel (MCAP well-known encoding).
+pub const MESSAGE_ENCODING: &str = "json";
+/// Schema encoding of the schemas generated from `hmc-messages` (MCAP well-known encoding).
+pub const SCHEMA_ENCODING: &str = "jsonschema";
+/// MCAP profile written in the header (empty = no ROS profile).
+pub const PROFILE: &str = "";
+/// Target chunk size before compression [bytes]; chunks are finished earlier by the flush interval.
+pub const CHUNK_SIZE: u64 = 4 << 20;
+
+/// Schema of a visualisation topic `viz/<name>` (Foxglove well-known schemas), once the live bridge
+/// publishes them: (schema name, schema encoding, schema data). Hook for the bridge: none are known yet, so
+/// `viz/*` channels are recorded without a schema.
+pub fn viz_schema(_name: &str) -> Option<(String, String, Vec<u8>)> {
+    None
+}
+
+/// Sequence-number bookkeeping of one topic (every payload carries a per-publisher `seq`).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct GapCounter {
+    /// Messages received.
+    pub received: u64,
+    /// Messages never received: the sum of the jumps in `seq` [count].
+    pub lost: u64,
+    /// Messages whose `seq` was not larger than the previous one (reordered, duplicated or a restarted
+    /// publisher) [count].
+    pub out_of_order: u64,
+    /// Number of separate gaps.
+    pub gaps: u64,
+    /// `seq` of the first message received (a publisher that started before the recorder starts above 0;
+    /// that is not counted as lost).
+    pub first_seq: Option<u64>,
+    last_seq: Option<u64>,
+}
+
+impl GapCounter {
+    /// Account for a message with sequence number `seq` (`None`: the payload has none). The final status of
+    /// a node carries `seq = u64::MAX` (see `hmc_bus::NodeHandle::close`) and is not a gap.
+    pub fn push(&mut self, seq: Option<u64>) {
+        self.received += 1;
+        let Some(seq) = seq else { return };
+        if seq == u64::MAX {
+            return;
+        }
+        match self.last_seq {
+            None => self.first_seq = Some(seq),
+            Some(last) if seq == last + 1 => {}
+            Some(last) if seq > last + 1 => {
+                self.lost += seq - last - 1;
+                self.gaps += 1;
+            }
+            Some(_) => {
+                self.out_of_order += 1;
+                return;
+            }
+        }
+        self.last_seq = Some(seq);
+    }
+}
+
+/// Gap report of a recording: per relative topic.
+pub type GapReport = BTreeMap<String, GapCounter>;
+
+/// Format a gap report, one line per topic.
+pub fn format_gaps(report: &GapReport) -> String {
+    let mut out = String::new();
+    for (topic, g) in report {
+        out.push_str(&format!(
+            "  {topic}: received {}, lost {} in {} gaps, out of order {}\n",
+            g.received, g.lost, g.gaps, g.out_of_order
+        ));
+    }
+    out
+}
+
+/// Run-level facts written into the `run` metadata record.
+#[derive(Debug, Clone)]
+pub struct RunInfo {
+    /// Run id (the run segment of the prefix, `reference`).
+    pub run_id: String,
+    /// Topic prefix, `hmc/reference`.
+    pub prefix: String,
+    /// Master seed of the scenario.
+    pub seed: u64,
+    /// Pacing of the scenario (`lockstep` / `real_time`).
+    pub pacing: String,
+    /// The scenario as TOML (every key).
+    pub scenario_toml: String,
+    /// Where the scenario came from (`sim-server` or `args`).
+    pub scenario_source: String,
+}
+
+/// An MCAP file being written.
+pub struct McapSink {
+    path: PathBuf,
+    writer: Writer<BufWriter<File>>,
+    topics: Topics,
+    channels: HashMap<String, u16>,
+    sequences: HashMap<u16, u32>,
+    gaps: GapReport,
+    flush_interval: Duration,
+    last_flush: Instant,
+    messages: u64,
+    payload_bytes: u64,
+}
+
+fn now_ns() -> u64 {
+    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0)
+}
+
+/// Current wall time in ns since the UNIX epoch (the log time of a received message).
+pub fn wall_ns() -> u64 {
+    now_ns()
+}
+
+impl McapSink {
+    /// Create `path` (parent folders included), write the header and the `scenario` and `run` metadata.
+    pub fn create(path: &Path, topics: &Topics, run: &RunInfo, flush_interval: Duration) -> Result<Self> {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).with_context(|| format!("cannot create folder {}", dir.display()))?;
+        }
+        let file = File::create(path).with_context(|| format!("cannot create recording {}", path.display()))?;
+        let options = WriteOptions::new()
+            .profile(PROFILE)
+            .library(format!("hmc-recordings {}", env!("CARGO_PKG_VERSION")))
+            .compression(Some(Compression::Zstd))
+            .chunk_size(Some(CHUNK_SIZE))
+            .disable_seeking(true);
+        let mut writer = options
+            .create(BufWriter::new(file))
+            .map_err(|e| anyhow!("cannot start MCAP file {}: {e}", path.display()))?;
+        let scenario = BTreeMap::from([
+            ("toml".to_string(), run.scenario_toml.clone()),
+            ("source".to_string(), run.scenario_source.clone()),
+        ]);
+        writer
+            .write_metadata(&Metadata { name: crate::read::meta::SCENARIO.into(), metadata: scenario })
+            .map_err(|e| anyhow!("write metadata: {e}"))?;
+        let run_meta = BTreeMap::from([
+            ("run_id".to_string(), run.run_id.clone()),
+            ("prefix".to_string(), run.prefix.clone()),
+            ("seed".to_string(), run.seed.to_string()),
+            ("version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+            ("schema_version".to_string(), hmc_messages::SCHEMA_VERSION.to_string()),
+            ("pacing".to_string(), run.pacing.clone()),
+            ("started_unix_ns".to_string(), now_ns().to_string()),
+        ]);
+        writer
+            .write_metadata(&Metadata { name: crate::read::meta::RUN.into(), metadata: run_meta })
+            .map_err(|e| anyhow!("write metadata: {e}"))?;
+        writer.flush().map_err(|e| anyhow!("flush {}: {e}", path.display()))?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            writer,
+            topics: topics.clone(),
+            channels: HashMap::new(),
+            sequences: HashMap::new(),
+            gaps: GapReport::new(),
+            flush_interval,
+            last_flush: Instant::now(),
+            messages: 0,
+            payload_bytes: 0,
+        })
+    }
+
+    fn channel(&mut self, key: &str) -> Result<u16> {
+        if let Some(&id) = self.channels.get(key) {
+            return Ok(id);
+        }
+        let rel = self.topics.relative(key).unwrap_or(key).to_string();
+        let schema = if let Some(name) = self.topics.payload_type(key) {
+            hmc_messages::schema_json(name).map(|s| (name.to_string(), SCHEMA_ENCODING.to_string(), s.into_bytes()))
+        } else if let Some(v) = rel.strip_prefix("viz/") {
+            viz_schema(v)
+        } else {
+            None
+        };
+        let schema_id = match schema {
+            Some((name, enc, data)) => {
+                self.writer.add_schema(&name, &enc, &data).map_err(|e| anyhow!("add schema {name}: {e}"))?
+            }
+            None => 0,
+        };
+        let id = self
+            .writer
+            .add_channel(schema_id, key, MESSAGE_ENCODING, &BTreeMap::new())
+            .map_err(|e| anyhow!("add channel {key}: {e}"))?;
+        self.channels.insert(key.to_string(), id);
+        Ok(id)
+    }
+
+    /// Write one message received on `key` at `log_time` (ns since the epoch). The publish time is the
+    /// payload's `sim_time` in ns when it has one, else the receive time. Checks the payload's `seq` for
+    /// gaps. Finishes the chunk when `flush_interval` has passed since the last one.
+    pub fn write(&mut self, key: &str, payload: &[u8], log_time: u64) -> Result<()> {
+        let id = self.channel(key)?;
+        let header = PayloadHeader::parse(payload).unwrap_or_default();
+        let publish_time = match header.sim_time {
+            Some(t) if t.is_finite() && t >= 0.0 => (t * 1e9).round() as u64,
+            _ => log_time,
+        };
+        let seq = self.sequences.entry(id).or_insert(0);
+        let sequence = *seq;
+        *seq = seq.wrapping_add(1);
+        let rel = self.topics.relative(key).unwrap_or(key).to_string();
+        self.gaps.entry(rel).or_default().push(header.seq);
+        self.writer
+            .write_to_known_channel(&MessageHeader { channel_id: id, sequence, log_time, publish_time }, payload)
+            .map_err(|e| anyhow!("write to {}: {e}", self.path.display()))?;
+        self.messages += 1;
+        self.payload_bytes += payload.len() as u64;
+        self.maybe_flush()
+    }
+
+    /// Finish the current chunk and flush it to the OS if `flush_interval` has passed.
+    pub fn maybe_flush(&mut self) -> Result<()> {
+        if self.last_flush.elapsed() >= self.flush_interval {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    /// Finish the current chunk and flush it to the OS now.
+    pub fn flush(&mut self) -> Result<()> {
+        self.writer.flush().map_err(|e| anyhow!("flush {}: {e}", self.path.display()))?;
+        self.last_flush = Instant::now();
+        Ok(())
+    }
+
+    /// The gap report so far.
+    pub fn gaps(&self) -> &GapReport {
+        &self.gaps
+    }
+
+    /// Messages written.
+    pub fn messages(&self) -> u64 {
+        self.messages
+    }
+
+    /// Payload bytes written (before compression).
+    pub fn payload_bytes(&self) -> u64 {
+        self.payload_bytes
+    }
+
+    /// Path of the file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Write the `gaps` metadata record and the summary, close the file. Returns the gap report.
+    pub fn finish(mut self) -> Result<GapReport> {
+        let gaps: BTreeMap<String, String> = self
+            .gaps
+            .iter()
+            .map(|(t, g)| (t.clone(), format!("received={} lost={} gaps={} out_of_order={}", g.received, g.lost, g.gaps, g.out_of_order)))
+            .collect();
+        self.writer
+            .write_metadata(&Metadata { name: crate::read::meta::GAPS.into(), metadata: gaps })
+            .map_err(|e| anyhow!("write gap metadata: {e}"))?;
+        self.writer.finish().map_err(|e| anyhow!("finish {}: {e}", self.path.display()))?;
+        let mut inner = self.writer.into_inner();
+        use std::io::Write;
+        inner.flush().with_context(|| format!("flush {}", self.path.display()))?;
+        Ok(self.gaps)
+    }
+}

@@ -1,0 +1,327 @@
+//! The study's key performance indicators of one run (study §2.5, §5.4, table 5.2; MODEL.md §7), accumulated
+//! from the stream of plant states without keeping them.
+//!
+//! A thin, zenoh-free copy of what `hmc_recordings::kpi` computes (that crate depends on zenoh); the
+//! definitions follow MODEL.md §7:
+//! - e_rad = |p_root,xz − p_hub,xz| (eq. 2.8), e_ax = |p_root,y − p_hub,y| (eq. 2.9): max and RMS (RMS about
+//!   zero, the study's "RMSE", §5.5), from `blade_root` as the plant reports them;
+//! - root speed e_v = |ṗ_root| (eq. 2.10) and blade angle e_∠ (eq. 2.11–2.12): max;
+//! - actuator power: the time mean of |F v| (or |T ω|) per actuator, the study's "mean power without losses"
+//!   (§5.4.2; motoring and braking both cost energy in a hydraulic/electric drive without recovery);
+//! - effort: max |F| or |T|; stroke Δd = d_max − d_min (eq. 4.70);
+//! - minimum tugger tension, maximum |UQC moment about z^h| and the slip limit (eq. 2.4).
+//!
+//! Only states with `sim_time ≥ warmup` count (study §5.4.2 drops the first 400 s of the 600 s runs).
+
+use hmc_messages::PlantState;
+use serde::{Deserialize, Serialize};
+
+/// The KPIs of one run; SI units (m, m/s, rad, W, N, N m), named in [`Kpis::NAMES`] / [`Kpis::UNITS`].
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Kpis {
+    /// Maximum radial root error e_rad [m] (eq. 2.8).
+    pub max_radial_error: f64,
+    /// RMS of e_rad about zero [m].
+    pub rms_radial_error: f64,
+    /// Maximum axial root error e_ax [m] (eq. 2.9).
+    pub max_axial_error: f64,
+    /// RMS of e_ax about zero [m].
+    pub rms_axial_error: f64,
+    /// Maximum root speed |ṗ_root| [m/s] (eq. 2.10).
+    pub max_root_speed: f64,
+    /// Maximum blade angle error e_∠ [rad] (eq. 2.11–2.12).
+    pub max_angle_error: f64,
+    /// Mean |power| of the XY table (both cylinders) [W].
+    pub mean_power_xy: f64,
+    /// Mean |power| of the COG-shift cylinder [W].
+    pub mean_power_cog: f64,
+    /// Mean |power| of the gyroscope motors [W].
+    pub mean_power_gyro: f64,
+    /// Mean |power| of power swivel and wind vanes [W].
+    pub mean_power_other: f64,
+    /// Mean of the plant's total actuator power Σ|P| [W].
+    pub mean_power_total: f64,
+    /// Maximum |force| of the XY cylinders [N].
+    pub max_force_xy: f64,
+    /// Maximum |force| of the COG-shift cylinder [N].
+    pub max_force_cog: f64,
+    /// Maximum |motor torque| of the gyroscopes [N m].
+    pub max_torque_gyro: f64,
+    /// XY-table stroke range in x^h, d_max − d_min [m] (eq. 4.70).
+    pub stroke_xy_x: f64,
+    /// XY-table stroke range in y^h [m].
+    pub stroke_xy_y: f64,
+    /// COG-shift stroke range [m].
+    pub stroke_cog: f64,
+    /// Maximum |gyroscope precession angle| [rad].
+    pub max_gyro_angle: f64,
+    /// Minimum tension of either tugger line [N].
+    pub min_tugger_tension: f64,
+    /// Maximum |UQC moment about z^h| [N m].
+    pub max_uqc_moment_z: f64,
+    /// UQC slip limit m_slip (eq. 2.4) [N m] (its maximum over the run).
+    pub uqc_slip_limit: f64,
+    /// Fraction of the analysed time with the slip limit exceeded [-].
+    pub uqc_slip_fraction: f64,
+    /// Fraction of the analysed time with a cylinder at its stroke or force limit [-].
+    pub actuator_limit_fraction: f64,
+    /// Fraction of the analysed time with the gyroscope beyond its saturation angle [-].
+    pub gyro_saturated_fraction: f64,
+    /// Number of states analysed [-].
+    pub samples: f64,
+    /// 1 when a non-finite state was seen (the run diverged), else 0 [-].
+    pub diverged: f64,
+}
+
+impl Kpis {
+    /// Column names (CSV headers, chart and check keys).
+    pub const NAMES: [&'static str; 26] = [
+        "max_radial_error",
+        "rms_radial_error",
+        "max_axial_error",
+        "rms_axial_error",
+        "max_root_speed",
+        "max_angle_error",
+        "mean_power_xy",
+        "mean_power_cog",
+        "mean_power_gyro",
+        "mean_power_other",
+        "mean_power_total",
+        "max_force_xy",
+        "max_force_cog",
+        "max_torque_gyro",
+        "stroke_xy_x",
+        "stroke_xy_y",
+        "stroke_cog",
+        "max_gyro_angle",
+        "min_tugger_tension",
+        "max_uqc_moment_z",
+        "uqc_slip_limit",
+        "uqc_slip_fraction",
+        "actuator_limit_fraction",
+        "gyro_saturated_fraction",
+        "samples",
+        "diverged",
+    ];
+
+    /// SI unit of each column of [`Kpis::NAMES`].
+    pub const UNITS: [&'static str; 26] = [
+        "m", "m", "m", "m", "m/s", "rad", "W", "W", "W", "W", "W", "N", "N", "N m", "m", "m", "m", "rad", "N", "N m", "N m", "-", "-", "-",
+        "-", "-",
+    ];
+
+    /// The values in [`Kpis::NAMES`] order.
+    pub fn values(&self) -> [f64; 26] {
+        [
+            self.max_radial_error,
+            self.rms_radial_error,
+            self.max_axial_error,
+            self.rms_axial_error,
+            self.max_root_speed,
+            self.max_angle_error,
+            self.mean_power_xy,
+            self.mean_power_cog,
+            self.mean_power_gyro,
+            self.mean_power_other,
+            self.mean_power_total,
+            self.max_force_xy,
+            self.max_force_cog,
+            self.max_torque_gyro,
+            self.stroke_xy_x,
+            self.stroke_xy_y,
+            self.stroke_cog,
+            self.max_gyro_angle,
+            self.min_tugger_tension,
+            self.max_uqc_moment_z,
+            self.uqc_slip_limit,
+            self.uqc_slip_fraction,
+            self.actuator_limit_fraction,
+            self.gyro_saturated_fraction,
+            self.samples,
+            self.diverged,
+        ]
+    }
+
+    /// The value of KPI `name`.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        Self::NAMES.iter().position(|n| *n == name).map(|i| self.values()[i])
+    }
+
+    /// Unit of KPI `name`.
+    pub fn unit(name: &str) -> &'static str {
+        Self::NAMES.iter().position(|n| *n == name).map(|i| Self::UNITS[i]).unwrap_or("")
+    }
+}
+
+/// Streaming accumulator of [`Kpis`].
+#[derive(Debug, Clone)]
+pub struct KpiAccumulator {
+    warmup: f64,
+    n: u64,
+    sum_rad2: f64,
+    sum_ax2: f64,
+    sum_p: [f64; 5],
+    limited: u64,
+    slip: u64,
+    sat: u64,
+    xy_x: (f64, f64),
+    xy_y: (f64, f64),
+    cog: (f64, f64),
+    k: Kpis,
+}
+
+fn range_push(r: &mut (f64, f64), v: f64) {
+    r.0 = r.0.min(v);
+    r.1 = r.1.max(v);
+}
+
+fn span(r: (f64, f64)) -> f64 {
+    if r.1 >= r.0 {
+        r.1 - r.0
+    } else {
+        0.0
+    }
+}
+
+fn norm(v: &[f64; 3]) -> f64 {
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+}
+
+impl KpiAccumulator {
+    /// Drop states before `warmup` [s].
+    pub fn new(warmup: f64) -> Self {
+        let empty = (f64::INFINITY, f64::NEG_INFINITY);
+        Self {
+            warmup,
+            n: 0,
+            sum_rad2: 0.0,
+            sum_ax2: 0.0,
+            sum_p: [0.0; 5],
+            limited: 0,
+            slip: 0,
+            sat: 0,
+            xy_x: empty,
+            xy_y: empty,
+            cog: empty,
+            k: Kpis { min_tugger_tension: f64::INFINITY, ..Default::default() },
+        }
+    }
+
+    /// Add one state.
+    pub fn push(&mut self, s: &PlantState) {
+        if s.sim_time + 1e-9 < self.warmup {
+            return;
+        }
+        let r = &s.blade_root;
+        let a = &s.actuators;
+        let finite = r.radial_error.is_finite() && r.axial_error.is_finite() && r.position.iter().all(|v| v.is_finite());
+        if !finite {
+            self.k.diverged = 1.0;
+            return;
+        }
+        let k = &mut self.k;
+        self.n += 1;
+        k.max_radial_error = k.max_radial_error.max(r.radial_error);
+        k.max_axial_error = k.max_axial_error.max(r.axial_error);
+        self.sum_rad2 += r.radial_error * r.radial_error;
+        self.sum_ax2 += r.axial_error * r.axial_error;
+        k.max_root_speed = k.max_root_speed.max(norm(&r.velocity));
+        k.max_angle_error = k.max_angle_error.max(r.angle_error.abs());
+        self.sum_p[0] += a.xy_table[0].power.abs() + a.xy_table[1].power.abs();
+        self.sum_p[1] += a.cog_shift.power.abs();
+        self.sum_p[2] += a.gyroscope.power.abs();
+        self.sum_p[3] += a.power_swivel.power.abs() + a.wind_vanes.power.abs();
+        self.sum_p[4] += a.total_power.abs();
+        k.max_force_xy = k.max_force_xy.max(a.xy_table[0].force.abs()).max(a.xy_table[1].force.abs());
+        k.max_force_cog = k.max_force_cog.max(a.cog_shift.force.abs());
+        k.max_torque_gyro = k.max_torque_gyro.max(a.gyroscope.motor_torque.abs());
+        range_push(&mut self.xy_x, a.xy_table[0].stroke);
+        range_push(&mut self.xy_y, a.xy_table[1].stroke);
+        range_push(&mut self.cog, a.cog_shift.stroke);
+        k.max_gyro_angle = k.max_gyro_angle.max(a.gyroscope.angle.abs());
+        k.min_tugger_tension = k.min_tugger_tension.min(s.lines.tuggers[0]).min(s.lines.tuggers[1]);
+        k.max_uqc_moment_z = k.max_uqc_moment_z.max(s.uqc.moment[2].abs());
+        k.uqc_slip_limit = k.uqc_slip_limit.max(s.uqc.slip_limit);
+        let f = &s.flags;
+        self.limited += (f.stroke_limit || f.force_limit) as u64;
+        self.slip += (f.uqc_slip_exceeded || s.uqc.moment[2].abs() > s.uqc.slip_limit) as u64;
+        self.sat += f.gyro_saturated as u64;
+    }
+
+    /// The KPIs so far.
+    pub fn finish(&self) -> Kpis {
+        let mut k = self.k.clone();
+        let n = self.n.max(1) as f64;
+        k.rms_radial_error = (self.sum_rad2 / n).sqrt();
+        k.rms_axial_error = (self.sum_ax2 / n).sqrt();
+        k.mean_power_xy = self.sum_p[0] / n;
+        k.mean_power_cog = self.sum_p[1] / n;
+        k.mean_power_gyro = self.sum_p[2] / n;
+        k.mean_power_other = self.sum_p[3] / n;
+        k.mean_power_total = self.sum_p[4] / n;
+        k.stroke_xy_x = span(self.xy_x);
+        k.stroke_xy_y = span(self.xy_y);
+        k.stroke_cog = span(self.cog);
+        if !k.min_tugger_tension.is_finite() {
+            k.min_tugger_tension = 0.0;
+        }
+        k.uqc_slip_fraction = self.slip as f64 / n;
+        k.actuator_limit_fraction = self.limited as f64 / n;
+        k.gyro_saturated_fraction = self.sat as f64 / n;
+        k.samples = self.n as f64;
+        k
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn state(t: f64, e_rad: f64, e_ax: f64) -> PlantState {
+        let mut s = PlantState { sim_time: t, ..Default::default() };
+        s.blade_root.radial_error = e_rad;
+        s.blade_root.axial_error = e_ax;
+        s.lines.tuggers = [40e3, 40e3 + t];
+        s.actuators.xy_table[0].stroke = t.sin();
+        s.actuators.xy_table[0].power = -2.0;
+        s.actuators.total_power = 2.0;
+        s
+    }
+
+    #[test]
+    fn a_sine_error_gives_its_analytic_max_and_rms() {
+        // e_rad = A |sin ωt| sampled over whole periods: max A, RMS A/√2 (exact for a uniform sampling of
+        // whole periods up to the sampling error 1e-12); the warm-up (first 10 s) holds a larger error that
+        // must not count.
+        let a = 0.3;
+        let mut acc = KpiAccumulator::new(10.0);
+        for k in 0..=20_000 {
+            let t = k as f64 * 0.001;
+            let e = if t < 10.0 { 5.0 } else { a * (2.0 * std::f64::consts::PI * t).sin().abs() };
+            acc.push(&state(t, e, 0.5 * e));
+        }
+        let kp = acc.finish();
+        assert!((kp.max_radial_error - a).abs() < 1e-6, "{}", kp.max_radial_error);
+        // Sampling 10 001 points over 10 periods: RMS within 1e-4 of A/√2 (one extra endpoint sample).
+        assert!((kp.rms_radial_error - a / 2f64.sqrt()).abs() < 1e-4, "{}", kp.rms_radial_error);
+        assert!((kp.rms_axial_error - 0.5 * a / 2f64.sqrt()).abs() < 1e-4);
+        assert_eq!(kp.samples, 10_001.0);
+        // Power: mean |P| = 2 W whatever its sign; tugger minimum 40 kN; stroke span of sin over whole periods = 2.
+        assert!((kp.mean_power_xy - 2.0).abs() < 1e-12 && (kp.mean_power_total - 2.0).abs() < 1e-12);
+        assert_eq!(kp.min_tugger_tension, 40e3);
+        assert!((kp.stroke_xy_x - 2.0).abs() < 1e-6);
+        assert_eq!(kp.diverged, 0.0);
+        assert_eq!(Kpis::NAMES.len(), kp.values().len());
+        assert_eq!(kp.get("max_radial_error"), Some(kp.max_radial_error));
+    }
+
+    #[test]
+    fn a_non_finite_state_marks_the_run_diverged() {
+        let mut acc = KpiAccumulator::new(0.0);
+        acc.push(&state(0.0, 0.1, 0.0));
+        acc.push(&state(0.01, f64::NAN, 0.0));
+        let k = acc.finish();
+        assert_eq!(k.diverged, 1.0);
+        assert_eq!(k.samples, 1.0);
+    }
+}

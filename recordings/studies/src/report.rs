@@ -1,0 +1,600 @@
+//! What a study leaves behind: KPIs per run, mean and spread over seeds per case, the checks of the study
+//! file, a Markdown table, and bar charts laid out like the study's figures 5.10–5.15 and 5.18.
+//!
+//! Files in the output directory:
+//! - `kpis.csv`: one row per (case, seed), every KPI in SI units (column headers carry the unit);
+//! - `summary.csv`: one row per case: number of seeds, failures, then `<kpi>_mean` and `<kpi>_std` (sample
+//!   standard deviation over the seeds; 0 for a single seed);
+//! - `summary.md`: the headline KPIs per case in the study's display units (mm, kW, kN, kN m, deg);
+//! - `checks.csv`: every expectation of the study file, its value and whether it holds;
+//! - `<name>.svg`: four panels — root errors (max and RMS, radial and axial), mean HMC power, minimum tugger
+//!   tension, maximum UQC moment about z with the slip limit — with the seed spread (±1 σ) as error bars.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use serde::Serialize;
+
+use crate::engine::RunResult;
+use crate::kpi::Kpis;
+use crate::spec::{Expectation, Plan, StudyValue};
+
+/// Mean and spread over seeds of one case.
+#[derive(Debug, Clone, Serialize)]
+pub struct CaseSummary {
+    /// Case index.
+    pub index: usize,
+    /// Case label.
+    pub label: String,
+    /// Seeds that finished without error.
+    pub seeds: usize,
+    /// Runs that failed.
+    pub failed: usize,
+    /// Mean over the finished seeds, in [`Kpis::NAMES`] order (NaN when none finished).
+    pub mean: Vec<f64>,
+    /// Sample standard deviation over the seeds [same unit] (0 for one seed).
+    pub std: Vec<f64>,
+}
+
+impl CaseSummary {
+    /// Mean of KPI `name`.
+    pub fn mean_of(&self, name: &str) -> f64 {
+        Kpis::NAMES.iter().position(|n| *n == name).map(|i| self.mean[i]).unwrap_or(f64::NAN)
+    }
+    /// Spread of KPI `name`.
+    pub fn std_of(&self, name: &str) -> f64 {
+        Kpis::NAMES.iter().position(|n| *n == name).map(|i| self.std[i]).unwrap_or(f64::NAN)
+    }
+}
+
+/// Mean and spread per case, in plan order.
+pub fn summarise(plan: &Plan, results: &[RunResult]) -> Vec<CaseSummary> {
+    plan.cases
+        .iter()
+        .map(|c| {
+            let mine: Vec<&RunResult> = results.iter().filter(|r| r.case_index == c.index).collect();
+            let ok: Vec<[f64; 26]> = mine.iter().filter(|r| r.error.is_none()).map(|r| r.kpis.values()).collect();
+            let n = ok.len();
+            let mut mean = vec![f64::NAN; Kpis::NAMES.len()];
+            let mut std = vec![f64::NAN; Kpis::NAMES.len()];
+            if n > 0 {
+                for j in 0..Kpis::NAMES.len() {
+                    let m = ok.iter().map(|v| v[j]).sum::<f64>() / n as f64;
+                    mean[j] = m;
+                    std[j] = if n > 1 { (ok.iter().map(|v| (v[j] - m).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt() } else { 0.0 };
+                }
+            }
+            CaseSummary { index: c.index, label: c.label.clone(), seeds: n, failed: mine.len() - n, mean, std }
+        })
+        .collect()
+}
+
+/// The outcome of one expectation.
+#[derive(Debug, Clone, Serialize)]
+pub struct CheckOutcome {
+    /// Human-readable statement of the check.
+    pub what: String,
+    /// The value found (ratio, reduction, or the KPI) [-] or SI.
+    pub value: f64,
+    /// True when the expectation holds.
+    pub passed: bool,
+}
+
+fn find<'a>(s: &'a [CaseSummary], label: &str) -> Option<&'a CaseSummary> {
+    s.iter().find(|c| c.label == label)
+}
+
+fn selected<'a>(s: &'a [CaseSummary], labels: &[String]) -> Vec<&'a CaseSummary> {
+    if labels.is_empty() {
+        s.iter().collect()
+    } else {
+        labels.iter().filter_map(|l| find(s, l)).collect()
+    }
+}
+
+/// Evaluate the study's expectations on the summaries (cases missing from a reduced run are skipped).
+pub fn check(expect: &[Expectation], s: &[CaseSummary]) -> Vec<CheckOutcome> {
+    let mut out = Vec::new();
+    for e in expect {
+        match e {
+            Expectation::Increasing { kpi, cases, tolerance } => {
+                let sel = selected(s, cases);
+                if sel.len() < 2 {
+                    continue;
+                }
+                let vals: Vec<f64> = sel.iter().map(|c| c.mean_of(kpi)).collect();
+                let mut worst = f64::INFINITY;
+                let mut ok = vals.iter().all(|v| v.is_finite());
+                for w in vals.windows(2) {
+                    let ratio = w[1] / w[0];
+                    worst = worst.min(ratio);
+                    ok &= w[1] >= w[0] * (1.0 - tolerance);
+                }
+                let labels: Vec<&str> = sel.iter().map(|c| c.label.as_str()).collect();
+                out.push(CheckOutcome {
+                    what: format!("{kpi} rises over {} (smallest neighbour ratio, tolerance {tolerance})", labels.join(" → ")),
+                    value: worst,
+                    passed: ok,
+                });
+            }
+            Expectation::Reduction { kpi, from, to, at_least } => {
+                let (Some(a), Some(b)) = (find(s, from), find(s, to)) else { continue };
+                let red = 1.0 - b.mean_of(kpi) / a.mean_of(kpi);
+                out.push(CheckOutcome {
+                    what: format!("{kpi}: {to} reduces {from} by ≥ {:.1} %", at_least * 100.0),
+                    value: red,
+                    passed: red.is_finite() && red >= *at_least,
+                });
+            }
+            Expectation::Spread { kpi, cases, at_least } => {
+                let sel = selected(s, cases);
+                if sel.len() < 2 {
+                    continue;
+                }
+                let vals: Vec<f64> = sel.iter().map(|c| c.mean_of(kpi)).collect();
+                let max = vals.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+                let min = vals.iter().cloned().fold(f64::INFINITY, f64::min);
+                let ratio = max / min;
+                out.push(CheckOutcome {
+                    what: format!("{kpi}: max/min over the cases ≥ {at_least}"),
+                    value: ratio,
+                    passed: ratio.is_finite() && ratio >= *at_least,
+                });
+            }
+            Expectation::AtMost { kpi, case, value } => {
+                let Some(c) = find(s, case) else { continue };
+                let v = c.mean_of(kpi);
+                out.push(CheckOutcome {
+                    what: format!("{kpi} of {case} ≤ {value} {}", Kpis::unit(kpi)),
+                    value: v,
+                    passed: v.is_finite() && v <= *value,
+                });
+            }
+        }
+    }
+    out
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains(',') || s.contains('"') {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+fn header_name(name: &str) -> String {
+    let unit = Kpis::unit(name).replace(' ', "").replace('/', "_per_");
+    if unit == "-" {
+        name.to_string()
+    } else {
+        format!("{name}_{unit}")
+    }
+}
+
+/// `kpis.csv` text.
+pub fn kpis_csv(results: &[RunResult]) -> String {
+    let mut s = String::from("case_index,label,seed,error");
+    for n in Kpis::NAMES {
+        let _ = write!(s, ",{}", header_name(n));
+    }
+    s.push('\n');
+    for r in results {
+        let _ = write!(s, "{},{},{},{}", r.case_index, csv_field(&r.label), r.seed, csv_field(r.error.as_deref().unwrap_or("")));
+        for v in r.kpis.values() {
+            let _ = write!(s, ",{v:.6e}");
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// `summary.csv` text.
+pub fn summary_csv(sum: &[CaseSummary]) -> String {
+    let mut s = String::from("case_index,label,seeds,failed");
+    for n in Kpis::NAMES {
+        let h = header_name(n);
+        let _ = write!(s, ",{h}_mean,{h}_std");
+    }
+    s.push('\n');
+    for c in sum {
+        let _ = write!(s, "{},{},{},{}", c.index, csv_field(&c.label), c.seeds, c.failed);
+        for j in 0..Kpis::NAMES.len() {
+            let _ = write!(s, ",{:.6e},{:.6e}", c.mean[j], c.std[j]);
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Display scale and unit of an SI unit (m → mm, W → kW, N → kN, N m → kN m, rad → deg).
+pub fn display(unit: &str) -> (f64, &'static str) {
+    match unit {
+        "m" => (1e3, "mm"),
+        "m/s" => (1.0, "m/s"),
+        "W" => (1e-3, "kW"),
+        "N" => (1e-3, "kN"),
+        "N m" => (1e-3, "kN m"),
+        "rad" => (180.0 / std::f64::consts::PI, "deg"),
+        _ => (1.0, "-"),
+    }
+}
+
+/// The headline columns of `summary.md`.
+pub const TABLE_KPIS: [&str; 14] = [
+    "max_radial_error",
+    "rms_radial_error",
+    "max_axial_error",
+    "rms_axial_error",
+    "max_root_speed",
+    "max_angle_error",
+    "mean_power_total",
+    "stroke_xy_x",
+    "stroke_xy_y",
+    "stroke_cog",
+    "max_gyro_angle",
+    "max_force_xy",
+    "min_tugger_tension",
+    "max_uqc_moment_z",
+];
+
+/// `summary.md` text: mean ± std per case in display units.
+pub fn summary_md(title: &str, sum: &[CaseSummary], study: &[StudyValue]) -> String {
+    let mut s = format!("### {title}\n\n| KPI |");
+    for c in sum {
+        let _ = write!(s, " {} |", c.label);
+    }
+    s.push_str("\n|---|");
+    for _ in sum {
+        s.push_str("---|");
+    }
+    s.push('\n');
+    for k in TABLE_KPIS {
+        let (scale, unit) = display(Kpis::unit(k));
+        let _ = write!(s, "| {k} [{unit}] |");
+        for c in sum {
+            let m = c.mean_of(k) * scale;
+            let d = c.std_of(k) * scale;
+            let quoted = study
+                .iter()
+                .find(|v| v.case == c.label && v.kpi == k)
+                .map(|v| format!(" (study {})", fmt_sig(v.value * scale)))
+                .unwrap_or_default();
+            if c.seeds > 1 {
+                let _ = write!(s, " {} ± {}{quoted} |", fmt_sig(m), fmt_sig(d));
+            } else {
+                let _ = write!(s, " {}{quoted} |", fmt_sig(m));
+            }
+        }
+        s.push('\n');
+    }
+    let _ = write!(s, "| seeds (failed) |");
+    for c in sum {
+        let _ = write!(s, " {} ({}) |", c.seeds, c.failed);
+    }
+    s.push('\n');
+    s
+}
+
+/// Three significant digits, no exponent for the magnitudes of the tables (0.0123, 1.23, 123, 1230).
+pub fn fmt_sig(v: f64) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let digits = (2 - v.abs().log10().floor() as i32).max(0) as usize;
+    format!("{v:.digits$}")
+}
+
+/// `checks.csv` text.
+pub fn checks_csv(checks: &[CheckOutcome]) -> String {
+    let mut s = String::from("check,value,passed\n");
+    for c in checks {
+        let _ = writeln!(s, "{},{:.6},{}", csv_field(&c.what), c.value, c.passed);
+    }
+    s
+}
+
+/// One bar group series: KPI name, legend, colour.
+struct Series {
+    kpi: &'static str,
+    legend: &'static str,
+    color: plotters::style::RGBColor,
+}
+
+/// Draw one panel of grouped bars with ±σ whiskers.
+#[allow(clippy::too_many_arguments)]
+fn panel<DB: plotters::prelude::DrawingBackend>(
+    area: &plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
+    root: &plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
+    caption: &str,
+    y_desc: &str,
+    sum: &[CaseSummary],
+    series: &[Series],
+    limit: Option<(&'static str, &'static str)>,
+    study: &[StudyValue],
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    use plotters::prelude::*;
+    let n = sum.len().max(1);
+    let g = series.len().max(1) as f64;
+    let width = 0.8 / g;
+    let (scale, _) = display(Kpis::unit(series[0].kpi));
+    let mut ymax: f64 = 0.0;
+    for c in sum {
+        for s in series {
+            let v = (c.mean_of(s.kpi) + c.std_of(s.kpi)) * scale;
+            if v.is_finite() {
+                ymax = ymax.max(v);
+            }
+        }
+        for v in study.iter().filter(|v| v.case == c.label && series.iter().any(|s| s.kpi == v.kpi)) {
+            ymax = ymax.max(v.value * scale);
+        }
+        if let Some((k, _)) = limit {
+            let v = c.mean_of(k) * scale;
+            if v.is_finite() {
+                ymax = ymax.max(v);
+            }
+        }
+    }
+    if ymax <= 0.0 {
+        ymax = 1.0;
+    }
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 16))
+        .margin(8)
+        .margin_bottom(40)
+        .x_label_area_size(10)
+        .y_label_area_size(60)
+        .build_cartesian_2d(-0.5f64..(n as f64 - 0.5), 0f64..ymax * 1.4)
+        .map_err(|e| anyhow::anyhow!("chart: {e}"))?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .light_line_style(WHITE)
+        .x_labels(0)
+        .y_desc(y_desc)
+        .draw()
+        .map_err(|e| anyhow::anyhow!("chart mesh: {e}"))?;
+    for (j, s) in series.iter().enumerate() {
+        let off = -0.4 + width * (j as f64 + 0.5);
+        let color = s.color;
+        let bars: Vec<(f64, f64, f64)> = sum
+            .iter()
+            .enumerate()
+            .map(|(i, c)| (i as f64 + off, c.mean_of(s.kpi) * scale, c.std_of(s.kpi) * scale))
+            .filter(|(_, m, _)| m.is_finite())
+            .collect();
+        chart
+            .draw_series(bars.iter().map(|&(x, m, _)| Rectangle::new([(x - width / 2.0, 0.0), (x + width / 2.0, m)], color.filled())))
+            .map_err(|e| anyhow::anyhow!("chart bars: {e}"))?
+            .label(s.legend)
+            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], color.filled()));
+        chart
+            .draw_series(
+                bars.iter()
+                    .filter(|(_, _, d)| *d > 0.0)
+                    .map(|&(x, m, d)| ErrorBar::new_vertical(x, (m - d).max(0.0), m, m + d, BLACK.stroke_width(1), 6)),
+            )
+            .map_err(|e| anyhow::anyhow!("chart whiskers: {e}"))?;
+    }
+    let marks: Vec<(f64, f64)> = series
+        .iter()
+        .enumerate()
+        .flat_map(|(j, s)| {
+            let off = -0.4 + width * (j as f64 + 0.5);
+            sum.iter().enumerate().filter_map(move |(i, c)| {
+                study.iter().find(|v| v.case == c.label && v.kpi == s.kpi).map(|v| (i as f64 + off, v.value * scale))
+            })
+        })
+        .collect();
+    if !marks.is_empty() {
+        chart
+            .draw_series(marks.iter().map(|&p| TriangleMarker::new(p, 7, BLACK.filled())))
+            .map_err(|e| anyhow::anyhow!("chart study marks: {e}"))?
+            .label("study (van der Bend 2023)")
+            .legend(|(x, y)| TriangleMarker::new((x + 5, y), 5, BLACK.filled()));
+    }
+    if let Some((k, legend)) = limit {
+        let pts: Vec<(f64, f64)> = sum.iter().enumerate().map(|(i, c)| (i as f64, c.mean_of(k) * scale)).filter(|p| p.1.is_finite()).collect();
+        chart
+            .draw_series(pts.iter().map(|&(x, y)| PathElement::new(vec![(x - 0.45, y), (x + 0.45, y)], RED.stroke_width(2))))
+            .map_err(|e| anyhow::anyhow!("chart limit: {e}"))?
+            .label(legend)
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 12, y)], RED.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|e| anyhow::anyhow!("chart legend: {e}"))?;
+    // Case labels under each group, drawn on the whole figure at the group's pixel position.
+    for (i, c) in sum.iter().enumerate() {
+        let (px, py) = chart.backend_coord(&(i as f64, 0.0));
+        let style = TextStyle::from(("sans-serif", 12).into_font()).pos(plotters::style::text_anchor::Pos::new(
+            plotters::style::text_anchor::HPos::Center,
+            plotters::style::text_anchor::VPos::Top,
+        ));
+        root.draw(&Text::new(c.label.clone(), (px, py + 6), style)).map_err(|e| anyhow::anyhow!("chart labels: {e}"))?;
+    }
+    Ok(())
+}
+
+/// Draw the four-panel figure of a study as SVG at `path`.
+pub fn chart(path: &Path, title: &str, sum: &[CaseSummary], study: &[StudyValue]) -> Result<()> {
+    use plotters::prelude::*;
+    let root = SVGBackend::new(path, (1400, 900)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| anyhow::anyhow!("chart: {e}"))?;
+    let (top, body) = root.split_vertically(36);
+    top.titled(title, ("sans-serif", 22)).map_err(|e| anyhow::anyhow!("chart title: {e}"))?;
+    let panels = body.split_evenly((2, 2));
+    let blue = RGBColor(31, 119, 180);
+    let light_blue = RGBColor(158, 202, 225);
+    let orange = RGBColor(255, 127, 14);
+    let light_orange = RGBColor(253, 208, 162);
+    panel(
+        &panels[0],
+        &root,
+        "Blade root error (mean over seeds, ±1σ)",
+        "error [mm]",
+        sum,
+        &[
+            Series { kpi: "max_radial_error", legend: "max radial", color: blue },
+            Series { kpi: "rms_radial_error", legend: "RMS radial", color: light_blue },
+            Series { kpi: "max_axial_error", legend: "max axial", color: orange },
+            Series { kpi: "rms_axial_error", legend: "RMS axial", color: light_orange },
+        ],
+        None,
+        study,
+    )?;
+    panel(
+        &panels[1],
+        &root,
+        "Mean actuator power |F v|, |T ω|",
+        "power [kW]",
+        sum,
+        &[
+            Series { kpi: "mean_power_total", legend: "total", color: blue },
+            Series { kpi: "mean_power_xy", legend: "XY table", color: light_blue },
+            Series { kpi: "mean_power_cog", legend: "COG shift", color: orange },
+            Series { kpi: "mean_power_gyro", legend: "gyroscopes", color: light_orange },
+        ],
+        None,
+        study,
+    )?;
+    panel(
+        &panels[2],
+        &root,
+        "Minimum tugger tension",
+        "tension [kN]",
+        sum,
+        &[Series { kpi: "min_tugger_tension", legend: "min tension", color: blue }],
+        None,
+        study,
+    )?;
+    panel(
+        &panels[3],
+        &root,
+        "Maximum UQC moment about z",
+        "moment [kN m]",
+        sum,
+        &[Series { kpi: "max_uqc_moment_z", legend: "max |M_z|", color: blue }],
+        Some(("uqc_slip_limit", "slip limit (eq. 2.4)")),
+        study,
+    )?;
+    root.present().map_err(|e| anyhow::anyhow!("cannot write chart {}: {e}", path.display()))?;
+    Ok(())
+}
+
+/// Everything [`write_all`] wrote.
+#[derive(Debug, Clone)]
+pub struct Written {
+    /// The summaries.
+    pub summary: Vec<CaseSummary>,
+    /// The checks.
+    pub checks: Vec<CheckOutcome>,
+    /// The chart file.
+    pub chart: PathBuf,
+}
+
+/// Write every output file of a finished study into `out`.
+pub fn write_all(plan: &Plan, results: &[RunResult], out: &Path) -> Result<Written> {
+    let summary = summarise(plan, results);
+    let checks = check(&plan.spec.expect, &summary);
+    let w = |name: &str, text: String| -> Result<()> {
+        let p = out.join(name);
+        std::fs::write(&p, text).with_context(|| format!("cannot write {}", p.display()))
+    };
+    w("kpis.csv", kpis_csv(results))?;
+    w("summary.csv", summary_csv(&summary))?;
+    let title = if plan.spec.title.is_empty() { plan.spec.name.clone() } else { format!("{}: {}", plan.spec.name, plan.spec.title) };
+    let title = if plan.quick { format!("{title} (quick)") } else { title };
+    w("summary.md", summary_md(&title, &summary, &plan.spec.study_values))?;
+    w("checks.csv", checks_csv(&checks))?;
+    let chart_path = out.join(format!("{}.svg", plan.spec.name));
+    chart(&chart_path, &title, &summary, &plan.spec.study_values)?;
+    Ok(Written { summary, checks, chart: chart_path })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::spec::{PlanOptions, StudySpec};
+
+    fn result(case: usize, label: &str, seed: u64, e: f64) -> RunResult {
+        RunResult {
+            case_index: case,
+            label: label.into(),
+            seed,
+            kpis: Kpis { max_radial_error: e, ..Default::default() },
+            fingerprint: String::new(),
+            runner: "test".into(),
+            wall_time: 0.0,
+            sim_time: 0.0,
+            error: None,
+        }
+    }
+
+    fn plan() -> Plan {
+        StudySpec::parse("name=\"t\"\nseeds=[1,2]\nwarmup=0.0\n[sweep]\nkey=\"wind.mean_speed\"\nvalues=[9.0,12.0]\n")
+            .unwrap()
+            .plan(None, &PlanOptions::default())
+            .unwrap()
+    }
+
+    #[test]
+    fn mean_and_sample_spread_over_seeds() {
+        let p = plan();
+        let r = vec![result(0, "9", 1, 0.1), result(0, "9", 2, 0.3), result(1, "12", 1, 0.5), result(1, "12", 2, 0.5)];
+        let s = summarise(&p, &r);
+        // mean (0.1+0.3)/2 = 0.2, sample std √(((−0.1)²+0.1²)/1) = 0.1414…
+        assert!((s[0].mean_of("max_radial_error") - 0.2).abs() < 1e-12);
+        assert!((s[0].std_of("max_radial_error") - 0.02f64.sqrt()).abs() < 1e-12);
+        assert_eq!(s[1].std_of("max_radial_error"), 0.0);
+        let checks = check(
+            &[
+                Expectation::Increasing { kpi: "max_radial_error".into(), cases: vec![], tolerance: 0.0 },
+                Expectation::Reduction { kpi: "max_radial_error".into(), from: "12".into(), to: "9".into(), at_least: 0.5 },
+                Expectation::Spread { kpi: "max_radial_error".into(), cases: vec![], at_least: 3.0 },
+                Expectation::AtMost { kpi: "max_radial_error".into(), case: "9".into(), value: 0.06 },
+            ],
+            &s,
+        );
+        assert!(checks[0].passed, "{checks:?}");
+        assert!(checks[1].passed && (checks[1].value - 0.6).abs() < 1e-12, "{checks:?}");
+        assert!(!checks[2].passed && (checks[2].value - 2.5).abs() < 1e-12, "{checks:?}");
+        assert!(!checks[3].passed);
+        let csv = summary_csv(&s);
+        assert!(csv.lines().next().unwrap().contains("max_radial_error_m_mean"));
+        assert_eq!(csv.lines().count(), 3);
+        let sv = [StudyValue { case: "9".into(), kpi: "max_radial_error".into(), value: 0.06, source: String::new() }];
+        let md = summary_md("t", &s, &sv);
+        assert!(md.contains("| max_radial_error [mm] | 200 ± 141 (study 60.0) | 500 ± 0 |"), "{md}");
+    }
+
+    #[test]
+    fn the_chart_is_an_svg_with_every_case_label() {
+        let p = plan();
+        let r = vec![result(0, "9", 1, 0.1), result(0, "9", 2, 0.3), result(1, "12", 1, 0.5), result(1, "12", 2, 0.4)];
+        let s = summarise(&p, &r);
+        let dir = std::env::temp_dir().join(format!("hmc-studies-chart-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("t.svg");
+        let sv = [StudyValue { case: "9".into(), kpi: "max_radial_error".into(), value: 0.06, source: String::new() }];
+        chart(&path, "test", &s, &sv).unwrap();
+        let svg = std::fs::read_to_string(&path).unwrap();
+        // plotters writes each text's content on its own line.
+        let texts: Vec<&str> = svg.lines().map(str::trim).collect();
+        assert!(svg.starts_with("<svg") && texts.contains(&"9") && texts.contains(&"12"), "labels missing");
+        assert!(svg.contains("Blade root error"));
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}

@@ -1,0 +1,157 @@
+//! The two ways a study runs a case.
+//!
+//! - [`InProcess`] (default, the fast path): plant, wind and controller as plain functions in one thread with
+//!   the co-simulation's lockstep semantics (`hmc_plant::runner::run`: observe state k → wind loads k and
+//!   command k → step to k + 1). Several runs go in parallel on worker threads.
+//! - [`CoSim`] (`--cosim`): the full co-simulation, every node a separate process over Zenoh on loopback,
+//!   started as `hmc run --scenario CASE.toml --record CASE.mcap --endpoint tcp/127.0.0.1:PORT` (the launcher of
+//!   the root package; loopback only, a port per case so parallel cases do not meet); the
+//!   plant states are then read back from the MCAP recording (`plant/state` channel, JSON messages).
+//!
+//! Wind loads for feed-forward controllers: in-process, the loads the wind model computed for state k are
+//! handed to the controller before it answers state k (exactly what a co-simulation controller subscribed
+//! to `wind/loads` receives for step k, since the wind node answers the same state).
+
+use std::cell::RefCell;
+use std::path::{Path, PathBuf};
+use std::process::Command as Process;
+
+use anyhow::{anyhow, bail, Context, Result};
+use hmc_messages::PlantState;
+
+use crate::engine::CaseRunner;
+use crate::spec::RunSpec;
+
+/// The in-process fast path.
+#[derive(Debug, Clone, Default)]
+pub struct InProcess;
+
+impl CaseRunner for InProcess {
+    fn name(&self) -> &str {
+        "in-process"
+    }
+
+    fn run(&self, run: &RunSpec, _dir: &Path, on_state: &mut dyn FnMut(&PlantState)) -> Result<()> {
+        let s = &run.scenario;
+        let model = hmc_plant::PlantModel::new(s).map_err(|e| anyhow!("plant: {e}"))?;
+        let field = hmc_wind::WindField::from_scenario(s).map_err(|e| anyhow!("wind field: {e}"))?;
+        let aero = hmc_wind::Aero::from_scenario(s).map_err(|e| anyhow!("aerodynamics: {e}"))?;
+        let mut controller = hmc_control::from_scenario(s).map_err(|e| anyhow!("controller: {e}"))?;
+        let last_loads: RefCell<Option<hmc_messages::WindLoads>> = RefCell::new(None);
+        hmc_plant::runner::run(
+            &model,
+            |st| {
+                let l = aero.loads(&field, st);
+                *last_loads.borrow_mut() = Some(l.clone());
+                l
+            },
+            |st| {
+                if let Some(l) = last_loads.borrow().as_ref() {
+                    controller.on_wind_loads(l);
+                }
+                controller.update(st)
+            },
+            |st| on_state(st),
+        )
+        .map_err(|e| anyhow!("{e}"))?;
+        Ok(())
+    }
+}
+
+/// The full co-simulation: one `hmc run` process tree per case.
+#[derive(Debug, Clone)]
+pub struct CoSim {
+    /// The `hmc` launcher binary.
+    pub hmc: PathBuf,
+    /// Base Zenoh port; run `i` of a worker uses `base_port + 10·slot` (each run needs its own ports).
+    pub base_port: u16,
+}
+
+impl CaseRunner for CoSim {
+    fn name(&self) -> &str {
+        "cosim"
+    }
+
+    fn run(&self, run: &RunSpec, dir: &Path, on_state: &mut dyn FnMut(&PlantState)) -> Result<()> {
+        let stem = run.stem();
+        let scenario_path = dir.join(format!("{stem}.toml"));
+        let mut sc = run.scenario.clone();
+        sc.run.name = format!("study-{stem}").replace('_', "-");
+        std::fs::write(&scenario_path, sc.to_toml()).with_context(|| format!("cannot write {}", scenario_path.display()))?;
+        let mcap = dir.join(format!("{stem}.mcap"));
+        // A port per case (derived from the case index and seed) so that parallel runs do not collide.
+        let port = self.base_port as u64 + 10 * ((run.case.index as u64 * 31 + run.seed) % 2000);
+        let out = Process::new(&self.hmc)
+            .arg("run")
+            .arg("--scenario")
+            .arg(&scenario_path)
+            .arg("--record")
+            .arg(&mcap)
+            .arg("--endpoint")
+            .arg(format!("tcp/127.0.0.1:{port}"))
+            .output()
+            .with_context(|| format!("cannot start {}", self.hmc.display()))?;
+        if !out.status.success() {
+            bail!(
+                "`{} run` failed ({}): {}",
+                self.hmc.display(),
+                out.status,
+                String::from_utf8_lossy(&out.stderr).lines().rev().take(5).collect::<Vec<_>>().join(" | ")
+            );
+        }
+        read_states(&mcap, on_state)
+    }
+}
+
+/// Read every `plant/state` message of an MCAP recording, in log-time order.
+pub fn read_states(path: &Path, on_state: &mut dyn FnMut(&PlantState)) -> Result<()> {
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read recording {}", path.display()))?;
+    let stream = mcap::MessageStream::new(&bytes).with_context(|| format!("{} is not an MCAP file", path.display()))?;
+    let mut n = 0u64;
+    for m in stream {
+        let m = m.with_context(|| format!("corrupt MCAP {}", path.display()))?;
+        if !m.channel.topic.ends_with("plant/state") {
+            continue;
+        }
+        let s: PlantState = serde_json::from_slice(&m.data).with_context(|| format!("plant/state message {n} of {}", path.display()))?;
+        on_state(&s);
+        n += 1;
+    }
+    if n == 0 {
+        bail!("recording {} holds no plant/state message", path.display());
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plant_states_are_read_back_from_an_mcap_recording_in_order() {
+        // A recording as the recorder writes it: JSON messages on `<prefix>/plant/state` and other topics.
+        let path = std::env::temp_dir().join(format!("hmc-studies-read-{}.mcap", std::process::id()));
+        {
+            let f = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
+            let mut w = mcap::Writer::new(f).unwrap();
+            let meta = std::collections::BTreeMap::new();
+            let state = w.add_channel(0, "hmc/t/plant/state", "json", &meta).unwrap();
+            let other = w.add_channel(0, "hmc/t/wind/loads", "json", &meta).unwrap();
+            for k in 0..5u64 {
+                let s = PlantState { step: k, sim_time: k as f64 * 0.01, ..Default::default() };
+                let h = mcap::records::MessageHeader { channel_id: state, sequence: k as u32, log_time: k, publish_time: k };
+                w.write_to_known_channel(&h, &serde_json::to_vec(&s).unwrap()).unwrap();
+                let h = mcap::records::MessageHeader { channel_id: other, sequence: k as u32, log_time: k, publish_time: k };
+                w.write_to_known_channel(&h, b"{}").unwrap();
+            }
+            w.finish().unwrap();
+        }
+        let mut steps = Vec::new();
+        read_states(&path, &mut |s| steps.push(s.step)).unwrap();
+        assert_eq!(steps, vec![0, 1, 2, 3, 4]);
+        std::fs::write(&path, b"not an mcap").unwrap();
+        let e = read_states(&path, &mut |_| {}).unwrap_err();
+        assert!(format!("{e:#}").contains("MCAP"), "{e:#}");
+        std::fs::remove_file(&path).ok();
+    }
+}

@@ -1,0 +1,106 @@
+//! Every built-in study in its reduced form (`--quick`: short runs, one seed, fewer cases), in-process on the
+//! real plant, wind and controller, asserting the trend the study reports where one is expected (the
+//! `[[expect]]` entries of `studies/*.toml`). CI budget: each study is a few runs of 160 s simulated time.
+
+use hmc_studies::{load_study, run_study, PlanOptions, StudyArgs, StudyOutcome, BUILTIN};
+
+fn quick(name: &str) -> StudyOutcome {
+    let mut a = StudyArgs::new(name, true);
+    a.out = Some(std::env::temp_dir().join(format!("hmc-studies-test-{name}-{}", std::process::id())));
+    a.fresh = true;
+    a.jobs = Some(1);
+    let o = run_study(&a).unwrap_or_else(|e| panic!("study {name}: {e:#}"));
+    for r in &o.results {
+        assert!(r.error.is_none(), "study {name}, case {} seed {}: {}", r.label, r.seed, r.error.as_deref().unwrap_or(""));
+        assert!(r.kpis.samples > 0.0, "study {name}, case {}: no samples after the warm-up", r.label);
+    }
+    for c in &o.checks {
+        assert!(c.passed, "study {name}: {} — value {:.4}", c.what, c.value);
+    }
+    for f in ["kpis.csv", "summary.csv", "summary.md", "checks.csv"] {
+        assert!(o.out.join(f).exists(), "study {name}: {f} missing");
+    }
+    assert!(o.out.join(format!("{}.svg", o.plan.spec.name)).exists());
+    let _ = std::fs::remove_dir_all(&o.out);
+    o
+}
+
+#[test]
+fn every_builtin_study_expands_to_the_cases_of_table_5_3() {
+    // Case counts: S1 4 speeds, S2 8 directions (−120:30:90), S3 3 intensities, S4 5 damping factors,
+    // S5 6 widths (10:2:20), S6 6 pretensions, S7 10 pitch angles (9 of table 5.3 + the reference 7°).
+    let expected =
+        [("reference", 3), ("S1", 4), ("S2", 8), ("S3", 3), ("S4", 5), ("S5", 6), ("S6", 6), ("S7", 10), ("single-methods", 4), ("controllers", 3)];
+    assert_eq!(expected.len(), BUILTIN.len());
+    for (name, n) in expected {
+        let (spec, dir) = load_study(name).unwrap();
+        let plan = spec.plan(dir.as_deref(), &PlanOptions::default()).unwrap();
+        assert_eq!(plan.cases.len(), n, "{name}");
+        assert_eq!(plan.runs.len(), 5 * n, "{name}: 5 seeds");
+        assert!(plan.runs.iter().all(|r| r.scenario.run.duration == 600.0 && r.warmup == 400.0), "{name}: 10 min, 400 s dropped");
+        let q = spec.plan(dir.as_deref(), &PlanOptions { quick: true, ..Default::default() }).unwrap();
+        assert!(q.runs.len() <= n && !q.runs.is_empty(), "{name}: quick form");
+    }
+}
+
+#[test]
+fn reference_hmc_reduces_the_root_errors() {
+    let o = quick("reference");
+    let base = o.case("baseline").unwrap();
+    let hmc = o.case("hmc").unwrap();
+    assert!(hmc.mean_of("max_radial_error") < base.mean_of("max_radial_error"));
+    assert!(hmc.mean_of("mean_power_total") > 0.0 && base.mean_of("mean_power_total") == 0.0);
+}
+
+#[test]
+fn s1_root_error_rises_with_wind_speed() {
+    quick("S1");
+}
+
+#[test]
+fn s2_wind_along_the_blade_moves_it_least() {
+    quick("S2");
+}
+
+#[test]
+fn s3_turbulence_intensity() {
+    quick("S3");
+}
+
+#[test]
+fn s4_damping() {
+    quick("S4");
+}
+
+#[test]
+fn s5_tugger_width() {
+    quick("S5");
+}
+
+#[test]
+fn s6_tugger_pretension() {
+    quick("S6");
+}
+
+#[test]
+fn s7_static_pitch_changes_the_root_error() {
+    quick("S7");
+}
+
+#[test]
+fn single_methods_run_in_six_dof() {
+    quick("single-methods");
+}
+
+#[test]
+fn the_feed_forward_controller_beats_the_study_pids() {
+    let o = quick("controllers");
+    let hmc = o.case("hmc").unwrap();
+    let ff = o.case("hmc-ff").unwrap();
+    assert!(
+        ff.mean_of("max_radial_error") < hmc.mean_of("max_radial_error"),
+        "feed-forward {:.4} m vs PIDs {:.4} m",
+        ff.mean_of("max_radial_error"),
+        hmc.mean_of("max_radial_error")
+    );
+}

@@ -1,0 +1,124 @@
+//! Six-axis spring-damper between the lower block (body A, frame H) and a body B hanging from it:
+//! the UQC (eq. 4.37, 4.41), the XY-table / counterweight cylinders (eq. 4.45–4.50), the COG-shift cylinder
+//! and the power swivel (eq. 4.38, 4.42).
+//!
+//! Relative pose in H (eq. 4.39–4.40, 4.44): δ = Rₕᵀ(o_b − o_h), δ̇ = Rₕᵀ(v_b − v_h) − ωₕ × δ,
+//! relative rotation Rᵣ = R_z(ψ₀)ᵀ Rₕᵀ R_b (ψ₀ the rest angle about z^h: swivel motor angle, slip angle)
+//! with the small-angle vector e_θ = vee((Rᵣ − Rᵣᵀ)/2) and rate ω_b^h − ω_h^h.
+//! Load on B in H (eq. 4.41/4.45): f = K(δ₀ − δ) − D δ̇, m = −K_θ e_θ − D_θ(ω_rel − ψ̇₀ ẑ); the reaction
+//! on A is −f at B's COG plus −m (eq. 4.43: moment −m + δ × (−f) about A's COG).
+//! Axes with a force limit (cylinders) are clamped to ±limit and reported as limited, except when the
+//! piston sits at its end stop and the load drives it into the stop (the stop carries the load).
+
+use nalgebra::Vector3;
+
+use super::{add_wrench_body, Kinematics};
+use crate::bodies::{small_rotation, rot_z, Mechanics, VecN};
+
+/// Parameters of one joint, H axes `[x, y, z, rx, ry, rz]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bushing {
+    /// Body A (the lower block).
+    pub a: usize,
+    /// Body B (yoke or counterweight).
+    pub b: usize,
+    /// Stiffness per axis [N/m, N m/rad].
+    pub stiffness: [f64; 6],
+    /// Damping per axis [N s/m, N m s/rad].
+    pub damping: [f64; 6],
+    /// Axes treated implicitly by the integrator (the k_uqc-stiff ones).
+    pub stiff: [bool; 6],
+    /// Load limit per axis [N, N m] (∞ = none).
+    pub limit: [f64; 6],
+    /// Static rest offset δ₀ of B's COG from A's COG in H [m] (eq. 4.41).
+    pub offset: Vector3<f64>,
+}
+
+/// The moving part of the rest pose (actuator outputs).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Rest {
+    /// Added to the rest offset, H axes [m] (cylinder strokes u_h).
+    pub offset: Vector3<f64>,
+    /// Rest rotation about z^h [rad] (swivel motor angle θ_m, accumulated slip).
+    pub angle_z: f64,
+    /// Its rate [rad/s] (eq. 4.42 damping acts on u̇ − δ̇).
+    pub rate_z: f64,
+    /// Piston at its end stop per axis: +1 at +d_max, −1 at −d_max, 0 free. A load that pushes the piston
+    /// further into its stop is carried by the stop (no force limit); the relief valve only acts when the
+    /// piston can yield.
+    pub end_stop: [f64; 3],
+}
+
+/// What one joint did in one evaluation.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct BushingOut {
+    /// Force on B, H axes [N].
+    pub force: Vector3<f64>,
+    /// Moment on B about its COG, H axes [N m].
+    pub moment: Vector3<f64>,
+    /// Load per axis before clamping [N, N m].
+    pub unclamped: [f64; 6],
+    /// Axes at their limit.
+    pub limited: [bool; 6],
+    /// Relative position δ − δ₀ (without the actuator part), H [m].
+    pub deflection: Vector3<f64>,
+    /// Relative velocity δ̇, H [m/s].
+    pub rate: Vector3<f64>,
+    /// Relative rotation about z^h (without rest angle) [rad], and its rate [rad/s].
+    pub yaw: f64,
+    /// Relative yaw rate [rad/s].
+    pub yaw_rate: f64,
+}
+
+impl Bushing {
+    /// Evaluate the joint and add its loads to `gen`. With `only_stiff` only the implicit axes are applied
+    /// (used to build the integrator's Jacobian).
+    pub fn apply(&self, m: &Mechanics, kin: &Kinematics, rest: &Rest, only_stiff: bool, gen: &mut VecN) -> BushingOut {
+        let (a, b) = (self.a, self.b);
+        let ra = &kin.rot[a];
+        let rat = ra.transpose();
+        let rab = rat * kin.rot[b]; // B axes → H axes
+        let d = rat * (m.position[b] - m.position[a]);
+        let wa = m.ang(a);
+        let wb_h = rab * m.ang(b);
+        let vrel = rat * (kin.rot[b] * m.lin(b)) - m.lin(a) - wa.cross(&d);
+        let e = d - self.offset - rest.offset;
+        let rr = if rest.angle_z == 0.0 { rab } else { rot_z(rest.angle_z).transpose() * rab };
+        let eth = small_rotation(&rr);
+        let wrel = wb_h - wa;
+        let mut load = [0.0; 6];
+        let mut out = BushingOut::default();
+        for i in 0..6 {
+            if only_stiff && !self.stiff[i] {
+                continue;
+            }
+            let (x, xd) = if i < 3 { (e[i], vrel[i]) } else { (eth[i - 3], wrel[i - 3] - if i == 5 { rest.rate_z } else { 0.0 }) };
+            let f = -self.stiffness[i] * x - self.damping[i] * xd;
+            out.unclamped[i] = f;
+            let lim = if i < 3 && rest.end_stop[i] * f < 0.0 { f64::INFINITY } else { self.limit[i] };
+            load[i] = if f > lim {
+                out.limited[i] = true;
+                lim
+            } else if f < -lim {
+                out.limited[i] = true;
+                -lim
+            } else {
+                f
+            };
+        }
+        let f = Vector3::new(load[0], load[1], load[2]);
+        let mo = Vector3::new(load[3], load[4], load[5]);
+        // On B (body axes of B).
+        let rba = rab.transpose();
+        add_wrench_body(gen, b, &(rba * f), &(rba * mo));
+        // Reaction on A (eq. 4.43): −f at B's COG, −m.
+        add_wrench_body(gen, a, &(-f), &(-mo + d.cross(&(-f))));
+        out.force = f;
+        out.moment = mo;
+        out.deflection = d - self.offset;
+        out.rate = vrel;
+        out.yaw = eth[2] + rest.angle_z;
+        out.yaw_rate = wrel[2];
+        out
+    }
+}

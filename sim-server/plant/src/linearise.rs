@@ -1,0 +1,306 @@
+//! Linearisation around a state (normally the equilibrium) for the controller-design work: numerical
+//! Jacobians (central differences) of the continuous-time plant ẋ = f(x, u), y = g(x, u) → A, B, C, D,
+//! and the eigenfrequencies, damping ratios and mode shapes of the mechanical part.
+//!
+//! State x: the 30 generalised displacements (crane: G position / Euler angles; rigid bodies: body-axes
+//! displacement and rotation vector, as in the integrator), the 30 generalised velocities, then the
+//! actuator states of the configuration (see `state_names`). Inputs u: the actuator references of the
+//! configuration, then the wind force and moment on the blade COG (G). Outputs y: root position and
+//! velocity (G), blade yaw and yaw rate, then actuator strokes / gyroscope angle of the configuration.
+
+use nalgebra::{DMatrix, DVector, Vector3};
+
+use crate::bodies::{matrix_to_euler, VecN, BLADE, NBODY, NDOF};
+use crate::couplings::tugger::TuggerLaw;
+use crate::integrator::{forces, retract, Environment, PlantState};
+use crate::PlantModel;
+
+/// A linear state-space model ẋ = A x + B u, y = C x + D u (deviations from the linearisation point).
+#[derive(Debug, Clone)]
+pub struct LinearModel {
+    /// State matrix.
+    pub a: DMatrix<f64>,
+    /// Input matrix.
+    pub b: DMatrix<f64>,
+    /// Output matrix.
+    pub c: DMatrix<f64>,
+    /// Feed-through matrix.
+    pub d: DMatrix<f64>,
+    /// State names with units.
+    pub state_names: Vec<String>,
+    /// Input names with units.
+    pub input_names: Vec<String>,
+    /// Output names with units.
+    pub output_names: Vec<String>,
+    /// Generalised mass diagonal of the mechanical DOF (for [`modes`]).
+    pub mass: Vec<f64>,
+    /// Mechanical DOF that are active (inactive bodies are excluded from [`modes`]).
+    pub active: Vec<bool>,
+}
+
+/// One mode of the mechanical part (actuators held at their references).
+#[derive(Debug, Clone)]
+pub struct Mode {
+    /// Undamped natural frequency [Hz].
+    pub freq_hz: f64,
+    /// Modal damping ratio φᵀCφ / (2ω) [-].
+    pub damping: f64,
+    /// Mode shape over the 30 mechanical DOF (names = `state_names[0..30]`), largest entry ±1.
+    pub shape: Vec<f64>,
+}
+
+const BODY: [&str; NBODY] = ["crane", "lower_block", "blade", "xy_cw", "cog_cw"];
+const AX: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
+
+fn act_names(model: &PlantModel) -> (Vec<&'static str>, Vec<&'static str>) {
+    let mut s = Vec::new();
+    let mut u = Vec::new();
+    if model.xy_cylinder.is_some() {
+        s.extend(["xy_x.stroke [m]", "xy_y.stroke [m]"]);
+        u.extend(["xy_table[0] ref [m]", "xy_table[1] ref [m]"]);
+    }
+    if model.cog_cylinder.is_some() {
+        s.push("cog.stroke [m]");
+        u.push("cog_shift ref [m]");
+    }
+    if model.gyroscope.is_some() {
+        s.extend(["gyro.angle [rad]", "gyro.rate [rad/s]", "gyro.motor_angle [rad]", "gyro.motor_rate [rad/s]"]);
+        u.push("gyro_rate ref [rad/s]");
+    }
+    if model.swivel.is_some() {
+        s.extend(["swivel.motor_angle [rad]", "swivel.motor_rate [rad/s]"]);
+        u.push("power_swivel_rate ref [rad/s]");
+    }
+    if model.vanes.is_some() {
+        s.extend(["vane.motor_angle [rad]", "vane.angle [rad]", "vane.rate [rad/s]"]);
+        u.push("wind_vane_angle ref [rad]");
+    }
+    (s, u)
+}
+
+/// Continuous-time derivative and outputs at state vector `x`, inputs `u`, around `base`.
+fn eval(model: &PlantModel, base: &PlantState, x: &DVector<f64>, u: &DVector<f64>) -> (DVector<f64>, DVector<f64>) {
+    let n_act = x.len() - 2 * NDOF;
+    let mut s = base.clone();
+    let dq = VecN::from_iterator(x.rows(0, NDOF).iter().copied());
+    retract(model, &mut s.mech, &dq);
+    s.mech.velocity = base.mech.velocity + VecN::from_iterator(x.rows(NDOF, NDOF).iter().copied());
+    let mut i = 2 * NDOF;
+    let mut k = 0;
+    let mut refs = Vec::new();
+    let a = &mut s.act;
+    let next = |i: &mut usize| {
+        let v = x[*i];
+        *i += 1;
+        v
+    };
+    if model.xy_cylinder.is_some() {
+        a.xy[0].stroke += next(&mut i);
+        a.xy[1].stroke += next(&mut i);
+        refs.push(a.xy[0].reference + u[k]);
+        refs.push(a.xy[1].reference + u[k + 1]);
+        k += 2;
+    }
+    if model.cog_cylinder.is_some() {
+        a.cog.stroke += next(&mut i);
+        refs.push(a.cog.reference + u[k]);
+        k += 1;
+    }
+    if model.gyroscope.is_some() {
+        a.gyro.angle += next(&mut i);
+        a.gyro.rate += next(&mut i);
+        a.gyro.motor_angle += next(&mut i);
+        a.gyro.motor_rate += next(&mut i);
+        refs.push(a.gyro.reference + u[k]);
+        k += 1;
+    }
+    if model.swivel.is_some() {
+        a.swivel.motor_angle += next(&mut i);
+        a.swivel.motor_rate += next(&mut i);
+        refs.push(a.swivel.reference + u[k]);
+        k += 1;
+    }
+    if model.vanes.is_some() {
+        a.vane.motor_angle += next(&mut i);
+        a.vane.angle += next(&mut i);
+        a.vane.rate += next(&mut i);
+        refs.push(a.vane.reference + u[k]);
+        k += 1;
+    }
+    let env = Environment {
+        wind_force: Vector3::new(u[k], u[k + 1], u[k + 2]),
+        wind_moment: Vector3::new(u[k + 3], u[k + 4], u[k + 5]),
+        ..Default::default()
+    };
+    if let Some(v) = &model.vanes {
+        a.vane.torque = v.torque(a.vane.motor_angle, (refs[refs.len() - 1] - a.vane.motor_angle) / v.time_constant, a.vane.angle, a.vane.rate);
+    }
+    let mut gen = VecN::zeros();
+    forces(model, &s.mech, &s.act, &env, TuggerLaw::Elastic, &s.faults, &mut gen);
+    let mut dx = DVector::zeros(x.len());
+    for j in 0..NDOF {
+        dx[j] = s.mech.velocity[j];
+        dx[NDOF + j] = if j >= 6 && !model.bodies.active[j / 6] { 0.0 } else { gen[j] / model.mass_diagonal[j] };
+    }
+    let a = &s.act;
+    let mut i = 2 * NDOF;
+    let mut r = refs.into_iter();
+    if let Some(c) = &model.xy_cylinder {
+        for q in 0..2 {
+            dx[i] = (r.next().unwrap_or(0.0) - a.xy[q].stroke) / c.time_constant;
+            i += 1;
+        }
+    }
+    if let Some(c) = &model.cog_cylinder {
+        dx[i] = (r.next().unwrap_or(0.0) - a.cog.stroke) / c.time_constant;
+        i += 1;
+    }
+    if let Some(g) = &model.gyroscope {
+        let rr = r.next().unwrap_or(0.0);
+        let gs = &a.gyro;
+        let torque = g.stiffness * (gs.motor_angle - gs.angle) + g.damping * (gs.motor_rate - gs.rate);
+        let reaction = -gs.spin_momentum * s.mech.velocity[6 * crate::bodies::LB + 3] * gs.angle.cos();
+        dx[i] = gs.rate;
+        dx[i + 1] = (torque + reaction) / g.precession_inertia;
+        dx[i + 2] = gs.motor_rate;
+        dx[i + 3] = (rr - gs.motor_rate) / g.time_constant;
+        i += 4;
+    }
+    if let Some(d) = &model.swivel {
+        let rr = r.next().unwrap_or(0.0);
+        dx[i] = a.swivel.motor_rate;
+        dx[i + 1] = (rr - a.swivel.motor_rate) / d.time_constant;
+        i += 2;
+    }
+    if let Some(d) = &model.vanes {
+        let rr = r.next().unwrap_or(0.0);
+        dx[i] = (rr - a.vane.motor_angle) / d.time_constant;
+        dx[i + 1] = a.vane.rate;
+        dx[i + 2] = a.vane.torque / d.inertia;
+        i += 3;
+    }
+    debug_assert_eq!(i, 2 * NDOF + n_act);
+    // Outputs.
+    let (p, v) = crate::observe::root(model, &s);
+    let rb = s.mech.rotation(BLADE);
+    let mut y = vec![p.x, p.y, p.z, v.x, v.y, v.z, matrix_to_euler(&rb)[2], (rb * s.mech.ang(BLADE)).z];
+    if model.xy_cylinder.is_some() {
+        y.extend([a.xy[0].stroke, a.xy[1].stroke]);
+    }
+    if model.cog_cylinder.is_some() {
+        y.push(a.cog.stroke);
+    }
+    if model.gyroscope.is_some() {
+        y.push(a.gyro.angle);
+    }
+    (dx, DVector::from_vec(y))
+}
+
+/// Linearise `model` around `state` (its actuator references are the input operating point).
+pub fn linearise(model: &PlantModel, state: &PlantState) -> LinearModel {
+    let (an, un) = act_names(model);
+    let mut state_names: Vec<String> = Vec::new();
+    for b in 0..NBODY {
+        for a in AX {
+            state_names.push(format!("{}.d{} [{}]", BODY[b], a, if a.starts_with('r') { "rad" } else { "m" }));
+        }
+    }
+    for b in 0..NBODY {
+        for a in AX {
+            state_names.push(format!("{}.v{} [{}]", BODY[b], a, if a.starts_with('r') { "rad/s" } else { "m/s" }));
+        }
+    }
+    state_names.extend(an.iter().map(|s| s.to_string()));
+    let mut input_names: Vec<String> = un.iter().map(|s| s.to_string()).collect();
+    input_names.extend(["wind force x [N]", "wind force y [N]", "wind force z [N]", "wind moment x [N m]", "wind moment y [N m]", "wind moment z [N m]"].map(String::from));
+    let mut output_names: Vec<String> =
+        ["root x [m]", "root y [m]", "root z [m]", "root vx [m/s]", "root vy [m/s]", "root vz [m/s]", "blade yaw [rad]", "blade yaw rate [rad/s]"].map(String::from).to_vec();
+    if model.xy_cylinder.is_some() {
+        output_names.extend(["xy_x.stroke [m]", "xy_y.stroke [m]"].map(String::from));
+    }
+    if model.cog_cylinder.is_some() {
+        output_names.push("cog.stroke [m]".into());
+    }
+    if model.gyroscope.is_some() {
+        output_names.push("gyro.angle [rad]".into());
+    }
+    let nx = state_names.len();
+    let nu = input_names.len();
+    let x0 = DVector::zeros(nx);
+    let u0 = DVector::zeros(nu);
+    let (_, y0) = eval(model, state, &x0, &u0);
+    let ny = y0.len();
+    let mut a = DMatrix::zeros(nx, nx);
+    let mut c = DMatrix::zeros(ny, nx);
+    for j in 0..nx {
+        let eps = 1e-7;
+        let mut xp = x0.clone();
+        xp[j] = eps;
+        let mut xm = x0.clone();
+        xm[j] = -eps;
+        let (fp, yp) = eval(model, state, &xp, &u0);
+        let (fm, ym) = eval(model, state, &xm, &u0);
+        a.set_column(j, &((fp - fm) / (2.0 * eps)));
+        c.set_column(j, &((yp - ym) / (2.0 * eps)));
+    }
+    let mut b = DMatrix::zeros(nx, nu);
+    let mut d = DMatrix::zeros(ny, nu);
+    for j in 0..nu {
+        // References: 1e-6 m or rad/s; wind: 1 N (the plant is linear in them).
+        let eps = if j + 6 >= nu { 1.0 } else { 1e-6 };
+        let mut up = u0.clone();
+        up[j] = eps;
+        let mut um = u0.clone();
+        um[j] = -eps;
+        let (fp, yp) = eval(model, state, &x0, &up);
+        let (fm, ym) = eval(model, state, &x0, &um);
+        b.set_column(j, &((fp - fm) / (2.0 * eps)));
+        d.set_column(j, &((yp - ym) / (2.0 * eps)));
+    }
+    let active = (0..NDOF).map(|j| j < 6 || model.bodies.active[j / 6]).collect();
+    LinearModel { a, b, c, d, state_names, input_names, output_names, mass: model.mass_diagonal.iter().copied().collect(), active }
+}
+
+/// Modes of the mechanical part: K = −M·∂v̇/∂x and C = −M·∂v̇/∂v from A, symmetrised K, generalised
+/// symmetric eigenproblem K φ = ω² M φ, modal damping ζ = φᵀCφ/(2ω) (mass-normalised φ). Sorted by
+/// frequency; rigid-body (ω² ≤ 0) modes are dropped.
+pub fn modes(lin: &LinearModel) -> Vec<Mode> {
+    let idx: Vec<usize> = (0..NDOF).filter(|&j| lin.active[j]).collect();
+    let n = idx.len();
+    let mut k = DMatrix::zeros(n, n);
+    let mut cm = DMatrix::zeros(n, n);
+    for (r, &i) in idx.iter().enumerate() {
+        for (q, &j) in idx.iter().enumerate() {
+            k[(r, q)] = -lin.mass[i] * lin.a[(NDOF + i, j)];
+            cm[(r, q)] = -lin.mass[i] * lin.a[(NDOF + i, NDOF + j)];
+        }
+    }
+    let ks = (&k + k.transpose()) * 0.5;
+    let cs = (&cm + cm.transpose()) * 0.5;
+    let minv_sqrt: Vec<f64> = idx.iter().map(|&i| 1.0 / lin.mass[i].sqrt()).collect();
+    let mut s = ks.clone();
+    for r in 0..n {
+        for q in 0..n {
+            s[(r, q)] *= minv_sqrt[r] * minv_sqrt[q];
+        }
+    }
+    let eig = nalgebra::SymmetricEigen::new(s);
+    let mut out = Vec::new();
+    for m in 0..n {
+        let w2 = eig.eigenvalues[m];
+        if w2 <= 0.0 {
+            continue;
+        }
+        let w = w2.sqrt();
+        let phi: DVector<f64> = DVector::from_iterator(n, (0..n).map(|r| eig.eigenvectors[(r, m)] * minv_sqrt[r]));
+        let zeta = (phi.transpose() * &cs * &phi)[(0, 0)] / (2.0 * w);
+        let mut shape = vec![0.0; NDOF];
+        let big = phi.iter().fold(0.0f64, |a, v| if v.abs() > a.abs() { *v } else { a });
+        for (r, &i) in idx.iter().enumerate() {
+            shape[i] = phi[r] / big;
+        }
+        out.push(Mode { freq_hz: w / (2.0 * std::f64::consts::PI), damping: zeta, shape });
+    }
+    out.sort_by(|a, b| a.freq_hz.total_cmp(&b.freq_hz));
+    out
+}

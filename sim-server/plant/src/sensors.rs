@@ -1,0 +1,79 @@
+//! Sensor model: what the controller sees in `PlantState.measurement`. Off by default (measurement =
+//! truth). When `[sensors].enabled`: Gaussian white noise per channel (ChaCha8 stream seeded with
+//! `run.seed + sensors.seed_offset`, so runs are reproducible) and a delay of a whole number of exchanges.
+//! The RNG state and the delay buffer are part of [`crate::PlantState`].
+
+use std::collections::VecDeque;
+
+use hmc_messages::scenario::Scenario;
+use hmc_messages::Measurement;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+use crate::integrator::PlantState;
+use crate::PlantModel;
+
+/// RNG and delay line.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorState {
+    /// Noise stream.
+    pub rng: ChaCha8Rng,
+    /// Measurements waiting for their delay (oldest first).
+    pub buffer: VecDeque<Measurement>,
+    /// Delay in exchanges.
+    pub delay: usize,
+}
+
+impl SensorState {
+    /// Fresh state for `scenario`.
+    pub fn new(scenario: &Scenario) -> Self {
+        let delay = (scenario.sensors.delay / scenario.run.exchange_interval).round() as usize;
+        Self {
+            rng: ChaCha8Rng::seed_from_u64(scenario.run.seed.wrapping_add(scenario.sensors.seed_offset)),
+            buffer: VecDeque::with_capacity(delay + 2),
+            delay,
+        }
+    }
+}
+
+fn noise(rng: &mut ChaCha8Rng, sigma: f64) -> f64 {
+    if sigma <= 0.0 {
+        return 0.0;
+    }
+    match Normal::new(0.0, sigma) {
+        Ok(n) => n.sample(rng),
+        Err(_) => 0.0,
+    }
+}
+
+/// Compute `s.measurement` for the current state.
+pub fn update(model: &PlantModel, s: &mut PlantState) {
+    let truth = crate::observe::truth_measurement(model, s);
+    let p = &model.scenario.sensors;
+    if !p.enabled {
+        s.measurement = truth;
+        return;
+    }
+    let r = &mut s.sensors.rng;
+    let mut m = truth;
+    for k in 0..3 {
+        m.root_position[k] += noise(r, p.root_position_noise);
+        m.root_velocity[k] += noise(r, p.root_velocity_noise);
+    }
+    for k in 0..2 {
+        m.xy_strokes[k] += noise(r, p.stroke_noise);
+    }
+    m.cog_shift_stroke += noise(r, p.stroke_noise);
+    m.gyro_angle += noise(r, p.gyro_angle_noise);
+    m.gyro_rate += noise(r, p.gyro_rate_noise);
+    m.blade_yaw += noise(r, p.yaw_noise);
+    m.blade_yaw_rate += noise(r, p.yaw_rate_noise);
+    s.sensors.buffer.push_back(m);
+    // Until the line is full the first measurement is repeated (the sensor's first sample).
+    s.measurement = if s.sensors.buffer.len() > s.sensors.delay {
+        s.sensors.buffer.pop_front().unwrap_or_default()
+    } else {
+        s.sensors.buffer.front().cloned().unwrap_or_default()
+    };
+}

@@ -1,0 +1,373 @@
+//! Acceptance: tension-only lines and the yaw swing, gyroscope moment (eq. 4.65), hydraulic servo (5 Hz),
+//! determinism, sensors, faults, divergence, linearisation.
+
+mod common;
+use common::*;
+use hmc_messages::scenario::faults::CylinderId;
+use hmc_messages::scenario::plant::Configuration;
+use hmc_plant::{linearise, runner, Inputs, PlantError, PlantModel};
+
+fn ramp(t: f64, t0: f64, dur: f64) -> f64 {
+    let r = ((t - t0) / dur).clamp(0.0, 1.0);
+    r * r * (3.0 - 2.0 * r)
+}
+
+#[test]
+fn a_slack_tugger_carries_zero_force_never_compression() {
+    // Pull the load 200 kN towards the crane: 8.4 cm of pretension stretch is used up, both lines go slack.
+    let model = PlantModel::new(&scenario(Configuration::Baseline, 120.0)).unwrap();
+    let mut min_t = f64::INFINITY;
+    let mut slack_seen = false;
+    let last = runner::run(&model, |s| force([-200e3 * ramp(s.sim_time, 0.0, 60.0), 0.0, 0.0], [0.0; 3]), |_| None, |s| {
+        min_t = min_t.min(s.lines.tuggers[0].min(s.lines.tuggers[1]));
+        if s.flags.tugger_slack == [true, true] {
+            slack_seen = true;
+            assert_eq!(s.lines.tuggers, [0.0, 0.0]); // exactly zero, not a small negative number
+        }
+    })
+    .unwrap();
+    assert!(min_t >= 0.0, "a line pushed: {min_t}");
+    assert!(slack_seen);
+    assert_eq!(model.observe(&last).lines.tuggers, [0.0, 0.0]);
+}
+
+#[test]
+fn losing_tugger_pretension_gives_the_large_yaw_swing_of_the_study() {
+    // Section 5.4 / appendix D: with both tuggers under pretension the yaw is held by their lever (2·k_t·5²
+    // = 2.4e7 N m/rad on top of the hoist's bifilar stiffness); when one line loses its tension the load
+    // swings about the remaining line and the COG moves towards the crane. A 150 kN m wind yaw moment on the
+    // blade, once with both lines, once with line +y cut at t = 20 s. The load then turns about the
+    // remaining line's mounting (appendix D, fig. D.4a): that mounting moves less than half as much as the
+    // cut one. The ×3 yaw threshold is loose on purpose:
+    // the bifilar hoist alone (M g W²/(4 L) = 1.7e7 N m/rad) still restrains the yaw, so the ratio of the
+    // static yaws is ≈ (2.4e7 + 1.7e7)/1.7e7 ≈ 2.4 plus the dynamic overshoot of a sudden loss.
+    let mz = 150e3;
+    let run = |cut: bool| {
+        let mut sc = scenario(Configuration::Baseline, 120.0);
+        if cut {
+            sc.faults.tugger_cut_time = Some(20.0);
+        }
+        let model = PlantModel::new(&sc).unwrap();
+        let mounts = |s: &hmc_messages::PlantState| {
+            let b = &s.bodies.lower_block;
+            let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(b.quaternion[0], b.quaternion[1], b.quaternion[2], b.quaternion[3]));
+            let p = nalgebra::Vector3::from(b.position);
+            [p + q * nalgebra::Vector3::new(0.0, 5.0, 0.0), p + q * nalgebra::Vector3::new(0.0, -5.0, 0.0)]
+        };
+        let m0 = mounts(&model.observe(&model.initial_state()));
+        let (mut max_yaw, mut moved, mut fault) = (0.0f64, [0.0f64; 2], false);
+        runner::run(&model, |s| force([0.0; 3], [0.0, 0.0, mz * ramp(s.sim_time, 0.0, 10.0)]), |_| None, |s| {
+            if s.sim_time > 20.0 {
+                let yaw = s.bodies.blade.euler[2].abs();
+                if yaw > max_yaw {
+                    max_yaw = yaw;
+                    let m = mounts(s);
+                    moved = [(m[0] - m0[0]).norm(), (m[1] - m0[1]).norm()];
+                }
+                fault |= s.flags.fault_active && s.flags.tugger_slack[0];
+            }
+        })
+        .unwrap();
+        (max_yaw, moved, fault)
+    };
+    let (yaw_a, _, f_a) = run(false);
+    let (yaw_b, moved, f_b) = run(true);
+    eprintln!("yaw intact {:.3}°, cut {:.3}°; mounting displacement cut side {:.3} m, held side {:.3} m", yaw_a.to_degrees(), yaw_b.to_degrees(), moved[0], moved[1]);
+    assert!(!f_a && f_b, "fault flag");
+    assert!(yaw_b > 3.0 * yaw_a, "yaw {yaw_a} → {yaw_b}");
+    assert!(moved[1] < 0.5 * moved[0], "not turning about the held line: {moved:?}");
+}
+
+#[test]
+fn gyroscope_moment_follows_eq_4_65_and_falls_to_zero_at_90_degrees() {
+    // Constant precession-rate reference ω = 0.02 rad/s: after the speed loop (τ = 0.098 s) and the gearbox
+    // (31 rad/s, lightly damped) have settled the moment is n·H_s·ω·cos θ. Tolerance 5 % of n·H_s·ω: the
+    // gimbal rate is the motor rate plus the gearbox's response to the block's roll reaction H_s·ω_x·cos θ
+    // (the 2.4e5 N m moment rolls the suspended load, ω_x ≈ 0.01 rad/s, reaction 6e4 N m on a 1.6e7 N m/rad
+    // gearbox), which the study's eq. 4.64 leaves out; measured deviation ≤ 2.1 %.
+    let mut sc = scenario(Configuration::Gyroscopes, 100.0);
+    sc.run.duration = 100.0;
+    let model = PlantModel::new(&sc).unwrap();
+    let w = 0.02;
+    let g = &model.scenario.plant.gyroscope;
+    let nh = g.count as f64 * g.spin_inertia * g.spin_speed;
+    let mut checked = 0;
+    let mut near_90 = (f64::INFINITY, 0.0);
+    let mut roll_sign = 0.0;
+    runner::run(&model, |_| Default::default(), |_| Some(hmc_messages::Command { gyro_rate: w, ..command() }), |s| {
+        let gy = &s.actuators.gyroscope;
+        if s.sim_time > 2.0 && gy.angle < 85f64.to_radians() {
+            let expect = nh * w * gy.angle.cos();
+            assert!((gy.moment - expect).abs() < 0.05 * nh * w, "t {} θ {}: {} vs {}", s.sim_time, gy.angle, gy.moment, expect);
+            checked += 1;
+        }
+        let d90 = (gy.angle - std::f64::consts::FRAC_PI_2).abs();
+        if d90 < near_90.0 {
+            near_90 = (d90, gy.moment);
+        }
+        if (s.sim_time - 1.0).abs() < 1e-9 {
+            roll_sign = s.bodies.lower_block.euler[0].signum();
+        }
+        assert_eq!(s.flags.gyro_saturated, gy.angle.abs() > g.saturation_angle);
+    })
+    .unwrap();
+    assert!(checked > 5000);
+    // At 90° (within one exchange of precession: 2e-4 rad) the moment is gone: < 1 % of the peak.
+    assert!(near_90.0 < 1e-3 && near_90.1.abs() < 0.01 * nh * w, "{near_90:?}");
+    // A positive moment about x^h rolls the block positively.
+    assert_eq!(roll_sign, 1.0);
+}
+
+#[test]
+fn hydraulic_step_reference_gives_the_first_order_5_hz_response_on_a_stiff_load() {
+    // Force limit lifted so the servo is the only dynamics: the stroke is d_ref·(1 − e^(−t/τ)),
+    // τ = 1/(2π·5 Hz), integrated exactly (tolerance 1e-12 m, rounding). The load follows: averaged over
+    // 1.5–2 s the yoke has moved with the piston within 3 % (the oil-column mode k_h = 1.5e7 N/m against the
+    // yoke, ζ ≈ 0.17 at 13 rad/s, has rung down to e^(−3.3) ≈ 4 % by then and averages out).
+    let mut sc = scenario(Configuration::XyTable, 2.0);
+    sc.plant.xy_table.force_limit = 1e9;
+    let model = PlantModel::new(&sc).unwrap();
+    let tau = 1.0 / (2.0 * std::f64::consts::PI * 5.0);
+    let d = 0.05;
+    // Yoke position relative to the LB COG in H (the table tilts the block a little: measure in H).
+    let rel_h = |s: &hmc_messages::PlantState| {
+        let b = &s.bodies.lower_block;
+        let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(b.quaternion[0], b.quaternion[1], b.quaternion[2], b.quaternion[3]));
+        (q.inverse() * (nalgebra::Vector3::from(s.bodies.blade.position) - nalgebra::Vector3::from(b.position))).x
+    };
+    let rel0 = rel_h(&model.observe(&model.initial_state()));
+    let mut rel = Vec::new();
+    runner::run(&model, |_| Default::default(), |_| Some(hmc_messages::Command { xy_table: [d, 0.0], ..command() }), |s| {
+        let expect = d * (1.0 - (-s.sim_time / tau).exp());
+        assert!((s.actuators.xy_table[0].stroke - expect).abs() < 1e-12, "t {}: {} vs {expect}", s.sim_time, s.actuators.xy_table[0].stroke);
+        if s.sim_time >= 1.5 {
+            rel.push(rel_h(s) - rel0);
+        }
+    })
+    .unwrap();
+    let rel_mean = rel.iter().sum::<f64>() / rel.len() as f64;
+    assert!((rel_mean / d - 1.0).abs() < 0.03, "yoke moved {rel_mean} for a {d} m stroke");
+
+    // With the concept's 100 kN limit a 0.2 m step saturates: the load never exceeds it (rounding 1 N),
+    // the flag is raised and the piston yields.
+    let model = PlantModel::new(&scenario(Configuration::XyTable, 2.0)).unwrap();
+    let mut limited = false;
+    runner::run(&model, |_| Default::default(), |_| Some(hmc_messages::Command { xy_table: [0.2, 0.0], ..command() }), |s| {
+        let c = &s.actuators.xy_table[0];
+        assert!(c.force.abs() <= 100e3 + 1.0, "{}", c.force);
+        limited |= s.flags.force_limit && c.limited;
+        if (0.05..0.2).contains(&s.sim_time) {
+            // 100 kN accelerates the 114 t yoke at < 1 m/s²: the piston lags the free 5 Hz response.
+            assert!(c.stroke < 0.2 * (1.0 - (-s.sim_time / tau).exp()) - 1e-2, "t {} stroke {}", s.sim_time, c.stroke);
+        }
+    })
+    .unwrap();
+    assert!(limited);
+    // Stroke limit: a 0.8 m reference is clamped to 0.5 m and flagged.
+    let model = PlantModel::new(&scenario(Configuration::XyTable, 0.1)).unwrap();
+    let last = runner::run(&model, |_| Default::default(), |_| Some(hmc_messages::Command { xy_table: [0.8, 0.0], ..command() }), |_| {}).unwrap();
+    let o = model.observe(&last);
+    assert!(o.flags.command_clamped && o.actuators.xy_table[0].reference == 0.5);
+}
+
+fn wind(s: &hmc_messages::PlantState) -> hmc_messages::WindLoads {
+    let t = s.sim_time;
+    force([40e3 + 15e3 * (0.3 * t).sin(), 5e3 * (0.7 * t).cos(), 2e3], [1e4 * (0.2 * t).sin(), 2e5 * (0.13 * t).sin(), 5e4])
+}
+
+fn p_controller(s: &hmc_messages::PlantState) -> Option<hmc_messages::Command> {
+    let m = &s.measurement;
+    let e = [s.blade_root.target[0] - m.root_position[0], s.blade_root.target[1] - m.root_position[1], s.blade_root.target[2] - m.root_position[2]];
+    Some(hmc_messages::Command { xy_table: [m.xy_strokes[0] + 0.5 * e[0], m.xy_strokes[1] + 0.5 * e[1]], gyro_rate: 2.0 * e[2], cog_shift: -0.5 * m.gyro_angle, ..command() })
+}
+
+#[test]
+fn two_runs_give_bit_identical_state_histories() {
+    // Exact equality (==) of every published message (as JSON text) and of the final internal state.
+    let mut sc = scenario(Configuration::Hmc, 30.0);
+    sc.sensors.enabled = true;
+    let model = PlantModel::new(&sc).unwrap();
+    let run = || {
+        let mut h = Vec::new();
+        let last = runner::run(&model, wind, p_controller, |s| h.push(serde_json::to_string(s).unwrap())).unwrap();
+        (h, last)
+    };
+    let (h1, s1) = run();
+    let (h2, s2) = run();
+    assert_eq!(h1.len(), 3001);
+    assert!(h1 == h2, "histories differ");
+    assert!(s1 == s2);
+    // And the runs did something (not a trivially constant history).
+    assert_ne!(h1[0], h1[3000]);
+}
+
+#[test]
+fn sensor_model_is_off_by_default_and_seeded_delayed_and_noisy_when_on() {
+    let model = PlantModel::new(&scenario(Configuration::Hmc, 1.0)).unwrap();
+    let s = model.observe(&model.initial_state());
+    assert_eq!(s.measurement.root_position, s.blade_root.position);
+
+    // Delay only (noise 0): measurement(k) = truth(k − 5) for a 0.05 s delay.
+    let mut sc = scenario(Configuration::Hmc, 5.0);
+    sc.sensors = hmc_messages::scenario::SensorParams {
+        enabled: true,
+        delay: 0.05,
+        root_position_noise: 0.0,
+        root_velocity_noise: 0.0,
+        stroke_noise: 0.0,
+        gyro_angle_noise: 0.0,
+        gyro_rate_noise: 0.0,
+        yaw_noise: 0.0,
+        yaw_rate_noise: 0.0,
+        ..Default::default()
+    };
+    let model = PlantModel::new(&sc).unwrap();
+    let mut truth = Vec::new();
+    let mut meas = Vec::new();
+    runner::run(&model, wind, |_| None, |s| {
+        truth.push(s.blade_root.position);
+        meas.push(s.measurement.root_position);
+    })
+    .unwrap();
+    for k in 5..truth.len() {
+        assert_eq!(meas[k], truth[k - 5], "k = {k}");
+    }
+    // Noise: at rest the deviation is the noise; its standard deviation matches σ = 5 mm within 10 %
+    // (2000 samples: standard error of the estimate 1.6 %); the same seed repeats, another seed differs.
+    let noisy = |seed: u64| {
+        let mut sc = scenario(Configuration::Baseline, 20.0);
+        sc.sensors.enabled = true;
+        sc.run.seed = seed;
+        let model = PlantModel::new(&sc).unwrap();
+        let mut d = Vec::new();
+        runner::run(&model, |_| Default::default(), |_| None, |s| d.push(s.measurement.root_position[0] - s.blade_root.position[0])).unwrap();
+        d
+    };
+    let a = noisy(1);
+    assert_eq!(a, noisy(1));
+    assert_ne!(a, noisy(2));
+    let sd = (a.iter().map(|x| x * x).sum::<f64>() / a.len() as f64).sqrt();
+    assert!((sd / 0.005 - 1.0).abs() < 0.1, "σ = {sd}");
+}
+
+#[test]
+fn stuck_cylinder_holds_its_stroke_and_is_flagged() {
+    let mut sc = scenario(Configuration::XyTable, 3.0);
+    sc.faults.cylinder_stuck_time = Some(1.0);
+    sc.faults.cylinder_stuck = CylinderId::XyX;
+    let model = PlantModel::new(&sc).unwrap();
+    let mut held = None;
+    runner::run(&model, |_| Default::default(), |s| Some(hmc_messages::Command { xy_table: [0.02 * s.sim_time, 0.0], ..command() }), |s| {
+        if s.sim_time > 1.0 + 1e-9 {
+            assert!(s.flags.fault_active);
+            let d = s.actuators.xy_table[0].stroke;
+            assert_eq!(*held.get_or_insert(d), d); // exactly frozen
+        } else {
+            assert!(!s.flags.fault_active);
+        }
+    })
+    .unwrap();
+    assert!(held.unwrap() > 0.01);
+}
+
+#[test]
+fn gyroscope_spin_motor_failure_runs_the_spin_down_and_the_moment_with_it() {
+    // H_s(t) = H_s,0·e^(−(t − t_f)/τ_f), integrated exactly per step (tolerance 1e-9 relative).
+    let mut sc = scenario(Configuration::Gyroscopes, 20.0);
+    sc.faults.gyro_spin_failure_time = Some(5.0);
+    sc.faults.gyro_spin_down_time_constant = 10.0;
+    let model = PlantModel::new(&sc).unwrap();
+    let h0 = sc.plant.gyroscope.spin_inertia * sc.plant.gyroscope.spin_speed;
+    let last = runner::run(&model, |_| Default::default(), |_| Some(hmc_messages::Command { gyro_rate: 0.01, ..command() }), |_| {}).unwrap();
+    let o = model.observe(&last);
+    let expect = h0 * (-(20.0 - 5.0) / 10.0f64).exp();
+    assert!((o.actuators.gyroscope.spin_momentum / expect - 1.0).abs() < 1e-9, "{} vs {expect}", o.actuators.gyroscope.spin_momentum);
+    assert!(o.flags.fault_active);
+    let nh = 2.0 * expect * o.actuators.gyroscope.rate * o.actuators.gyroscope.angle.cos();
+    assert!((o.actuators.gyroscope.moment - nh).abs() < 1e-6 * nh.abs().max(1.0));
+}
+
+#[test]
+fn uqc_slips_when_its_moment_exceeds_the_slip_limit_only_with_the_slip_model_on() {
+    // A yaw moment of 2 × m_slip (m_slip = 116 kN m at 261 t, eq. 2.4) on the blade for 5 s. Locked (the
+    // study): the limit is exceeded and flagged, no slip. Slip model on: the joint moment stays at the limit
+    // (tolerance 1 %: the damper part of the last step), the yoke turns relative to the block, flagged.
+    for slip in [false, true] {
+        let mut sc = scenario(Configuration::Baseline, 10.0);
+        sc.faults.uqc_slip = slip;
+        let model = PlantModel::new(&sc).unwrap();
+        let lim = model.slip_limit;
+        let (mut exceeded, mut slipping, mut max_m) = (false, false, 0.0f64);
+        let last = runner::run(&model, |s| force([0.0; 3], [0.0, 0.0, if s.sim_time < 5.0 { 2.0 * lim * ramp(s.sim_time, 0.0, 1.0) } else { 0.0 }]), |_| None, |s| {
+            exceeded |= s.flags.uqc_slip_exceeded;
+            slipping |= s.flags.uqc_slipping && s.flags.fault_active;
+            max_m = max_m.max(s.uqc.moment[2].abs());
+        })
+        .unwrap();
+        let slip_angle = model.observe(&last).uqc.slip_angle;
+        eprintln!("slip {slip}: max moment {max_m:.0} (limit {lim:.0}), slip angle {slip_angle:.4}");
+        if slip {
+            assert!(slipping && max_m <= lim * 1.01 && slip_angle.abs() > 1e-3);
+        } else {
+            assert!(exceeded && !slipping && slip_angle == 0.0 && max_m > 1.5 * lim);
+        }
+    }
+}
+
+#[test]
+fn divergence_is_an_error_with_the_step_never_nan_states() {
+    let model = PlantModel::new(&scenario(Configuration::Baseline, 10.0)).unwrap();
+    let r = runner::run(&model, |_| force([1e8, 0.0, 0.0], [0.0; 3]), |_| None, |s| {
+        assert!(s.bodies.blade.position.iter().all(|x| x.is_finite()));
+    });
+    match r {
+        Err(PlantError::Diverged { step, .. }) => assert!(step > 0),
+        other => panic!("expected divergence, got {other:?}"),
+    }
+    // A command the plant cannot take is an error of the caller's making only if non-finite; the decoder
+    // rejects those before the plant, so here a huge but finite reference is just clamped.
+    let model = PlantModel::new(&scenario(Configuration::Hmc, 0.1)).unwrap();
+    let mut st = model.initial_state();
+    let c = hmc_messages::Command { xy_table: [50.0, -50.0], gyro_rate: 50.0, cog_shift: 50.0, ..command() };
+    model.step_exchange(&mut st, &Inputs { wind: Default::default(), command: Some(c) }).unwrap();
+    assert!(model.observe(&st).flags.command_clamped);
+}
+
+#[test]
+fn bad_scenarios_are_config_errors_naming_the_key() {
+    let mut sc = scenario(Configuration::Hmc, 1.0);
+    sc.plant.tugger.pretension = -5.0;
+    let e = PlantModel::new(&sc).unwrap_err().to_string();
+    assert!(e.contains("plant.tugger.pretension"), "{e}");
+    let mut sc = scenario(Configuration::Baseline, 1.0);
+    sc.faults.uqc_slip = true;
+    sc.run.plant_step = 0.01;
+    sc.run.exchange_interval = 0.01;
+    let e = PlantModel::new(&sc).unwrap_err().to_string();
+    assert!(e.contains("faults.uqc_slip"), "{e}");
+}
+
+#[test]
+fn linearised_modes_contain_the_pendulum_frequencies() {
+    // Baseline without tuggers: the two lowest pendulum modes of the linearisation equal the periods the
+    // time simulation gives (VC1 test, 12.83 s in x and 12.26 s in y, which match the analytic models):
+    // tolerance 1 % (central differences around the exact equilibrium).
+    let mut sc = scenario(Configuration::Baseline, 1.0);
+    sc.plant.tugger.enabled = false;
+    let model = PlantModel::new(&sc).unwrap();
+    let lin = linearise::linearise(&model, &model.initial_state());
+    assert_eq!(lin.a.nrows(), lin.state_names.len());
+    assert_eq!(lin.b.ncols(), lin.input_names.len());
+    assert_eq!(lin.c.nrows(), lin.output_names.len());
+    let modes = linearise::modes(&lin);
+    let periods: Vec<f64> = modes.iter().map(|m| 1.0 / m.freq_hz).filter(|p| *p > 5.0).collect();
+    eprintln!("periods > 5 s: {periods:?}; first modes {:?}", modes.iter().take(6).map(|m| (m.freq_hz, m.damping)).collect::<Vec<_>>());
+    for target in [12.828, 12.259] {
+        assert!(periods.iter().any(|p| (p / target - 1.0).abs() < 0.01), "{target} not in {periods:?}");
+    }
+    // B: a wind force along x accelerates the blade's body-axes x velocity by 1/m_b (relative 1e-6: central
+    // difference of a linear map).
+    let fx = lin.input_names.iter().position(|n| n == "wind force x [N]").unwrap();
+    let row = lin.state_names.iter().position(|n| n == "blade.vx [m/s]").unwrap();
+    assert!((lin.b[(row, fx)] * model.bodies.mass[2] - 1.0).abs() < 1e-6, "{}", lin.b[(row, fx)]);
+}

@@ -1,0 +1,696 @@
+//! The stepping thread: lockstep and real-time pacing, the watchdog, status and clock publication.
+//!
+//! It runs on a plain OS thread (not a tokio worker): it blocks on the input channel in lockstep and sleeps
+//! (then spins for the last [`SPIN_US`] µs) to meet each step start in real time. Zenoh publications are made
+//! with `Wait`, which does not need an async context.
+
+use std::collections::BTreeSet;
+use std::sync::atomic::Ordering;
+use std::sync::mpsc::{Receiver, RecvTimeoutError};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use hmc_bus::InputStats;
+use hmc_messages::scenario::controller::ControllerKind;
+use hmc_messages::scenario::run::OnNodeLoss;
+use hmc_messages::scenario::Scenario;
+use hmc_messages::{
+    encode, Clock, Command, Pacing, PlantState, RejectReason, Rejection, RunState, Status, Timing, WindLoads,
+    SCHEMA_VERSION,
+};
+use zenoh::qos::CongestionControl;
+use zenoh::Wait;
+
+use crate::control::ControlShared;
+use crate::histogram::Histogram;
+use crate::inputs::{Arrival, Held, Input, Verdict};
+use crate::simulator::Simulator;
+
+/// Real time: the thread sleeps until this long before a step start, then spins [µs]. Linux wakes a
+/// sleeping thread 50–100 µs late (timer slack, scheduling); spinning the last 300 µs keeps the p99 start
+/// jitter well under the 200 µs goal at the cost of ~3 % of a core at 100 Hz.
+pub const SPIN_US: u64 = 300;
+
+/// Status and clock are published at this period (and on every change of run state) [ms].
+pub const STATUS_PERIOD_MS: u64 = 100;
+
+/// Relative topic keys of the inputs, as counted in status.
+pub const WIND_TOPIC: &str = "wind/loads";
+/// See [`WIND_TOPIC`].
+pub const COMMAND_TOPIC: &str = "controller/command";
+
+/// Publishers the stepping thread uses.
+pub struct Publishers {
+    /// `plant/state`.
+    pub state: zenoh::pubsub::Publisher<'static>,
+    /// `sim/status`.
+    pub status: zenoh::pubsub::Publisher<'static>,
+    /// `sim/clock`.
+    pub clock: zenoh::pubsub::Publisher<'static>,
+}
+
+/// Build the publishers: plant state express (no batching) and, in lockstep, blocking under congestion so
+/// that a slow subscriber (the recorder) never loses a state; in real time dropping, so the server never
+/// blocks on a peer.
+pub fn publishers(session: &zenoh::Session, topics: &hmc_messages::Topics, pacing: Pacing) -> anyhow::Result<Publishers> {
+    let cc = match pacing {
+        Pacing::Lockstep => CongestionControl::Block,
+        Pacing::RealTime => CongestionControl::Drop,
+    };
+    let declare = |key: String, express: bool| {
+        session
+            .declare_publisher(key.clone())
+            .congestion_control(cc)
+            .express(express)
+            .wait()
+            .map_err(|e| anyhow::anyhow!("cannot declare publisher {key}: {e}"))
+    };
+    Ok(Publishers {
+        state: declare(topics.plant_state(), true)?,
+        status: declare(topics.status(), false)?,
+        clock: declare(topics.clock(), false)?,
+    })
+}
+
+/// Who the server expects answers from.
+#[derive(Debug, Clone)]
+pub struct Expectations {
+    /// Liveliness tokens that must be present before stepping (`wind-node`, `controller-node`, `recorder`...).
+    pub alive: Vec<String>,
+    /// Commands are expected (controller kind not `off`).
+    pub commands: bool,
+    /// Name of the controller in error messages.
+    pub controller_name: String,
+}
+
+impl Expectations {
+    /// From the scenario: always wind-node; controller-node when the controller kind is `hmc`; an external
+    /// controller is waited for by its first command (it may not declare a liveliness token). `extra` adds
+    /// names (the launcher's `--require recorder`).
+    pub fn from_scenario(scenario: &Scenario, extra: &[String]) -> Self {
+        let mut alive = vec!["wind-node".to_string()];
+        let (commands, controller_name) = match scenario.controller.kind {
+            ControllerKind::Off => (false, "controller (off)".to_string()),
+            ControllerKind::Hmc => {
+                alive.push("controller-node".to_string());
+                (true, "controller-node".to_string())
+            }
+            ControllerKind::External => (true, "external controller".to_string()),
+        };
+        for e in extra {
+            if !alive.contains(e) {
+                alive.push(e.clone());
+            }
+        }
+        Self { alive, commands, controller_name }
+    }
+}
+
+/// How the run ended.
+#[derive(Debug)]
+pub struct Outcome {
+    /// The final status (state Finished, Stopped or Failed).
+    pub status: Status,
+}
+
+/// Everything the stepping thread owns.
+pub struct Stepper {
+    /// The scenario in force.
+    pub scenario: Scenario,
+    /// Run id in status.
+    pub run_id: String,
+    /// The plant.
+    pub sim: Box<dyn Simulator>,
+    /// Publishers.
+    pub pubs: Publishers,
+    /// Valid inputs from the subscribers.
+    pub inputs: Receiver<Input>,
+    /// Input counters (shared with the subscriber callbacks and the node status).
+    pub stats: InputStats,
+    /// Names of nodes whose liveliness token is present.
+    pub alive: Arc<Mutex<BTreeSet<String>>>,
+    /// Control flags.
+    pub control: Arc<ControlShared>,
+    /// Who must answer.
+    pub expect: Expectations,
+    /// Show a progress bar (lockstep, on stderr).
+    pub progress: bool,
+    // --- run-time state ---
+    step: u64,
+    state_seq: u64,
+    status_seq: u64,
+    clock_seq: u64,
+    wind: Held<WindLoads>,
+    command: Held<Command>,
+    safe_state: bool,
+    last_status: Option<Instant>,
+    last_state: RunState,
+    run_start: Instant,
+    published_at: Vec<Option<Instant>>,
+    jitter: Histogram,
+    latency: Histogram,
+    plant_time: Histogram,
+    lag_s: f64,
+    lag_max_s: f64,
+    overruns: u64,
+    error: Option<String>,
+    last_published: Vec<u8>,
+}
+
+/// Ring of publication instants, indexed by step modulo its length (for the latency of late answers).
+const PUBLISHED_RING: usize = 256;
+
+/// Why stepping stopped early.
+enum Halt {
+    Stop,
+    Fail(String),
+}
+
+impl Stepper {
+    /// A stepper at step 0.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        scenario: Scenario,
+        run_id: String,
+        sim: Box<dyn Simulator>,
+        pubs: Publishers,
+        inputs: Receiver<Input>,
+        stats: InputStats,
+        alive: Arc<Mutex<BTreeSet<String>>>,
+        control: Arc<ControlShared>,
+        expect: Expectations,
+        progress: bool,
+    ) -> Self {
+        Self {
+            scenario,
+            run_id,
+            sim,
+            pubs,
+            inputs,
+            stats,
+            alive,
+            control,
+            expect,
+            progress,
+            step: 0,
+            state_seq: 0,
+            status_seq: 0,
+            clock_seq: 0,
+            wind: Held::new(),
+            command: Held::new(),
+            safe_state: false,
+            last_status: None,
+            last_state: RunState::Idle,
+            run_start: Instant::now(),
+            published_at: vec![None; PUBLISHED_RING],
+            jitter: Histogram::new(),
+            latency: Histogram::new(),
+            plant_time: Histogram::new(),
+            lag_s: 0.0,
+            lag_max_s: 0.0,
+            overruns: 0,
+            error: None,
+            last_published: Vec::new(),
+        }
+    }
+
+    fn dt(&self) -> f64 {
+        self.scenario.run.exchange_interval
+    }
+
+    fn sim_time(&self) -> f64 {
+        self.step as f64 * self.dt()
+    }
+
+    /// Build the current status.
+    pub fn status(&self, state: RunState) -> Status {
+        let wall = self.run_start.elapsed().as_secs_f64();
+        Status {
+            schema_version: SCHEMA_VERSION,
+            seq: self.status_seq,
+            run_id: self.run_id.clone(),
+            pacing: self.scenario.run.pacing,
+            state,
+            step: self.step,
+            sim_time: self.sim_time(),
+            duration: self.scenario.run.duration,
+            real_time_factor: self.scenario.run.real_time_factor,
+            safe_state: self.safe_state,
+            nodes_alive: self.alive.lock().map(|a| a.iter().cloned().collect()).unwrap_or_default(),
+            inputs: self.stats.snapshot(),
+            timing: Timing {
+                jitter_p50_us: self.jitter.quantile_us(0.5),
+                jitter_p99_us: self.jitter.quantile_us(0.99),
+                jitter_max_us: self.jitter.max_us(),
+                lag_s: self.lag_s,
+                overruns: self.overruns,
+                exchanges_per_s: if wall > 0.0 { self.step as f64 / wall } else { 0.0 },
+                plant_step_us: self.plant_time.mean_us(),
+                lag_max_s: self.lag_max_s,
+                command_latency_p50_us: self.latency.quantile_us(0.5),
+                command_latency_p99_us: self.latency.quantile_us(0.99),
+                command_latency_max_us: self.latency.max_us(),
+            },
+            error: self.error.clone(),
+        }
+    }
+
+    /// Publish status and clock if due (10 Hz) or if the run state changed; `force` publishes anyway.
+    fn publish_status(&mut self, state: RunState, force: bool) {
+        let due = self.last_status.is_none_or(|t| t.elapsed() >= Duration::from_millis(STATUS_PERIOD_MS));
+        if !(due || force || state != self.last_state) {
+            return;
+        }
+        self.last_status = Some(Instant::now());
+        self.last_state = state;
+        let status = self.status(state);
+        self.status_seq += 1;
+        self.control.set_status(&status);
+        let _ = self.pubs.status.put(encode(&status)).wait();
+        let wall = self.run_start.elapsed().as_secs_f64();
+        let clock = Clock {
+            schema_version: SCHEMA_VERSION,
+            seq: self.clock_seq,
+            step: self.step,
+            sim_time: self.sim_time(),
+            wall_time: wall,
+            real_time_factor: if wall > 0.0 { self.sim_time() / wall } else { 0.0 },
+        };
+        self.clock_seq += 1;
+        let _ = self.pubs.clock.put(encode(&clock)).wait();
+    }
+
+    /// Observe, stamp and publish the plant state of the current step.
+    fn publish_state(&mut self) {
+        let mut msg: PlantState = self.sim.observe();
+        msg.schema_version = SCHEMA_VERSION;
+        msg.seq = self.state_seq;
+        msg.step = self.step;
+        msg.sim_time = self.sim_time();
+        // The server owns the watchdog, so it owns this flag (whatever the plant reported).
+        msg.flags.safe_state = self.safe_state;
+        self.state_seq += 1;
+        self.last_published = encode(&msg);
+        self.republish_state();
+    }
+
+    /// Send the last published state again (same bytes, same seq): startup and `on_node_loss = wait`.
+    fn republish_state(&mut self) {
+        self.published_at[(self.step as usize) % PUBLISHED_RING] = Some(Instant::now());
+        if let Err(e) = self.pubs.state.put(self.last_published.clone()).wait() {
+            tracing::warn!("cannot publish plant state {}: {e}", self.step);
+        }
+    }
+
+    fn record_latency(&mut self, c: &Arrival<Command>) {
+        if let Some(at) = self.published_at[(c.msg.step as usize) % PUBLISHED_RING] {
+            if c.msg.step + PUBLISHED_RING as u64 > self.step && c.at >= at {
+                self.latency.record(c.at - at);
+            }
+        }
+    }
+
+    fn count(&self, topic: &str, verdict: Verdict, step: u64) {
+        match verdict {
+            Verdict::Fresh => {}
+            Verdict::Late => self.stats.late(topic),
+            Verdict::Stale => self.stats.stale(topic),
+            Verdict::Future => self.stats.rejected(
+                topic,
+                &Rejection::new(
+                    if topic == WIND_TOPIC { "WindLoads" } else { "Command" },
+                    RejectReason::WrongStep,
+                    format!("answers step {step}, but the plant is at step {}", self.step),
+                ),
+            ),
+        }
+    }
+
+    fn advance(&mut self) -> Result<(), Halt> {
+        let wind = self.wind.get().cloned().unwrap_or_else(|| WindLoads {
+            schema_version: SCHEMA_VERSION,
+            step: self.step,
+            sim_time: self.sim_time(),
+            ..Default::default()
+        });
+        let command = if self.safe_state || !self.expect.commands { None } else { self.command.get().cloned() };
+        let t = Instant::now();
+        let r = self.sim.advance(&wind, command.as_ref());
+        self.plant_time.record(t.elapsed());
+        match r {
+            Ok(()) => {
+                self.step += 1;
+                Ok(())
+            }
+            Err(e) => Err(Halt::Fail(format!(
+                "plant failed advancing step {} (t = {:.3} s): {e}; the last good state was published",
+                self.step,
+                self.sim_time()
+            ))),
+        }
+    }
+
+    fn handle_reset(&mut self) {
+        if self.control.reset.swap(false, Ordering::SeqCst) {
+            self.sim.reset();
+            self.step = 0;
+            self.wind.clear();
+            self.command.clear();
+            self.safe_state = false;
+            tracing::info!("reset to step 0 (paused)");
+            self.publish_state();
+        }
+    }
+
+    /// Wait while paused (or not started), publishing status; false when a stop was requested.
+    fn hold_while_paused(&mut self) -> bool {
+        loop {
+            self.handle_reset();
+            if self.control.stop_requested() {
+                return false;
+            }
+            let started = self.control.started.load(Ordering::SeqCst);
+            let paused = self.control.paused.load(Ordering::SeqCst);
+            if started && !paused {
+                return true;
+            }
+            let state = if started { RunState::Paused } else { RunState::Idle };
+            self.publish_status(state, false);
+            // Drain inputs meanwhile so that the channel never grows.
+            while self.inputs.try_recv().is_ok() {}
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+
+    /// Wait until every expected liveliness token is present.
+    fn wait_for_nodes(&mut self) -> Result<(), Halt> {
+        let timeout = Duration::from_secs_f64(self.scenario.run.startup_timeout);
+        let start = Instant::now();
+        let mut logged = false;
+        loop {
+            let missing: Vec<String> = {
+                let alive = self.alive.lock().map(|a| a.clone()).unwrap_or_default();
+                self.expect.alive.iter().filter(|n| !alive.contains(*n)).cloned().collect()
+            };
+            if missing.is_empty() {
+                tracing::info!("nodes alive: {}", self.expect.alive.join(", "));
+                return Ok(());
+            }
+            if self.control.stop_requested() {
+                return Err(Halt::Stop);
+            }
+            if start.elapsed() >= timeout {
+                return Err(Halt::Fail(format!(
+                    "startup: {} not alive after {:.1} s (run.startup_timeout); start {} (e.g. `hmc {}`)",
+                    missing.join(", "),
+                    timeout.as_secs_f64(),
+                    if missing.len() == 1 { "it" } else { "them" },
+                    missing[0]
+                )));
+            }
+            if !logged && start.elapsed() > Duration::from_millis(500) {
+                tracing::info!("waiting for {}", missing.join(", "));
+                logged = true;
+            }
+            self.publish_status(RunState::Idle, false);
+            while self.inputs.try_recv().is_ok() {}
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+
+    /// Run to the end. Never panics on bad input; the outcome's status says how it ended.
+    pub fn run(mut self) -> Outcome {
+        self.run_start = Instant::now();
+        self.publish_status(RunState::Idle, true);
+        let result = self.wait_for_nodes().and_then(|()| {
+            if !self.hold_while_paused() {
+                return Err(Halt::Stop);
+            }
+            self.run_start = Instant::now();
+            match self.scenario.run.pacing {
+                Pacing::Lockstep => self.run_lockstep(),
+                Pacing::RealTime => self.run_realtime(),
+            }
+        });
+        let state = match result {
+            Ok(()) => RunState::Finished,
+            Err(Halt::Stop) => RunState::Stopped,
+            Err(Halt::Fail(e)) => {
+                tracing::error!("{e}");
+                self.error = Some(e);
+                RunState::Failed
+            }
+        };
+        if self.progress {
+            eprintln!();
+        }
+        self.publish_status(state, true);
+        Outcome { status: self.status(state) }
+    }
+
+    fn progress_bar(&self) -> Option<indicatif::ProgressBar> {
+        if !self.progress {
+            return None;
+        }
+        let n = self.scenario.run.exchanges();
+        let pb = indicatif::ProgressBar::new(n);
+        pb.set_draw_target(indicatif::ProgressDrawTarget::stderr_with_hz(10));
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{spinner} sim {msg} [{bar:40}] {percent:>3}% elapsed {elapsed_precise} eta {eta}",
+        ) {
+            pb.set_style(style.progress_chars("=> "));
+        }
+        Some(pb)
+    }
+
+    // --------------------------------------------------------------------------------------------
+    // Lockstep
+    // --------------------------------------------------------------------------------------------
+
+    fn run_lockstep(&mut self) -> Result<(), Halt> {
+        let n = self.scenario.run.exchanges();
+        let pb = self.progress_bar();
+        let mut last_bar = Instant::now();
+        self.publish_state();
+        let first = self.step;
+        loop {
+            self.wait_for_answers(self.step == first)?;
+            if self.step >= n {
+                // The answers to the last state are in: every node has seen the whole run.
+                break;
+            }
+            self.advance()?;
+            self.publish_state();
+            self.publish_status(RunState::Running, false);
+            if let Some(pb) = &pb {
+                if last_bar.elapsed() >= Duration::from_millis(100) {
+                    last_bar = Instant::now();
+                    let wall = self.run_start.elapsed().as_secs_f64();
+                    pb.set_position(self.step);
+                    pb.set_message(format!(
+                        "{:.1}/{:.0} s  ×{:.1} real time",
+                        self.sim_time(),
+                        self.scenario.run.duration,
+                        if wall > 0.0 { self.sim_time() / wall } else { 0.0 }
+                    ));
+                }
+            }
+            if self.control.stop_requested() {
+                return Err(Halt::Stop);
+            }
+            if self.control.paused.load(Ordering::SeqCst) || self.control.reset.load(Ordering::SeqCst) {
+                if !self.hold_while_paused() {
+                    return Err(Halt::Stop);
+                }
+            }
+        }
+        if let Some(pb) = pb {
+            pb.set_position(n);
+            pb.finish();
+        }
+        Ok(())
+    }
+
+    /// Lockstep: wait for the answers to the current state. `first`: the first exchange after start or
+    /// resume, which may take up to `run.startup_timeout` (a node subscribing late) and republishes the
+    /// state every 250 ms until answered.
+    fn wait_for_answers(&mut self, first: bool) -> Result<(), Halt> {
+        let k = self.step;
+        let run = &self.scenario.run;
+        let timeout = Duration::from_secs_f64(if first { run.startup_timeout.max(run.lockstep_timeout) } else { run.lockstep_timeout });
+        let on_loss = run.on_node_loss;
+        let mut deadline = Instant::now() + timeout;
+        let mut republish_at = Instant::now() + Duration::from_millis(250);
+        let mut have_wind = self.wind.step() == Some(k) && self.wind.take_updated();
+        let mut have_cmd = !self.expect.commands || (self.command.step() == Some(k) && self.command.take_updated());
+        while !(have_wind && have_cmd) {
+            let now = Instant::now();
+            let slice = deadline.saturating_duration_since(now).min(Duration::from_millis(50));
+            match self.inputs.recv_timeout(slice) {
+                Ok(Input::Wind(a)) => {
+                    let s = a.msg.step;
+                    let v = self.wind.offer_lockstep(a, k);
+                    self.count(WIND_TOPIC, v, s);
+                    have_wind |= v == Verdict::Fresh;
+                }
+                Ok(Input::Command(a)) => {
+                    let s = a.msg.step;
+                    if s == k {
+                        self.record_latency(&a);
+                    }
+                    let v = self.command.offer_lockstep(a, k);
+                    self.count(COMMAND_TOPIC, v, s);
+                    have_cmd |= v == Verdict::Fresh || !self.expect.commands;
+                }
+                Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => {
+                    return Err(Halt::Fail("input channel closed (subscribers gone)".into()));
+                }
+            }
+            if self.control.stop_requested() {
+                return Err(Halt::Stop);
+            }
+            self.publish_status(RunState::Running, false);
+            let now = Instant::now();
+            if first && now >= republish_at {
+                self.republish_state();
+                republish_at = now + Duration::from_millis(250);
+            }
+            if now >= deadline {
+                let mut who = Vec::new();
+                if !have_wind {
+                    who.push("wind-node");
+                }
+                if !have_cmd {
+                    who.push(self.expect.controller_name.as_str());
+                }
+                let text = format!(
+                    "lockstep: {} did not answer plant state step {k} (t = {:.3} s) within {:.3} s",
+                    who.join(" and "),
+                    self.sim_time(),
+                    timeout.as_secs_f64()
+                );
+                match on_loss {
+                    OnNodeLoss::Fail => return Err(Halt::Fail(format!("{text} (run.on_node_loss = fail)"))),
+                    OnNodeLoss::Wait => {
+                        tracing::warn!("{text}; waiting (run.on_node_loss = wait), state republished");
+                        self.republish_state();
+                        deadline = now + timeout;
+                    }
+                }
+            }
+        }
+        self.wind.take_updated();
+        self.command.take_updated();
+        Ok(())
+    }
+
+    // --------------------------------------------------------------------------------------------
+    // Real time
+    // --------------------------------------------------------------------------------------------
+
+    fn run_realtime(&mut self) -> Result<(), Halt> {
+        set_timer_slack();
+        let n = self.scenario.run.exchanges();
+        let period = Duration::from_secs_f64(self.dt() / self.scenario.run.real_time_factor);
+        let watchdog = Duration::from_secs_f64(self.scenario.run.watchdog_timeout);
+        let mut origin = Instant::now();
+        let mut origin_step = self.step;
+        let mut last_command = Instant::now();
+        self.publish_state();
+        while self.step < n {
+            let due = origin + period * ((self.step + 1 - origin_step) as u32);
+            sleep_until(due);
+            let start = Instant::now();
+            let late = start.saturating_duration_since(due);
+            self.jitter.record(late);
+            self.lag_s = late.as_secs_f64();
+            self.lag_max_s = self.lag_max_s.max(self.lag_s);
+            if late > period {
+                self.overruns += 1;
+            }
+            // Take every input that arrived since the last exchange (zero-order hold of the newest).
+            let k = self.step;
+            while let Ok(input) = self.inputs.try_recv() {
+                match input {
+                    Input::Wind(a) => {
+                        let s = a.msg.step;
+                        let v = self.wind.offer_realtime(a, k);
+                        self.count(WIND_TOPIC, v, s);
+                    }
+                    Input::Command(a) => {
+                        let s = a.msg.step;
+                        self.record_latency(&a);
+                        let v = self.command.offer_realtime(a, k);
+                        self.count(COMMAND_TOPIC, v, s);
+                        if matches!(v, Verdict::Fresh | Verdict::Late) {
+                            last_command = self.command.arrived().unwrap_or(start);
+                        }
+                    }
+                }
+            }
+            if !self.wind.take_updated() {
+                self.stats.missing(WIND_TOPIC);
+            }
+            if self.expect.commands {
+                if !self.command.take_updated() {
+                    self.stats.missing(COMMAND_TOPIC);
+                }
+                let silent = start.saturating_duration_since(last_command);
+                let safe = silent > watchdog;
+                if safe != self.safe_state {
+                    if safe {
+                        tracing::warn!(
+                            "watchdog: no valid command for {:.0} ms at step {k}: actuators to the safe state",
+                            silent.as_secs_f64() * 1e3
+                        );
+                    } else {
+                        tracing::info!("watchdog: commands resumed at step {k}: back to normal control");
+                    }
+                    self.safe_state = safe;
+                }
+            }
+            self.advance()?;
+            self.publish_state();
+            self.publish_status(RunState::Running, false);
+            if self.control.stop_requested() {
+                return Err(Halt::Stop);
+            }
+            if self.control.paused.load(Ordering::SeqCst) || self.control.reset.load(Ordering::SeqCst) {
+                if !self.hold_while_paused() {
+                    return Err(Halt::Stop);
+                }
+                // Re-anchor the schedule: the wall clock does not count the pause.
+                origin = Instant::now();
+                origin_step = self.step;
+                last_command = Instant::now();
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Sleep until `due`: a thread sleep to [`SPIN_US`] before it, then a spin.
+pub fn sleep_until(due: Instant) {
+    let now = Instant::now();
+    if due <= now {
+        return;
+    }
+    let spin = Duration::from_micros(SPIN_US);
+    let left = due - now;
+    if left > spin {
+        std::thread::sleep(left - spin);
+    }
+    while Instant::now() < due {
+        std::hint::spin_loop();
+    }
+}
+
+/// Ask Linux for 1 µs timer slack on this thread (default 50 µs), so sleeps end closer to their deadline.
+fn set_timer_slack() {
+    #[cfg(target_os = "linux")]
+    // SAFETY: prctl(PR_SET_TIMERSLACK) takes an integer argument and only affects the calling thread.
+    unsafe {
+        libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong, 0, 0, 0);
+    }
+}

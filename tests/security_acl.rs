@@ -1,0 +1,303 @@
+//! Transport security and access control of the shipped HIL configs (`configs/hil-tls/`, issue 7).
+//!
+//! Certificates are made at test time (rcgen): the rig's CA, sim-server's certificate (SAN 127.0.0.1), one
+//! client certificate per identity, an intruder signed by the same CA with a CN the ACL does not know, and
+//! a "controller" signed by another CA. The shipped config files are used as they are, with only the
+//! certificate directory and the port replaced, so this tests what `docs/security.md` tells people to
+//! deploy. Everything stays on loopback (`tls/127.0.0.1:PORT`); every wait is bounded in time.
+//!
+//! - `tls_peers_interoperate_and_only_the_controller_commands`: plain Zenoh sessions, in process; the
+//!   router with the ACL stands for sim-server (it is what `hmc sim-server --zenoh-config` opens). Shows
+//!   that TLS clients exchange data through the router, that commands of any identity but the
+//!   controller's never reach the plant, that nobody but the server puts plant state, that an unknown
+//!   identity can neither publish nor listen, and that sessions without a CA-signed certificate cannot
+//!   connect at all.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::{anyhow, Context, Result};
+use hmc_messages::{Command, PlantState, WindLoads, SCHEMA_VERSION};
+
+#[path = "common/faults.rs"]
+#[allow(dead_code)]
+mod faults;
+
+/// What a run's prefix is in this test.
+const RUN: &str = "hmc/sec";
+
+// ------------------------------------------------------------------------------------------------
+// Certificates
+// ------------------------------------------------------------------------------------------------
+
+struct Pki {
+    dir: PathBuf,
+}
+
+fn write_pair(dir: &Path, name: &str, cert: &rcgen::Certificate, key: &rcgen::KeyPair) -> Result<()> {
+    std::fs::write(dir.join(format!("{name}.pem")), cert.pem())?;
+    std::fs::write(dir.join(format!("{name}.key")), key.serialize_pem())?;
+    Ok(())
+}
+
+fn ca(cn: &str) -> Result<(rcgen::Certificate, rcgen::KeyPair)> {
+    let mut p = rcgen::CertificateParams::new(Vec::<String>::new())?;
+    p.distinguished_name = rcgen::DistinguishedName::new();
+    p.distinguished_name.push(rcgen::DnType::CommonName, cn);
+    p.is_ca = rcgen::IsCa::Ca(rcgen::BasicConstraints::Unconstrained);
+    p.key_usages = vec![rcgen::KeyUsagePurpose::KeyCertSign, rcgen::KeyUsagePurpose::CrlSign];
+    let key = rcgen::KeyPair::generate()?;
+    let cert = p.self_signed(&key)?;
+    Ok((cert, key))
+}
+
+fn leaf(
+    cn: &str,
+    sans: &[&str],
+    issuer: &(rcgen::Certificate, rcgen::KeyPair),
+) -> Result<(rcgen::Certificate, rcgen::KeyPair)> {
+    let mut p = rcgen::CertificateParams::new(sans.iter().map(|s| s.to_string()).collect::<Vec<_>>())?;
+    p.distinguished_name = rcgen::DistinguishedName::new();
+    p.distinguished_name.push(rcgen::DnType::CommonName, cn);
+    p.is_ca = rcgen::IsCa::ExplicitNoCa;
+    p.key_usages = vec![rcgen::KeyUsagePurpose::DigitalSignature];
+    p.extended_key_usages =
+        vec![rcgen::ExtendedKeyUsagePurpose::ServerAuth, rcgen::ExtendedKeyUsagePurpose::ClientAuth];
+    let key = rcgen::KeyPair::generate()?;
+    let cert = p.signed_by(&key, &issuer.0, &issuer.1)?;
+    Ok((cert, key))
+}
+
+impl Pki {
+    /// The rig's certificates in a fresh directory, named as `configs/hil-tls/gen-certs.sh` names them,
+    /// plus `intruder` (same CA, unknown CN) and `rogue` (CN hmc-controller, another CA).
+    fn generate(dir: PathBuf) -> Result<Self> {
+        std::fs::create_dir_all(&dir)?;
+        let rig = ca("hmc-cosim rig CA")?;
+        std::fs::write(dir.join("ca.pem"), rig.0.pem())?;
+        let server = leaf("hmc-sim-server", &["127.0.0.1", "localhost"], &rig)?;
+        write_pair(&dir, "sim-server", &server.0, &server.1)?;
+        for (name, cn) in [
+            ("controller", "hmc-controller"),
+            ("wind", "hmc-wind"),
+            ("recorder", "hmc-recorder"),
+            ("operator", "hmc-operator"),
+            ("intruder", "hmc-intruder"),
+        ] {
+            let (c, k) = leaf(cn, &[cn], &rig)?;
+            write_pair(&dir, name, &c, &k)?;
+        }
+        let other = ca("someone else's CA")?;
+        let (c, k) = leaf("hmc-controller", &["hmc-controller"], &other)?;
+        write_pair(&dir, "rogue", &c, &k)?;
+        Ok(Self { dir })
+    }
+}
+
+// ------------------------------------------------------------------------------------------------
+// Shipped configs, patched for the test
+// ------------------------------------------------------------------------------------------------
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The shipped `configs/hil-tls/<file>` with the certificate directory and the port replaced, and the
+/// client certificate pair `pair` (e.g. `intruder`) instead of the file's own when given.
+fn shipped_config(pki: &Pki, file: &str, port: u16, pair: Option<&str>) -> Result<zenoh::Config> {
+    let path = repo().join("configs/hil-tls").join(file);
+    let mut text = std::fs::read_to_string(&path).with_context(|| format!("read {}", path.display()))?;
+    assert!(text.contains("/etc/hmc-cosim/certs/") && text.contains("127.0.0.1:7447"), "{file} layout changed");
+    text = text.replace("/etc/hmc-cosim/certs", &pki.dir.display().to_string());
+    text = text.replace("127.0.0.1:7447", &format!("127.0.0.1:{port}"));
+    if let Some(pair) = pair {
+        let own = ["controller", "wind", "recorder", "live-bridge", "operator"]
+            .into_iter()
+            .find(|n| text.contains(&format!("/{n}.key")))
+            .ok_or_else(|| anyhow!("{file} names no client pair"))?;
+        text = text.replace(&format!("/{own}.key"), &format!("/{pair}.key"));
+        text = text.replace(&format!("/{own}.pem"), &format!("/{pair}.pem"));
+    }
+    let out = pki.dir.join(format!("{}-{}", pair.unwrap_or("own"), file));
+    std::fs::write(&out, text)?;
+    let mut c = zenoh::Config::from_file(&out).map_err(|e| anyhow!("{file}: {e}"))?;
+    // Fail fast in the test instead of the 30 s a node waits for its server.
+    c.insert_json5("connect/timeout_ms", "{ router: -1, peer: -1, client: 3000 }").map_err(|e| anyhow!("{e}"))?;
+    Ok(c)
+}
+
+async fn open(c: zenoh::Config, who: &str) -> Result<zenoh::Session> {
+    zenoh::open(c).await.map_err(|e| anyhow!("{who}: cannot open session: {e}"))
+}
+
+fn command(controller_id: &str, seq: u64) -> Command {
+    Command {
+        schema_version: SCHEMA_VERSION,
+        seq,
+        step: seq,
+        controller_id: controller_id.into(),
+        xy_table: [0.01, -0.01],
+        ..Default::default()
+    }
+}
+
+/// Drain `sub` until `until` returns true or `limit` passes; returns what arrived.
+async fn collect<T: serde::de::DeserializeOwned + hmc_messages::Validate>(
+    sub: &zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
+    limit: Duration,
+    mut until: impl FnMut(&[T]) -> bool,
+) -> Vec<T> {
+    let deadline = tokio::time::Instant::now() + limit;
+    let mut got = Vec::new();
+    while !until(&got) {
+        match tokio::time::timeout_at(deadline, sub.recv_async()).await {
+            Ok(Ok(s)) => {
+                if let Ok(m) = hmc_messages::decode::<T>(&s.payload().to_bytes()) {
+                    got.push(m);
+                }
+            }
+            _ => break,
+        }
+    }
+    got
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn tls_peers_interoperate_and_only_the_controller_commands() -> Result<()> {
+    let started = Instant::now();
+    let dir = faults::scratch_dir("security-acl")?;
+    let pki = Pki::generate(dir.clone())?;
+    let port = faults::free_port()?;
+    let n = 20u64;
+
+    // The hub: what sim-server opens with `--zenoh-config configs/hil-tls/sim-server.json5`.
+    let router = open(shipped_config(&pki, "sim-server.json5", port, None)?, "router")?;
+    let plant_commands = router.declare_subscriber(format!("{RUN}/controller/command")).await.map_err(|e| anyhow!("{e}"))?;
+    let plant_wind = router.declare_subscriber(format!("{RUN}/wind/loads")).await.map_err(|e| anyhow!("{e}"))?;
+    let control = router.declare_queryable(format!("{RUN}/sim/control")).await.map_err(|e| anyhow!("{e}"))?;
+    let control_task = tokio::spawn(async move {
+        let mut askers = Vec::new();
+        while let Ok(q) = control.recv_async().await {
+            askers.push(q.key_expr().to_string());
+            let _ = q.reply(q.key_expr().clone(), "ok").await;
+        }
+        askers
+    });
+
+    // Sessions that must not connect at all: no client certificate, and a certificate of another CA.
+    let mut no_cert = shipped_config(&pki, "controller-node.json5", port, None)?;
+    no_cert.insert_json5("transport/link/tls/enable_mtls", "false").map_err(|e| anyhow!("{e}"))?;
+    let no_cert_result = zenoh::open(no_cert).await;
+    assert!(no_cert_result.is_err(), "a session without a client certificate connected to the mTLS router");
+    let rogue_result = zenoh::open(shipped_config(&pki, "controller-node.json5", port, Some("rogue"))?).await;
+    assert!(rogue_result.is_err(), "a certificate from another CA was accepted");
+
+    // Authenticated sessions: the controller, the wind node (a known identity, wrong role for commands),
+    // the operator and an intruder whose certificate the rig's CA signed but whose CN the ACL ignores.
+    let controller = open(shipped_config(&pki, "controller-node.json5", port, None)?, "controller")?;
+    let wind = open(shipped_config(&pki, "wind-node.json5", port, None)?, "wind")?;
+    let operator = open(shipped_config(&pki, "operator.json5", port, None)?, "operator")?;
+    let intruder = open(shipped_config(&pki, "controller-node.json5", port, Some("intruder"))?, "intruder")?;
+
+    let ctrl_state = controller.declare_subscriber(format!("{RUN}/plant/state")).await.map_err(|e| anyhow!("{e}"))?;
+    let ctrl_wind = controller.declare_subscriber(format!("{RUN}/wind/loads")).await.map_err(|e| anyhow!("{e}"))?;
+    let intruder_state = intruder.declare_subscriber(format!("{RUN}/plant/state")).await.map_err(|e| anyhow!("{e}"))?;
+    // Let the declarations propagate through the router (bounded; a fixed settle time, not a timing test).
+    tokio::time::sleep(Duration::from_millis(500)).await;
+
+    // Forbidden publications first, then the allowed ones: when the allowed ones have all arrived, the
+    // forbidden ones had every chance to.
+    for k in 0..n {
+        intruder.put(format!("{RUN}/controller/command"), hmc_messages::encode(&command("intruder", k))).await.map_err(|e| anyhow!("{e}"))?;
+        wind.put(format!("{RUN}/controller/command"), hmc_messages::encode(&command("wind-node", k))).await.map_err(|e| anyhow!("{e}"))?;
+        let fake = PlantState { schema_version: SCHEMA_VERSION, seq: k, step: 1_000_000 + k, configuration: "fake".into(), ..Default::default() };
+        intruder.put(format!("{RUN}/plant/state"), hmc_messages::encode(&fake)).await.map_err(|e| anyhow!("{e}"))?;
+        wind.put(format!("{RUN}/plant/state"), hmc_messages::encode(&fake)).await.map_err(|e| anyhow!("{e}"))?;
+        controller.put(format!("{RUN}/plant/state"), hmc_messages::encode(&fake)).await.map_err(|e| anyhow!("{e}"))?;
+    }
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    for k in 0..n {
+        controller.put(format!("{RUN}/controller/command"), hmc_messages::encode(&command("hmc-pid", k))).await.map_err(|e| anyhow!("{e}"))?;
+        let loads = WindLoads { schema_version: SCHEMA_VERSION, seq: k, step: k, ..Default::default() };
+        wind.put(format!("{RUN}/wind/loads"), hmc_messages::encode(&loads)).await.map_err(|e| anyhow!("{e}"))?;
+        let state = PlantState { schema_version: SCHEMA_VERSION, seq: k, step: k, configuration: "hmc".into(), ..Default::default() };
+        router.put(format!("{RUN}/plant/state"), hmc_messages::encode(&state)).await.map_err(|e| anyhow!("{e}"))?;
+    }
+
+    let limit = Duration::from_secs(5);
+    let commands: Vec<Command> = collect(&plant_commands, limit, |g: &[Command]| g.iter().filter(|c| c.controller_id == "hmc-pid").count() as u64 >= n).await;
+    let server_wind: Vec<WindLoads> = collect(&plant_wind, limit, |g: &[WindLoads]| g.len() as u64 >= n).await;
+    let states: Vec<PlantState> = collect(&ctrl_state, limit, |g: &[PlantState]| g.iter().filter(|s| s.configuration == "hmc").count() as u64 >= n).await;
+    let peer_wind: Vec<WindLoads> = collect(&ctrl_wind, limit, |g: &[WindLoads]| g.len() as u64 >= n).await;
+    // Anything late from the forbidden publishers would show up now.
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let commands: Vec<Command> = commands.into_iter().chain(collect(&plant_commands, Duration::from_millis(200), |_: &[Command]| false).await).collect();
+    let states: Vec<PlantState> = states.into_iter().chain(collect(&ctrl_state, Duration::from_millis(200), |_: &[PlantState]| false).await).collect();
+    let intruder_saw: Vec<PlantState> = collect(&intruder_state, Duration::from_millis(200), |_: &[PlantState]| false).await;
+
+    let mut by_sender: BTreeMap<String, u64> = BTreeMap::new();
+    for c in &commands {
+        *by_sender.entry(c.controller_id.clone()).or_default() += 1;
+    }
+    // TLS interoperation: server → client, client → server and client → client through the router.
+    assert_eq!(by_sender.get("hmc-pid"), Some(&n), "controller commands reaching the plant: {by_sender:?}");
+    assert_eq!(server_wind.len() as u64, n, "wind loads reaching the server");
+    assert_eq!(peer_wind.len() as u64, n, "wind loads reaching the controller (client to client)");
+    assert_eq!(states.iter().filter(|s| s.configuration == "hmc").count() as u64, n, "server plant state reaching the controller");
+    // The ACL: nobody but the controller commands; nobody but the server puts plant state.
+    assert_eq!(by_sender.get("intruder"), None, "intruder commands reached the plant");
+    assert_eq!(by_sender.get("wind-node"), None, "wind-node commands reached the plant");
+    assert!(states.iter().all(|s| s.configuration == "hmc"), "a client's fake plant state reached the controller");
+    // An unknown identity cannot even listen.
+    assert!(intruder_saw.is_empty(), "the intruder received {} plant states", intruder_saw.len());
+
+    // sim/control: the operator is answered, the controller, the wind node and the intruder are not.
+    let ask = |s: zenoh::Session| async move {
+        let replies = s.get(format!("{RUN}/sim/control")).timeout(Duration::from_millis(1500)).await.map_err(|e| anyhow!("{e}"))?;
+        let mut ok = 0;
+        while let Ok(r) = replies.recv_async().await {
+            if r.result().is_ok() {
+                ok += 1;
+            }
+        }
+        Ok::<_, anyhow::Error>(ok)
+    };
+    assert_eq!(ask(operator.clone()).await?, 1, "the operator's sim/control query was not answered");
+    assert_eq!(ask(intruder.clone()).await?, 0, "the intruder reached sim/control");
+    assert_eq!(ask(wind.clone()).await?, 0, "the wind node reached sim/control");
+    assert_eq!(ask(controller.clone()).await?, 0, "the controller reached sim/control");
+
+    // Liveliness: the controller's token is seen, an intruder's spoofed token is not.
+    let _ctrl_token = controller.liveliness().declare_token(format!("{RUN}/alive/controller-node")).await.map_err(|e| anyhow!("{e}"))?;
+    let _spoof = intruder.liveliness().declare_token(format!("{RUN}/alive/wind-node")).await.map_err(|e| anyhow!("{e}"))?;
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let tokens = router.liveliness().get(format!("{RUN}/alive/*")).timeout(Duration::from_millis(1000)).await.map_err(|e| anyhow!("{e}"))?;
+    let mut alive = Vec::new();
+    while let Ok(r) = tokens.recv_async().await {
+        if let Ok(s) = r.result() {
+            alive.push(s.key_expr().to_string());
+        }
+    }
+    assert_eq!(alive, vec![format!("{RUN}/alive/controller-node")], "liveliness tokens seen by the server");
+
+    for s in [controller, wind, operator, intruder] {
+        let _ = s.close().await;
+    }
+    let _ = router.close().await;
+    let askers = control_task.await.unwrap_or_default();
+    assert_eq!(askers.len(), 1, "only the operator's query reached the queryable: {askers:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+    faults::report(
+        "security_acl",
+        &[
+            ("unauthorised command publications", 2 * n),
+            ("unauthorised commands that reached the plant", 0),
+            ("unauthorised plant-state publications", 3 * n),
+            ("fake plant states that reached the controller", 0),
+            ("sessions without a valid certificate that connected", 0),
+        ],
+        started.elapsed(),
+    );
+    Ok(())
+}
