@@ -142,8 +142,21 @@ fn command(controller_id: &str, seq: u64) -> Command {
     }
 }
 
+/// A payload type decoded with validation (serde is not a dependency of this package's tests).
+trait Decodable: Sized {
+    fn from_bytes(b: &[u8]) -> Option<Self>;
+}
+macro_rules! decodable {
+    ($($t:ty),*) => {$(impl Decodable for $t {
+        fn from_bytes(b: &[u8]) -> Option<Self> {
+            hmc_messages::decode::<$t>(b).ok()
+        }
+    })*};
+}
+decodable!(Command, PlantState, WindLoads);
+
 /// Drain `sub` until `until` returns true or `limit` passes; returns what arrived.
-async fn collect<T: serde::de::DeserializeOwned + hmc_messages::Validate>(
+async fn collect<T: Decodable>(
     sub: &zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
     limit: Duration,
     mut until: impl FnMut(&[T]) -> bool,
@@ -153,7 +166,7 @@ async fn collect<T: serde::de::DeserializeOwned + hmc_messages::Validate>(
     while !until(&got) {
         match tokio::time::timeout_at(deadline, sub.recv_async()).await {
             Ok(Ok(s)) => {
-                if let Ok(m) = hmc_messages::decode::<T>(&s.payload().to_bytes()) {
+                if let Some(m) = T::from_bytes(&s.payload().to_bytes()) {
                     got.push(m);
                 }
             }

@@ -9,6 +9,9 @@
 
 pub mod design;
 
+/// The controller library, re-exported for the root package's integration tests and for users.
+pub use hmc_control;
+
 use anyhow::{anyhow, Result};
 use hmc_bus::{decode_counted, CommonArgs, Mode, NodeHandle};
 use hmc_control::{from_scenario, ControlError};

@@ -169,9 +169,9 @@ def parse_args(argv=None):
     p.add_argument("--dt", type=float, default=0.01, help="exchange interval [s] (run.exchange_interval)")
     p.add_argument("--stdio", action="store_true", help="no Zenoh: PlantState JSON lines in, Command lines out")
     p.add_argument("--idle-timeout", type=float, default=120.0, help="exit after this long without a state [s]")
-    # Gains: the defaults of the [controller] section (tables 3.5, 3.14; COG shift tuned, see docs).
-    p.add_argument("--xy-kp", type=float, default=1.0)
-    p.add_argument("--xy-ti", type=float, default=0.2)
+    # Gains: the defaults of the [controller] section (table 3.14; XY and COG shift retuned, see docs).
+    p.add_argument("--xy-kp", type=float, default=2.0)
+    p.add_argument("--xy-ti", type=float, default=2.0)
     p.add_argument("--xy-td", type=float, default=0.15)
     p.add_argument("--xy-limit", type=float, default=0.5)
     p.add_argument("--xy-rate-limit", type=float, default=0.5)
@@ -182,12 +182,38 @@ def parse_args(argv=None):
     p.add_argument("--gyro-rate-limit", type=float, default=2.0)
     p.add_argument("--cog-kp", type=float, default=2.0)
     p.add_argument("--cog-ti", type=float, default=10.0)
-    p.add_argument("--cog-limit", type=float, default=3.5)
-    p.add_argument("--cog-rate-limit", type=float, default=0.5)
+    p.add_argument("--cog-limit", type=float, default=4.0)
+    p.add_argument("--cog-rate-limit", type=float, default=0.2)
     p.add_argument("--n", type=float, default=10.0, help="derivative filter ratio N")
     p.add_argument("--root-lever-arm", type=float, default=28.62)
-    p.add_argument("--gyro-angle-guard-deg", type=float, default=85.0)
-    return p.parse_args(argv)
+    p.add_argument("--gyro-angle-guard-deg", type=float, default=80.0)
+    p.add_argument(
+        "--controller-json",
+        metavar="FILE",
+        help="the scenario's [controller] section as JSON (e.g. from sim/control get_scenario); overrides the gains",
+    )
+    args = p.parse_args(argv)
+    if args.controller_json:
+        with open(args.controller_json, encoding="utf-8") as f:
+            apply_controller_section(args, json.load(f))
+    return args
+
+
+def apply_controller_section(args, c):
+    """Take gains and limits from a [controller] section (ControllerParams as JSON)."""
+    if "id" in c:
+        args.id = c["id"]
+    for loop, prefix in (("xy_table", "xy"), ("gyroscope", "gyro"), ("cog_shift", "cog")):
+        g = c.get(loop, {})
+        for key, attr in (("kp", "kp"), ("ti", "ti"), ("td", "td"), ("output_limit", "limit"), ("rate_limit", "rate_limit")):
+            if key in g and hasattr(args, f"{prefix}_{attr}"):
+                setattr(args, f"{prefix}_{attr}", float(g[key]))
+    if "xy_table" in c and "derivative_filter" in c["xy_table"]:
+        args.n = float(c["xy_table"]["derivative_filter"])
+    if "root_lever_arm" in c:
+        args.root_lever_arm = float(c["root_lever_arm"])
+    if "gyro_angle_guard" in c:
+        args.gyro_angle_guard_deg = math.degrees(float(c["gyro_angle_guard"]))
 
 
 def run_stdio(ctrl):

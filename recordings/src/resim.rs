@@ -3,7 +3,9 @@
 //! A fresh plant is built from the scenario in the recording's metadata; for every step k the recorded
 //! wind loads of step k and the recorded command of step k (none ⇒ watchdog safe state, as on the server)
 //! are fed to `step_exchange`, and `encode(observe(state))` is compared byte for byte with the recorded
-//! `plant/state` payload of the step (its `seq`, a transport counter, taken from the recording). Lockstep
+//! `plant/state` payload of the step. The fields sim-server stamps itself — `seq` (transport counter),
+//! `step`, `sim_time`, `schema_version` and `flags.safe_state` (the server owns the watchdog) — are taken
+//! from the recording; everything the plant computes is compared. Lockstep
 //! recordings are bit-identical; a real-time recording (zero-order hold of whatever arrived in time) or a
 //! tampered one diverges, and the first divergence is reported with the field that differs most.
 
@@ -175,6 +177,8 @@ pub fn resim_recording(rec: &Recording, keep_going: bool) -> Result<ResimOutcome
         bail!("{} holds no plant/state messages to compare with", rec.path.display());
     }
 
+    let dt = scenario.run.exchange_interval;
+    let has_controller = !commands.is_empty();
     let mut state = model.initial_state();
     let mut out = ResimOutcome {
         steps_compared: 0,
@@ -207,17 +211,32 @@ pub fn resim_recording(rec: &Recording, keep_going: bool) -> Result<ResimOutcome
                     last_wind.clone()
                 }
             };
-            let command = commands.get(&k_model).cloned();
-            if command.is_none() {
-                out.command_missing += 1;
-            }
+            let command = match commands.get(&k_model) {
+                Some(c) => Some(c.clone()),
+                None => {
+                    out.command_missing += 1;
+                    // Real time: the server holds the last command until the watchdog times out.
+                    commands
+                        .range(..k_model)
+                        .next_back()
+                        .filter(|(k, _)| (k_model - **k) as f64 * dt <= scenario.run.watchdog_timeout && has_controller)
+                        .map(|(_, c)| c.clone())
+                }
+            };
             model
                 .step_exchange(&mut state, &hmc_plant::Inputs { wind: w, command })
                 .map_err(|e| anyhow!("re-simulation stopped at step {k_model}: {e}"))?;
             k_model += 1;
         }
         let mut observed = model.observe(&state);
+        // Fields the server stamps (sim-server `publish_state`): transport counter, clock and watchdog flag.
+        if let Ok(recorded) = serde_json::from_slice::<PlantState>(&m.data) {
+            observed.schema_version = recorded.schema_version;
+            observed.sim_time = recorded.sim_time;
+            observed.flags.safe_state = recorded.flags.safe_state;
+        }
         observed.seq = seq;
+        observed.step = step;
         out.steps_compared += 1;
         if hmc_messages::encode(&observed) == m.data {
             out.steps_identical += 1;

@@ -34,6 +34,12 @@ pub const SPIN_US: u64 = 300;
 /// Status and clock are published at this period (and on every change of run state) [ms].
 pub const STATUS_PERIOD_MS: u64 = 100;
 
+/// Wait after the last expected liveliness token appeared before publishing state 0 [ms].
+pub const SETTLE_MS: u64 = 200;
+
+/// First exchange: the state is sent again this often until answered (a node that subscribed late) [ms].
+pub const REPUBLISH_MS: u64 = 1000;
+
 /// Relative topic keys of the inputs, as counted in status.
 pub const WIND_TOPIC: &str = "wind/loads";
 /// See [`WIND_TOPIC`].
@@ -394,6 +400,9 @@ impl Stepper {
             };
             if missing.is_empty() {
                 tracing::info!("nodes alive: {}", self.expect.alive.join(", "));
+                // A node declares its subscribers around the time of its token; give the declarations
+                // time to reach this router so that state 0 is not missed (and then re-sent).
+                std::thread::sleep(Duration::from_millis(SETTLE_MS));
                 return Ok(());
             }
             if self.control.stop_requested() {
@@ -513,14 +522,14 @@ impl Stepper {
 
     /// Lockstep: wait for the answers to the current state. `first`: the first exchange after start or
     /// resume, which may take up to `run.startup_timeout` (a node subscribing late) and republishes the
-    /// state every 250 ms until answered.
+    /// state every [`REPUBLISH_MS`] until answered.
     fn wait_for_answers(&mut self, first: bool) -> Result<(), Halt> {
         let k = self.step;
         let run = &self.scenario.run;
         let timeout = Duration::from_secs_f64(if first { run.startup_timeout.max(run.lockstep_timeout) } else { run.lockstep_timeout });
         let on_loss = run.on_node_loss;
         let mut deadline = Instant::now() + timeout;
-        let mut republish_at = Instant::now() + Duration::from_millis(250);
+        let mut republish_at = Instant::now() + Duration::from_millis(REPUBLISH_MS);
         let mut have_wind = self.wind.step() == Some(k) && self.wind.take_updated();
         let mut have_cmd = !self.expect.commands || (self.command.step() == Some(k) && self.command.take_updated());
         while !(have_wind && have_cmd) {
@@ -554,7 +563,7 @@ impl Stepper {
             let now = Instant::now();
             if first && now >= republish_at {
                 self.republish_state();
-                republish_at = now + Duration::from_millis(250);
+                republish_at = now + Duration::from_millis(REPUBLISH_MS);
             }
             if now >= deadline {
                 let mut who = Vec::new();

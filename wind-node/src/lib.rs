@@ -12,7 +12,7 @@
 
 use anyhow::{anyhow, Context, Result};
 use hmc_bus::{decode_counted, CommonArgs, Mode, NodeHandle};
-use hmc_messages::{HubWind, Pacing, PlantState, SCHEMA_VERSION};
+use hmc_messages::{HubWind, Pacing, PlantState, Validate, SCHEMA_VERSION};
 use hmc_wind::{Aero, WindField};
 
 /// Node name: liveliness `alive/<NODE_NAME>`, status `node/<NODE_NAME>/status`.
@@ -57,6 +57,7 @@ pub async fn run(args: WindNodeArgs) -> Result<()> {
     let run_end = hmc_bus::wait_for_run_end(&session, &topics);
     tokio::pin!(run_end);
     let mut seq = 0u64;
+    let mut unusable = 0u64;
     let mut result = Ok(());
     loop {
         tokio::select! {
@@ -82,6 +83,15 @@ pub async fn run(args: WindNodeArgs) -> Result<()> {
                 let bytes = sample.payload().to_bytes();
                 let Some(state) = decode_counted::<PlantState>(&node.stats, "plant/state", &bytes) else { continue };
                 let mut loads = aero.loads(&field, &state);
+                // A finite but absurd state (e.g. velocities of 1e200 m/s) can overflow the loads: never publish
+                // what the plant would reject; say so once per kind.
+                if let Err(e) = loads.check() {
+                    unusable += 1;
+                    if unusable == 1 {
+                        tracing::warn!(step = state.step, "loads for this plant state are not publishable ({e}); skipping such states");
+                    }
+                    continue;
+                }
                 loads.seq = seq;
                 let hub = hub_wind(seq, state.step, state.sim_time, loads.hub_wind);
                 seq += 1;
@@ -99,6 +109,6 @@ pub async fn run(args: WindNodeArgs) -> Result<()> {
     node.set_state(if result.is_ok() { "finished" } else { "failed" }, result.as_ref().err().map(|e| e.to_string()));
     node.close().await;
     let _ = session.close().await;
-    tracing::info!(answered = seq, "wind-node stopped");
+    tracing::info!(answered = seq, unusable, "wind-node stopped");
     result
 }

@@ -5,7 +5,7 @@ use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use hmc_bus::{Mode, ZenohArgs};
-use hmc_messages::{HubWind, PlantState, RunState, Status, Topics, WindLoads, SCHEMA_VERSION};
+use hmc_messages::{HubWind, NodeStatus, PlantState, RunState, Status, Topics, WindLoads, SCHEMA_VERSION};
 
 fn free_port() -> u16 {
     std::net::TcpListener::bind("127.0.0.1:0").expect("bind").local_addr().expect("addr").port()
@@ -30,6 +30,7 @@ async fn answers_a_plant_state_with_loads_for_the_same_step_and_exits_with_the_r
     let topics = Topics::for_run("windtest");
     let loads_sub = router.declare_subscriber(topics.wind_loads()).await.expect("sub");
     let hub_sub = router.declare_subscriber(topics.hub_wind()).await.expect("sub");
+    let status_sub = router.declare_subscriber(topics.node_status("wind-node")).await.expect("sub");
     let alive = router.liveliness().declare_subscriber(topics.alive("wind-node")).await.expect("liveliness sub");
 
     let mut child = Command::new(env!("CARGO_BIN_EXE_wind-node"))
@@ -87,6 +88,15 @@ async fn answers_a_plant_state_with_loads_for_the_same_step_and_exits_with_the_r
             panic!("wind-node did not exit after a finished status");
         }
     }
+    // The final status counts the rejected garbage and the answered state.
+    let mut last = None;
+    while let Ok(Some(sample)) = status_sub.try_recv() {
+        last = hmc_messages::decode::<NodeStatus>(&sample.payload().to_bytes()).ok();
+    }
+    let last = last.expect("a node status was published");
+    let input = last.inputs.iter().find(|i| i.topic == "plant/state").expect("plant/state counters");
+    assert_eq!((input.received, input.accepted, input.rejected.get("malformed").copied()), (2, 1, Some(1)));
+    assert_eq!(last.published.get("wind/loads"), Some(&1));
     let _ = router.close().await;
 }
 

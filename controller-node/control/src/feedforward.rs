@@ -9,8 +9,12 @@
 //!
 //! So the controller commands the moment directly (both signs: the actuators must produce −m_w):
 //! - s_ff = k_cog · LP(m_w)/(M_cw2 g) — the slow part, first-order low-pass LP of time constant T_c;
-//! - θ̇_ff = k_gy · lead(−m_w − m_cw,meas)/(n H_s max(cos θ, c_min)) — the rest, what the counterweight
-//!   does not carry yet, through the lead (τ s + 1)/(τ s/N + 1) that cancels the speed loop's lag.
+//! - θ̇_ff = k_gy · lead(−(m_w − LP(m_w)))/(n H_s max(cos θ, c_min)) — the rest (the complementary
+//!   high-pass part), through the lead (τ s + 1)/(τ s/N + 1) that cancels the speed loop's lag.
+//!
+//! The split does not rely on the counterweight's moment model: whatever the counterweight does not carry
+//! yet (it lags its reference, or the plant needs more stroke than s = m/(M_cw2 g)) shows as gyroscope
+//! angle, which the HMC's COG-shift PI turns into more stroke.
 //!
 //! and the HMC's PIDs ([`HmcController`]) stay as feedback on what is left (model error, the wind's force on
 //! the pendulum, the yaw the HMC cannot act on). The commands are the sums, clamped to the PID output
@@ -180,11 +184,10 @@ impl Controller for FeedForwardController {
         let loads = self.loads.as_ref().filter(|l| l.step == state.step);
         if let Some(l) = loads {
             let m_w = Self::roll_moment(l, state);
-            // Counterweight: the slow part of the moment.
-            let s_ff = self.p.cog_gain * self.low_pass.update(m_w) / self.cog_weight;
-            // Gyroscopes: what the counterweight does not carry now.
-            let m_cw = -m.cog_shift_stroke * self.cog_weight;
-            let need = self.lead.update(-m_w - m_cw);
+            // Counterweight: the slow part of the moment; gyroscopes: the rest (complementary split).
+            let slow = self.low_pass.update(m_w);
+            let s_ff = self.p.cog_gain * slow / self.cog_weight;
+            let need = self.lead.update(-(m_w - slow));
             let cos = m.gyro_angle.cos().max(self.p.min_cos);
             let rate_ff = self.p.gyro_gain * need / (self.gyro_momentum * cos);
             // The sums keep the PIDs' output and rate limits (a 100 t counterweight moved faster than the
@@ -215,9 +218,13 @@ mod tests {
 
     const HUB: [f64; 3] = [41.87, -28.62, 150.0];
 
+    /// The feed-forward on the rigid model (gains 1): the tests check its algebra; the defaults scale it by
+    /// the linearisation's ratios (docs/STUDY.md).
     fn scenario() -> Scenario {
         let mut s = Scenario::default();
         s.controller.feedforward.enabled = true;
+        s.controller.feedforward.gyro_gain = 1.0;
+        s.controller.feedforward.cog_gain = 1.0;
         s
     }
 
@@ -245,40 +252,31 @@ mod tests {
     }
 
     #[test]
-    fn a_steady_roll_moment_goes_to_the_counterweight_and_the_gyroscopes_take_the_rest() {
-        // m_w = 200 kN m about x (the order of the study's wind moments). Reference: the actuators must
-        // produce −m_w. Counterweight: s_ff → m_w/(M_cw2 g) = 2e5/(1e5·9.81) = 0.2039 m, approached as
-        // 1 − e^{−t/T_c}; gyroscopes at θ = 0 with the counterweight still at 0: θ̇_ff = −m_w/(n H_s)
-        // = −2e5/(2·14.8e3·400) = −0.01689 rad/s (DC gain of the lead is 1; Tustin keeps it exactly).
+    fn a_roll_moment_step_moves_to_the_counterweight_with_the_low_pass_time_constant() {
+        // m_w steps from 0 to 200 kN m (the order of the study's gusts) at t = 1 s. Reference: the actuators
+        // must produce −m_w. With T_c = 20 s the low-pass gives LP = m (1 − e^{−t'/T_c}) (Tustin: exact up to
+        // (h/T_c)² ≈ 2.5e-7 relative), so one T_c after the step the counterweight feed-forward is
+        // m (1 − e^{−1})/(M_cw2 g) and the gyroscopes carry the rest −m e^{−1}/(n H_s) (the lead has settled:
+        // its own time constant is 0.02 s; its DC gain 1 is exact under Tustin).
         let s = scenario();
         let mut ff = FeedForwardController::new(&s).unwrap();
         let mx = 2e5;
-        let (mut rate, mut shift) = (0.0, 0.0);
-        let steps = 10_000; // 100 s = 5 T_c
-        for k in 0..steps {
-            let st = state(k);
-            ff.on_wind_loads(&loads(k, mx));
-            ff.update(&st).unwrap();
-            (rate, shift) = ff.terms();
+        let (nh, mg, tc) = (2.0 * 14.8e3 * 400.0, 1e5 * 9.81, 20.0);
+        let step_at = 100u64;
+        let steps = step_at + (tc / 0.01) as u64;
+        for k in 0..=steps {
+            ff.on_wind_loads(&loads(k, if k >= step_at { mx } else { 0.0 }));
+            ff.update(&state(k)).unwrap();
         }
-        let nh = 2.0 * 14.8e3 * 400.0;
-        // The low-pass starts at rest on its first input (bumpless), so s_ff is there from step 0.
-        assert!((shift - mx / (1e5 * 9.81)).abs() < 1e-9, "s_ff = {shift}");
-        assert!((rate + mx / nh).abs() < 1e-9, "θ̇_ff = {rate}");
-        // With the counterweight measured where the feed-forward put it, the gyroscopes have nothing to do.
-        let mut st = state(steps);
-        st.measurement.cog_shift_stroke = mx / (1e5 * 9.81);
-        ff.on_wind_loads(&loads(steps, mx));
-        ff.update(&st).unwrap();
-        // One lead step after the input drops to 0: y = b0·0 + b1·u_prev − a1·y_prev; the lead with
-        // τ = 0.098, N = 5, h = 0.01 gives b0 = (2τ/h + 1)/(2τ/(Nh) + 1) — check against the closed form.
-        let k = 2.0 / 0.01;
-        let (tn, td) = (0.098, 0.098 / 5.0);
-        let d = td * k + 1.0;
-        let (b0, b1, a1) = ((tn * k + 1.0) / d, (1.0 - tn * k) / d, (1.0 - td * k) / d);
-        let u_prev = -mx;
-        let expected = (b0 * 0.0 + b1 * u_prev - a1 * (-mx)) / nh;
-        assert!((ff.terms().0 - expected).abs() < 1e-12, "{} vs {expected}", ff.terms().0);
+        let (rate, shift) = ff.terms();
+        let decay = (-1.0f64).exp();
+        // 1 % of the value: the Tustin step response of the low-pass differs from the continuous one by half
+        // a step at the jump (h/(2 T_c) = 2.5e-4 relative) and by the trapezoid error; 1 % is generous.
+        assert!((shift - mx * (1.0 - decay) / mg).abs() < 0.01 * mx / mg, "s_ff = {shift}");
+        assert!((rate + mx * decay / nh).abs() < 0.01 * mx / nh, "θ̇_ff = {rate}");
+        // Signs: a positive roll moment puts the counterweight at +y^h (its gravity moment −s M_cw2 g opposes
+        // it) and asks a negative precession rate (n H_s θ̇ cos θ opposes it).
+        assert!(shift > 0.0 && rate < 0.0);
     }
 
     #[test]
@@ -293,6 +291,8 @@ mod tests {
             let mut s = scenario();
             s.controller.feedforward.gyro_lead = lead;
             s.controller.feedforward.cog_gain = 0.0;
+            // A low-pass so slow that the gyroscopes take the whole 0.2 Hz moment (LP gain 1/(ω T_c) = 8e-5).
+            s.controller.feedforward.cog_time_constant = 1e4;
             // Feedback off: only the feed-forward acts.
             s.controller.gyroscope.kp = 0.0;
             s.controller.gyroscope.ti = 0.0;

@@ -121,9 +121,9 @@ pub struct ControllerParams {
     pub id: String,
     /// XY-table loops (one PID per axis, same gains). Error e₁ₓ, e₁ᵧ in m (hook frame H), output stroke
     /// reference in m. Study table 3.5: K_p = 1, T_i = 0.2 s, T_d = 0.15 s (GM ∞, PM 60°, BW 3.67 Hz).
-    /// Default here K_p = 2, T_i = 0.5 s, T_d = 0.15 s: with the study's T_i = 0.2 s the x loop of the 6-DOF
-    /// plant drifts into a growing 0.5 Hz oscillation in steady 15 m/s wind (docs/controller-design.md);
-    /// the slower integrator removes it and the higher K_p recovers the rejection.
+    /// Default here K_p = 2, T_i = 2 s, T_d = 0.15 s: with the study's T_i = 0.2 s (and up to 0.5 s) the x
+    /// loop of the 6-DOF plant excites a growing yaw/x oscillation in steady 15 m/s wind (blade yaw ±5°,
+    /// root error metres; docs/controller-design.md); T_i ≥ 1 s removes it and K_p = 2 recovers the rejection.
     /// Output limit 0.5 m: the concept cylinders' 0.5 m stroke (study table 2.6 / §3.3.1). Rate limit
     /// 0.5 m/s: our choice (the study gives none): 0.5 m in 1 s, well above what the 0.1 Hz wind content needs.
     #[serde(deserialize_with = "de_xy")]
@@ -165,7 +165,7 @@ impl Default for ControllerParams {
             id: "hmc-pid".into(),
             xy_table: PidParams {
                 kp: 2.0,
-                ti: 0.5,
+                ti: 2.0,
                 td: 0.15,
                 derivative_filter: 10.0,
                 output_limit: 0.5,
@@ -226,9 +226,9 @@ impl ControllerParams {
 /// - COG shift: s_ff = k_cog · LP(m_w) / (M_cw2 g), LP a first-order low-pass of time constant
 ///   `cog_time_constant` — the counterweight carries the slow part of the moment (a counterweight at s adds
 ///   −s M_cw2 g about x^h);
-/// - gyroscopes: θ̇_ff = k_gy · lead(−m_w − m_cw) / (n H_s cos θ), m_cw = −s_meas M_cw2 g the moment the
-///   counterweight actually carries now: the gyroscopes carry the rest (eq. 4.65 inverted), through a lead
-///   (τ s + 1)/(τ s/N + 1) that cancels the precession speed loop's lag τ (table B.2: 0.098 s).
+/// - gyroscopes: θ̇_ff = k_gy · lead(−(m_w − LP(m_w))) / (n H_s cos θ): the gyroscopes carry the rest
+///   (eq. 4.65 inverted), through a lead (τ s + 1)/(τ s/N + 1) that cancels the precession speed loop's
+///   lag τ (table B.2: 0.098 s).
 ///
 /// The HMC's PIDs stay in place as feedback on what the feed-forward leaves. The loads come from the
 /// `wind/loads` topic (same step as the plant state); in-process runners pass them directly.
@@ -237,13 +237,20 @@ impl ControllerParams {
 pub struct FeedForwardParams {
     /// Use the feed-forward controller (with `kind = "hmc"`).
     pub enabled: bool,
-    /// Gain k_gy on the gyroscopes' share of the roll moment [-]; 1 cancels it exactly on the model.
+    /// Gain k_gy on the gyroscopes' share of the roll moment, relative to the rigid model 1/(n H_s) [-].
+    /// 1.65: from the 6-DOF linearisation at 0.1 Hz (`hmc-study --design-ff`, docs/STUDY.md) — the wind
+    /// moment acts on the blade, the gyroscopes on the lower block, and the locked UQC / XY-table joints
+    /// (5e8 N m/rad, eq. 4.37) deflect in between, so holding the root height takes ~1.65–1.84× the moment.
     pub gyro_gain: f64,
     /// Lead time constant τ cancelling the gyroscope speed loop [s] (table B.2: 0.098 s); 0 = no lead.
     pub gyro_lead: f64,
     /// Lead ratio N of (τ s + 1)/(τ s/N + 1) [-] (5: the lead's own lag τ/N = 0.02 s, two exchange steps).
     pub gyro_lead_ratio: f64,
-    /// Gain k_cog on the low-passed roll moment sent to the COG counterweight [-].
+    /// Gain k_cog on the low-passed roll moment sent to the COG counterweight, relative to the rigid model
+    /// 1/(M_cw2 g) [-]. The 6-DOF linearisation's low-frequency ratio is 1.84 (`hmc-study --design-ff`), but
+    /// moving the 100 t counterweight with the wind excites the pendulum in y (study §4.4.5): over the
+    /// reference case's 5 seeds it raised the axial error, so the default is 0 — the HMC's COG-shift PI on
+    /// the gyroscope angle carries the slow moment (docs/STUDY.md).
     pub cog_gain: f64,
     /// Time constant of the low-pass LP of the roll moment carried by the counterweight [s]. Slow, like
     /// the study's slowed-down COG loop (§4.4.5): a fast counterweight excites the pendulum in y.
@@ -256,10 +263,10 @@ impl Default for FeedForwardParams {
     fn default() -> Self {
         Self {
             enabled: false,
-            gyro_gain: 1.0,
+            gyro_gain: 1.65,
             gyro_lead: 0.098,
             gyro_lead_ratio: 5.0,
-            cog_gain: 1.0,
+            cog_gain: 0.0,
             cog_time_constant: 20.0,
             min_cos: 0.3,
         }

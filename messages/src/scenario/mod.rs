@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 
 pub use controller::ControllerParams;
 pub use faults::FaultParams;
-pub use plant::PlantParams;
+pub use plant::{Configuration, PlantParams};
 pub use run::RunParams;
 pub use sensors::SensorParams;
 pub use wind::WindParams;

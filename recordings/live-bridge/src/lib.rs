@@ -35,6 +35,8 @@ use hmc_messages::{ControlReply, ControlRequest, PlantState, RunState, Status, T
 
 /// Name of the bridge on the bus (liveliness token, heartbeat, status).
 pub const NODE_NAME: &str = "live-bridge";
+/// Default simulation-time interval between two scenes [s] (see [`BridgeArgs::viz_interval`]).
+pub const DEFAULT_VIZ_INTERVAL: f64 = 0.05;
 /// Default WebSocket port (Foxglove's default for live connections).
 pub const DEFAULT_PORT: u16 = 8765;
 /// Samples the Zenoh callback may queue for the bridge before it drops (≈ 10 s of a run's topics at
@@ -53,9 +55,12 @@ pub struct BridgeArgs {
     /// WebSocket port on 127.0.0.1 (0: any free port, printed at start).
     #[arg(long, env = "HMC_BRIDGE_PORT", default_value_t = DEFAULT_PORT)]
     pub port: u16,
-    /// Build and publish the 3D scene for every N-th plant state (1: every exchange).
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
-    pub viz_every: u64,
+    /// Simulation-time interval between two 3D scenes (transforms + scene entities) [s]: a scene is built
+    /// for the first plant state at or after each multiple. 0: every plant state. The default 0.05 s (20 Hz
+    /// of sim time, every 5th exchange at 100 Hz) is smooth in Foxglove and keeps the bridge's CPU share small
+    /// (see docs/BENCHMARKS.md, "Live view").
+    #[arg(long, default_value_t = DEFAULT_VIZ_INTERVAL)]
+    pub viz_interval: f64,
     /// Do not publish the scene on Zenoh (it is still served to Foxglove); the recording then has no scene.
     #[arg(long)]
     pub no_viz_on_bus: bool,
@@ -294,7 +299,7 @@ pub async fn start(args: BridgeArgs) -> Result<RunningBridge> {
             server,
             geometry,
             counters,
-            viz_every: args.viz_every,
+            viz_interval: args.viz_interval,
             viz_on_bus: !args.no_viz_on_bus,
             exit_with_run: args.exit_with_run,
             drain: Duration::from_secs_f64(args.drain.max(0.0)),
@@ -315,7 +320,7 @@ struct Serve {
     channels: Channels,
     geometry: SceneGeometry,
     counters: Arc<BridgeCounters>,
-    viz_every: u64,
+    viz_interval: f64,
     viz_on_bus: bool,
     exit_with_run: bool,
     drain: Duration,
@@ -332,7 +337,7 @@ impl Serve {
         let tf_key = self.topics.viz("tf");
         let scene_key = self.topics.viz("scene");
         let mut last_ns = 0u64;
-        let mut states = 0u64;
+        let mut next_scene: Option<f64> = None;
         let mut end_at: Option<tokio::time::Instant> = None;
         let result: Result<()> = loop {
             let deadline = end_at.unwrap_or_else(|| tokio::time::Instant::now() + Duration::from_secs(3600));
@@ -348,18 +353,29 @@ impl Serve {
             if rel.starts_with("viz/") {
                 continue; // our own scene, already served
             }
-            let t = payload_sim_time(&bytes).map(viz::sim_time_nanos).unwrap_or(last_ns);
-            last_ns = last_ns.max(t);
-            let meta = PartialMetadata { log_time: Some(t) };
-            match self.channels.get(&key) {
-                Ok(ch) => {
-                    ch.log_with_meta(&bytes, meta);
-                    self.counters.logged.fetch_add(1, Ordering::Relaxed);
+            // Without a viewer the channel has no sink: only advertise it, do not even parse the time.
+            let viewer = match self.channels.get(&key) {
+                Ok(ch) => ch.has_sinks().then(|| ch.clone()),
+                Err(e) => {
+                    tracing::warn!("{e:#}");
+                    None
                 }
-                Err(e) => tracing::warn!("{e:#}"),
+            };
+            let sim_time = if viewer.is_some() || rel == "plant/state" { payload_sim_time(&bytes) } else { None };
+            let t = sim_time.map(viz::sim_time_nanos).unwrap_or(last_ns);
+            last_ns = last_ns.max(t);
+            if let Some(ch) = viewer {
+                ch.log_with_meta(&bytes, PartialMetadata { log_time: Some(t) });
+                self.counters.logged.fetch_add(1, Ordering::Relaxed);
             }
             match rel {
                 "plant/state" => {
+                    // Foxglove's playback clock follows the simulation (Time capability).
+                    self.server.broadcast_time(t);
+                    let due = next_scene.is_none_or(|next| sim_time.is_none_or(|st| st >= next - 1e-9));
+                    if !due {
+                        continue;
+                    }
                     self.node.stats.received(rel);
                     let state = match hmc_messages::decode::<PlantState>(&bytes) {
                         Ok(s) => s,
@@ -370,12 +386,12 @@ impl Serve {
                         }
                     };
                     self.node.stats.accepted(rel);
-                    states += 1;
-                    // Foxglove's playback clock follows the simulation (Time capability).
-                    self.server.broadcast_time(t);
-                    if (states - 1) % self.viz_every == 0 {
-                        self.publish_scene(&state, t, &tf_key, &scene_key).await;
-                    }
+                    self.publish_scene(&state, t, &tf_key, &scene_key).await;
+                    next_scene = Some(if self.viz_interval > 0.0 {
+                        ((state.sim_time / self.viz_interval + 1e-9).floor() + 1.0) * self.viz_interval
+                    } else {
+                        f64::NEG_INFINITY
+                    });
                 }
                 "sim/status" if self.exit_with_run && end_at.is_none() => {
                     if let Ok(st) = hmc_messages::decode::<Status>(&bytes) {

@@ -63,7 +63,9 @@ async fn a_viewer_gets_the_channels_with_their_schemas_and_the_published_states(
     let zport = free_port();
     let hub = router(zport).await;
     let topics = Topics::for_run("live1");
-    let bridge = start(bridge_args(zport, "live1")).await.expect("bridge starts");
+    let mut args = bridge_args(zport, "live1");
+    args.viz_interval = 0.0; // a scene for every state
+    let bridge = start(args).await.expect("bridge starts");
 
     // Publish until the bridge has advertised the state and scene channels to a connected viewer.
     let mut viewer = FoxgloveClient::connect(bridge.port).await.expect("viewer connects");
@@ -179,7 +181,10 @@ async fn recorded_scene_and_transforms_validate_against_the_foxglove_schemas() {
     hub.put(topics.status(), hmc_messages::encode(&status)).await.expect("put status");
 
     let summary = tokio::time::timeout(Duration::from_secs(20), bridge.wait()).await.expect("bridge exits with the run").expect("ok");
-    assert_eq!(summary.scenes, n);
+    // Default scene interval 0.05 s of sim time: states at k·0.01 s give a scene at k = 0, 5, …, 95.
+    assert_eq!(hmc_live_bridge::DEFAULT_VIZ_INTERVAL, 0.05);
+    let scenes = n / 5;
+    assert_eq!(summary.scenes, scenes);
     let rec = tokio::time::timeout(Duration::from_secs(20), recorder).await.expect("recorder ends").expect("join").expect("recorded");
     assert!(rec.messages > 0);
 
@@ -204,8 +209,8 @@ async fn recorded_scene_and_transforms_validate_against_the_foxglove_schemas() {
         viz::validate_foxglove(kind, &v).unwrap_or_else(|e| panic!("{kind} invalid: {e}"));
         *count += 1;
     }
-    // Every state became one transform and one scene message, all recorded (loopback, no loss expected).
-    assert_eq!((tf, scene), (n, n));
+    // Every scene is one transform and one scene message, all recorded (loopback, no loss expected).
+    assert_eq!((tf, scene), (scenes, scenes));
     let _ = std::fs::remove_dir_all(&dir);
     hub.close().await.expect("close");
 }

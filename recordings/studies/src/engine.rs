@@ -19,7 +19,7 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use hmc_messages::PlantState;
+use hmc_messages::{PlantState, WindLoads};
 use serde::{Deserialize, Serialize};
 
 use crate::kpi::{KpiAccumulator, Kpis};
@@ -32,8 +32,9 @@ pub const KPI_VERSION: u32 = 1;
 pub trait CaseRunner: Sync {
     /// Name of the runner (`in-process`, `cosim`), part of the fingerprint.
     fn name(&self) -> &str;
-    /// Run `run.scenario`; `dir` is where the run may keep files (its stem is `run.stem()`).
-    fn run(&self, run: &RunSpec, dir: &Path, on_state: &mut dyn FnMut(&PlantState)) -> Result<()>;
+    /// Run `run.scenario`; `dir` is where the run may keep files (its stem is `run.stem()`). `on_state` gets
+    /// every state with the wind loads computed for it, when the runner knows them.
+    fn run(&self, run: &RunSpec, dir: &Path, on_state: &mut dyn FnMut(&PlantState, Option<&WindLoads>)) -> Result<()>;
 }
 
 /// The result of one run.
@@ -125,13 +126,14 @@ pub fn cached(out: &Path, run: &RunSpec, runner: &str) -> Option<RunResult> {
     (r.error.is_none() && r.fingerprint == fingerprint(run, runner)).then_some(r)
 }
 
-const CSV_HEADER: &str = "sim_time_s,root_x_m,root_y_m,root_z_m,radial_error_m,axial_error_m,angle_error_rad,xy_stroke_x_m,xy_stroke_y_m,cog_stroke_m,gyro_angle_rad,tugger_pos_y_n,tugger_neg_y_n,uqc_moment_z_nm,total_power_w";
+const CSV_HEADER: &str = "sim_time_s,root_x_m,root_y_m,root_z_m,radial_error_m,axial_error_m,angle_error_rad,xy_stroke_x_m,xy_stroke_y_m,cog_stroke_m,gyro_angle_rad,tugger_pos_y_n,tugger_neg_y_n,uqc_moment_z_nm,total_power_w,wind_force_x_n,wind_moment_x_nm,wind_moment_z_nm,hub_wind_x_m_per_s";
 
-fn csv_row(s: &PlantState) -> String {
+fn csv_row(s: &PlantState, l: Option<&WindLoads>) -> String {
+    let w = l.map(|l| format!("{:.1},{:.1},{:.1},{:.3}", l.force[0], l.moment[0], l.moment[2], l.hub_wind[0])).unwrap_or_else(|| ",,,".into());
     let r = &s.blade_root;
     let a = &s.actuators;
     format!(
-        "{:.3},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.1},{:.1},{:.1},{:.1}",
+        "{:.3},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.1},{:.1},{:.1},{:.1},{w}",
         s.sim_time,
         r.position[0],
         r.position[1],
@@ -168,12 +170,12 @@ pub fn run_one(run: &RunSpec, runner: &dyn CaseRunner, out: &Path, record_interv
     let mut last_t = 0.0;
     let mut write_err: Option<std::io::Error> = None;
     let start = Instant::now();
-    let outcome = runner.run(run, &dir, &mut |s: &PlantState| {
-        acc.push(s);
+    let outcome = runner.run(run, &dir, &mut |s: &PlantState, l: Option<&WindLoads>| {
+        acc.push(s, l);
         last_t = s.sim_time;
         if let Some(w) = rec.as_mut() {
             if s.sim_time + 1e-9 >= next_row {
-                if let Err(e) = writeln!(w, "{}", csv_row(s)) {
+                if let Err(e) = writeln!(w, "{}", csv_row(s, l)) {
                     write_err.get_or_insert(e);
                 }
                 next_row += record_interval;
@@ -285,7 +287,7 @@ mod tests {
         fn name(&self) -> &str {
             "analytic"
         }
-        fn run(&self, run: &RunSpec, _dir: &Path, on_state: &mut dyn FnMut(&PlantState)) -> Result<()> {
+        fn run(&self, run: &RunSpec, _dir: &Path, on_state: &mut dyn FnMut(&PlantState, Option<&WindLoads>)) -> Result<()> {
             self.runs.fetch_add(1, Ordering::SeqCst);
             let u = run.scenario.wind.mean_speed;
             let n = run.scenario.run.exchanges();
@@ -296,7 +298,7 @@ mod tests {
                 }
                 let mut s = PlantState { step: k, sim_time: t, ..Default::default() };
                 s.blade_root.radial_error = 1e-3 * u * u * (2.0 * std::f64::consts::PI * t / 10.0).sin().abs();
-                on_state(&s);
+                on_state(&s, None);
             }
             Ok(())
         }

@@ -9,11 +9,12 @@
 //! - actuator power: the time mean of |F v| (or |T ω|) per actuator, the study's "mean power without losses"
 //!   (§5.4.2; motoring and braking both cost energy in a hydraulic/electric drive without recovery);
 //! - effort: max |F| or |T|; stroke Δd = d_max − d_min (eq. 4.70);
-//! - minimum tugger tension, maximum |UQC moment about z^h| and the slip limit (eq. 2.4).
+//! - minimum tugger tension, maximum |UQC moment about z^h| and the slip limit (eq. 2.4);
+//! - the wind loads the runs saw: mean and max roll moment, mean yaw moment, mean drag force (when known).
 //!
 //! Only states with `sim_time ≥ warmup` count (study §5.4.2 drops the first 400 s of the 600 s runs).
 
-use hmc_messages::PlantState;
+use hmc_messages::{PlantState, WindLoads};
 use serde::{Deserialize, Serialize};
 
 /// The KPIs of one run; SI units (m, m/s, rad, W, N, N m), named in [`Kpis::NAMES`] / [`Kpis::UNITS`].
@@ -67,6 +68,14 @@ pub struct Kpis {
     pub actuator_limit_fraction: f64,
     /// Fraction of the analysed time with the gyroscope beyond its saturation angle [-].
     pub gyro_saturated_fraction: f64,
+    /// Mean wind moment about x (roll) on the blade COG, G axes [N m] (what gyroscopes and COG shift carry).
+    pub mean_wind_roll_moment: f64,
+    /// Maximum |wind moment about x| [N m].
+    pub max_wind_roll_moment: f64,
+    /// Mean wind moment about z (yaw) on the blade COG [N m] (what the HMC cannot act on, §5.5.7).
+    pub mean_wind_yaw_moment: f64,
+    /// Mean wind force along x on the blade [N].
+    pub mean_wind_force_x: f64,
     /// Number of states analysed [-].
     pub samples: f64,
     /// 1 when a non-finite state was seen (the run diverged), else 0 [-].
@@ -75,7 +84,7 @@ pub struct Kpis {
 
 impl Kpis {
     /// Column names (CSV headers, chart and check keys).
-    pub const NAMES: [&'static str; 26] = [
+    pub const NAMES: [&'static str; 30] = [
         "max_radial_error",
         "rms_radial_error",
         "max_axial_error",
@@ -100,18 +109,22 @@ impl Kpis {
         "uqc_slip_fraction",
         "actuator_limit_fraction",
         "gyro_saturated_fraction",
+        "mean_wind_roll_moment",
+        "max_wind_roll_moment",
+        "mean_wind_yaw_moment",
+        "mean_wind_force_x",
         "samples",
         "diverged",
     ];
 
     /// SI unit of each column of [`Kpis::NAMES`].
-    pub const UNITS: [&'static str; 26] = [
+    pub const UNITS: [&'static str; 30] = [
         "m", "m", "m", "m", "m/s", "rad", "W", "W", "W", "W", "W", "N", "N", "N m", "m", "m", "m", "rad", "N", "N m", "N m", "-", "-", "-",
-        "-", "-",
+        "N m", "N m", "N m", "N", "-", "-",
     ];
 
     /// The values in [`Kpis::NAMES`] order.
-    pub fn values(&self) -> [f64; 26] {
+    pub fn values(&self) -> [f64; 30] {
         [
             self.max_radial_error,
             self.rms_radial_error,
@@ -137,6 +150,10 @@ impl Kpis {
             self.uqc_slip_fraction,
             self.actuator_limit_fraction,
             self.gyro_saturated_fraction,
+            self.mean_wind_roll_moment,
+            self.max_wind_roll_moment,
+            self.mean_wind_yaw_moment,
+            self.mean_wind_force_x,
             self.samples,
             self.diverged,
         ]
@@ -163,6 +180,8 @@ pub struct KpiAccumulator {
     sum_p: [f64; 5],
     limited: u64,
     slip: u64,
+    n_wind: u64,
+    sum_wind: [f64; 3],
     sat: u64,
     xy_x: (f64, f64),
     xy_y: (f64, f64),
@@ -199,6 +218,8 @@ impl KpiAccumulator {
             sum_p: [0.0; 5],
             limited: 0,
             slip: 0,
+            n_wind: 0,
+            sum_wind: [0.0; 3],
             sat: 0,
             xy_x: empty,
             xy_y: empty,
@@ -207,8 +228,8 @@ impl KpiAccumulator {
         }
     }
 
-    /// Add one state.
-    pub fn push(&mut self, s: &PlantState) {
+    /// Add one state with the wind loads computed for it (None when not known, e.g. the final state).
+    pub fn push(&mut self, s: &PlantState, loads: Option<&WindLoads>) {
         if s.sim_time + 1e-9 < self.warmup {
             return;
         }
@@ -246,6 +267,13 @@ impl KpiAccumulator {
         self.limited += (f.stroke_limit || f.force_limit) as u64;
         self.slip += (f.uqc_slip_exceeded || s.uqc.moment[2].abs() > s.uqc.slip_limit) as u64;
         self.sat += f.gyro_saturated as u64;
+        if let Some(l) = loads.filter(|l| l.moment.iter().chain(l.force.iter()).all(|v| v.is_finite())) {
+            self.n_wind += 1;
+            self.sum_wind[0] += l.moment[0];
+            self.sum_wind[1] += l.moment[2];
+            self.sum_wind[2] += l.force[0];
+            self.k.max_wind_roll_moment = self.k.max_wind_roll_moment.max(l.moment[0].abs());
+        }
     }
 
     /// The KPIs so far.
@@ -268,6 +296,10 @@ impl KpiAccumulator {
         k.uqc_slip_fraction = self.slip as f64 / n;
         k.actuator_limit_fraction = self.limited as f64 / n;
         k.gyro_saturated_fraction = self.sat as f64 / n;
+        let nw = self.n_wind.max(1) as f64;
+        k.mean_wind_roll_moment = self.sum_wind[0] / nw;
+        k.mean_wind_yaw_moment = self.sum_wind[1] / nw;
+        k.mean_wind_force_x = self.sum_wind[2] / nw;
         k.samples = self.n as f64;
         k
     }
@@ -298,7 +330,7 @@ mod tests {
         for k in 0..=20_000 {
             let t = k as f64 * 0.001;
             let e = if t < 10.0 { 5.0 } else { a * (2.0 * std::f64::consts::PI * t).sin().abs() };
-            acc.push(&state(t, e, 0.5 * e));
+            acc.push(&state(t, e, 0.5 * e), Some(&WindLoads { moment: [-2e6, 0.0, 3e5], force: [1e5, 0.0, 0.0], ..Default::default() }));
         }
         let kp = acc.finish();
         assert!((kp.max_radial_error - a).abs() < 1e-6, "{}", kp.max_radial_error);
@@ -311,6 +343,8 @@ mod tests {
         assert_eq!(kp.min_tugger_tension, 40e3);
         assert!((kp.stroke_xy_x - 2.0).abs() < 1e-6);
         assert_eq!(kp.diverged, 0.0);
+        assert_eq!((kp.mean_wind_roll_moment, kp.max_wind_roll_moment, kp.mean_wind_yaw_moment), (-2e6, 2e6, 3e5));
+        assert_eq!(kp.mean_wind_force_x, 1e5);
         assert_eq!(Kpis::NAMES.len(), kp.values().len());
         assert_eq!(kp.get("max_radial_error"), Some(kp.max_radial_error));
     }
@@ -318,8 +352,8 @@ mod tests {
     #[test]
     fn a_non_finite_state_marks_the_run_diverged() {
         let mut acc = KpiAccumulator::new(0.0);
-        acc.push(&state(0.0, 0.1, 0.0));
-        acc.push(&state(0.01, f64::NAN, 0.0));
+        acc.push(&state(0.0, 0.1, 0.0), None);
+        acc.push(&state(0.01, f64::NAN, 0.0), None);
         let k = acc.finish();
         assert_eq!(k.diverged, 1.0);
         assert_eq!(k.samples, 1.0);

@@ -21,6 +21,7 @@
 //! hmc_studies::run(Cli::parse_from(["hmc-study", "S1", "--quick"]).study).unwrap();
 //! ```
 
+pub mod design;
 pub mod engine;
 pub mod kpi;
 pub mod report;
@@ -55,11 +56,15 @@ pub const BUILTIN: [(&str, &str); 10] = [
 pub struct StudyArgs {
     /// A built-in study (`reference`, `S1` … `S7`, `single-methods`, `controllers`; see `--list`) or a study
     /// file (TOML: base scenario, cases or sweep, seeds; see docs/STUDY.md).
-    #[arg(required_unless_present = "list")]
+    #[arg(required_unless_present_any = ["list", "design_ff"])]
     pub study: Option<String>,
     /// List the built-in studies and exit.
     #[arg(long)]
     pub list: bool,
+    /// Print the feed-forward gains derived from the 6-DOF linearisation of the reference scenario (with
+    /// the `--set` overrides) and exit (docs/STUDY.md, "A better controller").
+    #[arg(long)]
+    pub design_ff: bool,
     /// Run the reduced form of the study (its `[quick]` section: shorter runs, one seed, fewer cases), as CI does.
     #[arg(long)]
     pub quick: bool,
@@ -113,6 +118,7 @@ impl StudyArgs {
         Self {
             study: Some(name.to_string()),
             list: false,
+            design_ff: false,
             quick,
             seeds: None,
             duration: None,
@@ -208,6 +214,19 @@ pub fn run(args: StudyArgs) -> Result<()> {
         for (name, text) in BUILTIN {
             let title = StudySpec::parse(text).map(|s| s.title).unwrap_or_default();
             println!("{name:16} {title}");
+        }
+        return Ok(());
+    }
+    if args.design_ff {
+        let s = hmc_messages::scenario::Scenario::from_toml_with("", &args.set).context("scenario for --design-ff")?;
+        let d = design::feedforward_design(&s)?;
+        println!("feed-forward design from the 6-DOF linearisation (root height z held against the wind roll moment M_x):");
+        println!("  cog_gain  = {:.4}  (at {:.4} Hz, relative to 1/(M_cw2 g))", d.cog_gain, d.cog_frequency_hz);
+        println!("  gyro_gain = {:.4}  (at {:.3} Hz, relative to 1/(n H_s))", d.gyro_gain, d.gyro_frequency_hz);
+        println!("  |G z<-M_x| at {:.3} Hz = {:.3e} m/(N m)", d.gyro_frequency_hz, d.root_per_moment);
+        println!("  f [Hz]   k_cog(f)   k_gy(f)");
+        for (f, kc, kg) in design::feedforward_sweep(&s, &[0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0])? {
+            println!("  {f:<8} {kc:<10.4} {kg:<10.4}");
         }
         return Ok(());
     }

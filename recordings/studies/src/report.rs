@@ -54,7 +54,7 @@ pub fn summarise(plan: &Plan, results: &[RunResult]) -> Vec<CaseSummary> {
         .iter()
         .map(|c| {
             let mine: Vec<&RunResult> = results.iter().filter(|r| r.case_index == c.index).collect();
-            let ok: Vec<[f64; 26]> = mine.iter().filter(|r| r.error.is_none()).map(|r| r.kpis.values()).collect();
+            let ok: Vec<[f64; 30]> = mine.iter().filter(|r| r.error.is_none()).map(|r| r.kpis.values()).collect();
             let n = ok.len();
             let mut mean = vec![f64::NAN; Kpis::NAMES.len()];
             let mut std = vec![f64::NAN; Kpis::NAMES.len()];
@@ -222,7 +222,7 @@ pub fn display(unit: &str) -> (f64, &'static str) {
 }
 
 /// The headline columns of `summary.md`.
-pub const TABLE_KPIS: [&str; 14] = [
+pub const TABLE_KPIS: [&str; 16] = [
     "max_radial_error",
     "rms_radial_error",
     "max_axial_error",
@@ -237,6 +237,8 @@ pub const TABLE_KPIS: [&str; 14] = [
     "max_force_xy",
     "min_tugger_tension",
     "max_uqc_moment_z",
+    "mean_wind_roll_moment",
+    "mean_wind_yaw_moment",
 ];
 
 /// `summary.md` text: mean ± std per case in display units.

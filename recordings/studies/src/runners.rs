@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command as Process;
 
 use anyhow::{anyhow, bail, Context, Result};
-use hmc_messages::PlantState;
+use hmc_messages::{PlantState, WindLoads};
 
 use crate::engine::CaseRunner;
 use crate::spec::RunSpec;
@@ -31,17 +31,20 @@ impl CaseRunner for InProcess {
         "in-process"
     }
 
-    fn run(&self, run: &RunSpec, _dir: &Path, on_state: &mut dyn FnMut(&PlantState)) -> Result<()> {
+    fn run(&self, run: &RunSpec, _dir: &Path, on_state: &mut dyn FnMut(&PlantState, Option<&WindLoads>)) -> Result<()> {
         let s = &run.scenario;
         let model = hmc_plant::PlantModel::new(s).map_err(|e| anyhow!("plant: {e}"))?;
         let field = hmc_wind::WindField::from_scenario(s).map_err(|e| anyhow!("wind field: {e}"))?;
         let aero = hmc_wind::Aero::from_scenario(s).map_err(|e| anyhow!("aerodynamics: {e}"))?;
         let mut controller = hmc_control::from_scenario(s).map_err(|e| anyhow!("controller: {e}"))?;
-        let last_loads: RefCell<Option<hmc_messages::WindLoads>> = RefCell::new(None);
-        hmc_plant::runner::run(
+        let last_loads: RefCell<Option<WindLoads>> = RefCell::new(None);
+        // The runner calls wind(k) then controller(k) for every state but the last: the state is reported
+        // from the wind closure, with its loads; the final state after the run.
+        let last = hmc_plant::runner::run(
             &model,
             |st| {
                 let l = aero.loads(&field, st);
+                on_state(st, Some(&l));
                 *last_loads.borrow_mut() = Some(l.clone());
                 l
             },
@@ -51,9 +54,10 @@ impl CaseRunner for InProcess {
                 }
                 controller.update(st)
             },
-            |st| on_state(st),
+            |_| {},
         )
         .map_err(|e| anyhow!("{e}"))?;
+        on_state(&model.observe(&last), None);
         Ok(())
     }
 }
@@ -72,7 +76,7 @@ impl CaseRunner for CoSim {
         "cosim"
     }
 
-    fn run(&self, run: &RunSpec, dir: &Path, on_state: &mut dyn FnMut(&PlantState)) -> Result<()> {
+    fn run(&self, run: &RunSpec, dir: &Path, on_state: &mut dyn FnMut(&PlantState, Option<&WindLoads>)) -> Result<()> {
         let stem = run.stem();
         let scenario_path = dir.join(format!("{stem}.toml"));
         let mut sc = run.scenario.clone();
@@ -103,19 +107,35 @@ impl CaseRunner for CoSim {
     }
 }
 
-/// Read every `plant/state` message of an MCAP recording, in log-time order.
-pub fn read_states(path: &Path, on_state: &mut dyn FnMut(&PlantState)) -> Result<()> {
+/// Read every `plant/state` message of an MCAP recording, in log-time order, with the `wind/loads` of the
+/// same step when the recording has them before the state's successor.
+pub fn read_states(path: &Path, on_state: &mut dyn FnMut(&PlantState, Option<&WindLoads>)) -> Result<()> {
     let bytes = std::fs::read(path).with_context(|| format!("cannot read recording {}", path.display()))?;
     let stream = mcap::MessageStream::new(&bytes).with_context(|| format!("{} is not an MCAP file", path.display()))?;
     let mut n = 0u64;
+    // A state is reported once the next state arrives (its loads are published after it).
+    let mut pending: Option<PlantState> = None;
+    let mut loads: Option<WindLoads> = None;
     for m in stream {
         let m = m.with_context(|| format!("corrupt MCAP {}", path.display()))?;
+        if m.channel.topic.ends_with("wind/loads") {
+            loads = serde_json::from_slice(&m.data).ok();
+            continue;
+        }
         if !m.channel.topic.ends_with("plant/state") {
             continue;
         }
         let s: PlantState = serde_json::from_slice(&m.data).with_context(|| format!("plant/state message {n} of {}", path.display()))?;
-        on_state(&s);
+        if let Some(p) = pending.take() {
+            let l = loads.as_ref().filter(|l| l.step == p.step);
+            on_state(&p, l);
+        }
+        pending = Some(s);
         n += 1;
+    }
+    if let Some(p) = pending.take() {
+        let l = loads.as_ref().filter(|l| l.step == p.step);
+        on_state(&p, l);
     }
     if n == 0 {
         bail!("recording {} holds no plant/state message", path.display());
@@ -139,18 +159,22 @@ mod tests {
             let other = w.add_channel(0, "hmc/t/wind/loads", "json", &meta).unwrap();
             for k in 0..5u64 {
                 let s = PlantState { step: k, sim_time: k as f64 * 0.01, ..Default::default() };
-                let h = mcap::records::MessageHeader { channel_id: state, sequence: k as u32, log_time: k, publish_time: k };
+                let h = mcap::records::MessageHeader { channel_id: state, sequence: k as u32, log_time: 2 * k, publish_time: 2 * k };
                 w.write_to_known_channel(&h, &serde_json::to_vec(&s).unwrap()).unwrap();
-                let h = mcap::records::MessageHeader { channel_id: other, sequence: k as u32, log_time: k, publish_time: k };
-                w.write_to_known_channel(&h, b"{}").unwrap();
+                if k < 4 {
+                    let l = WindLoads { step: k, moment: [k as f64, 0.0, 0.0], ..Default::default() };
+                    let h = mcap::records::MessageHeader { channel_id: other, sequence: k as u32, log_time: 2 * k + 1, publish_time: 2 * k + 1 };
+                    w.write_to_known_channel(&h, &serde_json::to_vec(&l).unwrap()).unwrap();
+                }
             }
             w.finish().unwrap();
         }
         let mut steps = Vec::new();
-        read_states(&path, &mut |s| steps.push(s.step)).unwrap();
-        assert_eq!(steps, vec![0, 1, 2, 3, 4]);
+        read_states(&path, &mut |s, l| steps.push((s.step, l.map(|l| l.moment[0])))).unwrap();
+        // Each state with the loads of its own step; the last state (no loads recorded) with none.
+        assert_eq!(steps, vec![(0, Some(0.0)), (1, Some(1.0)), (2, Some(2.0)), (3, Some(3.0)), (4, None)]);
         std::fs::write(&path, b"not an mcap").unwrap();
-        let e = read_states(&path, &mut |_| {}).unwrap_err();
+        let e = read_states(&path, &mut |_, _| {}).unwrap_err();
         assert!(format!("{e:#}").contains("MCAP"), "{e:#}");
         std::fs::remove_file(&path).ok();
     }

@@ -65,7 +65,7 @@ pub fn welch(x: &[f64], y: &[f64], dt: f64, nseg: usize) -> Option<Welch> {
         fft.process(&mut bx);
         fft.process(&mut by);
         for k in 0..nf {
-            let scale = if k == 0 || (nseg % 2 == 0 && k == nseg / 2) { 1.0 } else { 2.0 } * dt / wss;
+            let scale = if k == 0 || 2 * k == nseg { 1.0 } else { 2.0 } * dt / wss;
             pxx[k] += bx[k].norm_sqr() * scale;
             pyy[k] += by[k].norm_sqr() * scale;
             pxy[k] += bx[k] * by[k].conj() * scale;

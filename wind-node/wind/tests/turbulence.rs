@@ -145,3 +145,37 @@ fn impossible_specs_are_errors_not_panics() {
 fn seed() -> u64 {
     std::env::var("HMC_WIND_TEST_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(7)
 }
+
+#[test]
+fn the_reference_scenario_box_covers_the_blade_and_has_the_ntm_sigma_at_the_hub() {
+    // Default scenario: 600 s Kaimal box, U = 15 m/s, TI = 0.18, ScaleIEC = hub.
+    let s = hmc_messages::scenario::Scenario::default();
+    let field = hmc_wind::WindField::from_scenario(&s).expect("field");
+    let b = field.flow_box().expect("a Kaimal field has a box");
+    assert_eq!((b.ny, b.nz, b.nt), (17, 5, 12_000));
+    // The grid spans y = 30 ± 80 m in G at x = 41.87: root (y = −28.62) and tip (y = 88.56) are inside.
+    let (lo, hi) = (s.wind.box_center[1] + b.y_first, s.wind.box_center[1] + b.y_first + b.dy * (b.ny - 1) as f64);
+    assert!(lo < -28.62 && hi > 88.56, "{lo}…{hi}");
+    // σ_u at the grid's hub point (centre node, z = 150 m) equals the target (ScaleIEC = hub) up to f32
+    // storage (1e-3 is generous); its mean is U.
+    let (iz, iy) = b.nearest_point(0.0, 150.0);
+    let u = b.series(iz, iy, 0);
+    let mean = u.iter().sum::<f64>() / u.len() as f64;
+    let sigma = (u.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / u.len() as f64).sqrt();
+    assert!((sigma / 2.7 - 1.0).abs() < 1e-3, "{sigma}");
+    assert!((mean - 15.0).abs() < 1e-3, "{mean}");
+    // Sampled through the field at the root and the tip, the wind differs (turbulence varies along the span)
+    // but both average to ≈ U·(z/z_hub)^0.2 = 15 m/s at hub height (±0.3 m/s: 600 s of low-frequency turbulence).
+    let (mut root, mut tip, mut diff) = (0.0, 0.0, 0.0f64);
+    let n = 6000;
+    for k in 0..n {
+        let t = k as f64 * 0.1;
+        let r = field.velocity(t, [41.87, -28.62, 150.0]);
+        let p = field.velocity(t, [41.87, 88.56, 150.0]);
+        root += r[0] / n as f64;
+        tip += p[0] / n as f64;
+        diff = diff.max((r[0] - p[0]).abs());
+    }
+    assert!((root - 15.0).abs() < 0.3 && (tip - 15.0).abs() < 0.3, "{root} {tip}");
+    assert!(diff > 1.0, "{diff}");
+}

@@ -1,0 +1,72 @@
+//! A recorder killed with SIGKILL mid-run leaves a file that opens (our reader and the PyPI `mcap` reader)
+//! and holds every message but at most those of the last second.
+
+mod support;
+
+use std::process::{Command as Proc, Stdio};
+use std::time::{Duration, Instant};
+
+use hmc_messages::*;
+use hmc_recordings::Recording;
+use support::*;
+use zenoh::qos::CongestionControl;
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_killed_recorder_loses_at_most_the_last_second() {
+    let port = free_port();
+    let hub = router(port).await;
+    let run = "k9";
+    let topics = Topics::for_run(run);
+    let file = scratch("kill9").join("k9.mcap");
+    let mut child = Proc::new(env!("CARGO_BIN_EXE_hmc-recordings"))
+        .args(["record", "--endpoint", &format!("tcp/127.0.0.1:{port}"), "--run", run, "--scenario-timeout", "0.2", "--log", "warn"])
+        .arg("--output")
+        .arg(&file)
+        .stdout(Stdio::null())
+        .spawn()
+        .expect("start the recorder");
+    // Wait for its liveliness token (it subscribes before declaring it).
+    let deadline = Instant::now() + Duration::from_secs(30);
+    loop {
+        let replies = hub.liveliness().get(topics.alive("recorder")).timeout(Duration::from_millis(300)).await.unwrap();
+        if let Ok(Ok(_)) = tokio::time::timeout(Duration::from_millis(400), replies.recv_async()).await {
+            break;
+        }
+        assert!(Instant::now() < deadline, "recorder never came up");
+    }
+    let states = hub.declare_publisher(topics.plant_state()).congestion_control(CongestionControl::Block).await.unwrap();
+    let mut sent_at = Vec::new();
+    let mut tick = tokio::time::interval(Duration::from_millis(10));
+    let start = Instant::now();
+    let mut k = 0u64;
+    while start.elapsed() < Duration::from_secs(3) {
+        tick.tick().await;
+        states.put(encode(&state(k, 0.01))).await.unwrap();
+        sent_at.push(Instant::now());
+        k += 1;
+    }
+    child.kill().expect("SIGKILL"); // std's kill() is SIGKILL on Unix
+    let killed_at = Instant::now();
+    let _ = child.wait();
+
+    let rec = Recording::open(&file).expect("a killed recorder's file opens");
+    assert!(!rec.complete, "no footer after SIGKILL");
+    assert!(rec.require_complete(false).is_err(), "commands refuse it without --allow-truncated");
+    let recovered = rec.payloads("plant/state");
+    assert!(!recovered.is_empty());
+    // Recovered messages are exactly a prefix 0..m of what was sent (nothing lost in the middle) ...
+    for (i, m) in recovered.iter().enumerate() {
+        let h = hmc_recordings::read::PayloadHeader::parse(&m.data).unwrap();
+        assert_eq!(h.seq, Some(i as u64));
+    }
+    // ... and the first one missing was sent less than one second before the kill.
+    let m = recovered.len();
+    if m < sent_at.len() {
+        let lost_span = killed_at.duration_since(sent_at[m]);
+        assert!(lost_span <= Duration::from_secs(1), "lost the last {lost_span:?} (> 1 s): {m} of {} recovered", sent_at.len());
+    }
+    let py = python_check(&file, true);
+    assert_eq!(py["per_topic"][format!("hmc/{run}/plant/state")].as_u64().unwrap(), m as u64, "{py}");
+    assert_eq!(py["invalid"], 0);
+    assert!(py["metadata"]["run"]["prefix"] == "hmc/k9", "the metadata is in the file from the start: {py}");
+}

@@ -1,0 +1,382 @@
+//! `hmc run`: start sim-server, wind-node, controller-node and the recorder as separate processes on a free
+//! loopback port, run the scenario, print the KPIs, shut everything down.
+//!
+//! Every child is this executable (`std::env::current_exe()`) with a node subcommand. Children stay in the
+//! launcher's process group (a terminal's Ctrl-C reaches all of them), get `PR_SET_PDEATHSIG = SIGTERM`
+//! (they die with the launcher even when it is SIGKILLed) and are terminated on every exit path
+//! ([`Children`]'s `Drop`: SIGTERM, 3 s grace, SIGKILL).
+
+use std::path::PathBuf;
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
+
+use anyhow::{anyhow, bail, Context, Result};
+use hmc_messages::scenario::controller::ControllerKind;
+use hmc_messages::scenario::Scenario;
+use hmc_messages::{Pacing, RunState, Status};
+
+/// Which implementation runs a node.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum NodeImpl {
+    /// The real node (wind field and aerodynamics; the scenario's controller).
+    #[default]
+    Real,
+    /// `hmc null-node`: zero loads / neutral commands, to test or measure the runtime alone.
+    Null,
+}
+
+/// Arguments of `hmc run` (and of plain `hmc`).
+#[derive(Debug, Clone, clap::Args)]
+pub struct RunArgs {
+    /// Scenario TOML file (default: the embedded reference scenario).
+    #[arg(long, value_name = "FILE.toml")]
+    pub scenario: Option<PathBuf>,
+    /// Override one scenario key, e.g. `--set run.duration=60` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
+    /// Start every node but the controller and wait for an external one on `controller/command`
+    /// (sets `controller.kind = "external"`; see docs/controller-contract.md).
+    #[arg(long)]
+    pub external_controller: bool,
+    /// Do not start the recorder (no MCAP file, no KPIs).
+    #[arg(long)]
+    pub no_recorder: bool,
+    /// Recording file (default `runs/<run-id>.mcap`).
+    #[arg(long, short = 'o', value_name = "FILE.mcap")]
+    pub output: Option<PathBuf>,
+    /// Run id: topic prefix `hmc/<run-id>` and file name (default `<run.name>-<UTC date-time>`).
+    #[arg(long)]
+    pub run_id: Option<String>,
+    /// Loopback TCP port of the hub (default: a free port).
+    #[arg(long)]
+    pub port: Option<u16>,
+    /// Zenoh JSON5 config given to every node instead of the loopback default (multi-host, see
+    /// docs/runtime.md). Multicast scouting is forced off.
+    #[arg(long, value_name = "FILE.json5")]
+    pub zenoh_config: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    pub no_progress: bool,
+    /// Log filter of the nodes (tracing EnvFilter syntax).
+    #[arg(long, env = "HMC_LOG", default_value = "warn")]
+    pub log: String,
+    /// Wind node implementation (`null`: zero loads, for runtime tests and benchmarks).
+    #[arg(long, value_enum, default_value_t = NodeImpl::Real)]
+    pub wind: NodeImpl,
+    /// Controller implementation (`null`: neutral commands, for runtime tests and benchmarks).
+    #[arg(long, value_enum, default_value_t = NodeImpl::Real)]
+    pub controller: NodeImpl,
+}
+
+/// What a launched run produced.
+#[derive(Debug)]
+pub struct LaunchOutcome {
+    /// sim-server's final status, when it wrote one.
+    pub status: Option<Status>,
+    /// The recording, when the recorder ran and wrote it.
+    pub recording: Option<PathBuf>,
+    /// Nodes that exited with an error: (name, exit status).
+    pub failed: Vec<(String, String)>,
+    /// The launcher was interrupted (Ctrl-C / SIGTERM).
+    pub interrupted: bool,
+}
+
+impl LaunchOutcome {
+    /// True when the run finished and no node failed.
+    pub fn success(&self) -> bool {
+        self.failed.is_empty() && !self.interrupted && self.status.as_ref().is_some_and(|s| s.state == RunState::Finished)
+    }
+}
+
+/// A free TCP port on 127.0.0.1 (bound then released; the hub binds it right after).
+pub fn free_port() -> Result<u16> {
+    let l = std::net::TcpListener::bind("127.0.0.1:0").context("cannot bind a loopback port")?;
+    Ok(l.local_addr()?.port())
+}
+
+/// `YYYYmmddTHHMMSS` in UTC, from the system clock (for run ids).
+pub fn utc_stamp() -> String {
+    let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
+    let (days, rem) = (secs / 86_400, secs % 86_400);
+    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
+    let z = days as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!("{y:04}{m:02}{d:02}T{:02}{:02}{:02}", rem / 3600, rem % 3600 / 60, rem % 60)
+}
+
+/// Child processes, terminated on drop.
+pub struct Children {
+    list: Vec<(String, Child, Option<ExitStatus>)>,
+}
+
+impl Children {
+    fn new() -> Self {
+        Self { list: Vec::new() }
+    }
+
+    fn spawn(&mut self, name: &str, args: &[String]) -> Result<()> {
+        let exe = std::env::current_exe().context("cannot find the hmc executable")?;
+        let mut cmd = Command::new(&exe);
+        cmd.args(args).stdin(Stdio::null()).stdout(Stdio::inherit()).stderr(Stdio::inherit());
+        #[cfg(target_os = "linux")]
+        {
+            use std::os::unix::process::CommandExt;
+            // SAFETY: prctl is async-signal-safe; it only asks the kernel to signal this child when the
+            // launcher thread that spawned it dies.
+            unsafe {
+                cmd.pre_exec(|| {
+                    libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+                    Ok(())
+                });
+            }
+        }
+        let child = cmd.spawn().with_context(|| format!("cannot start {name} ({} {})", exe.display(), args.join(" ")))?;
+        tracing::debug!("started {name} (pid {})", child.id());
+        self.list.push((name.to_string(), child, None));
+        Ok(())
+    }
+
+    /// Poll every child; returns the ones that exited since the last call.
+    fn poll(&mut self) -> Vec<(String, ExitStatus)> {
+        let mut out = Vec::new();
+        for (name, child, status) in &mut self.list {
+            if status.is_none() {
+                if let Ok(Some(s)) = child.try_wait() {
+                    *status = Some(s);
+                    out.push((name.clone(), s));
+                }
+            }
+        }
+        out
+    }
+
+    fn running(&self) -> Vec<&str> {
+        self.list.iter().filter(|(_, _, s)| s.is_none()).map(|(n, _, _)| n.as_str()).collect()
+    }
+
+    fn signal_all(&self, sig: i32) {
+        for (_, child, status) in &self.list {
+            if status.is_none() {
+                // SAFETY: kill(2) on our own child's pid.
+                unsafe {
+                    libc::kill(child.id() as libc::pid_t, sig);
+                }
+            }
+        }
+    }
+
+    /// SIGTERM every running child, wait up to `grace`, then SIGKILL.
+    fn terminate(&mut self, grace: Duration) -> Vec<(String, ExitStatus)> {
+        self.signal_all(libc::SIGTERM);
+        let end = Instant::now() + grace;
+        let mut exited = Vec::new();
+        while !self.running().is_empty() && Instant::now() < end {
+            exited.extend(self.poll());
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        for (_, child, status) in &mut self.list {
+            if status.is_none() {
+                let _ = child.kill();
+                *status = child.wait().ok();
+            }
+        }
+        exited
+    }
+}
+
+impl Drop for Children {
+    fn drop(&mut self) {
+        if !self.running().is_empty() {
+            self.terminate(Duration::from_secs(3));
+        }
+    }
+}
+
+/// Launch a run and wait for it.
+pub async fn launch(args: &RunArgs) -> Result<LaunchOutcome> {
+    let mut overrides = args.overrides.clone();
+    if args.external_controller {
+        overrides.push("controller.kind=\"external\"".into());
+    }
+    // Validate here, once, with a clear error, before starting anything.
+    let scenario = Scenario::load(args.scenario.as_deref(), &overrides).map_err(|e| anyhow!("{e}"))?;
+    let run_id = args.run_id.clone().unwrap_or_else(|| format!("{}-{}", scenario.run.name, utc_stamp()));
+    if run_id.is_empty() || !run_id.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
+        bail!("run id `{run_id}` must be ASCII letters, digits, '-' or '_' (it is a topic segment and a file name)");
+    }
+    let port = match args.port {
+        Some(p) => p,
+        None => free_port()?,
+    };
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let mut common = vec!["--run".to_string(), run_id.clone(), "--log".into(), args.log.clone()];
+    match &args.zenoh_config {
+        Some(cfg) => common.extend(["--zenoh-config".into(), cfg.display().to_string()]),
+        None => common.extend(["--endpoint".into(), endpoint.clone()]),
+    }
+    if let Some(s) = &args.scenario {
+        common.extend(["--scenario".into(), s.display().to_string()]);
+    }
+    for o in &overrides {
+        common.extend(["--set".into(), o.clone()]);
+    }
+    let summary = std::env::temp_dir().join(format!("hmc-{run_id}-{}-status.json", std::process::id()));
+    let _ = std::fs::remove_file(&summary);
+    let recording = (!args.no_recorder).then(|| args.output.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("{run_id}.mcap"))));
+    if let Some(r) = &recording {
+        if let Some(dir) = r.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        }
+    }
+
+    eprintln!(
+        "hmc: run {run_id}: {:?}, {} s, controller {:?}, hub {endpoint}{}",
+        scenario.run.pacing,
+        scenario.run.duration,
+        scenario.controller.kind,
+        recording.as_ref().map(|r| format!(", recording {}", r.display())).unwrap_or_default()
+    );
+
+    let mut children = Children::new();
+    let mut server = vec!["sim-server".to_string()];
+    server.extend(common.iter().cloned());
+    server.extend(["--summary-json".into(), summary.display().to_string()]);
+    if recording.is_some() {
+        server.extend(["--require".into(), "recorder".into()]);
+    }
+    if scenario.run.pacing == Pacing::Lockstep && !args.no_progress {
+        server.push("--progress".into());
+    }
+    children.spawn("sim-server", &server)?;
+    let node = |sub: &[&str]| -> Vec<String> {
+        let mut v: Vec<String> = sub.iter().map(|s| s.to_string()).collect();
+        v.extend(common.iter().cloned());
+        v
+    };
+    if let Some(r) = &recording {
+        let mut a = node(&["recorder"]);
+        a.extend(["--output".into(), r.display().to_string()]);
+        children.spawn("recorder", &a)?;
+    }
+    match args.wind {
+        NodeImpl::Real => children.spawn("wind-node", &node(&["wind-node"]))?,
+        NodeImpl::Null => children.spawn("wind-node", &node(&["null-node", "--role", "wind"]))?,
+    }
+    match (scenario.controller.kind, args.controller) {
+        (ControllerKind::External, _) => eprintln!(
+            "hmc: waiting for an external controller on hmc/{run_id}/controller/command (hub {endpoint}, \
+             within run.startup_timeout = {} s)",
+            scenario.run.startup_timeout
+        ),
+        (_, NodeImpl::Real) => children.spawn("controller-node", &node(&["controller-node"]))?,
+        (_, NodeImpl::Null) => children.spawn("controller-node", &node(&["null-node", "--role", "controller"]))?,
+    }
+
+    // Wait for sim-server; a node that fails first ends the run.
+    let mut failed: Vec<(String, String)> = Vec::new();
+    let mut interrupted = false;
+    let signal = hmc_bus::shutdown_signal();
+    tokio::pin!(signal);
+    let mut server_done = false;
+    let mut end_deadline: Option<Instant> = None;
+    loop {
+        for (name, st) in children.poll() {
+            if !st.success() {
+                failed.push((name.clone(), st.to_string()));
+                if name != "sim-server" && !server_done {
+                    eprintln!("hmc: {name} failed ({st}); stopping the run");
+                    children.signal_all(libc::SIGTERM);
+                }
+            }
+            if name == "sim-server" {
+                server_done = true;
+                // Give the nodes time to see the final status and the recorder to close its file.
+                end_deadline = Some(Instant::now() + Duration::from_secs(10));
+            }
+        }
+        if children.running().is_empty() {
+            break;
+        }
+        if end_deadline.is_some_and(|d| Instant::now() >= d) {
+            eprintln!("hmc: {} still running 10 s after the run ended; terminating", children.running().join(", "));
+            for (name, st) in children.terminate(Duration::from_secs(3)) {
+                if !st.success() {
+                    failed.push((name, st.to_string()));
+                }
+            }
+            break;
+        }
+        tokio::select! {
+            _ = tokio::time::sleep(Duration::from_millis(50)) => {}
+            _ = &mut signal, if !interrupted => {
+                interrupted = true;
+                eprintln!("hmc: interrupted; stopping every node");
+                children.signal_all(libc::SIGINT);
+                end_deadline = Some(Instant::now() + Duration::from_secs(10));
+            }
+        }
+    }
+    drop(children);
+
+    let status: Option<Status> = std::fs::read(&summary).ok().and_then(|b| serde_json::from_slice(&b).ok());
+    let _ = std::fs::remove_file(&summary);
+    let recording = recording.filter(|r| r.exists());
+    Ok(LaunchOutcome { status, recording, failed, interrupted })
+}
+
+/// `hmc run`: launch, print the KPIs, map the outcome to an exit code.
+pub async fn run(args: RunArgs) -> Result<()> {
+    let out = launch(&args).await?;
+    if let Some(path) = &out.recording {
+        match hmc_recordings::kpi::kpis_from_mcap_with(path, None, out.interrupted) {
+            Ok(k) => {
+                println!("\nKPIs of {} (study section 2.5 / table 5.2):", path.display());
+                println!("{}", k.table(None));
+            }
+            Err(e) => eprintln!("hmc: no KPIs from {}: {e:#}", path.display()),
+        }
+        println!("recording: {}", path.display());
+    }
+    for (name, st) in &out.failed {
+        eprintln!("hmc: {name} failed: {st}");
+    }
+    if out.interrupted {
+        bail!("interrupted");
+    }
+    match &out.status {
+        None => bail!("sim-server wrote no final status"),
+        Some(s) if s.state != RunState::Finished => {
+            bail!("run {:?} at step {}: {}", s.state, s.step, s.error.clone().unwrap_or_default())
+        }
+        Some(_) if !out.failed.is_empty() => bail!("{} node(s) failed", out.failed.len()),
+        Some(_) => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn utc_stamp_has_the_compact_iso_shape() {
+        let s = utc_stamp();
+        assert_eq!(s.len(), 15, "{s}");
+        assert_eq!(&s[8..9], "T");
+        assert!(s[..8].chars().all(|c| c.is_ascii_digit()) && s[9..].chars().all(|c| c.is_ascii_digit()));
+        assert!(s.as_str() >= "20240101T000000");
+    }
+
+    #[test]
+    fn a_free_port_can_be_bound_again() {
+        let p = free_port().expect("port");
+        assert!(p > 0);
+        std::net::TcpListener::bind(("127.0.0.1", p)).expect("rebind");
+    }
+}
