@@ -247,7 +247,7 @@ pub async fn launch(args: &RunArgs) -> Result<LaunchOutcome> {
     let mut children = Children::new();
     let mut server = vec!["sim-server".to_string()];
     server.extend(common.iter().cloned());
-    server.extend(["--summary-json".into(), summary.display().to_string()]);
+    server.extend(["--summary-json".into(), summary.display().to_string(), "--run-id".into(), run_id.clone()]);
     if recording.is_some() {
         server.extend(["--require".into(), "recorder".into()]);
     }

@@ -1,1 +1,141 @@
-fn main() {}
+//! `hmc`: the launcher and command-line interface of hmc-cosim.
+//!
+//! `hmc` alone runs the embedded reference scenario (= `hmc run`): sim-server, wind-node, controller-node
+//! and the recorder as separate processes over Zenoh on a free loopback port, then prints the KPIs. Each
+//! node can also be started alone (`hmc sim-server`, `hmc wind-node`, ...), see docs/runtime.md.
+
+mod bench;
+mod launcher;
+mod null_node;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "hmc", version, about = "Hook-mounted motion compensation co-simulation (hmc-cosim)")]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Cmd>,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run a scenario: every node as a separate process, recording, KPIs (the default).
+    Run(launcher::RunArgs),
+    /// The co-simulation server (plant, pacing, watchdog, control queryable).
+    SimServer(hmc_sim_server::SimServerArgs),
+    /// The wind node (turbulence, aerodynamic loads).
+    WindNode(hmc_wind_node::WindNodeArgs),
+    /// The controller node (the scenario's controller).
+    ControllerNode(hmc_controller_node::ControllerNodeArgs),
+    /// The recorder (every topic of a run into one MCAP file).
+    Recorder(hmc_recordings::RecordArgs),
+    /// Publish a recording back under a new prefix.
+    Replay(hmc_recordings::ReplayArgs),
+    /// Re-simulate a recording and compare the states bit for bit.
+    Resim(hmc_recordings::ResimArgs),
+    /// Describe a recording (topics, counts, rates, gaps).
+    Info(hmc_recordings::InfoArgs),
+    /// KPI report of a recording (table like the study's table 5.2, figures).
+    Report(hmc_recordings::ReportArgs),
+    /// Linear controller design toolkit (margins, bandwidths of the study's 1-DOF models).
+    Design(hmc_controller_node::design::DesignArgs),
+    /// Write the JSON Schemas of every payload to a folder.
+    Schemas {
+        /// Output folder.
+        #[arg(long, default_value = "docs/schemas")]
+        dir: PathBuf,
+    },
+    /// Print the effective scenario (file + overrides) as TOML, every key.
+    Scenario {
+        /// Scenario TOML file (default: the embedded reference scenario).
+        #[arg(long, value_name = "FILE.toml")]
+        scenario: Option<PathBuf>,
+        /// Override one key (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+    },
+    /// Runtime benchmarks: lockstep exchanges/s, real-time jitter and latency.
+    Bench(bench::BenchArgs),
+    /// A stand-in wind node or controller answering with zero loads / neutral commands (runtime tests).
+    NullNode(null_node::NullNodeArgs),
+}
+
+fn write_schemas(dir: &std::path::Path) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    for (name, schema) in hmc_messages::schemas() {
+        let path = dir.join(format!("{name}.json"));
+        let text = serde_json::to_string_pretty(&schema)? + "\n";
+        std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
+        println!("{}", path.display());
+    }
+    Ok(())
+}
+
+async fn dispatch(cmd: Cmd) -> Result<()> {
+    match cmd {
+        Cmd::Run(a) => {
+            hmc_bus::init_tracing("warn");
+            launcher::run(a).await
+        }
+        Cmd::SimServer(a) => {
+            hmc_bus::init_tracing(&a.common.log);
+            hmc_sim_server::run(a).await
+        }
+        Cmd::WindNode(a) => hmc_wind_node::run(a).await,
+        Cmd::ControllerNode(a) => hmc_controller_node::run(a).await,
+        Cmd::Recorder(a) => {
+            hmc_bus::init_tracing(&a.common.log);
+            hmc_recordings::record(a).await
+        }
+        Cmd::Replay(a) => {
+            hmc_bus::init_tracing("info");
+            hmc_recordings::replay(a).await
+        }
+        Cmd::Resim(a) => {
+            let out = hmc_recordings::resim(a)?;
+            anyhow::ensure!(out.identical(), "re-simulation differs from the recording");
+            Ok(())
+        }
+        Cmd::Info(a) => hmc_recordings::info(a).map(|_| ()),
+        Cmd::Report(a) => hmc_recordings::report(a).map(|_| ()),
+        Cmd::Design(a) => hmc_controller_node::design::run_design(&a),
+        Cmd::Schemas { dir } => write_schemas(&dir),
+        Cmd::Scenario { scenario, overrides } => {
+            let s = hmc_messages::scenario::Scenario::load(scenario.as_deref(), &overrides).map_err(|e| anyhow::anyhow!("{e}"))?;
+            print!("{}", s.to_toml());
+            Ok(())
+        }
+        Cmd::Bench(a) => {
+            hmc_bus::init_tracing("warn");
+            bench::run(a).await
+        }
+        Cmd::NullNode(a) => {
+            hmc_bus::init_tracing(&a.common.log);
+            null_node::run(a).await
+        }
+    }
+}
+
+#[tokio::main]
+async fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let cmd = cli.command.unwrap_or_else(|| {
+        #[derive(Parser)]
+        struct Defaults {
+            #[command(flatten)]
+            run: launcher::RunArgs,
+        }
+        Cmd::Run(Defaults::parse_from(["hmc"]).run)
+    });
+    match dispatch(cmd).await {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("hmc: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -15,7 +15,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, bail, Context, Result};
-use hmc_controller_node::hmc_control::{from_scenario, Controller};
+use hmc_controller_node::hmc_control::from_scenario;
 use hmc_messages::scenario::Scenario;
 use hmc_messages::PlantState;
 
@@ -80,16 +80,17 @@ fn python_controller_matches_the_rust_controller_step_by_step() -> Result<()> {
         .stderr(Stdio::inherit())
         .spawn()
         .context("python3 must be on PATH")?;
-    {
-        let mut stdin = child.stdin.take().ok_or_else(|| anyhow!("no stdin"))?;
-        let mut text = String::new();
-        for s in &states {
-            text.push_str(&serde_json::to_string(s)?);
-            text.push('\n');
-        }
-        stdin.write_all(text.as_bytes())?;
+    // Feed stdin from another thread: the script answers line by line, and a full stdout pipe would
+    // otherwise block it while we block on a full stdin pipe.
+    let mut stdin = child.stdin.take().ok_or_else(|| anyhow!("no stdin"))?;
+    let mut text = String::new();
+    for s in &states {
+        text.push_str(&serde_json::to_string(s)?);
+        text.push('\n');
     }
+    let feeder = std::thread::spawn(move || stdin.write_all(text.as_bytes()));
     let out = child.wait_with_output()?;
+    feeder.join().map_err(|_| anyhow!("stdin feeder panicked"))??;
     assert!(out.status.success(), "python controller failed: {:?}", out.status);
     let lines: Vec<&str> = std::str::from_utf8(&out.stdout)?.lines().collect();
     assert_eq!(lines.len(), expected.len());

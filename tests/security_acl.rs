@@ -185,7 +185,7 @@ async fn tls_peers_interoperate_and_only_the_controller_commands() -> Result<()>
     let n = 20u64;
 
     // The hub: what sim-server opens with `--zenoh-config configs/hil-tls/sim-server.json5`.
-    let router = open(shipped_config(&pki, "sim-server.json5", port, None)?, "router")?;
+    let router = open(shipped_config(&pki, "sim-server.json5", port, None)?, "router").await?;
     let plant_commands = router.declare_subscriber(format!("{RUN}/controller/command")).await.map_err(|e| anyhow!("{e}"))?;
     let plant_wind = router.declare_subscriber(format!("{RUN}/wind/loads")).await.map_err(|e| anyhow!("{e}"))?;
     let control = router.declare_queryable(format!("{RUN}/sim/control")).await.map_err(|e| anyhow!("{e}"))?;
@@ -208,12 +208,15 @@ async fn tls_peers_interoperate_and_only_the_controller_commands() -> Result<()>
 
     // Authenticated sessions: the controller, the wind node (a known identity, wrong role for commands),
     // the operator and an intruder whose certificate the rig's CA signed but whose CN the ACL ignores.
-    let controller = open(shipped_config(&pki, "controller-node.json5", port, None)?, "controller")?;
-    let wind = open(shipped_config(&pki, "wind-node.json5", port, None)?, "wind")?;
-    let operator = open(shipped_config(&pki, "operator.json5", port, None)?, "operator")?;
-    let intruder = open(shipped_config(&pki, "controller-node.json5", port, Some("intruder"))?, "intruder")?;
+    let controller = open(shipped_config(&pki, "controller-node.json5", port, None)?, "controller").await?;
+    let wind = open(shipped_config(&pki, "wind-node.json5", port, None)?, "wind").await?;
+    let operator = open(shipped_config(&pki, "operator.json5", port, None)?, "operator").await?;
+    let intruder = open(shipped_config(&pki, "controller-node.json5", port, Some("intruder"))?, "intruder").await?;
 
-    let ctrl_state = controller.declare_subscriber(format!("{RUN}/plant/state")).await.map_err(|e| anyhow!("{e}"))?;
+    // Plant-state readers that publish none themselves (a session's own puts reach its own subscribers
+    // locally, without the router): the operator and the server.
+    let ctrl_state = operator.declare_subscriber(format!("{RUN}/plant/state")).await.map_err(|e| anyhow!("{e}"))?;
+    let server_state = router.declare_subscriber(format!("{RUN}/plant/state")).await.map_err(|e| anyhow!("{e}"))?;
     let ctrl_wind = controller.declare_subscriber(format!("{RUN}/wind/loads")).await.map_err(|e| anyhow!("{e}"))?;
     let intruder_state = intruder.declare_subscriber(format!("{RUN}/plant/state")).await.map_err(|e| anyhow!("{e}"))?;
     // Let the declarations propagate through the router (bounded; a fixed settle time, not a timing test).
@@ -247,6 +250,7 @@ async fn tls_peers_interoperate_and_only_the_controller_commands() -> Result<()>
     tokio::time::sleep(Duration::from_millis(500)).await;
     let commands: Vec<Command> = commands.into_iter().chain(collect(&plant_commands, Duration::from_millis(200), |_: &[Command]| false).await).collect();
     let states: Vec<PlantState> = states.into_iter().chain(collect(&ctrl_state, Duration::from_millis(200), |_: &[PlantState]| false).await).collect();
+    let server_states: Vec<PlantState> = collect(&server_state, Duration::from_millis(200), |_: &[PlantState]| false).await;
     let intruder_saw: Vec<PlantState> = collect(&intruder_state, Duration::from_millis(200), |_: &[PlantState]| false).await;
 
     let mut by_sender: BTreeMap<String, u64> = BTreeMap::new();
@@ -257,11 +261,15 @@ async fn tls_peers_interoperate_and_only_the_controller_commands() -> Result<()>
     assert_eq!(by_sender.get("hmc-pid"), Some(&n), "controller commands reaching the plant: {by_sender:?}");
     assert_eq!(server_wind.len() as u64, n, "wind loads reaching the server");
     assert_eq!(peer_wind.len() as u64, n, "wind loads reaching the controller (client to client)");
-    assert_eq!(states.iter().filter(|s| s.configuration == "hmc").count() as u64, n, "server plant state reaching the controller");
+    assert_eq!(states.iter().filter(|s| s.configuration == "hmc").count() as u64, n, "server plant state reaching a client");
     // The ACL: nobody but the controller commands; nobody but the server puts plant state.
     assert_eq!(by_sender.get("intruder"), None, "intruder commands reached the plant");
     assert_eq!(by_sender.get("wind-node"), None, "wind-node commands reached the plant");
-    assert!(states.iter().all(|s| s.configuration == "hmc"), "a client's fake plant state reached the controller");
+    let fakes = states.iter().filter(|s| s.configuration != "hmc").count();
+    assert_eq!(fakes, 0, "fake plant states from clients reached another client");
+    let fakes_at_server = server_states.iter().filter(|s| s.configuration != "hmc").count();
+    assert_eq!(fakes_at_server, 0, "fake plant states from clients reached the server");
+    assert_eq!(server_states.len() as u64, n, "the server's own plant states (local delivery)");
     // An unknown identity cannot even listen.
     assert!(intruder_saw.is_empty(), "the intruder received {} plant states", intruder_saw.len());
 
@@ -307,7 +315,7 @@ async fn tls_peers_interoperate_and_only_the_controller_commands() -> Result<()>
             ("unauthorised command publications", 2 * n),
             ("unauthorised commands that reached the plant", 0),
             ("unauthorised plant-state publications", 3 * n),
-            ("fake plant states that reached the controller", 0),
+            ("fake plant states that reached another node", 0),
             ("sessions without a valid certificate that connected", 0),
         ],
         started.elapsed(),

@@ -232,7 +232,13 @@ fn report(m: ModelKind, params: &LinearParams, pid: PidGains, args: &DesignArgs)
         pid.ti,
         pid.td,
         pid.n,
-        if a.stable { "closed loop STABLE" } else { "closed loop UNSTABLE" }
+        if a.stable {
+            "closed loop STABLE"
+        } else if a.marginal {
+            "closed loop MARGINAL (a pole on the imaginary axis, e.g. a neutral state x_b does not see)"
+        } else {
+            "closed loop UNSTABLE"
+        }
     );
     let gm = a.gain_margin_db.map(|g| format!("{g:.2} dB at {:.4} Hz", a.phase_crossover_hz.unwrap_or(f64::NAN)));
     let pm = a.phase_margin_deg.map(|p| format!("{p:.1} deg at {:.4} Hz", a.gain_crossover_hz.unwrap_or(f64::NAN)));

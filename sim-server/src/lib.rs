@@ -153,8 +153,8 @@ pub async fn serve(args: &SimServerArgs, scenario: Scenario, sim: Box<dyn Simula
                             }
                         }
                         SampleKind::Delete => {
-                            if a.remove(name) {
-                                tracing::warn!("node gone: {name}");
+                            if a.remove(name) && name != NODE_NAME {
+                                tracing::info!("node gone: {name}");
                             }
                         }
                     }

@@ -600,6 +600,10 @@ impl Stepper {
 
     fn run_realtime(&mut self) -> Result<(), Halt> {
         set_timer_slack();
+        match set_realtime_priority() {
+            Ok(()) => tracing::info!("stepping thread: SCHED_FIFO priority {RT_PRIORITY}"),
+            Err(e) => tracing::info!("stepping thread: no real-time priority ({e}); jitter depends on the machine's load"),
+        }
         let n = self.scenario.run.exchanges();
         let period = Duration::from_secs_f64(self.dt() / self.scenario.run.real_time_factor);
         let watchdog = Duration::from_secs_f64(self.scenario.run.watchdog_timeout);
@@ -692,6 +696,29 @@ pub fn sleep_until(due: Instant) {
     }
     while Instant::now() < due {
         std::hint::spin_loop();
+    }
+}
+
+/// SCHED_FIFO priority of the real-time stepping thread (1–99; 50 leaves room above for IRQ threads).
+pub const RT_PRIORITY: i32 = 50;
+
+/// Put the calling thread under SCHED_FIFO at [`RT_PRIORITY`] (needs root or CAP_SYS_NICE / an rtprio
+/// limit; without it the thread keeps the normal scheduler and the run goes on).
+fn set_realtime_priority() -> Result<(), String> {
+    #[cfg(target_os = "linux")]
+    {
+        let param = libc::sched_param { sched_priority: RT_PRIORITY };
+        // SAFETY: pid 0 is the calling thread; `param` is a valid sched_param.
+        let r = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
+        if r == 0 {
+            Ok(())
+        } else {
+            Err(std::io::Error::last_os_error().to_string())
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        Err("not Linux".into())
     }
 }
 

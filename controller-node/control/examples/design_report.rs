@@ -26,10 +26,25 @@ fn main() {
             let pid = PidGains { n, ..m.study_pid() };
             match ss.analyse_loop(0, 0, &pid, 1e-4, 50.0, 500) {
                 Ok(a) => println!(
-                    "  PID {:?}: stable {} GM {:?} dB @ {:?} Hz, PM {:?} deg @ {:?} Hz, BW {:?} Hz",
-                    pid, a.stable, a.gain_margin_db, a.phase_crossover_hz, a.phase_margin_deg, a.gain_crossover_hz, a.bandwidth_hz
+                    "  PID {:?}: stable {} marginal {} GM {:?} dB @ {:?} Hz, PM {:?} deg @ {:?} Hz, BW {:?} Hz",
+                    pid, a.stable, a.marginal, a.gain_margin_db, a.phase_crossover_hz, a.phase_margin_deg, a.gain_crossover_hz, a.bandwidth_hz
                 ),
                 Err(e) => println!("  PID {pid:?}: {e}"),
+            }
+        }
+        let sc = hmc_messages::scenario::Scenario::default().controller;
+        let ours = match m {
+            ModelKind::XyTable => Some(&sc.xy_table),
+            ModelKind::Gyroscopes | ModelKind::GyroscopesEq377 => Some(&sc.gyroscope),
+            _ => None,
+        };
+        if let Some(g) = ours {
+            let pid = PidGains { kp: g.kp, ti: g.ti, td: g.td, n: g.derivative_filter };
+            if let Ok(a) = ss.analyse_loop(0, 0, &pid, 1e-4, 50.0, 500) {
+                println!(
+                    "  scenario default {:?}: stable {} marginal {} GM {:?} dB @ {:?} Hz, PM {:?} deg @ {:?} Hz, BW {:?} Hz",
+                    pid, a.stable, a.marginal, a.gain_margin_db, a.phase_crossover_hz, a.phase_margin_deg, a.gain_crossover_hz, a.bandwidth_hz
+                );
             }
         }
         println!("  study: poles {:?} margins {:?}", m.study_poles(), m.study_margins());

@@ -249,8 +249,8 @@ pub struct FeedForwardParams {
     /// Gain k_cog on the low-passed roll moment sent to the COG counterweight, relative to the rigid model
     /// 1/(M_cw2 g) [-]. The 6-DOF linearisation's low-frequency ratio is 1.84 (`hmc-study --design-ff`), but
     /// moving the 100 t counterweight with the wind excites the pendulum in y (study §4.4.5): over the
-    /// reference case's 5 seeds it raised the axial error, so the default is 0 — the HMC's COG-shift PI on
-    /// the gyroscope angle carries the slow moment (docs/STUDY.md).
+    /// reference case's 5 seeds it made the radial error worse (max 314 → 353 mm), so the default is 0 —
+    /// the HMC's COG-shift PI on the gyroscope angle carries the slow moment (docs/STUDY.md).
     pub cog_gain: f64,
     /// Time constant of the low-pass LP of the roll moment carried by the counterweight [s]. Slow, like
     /// the study's slowed-down COG loop (§4.4.5): a fast counterweight excites the pendulum in y.

@@ -289,13 +289,28 @@ pub async fn start(args: BridgeArgs) -> Result<RunningBridge> {
     };
     let geometry = SceneGeometry::from_scenario(&scenario);
 
+    // Advertise the run's main topics at once, so a viewer can subscribe before the run starts.
+    let mut channels = Channels { ctx, topics: topics.clone(), by_key: Default::default() };
+    for key in [
+        topics.plant_state(),
+        topics.wind_loads(),
+        topics.hub_wind(),
+        topics.command(),
+        topics.status(),
+        topics.clock(),
+        topics.viz("tf"),
+        topics.viz("scene"),
+    ] {
+        channels.get(&key)?;
+    }
+
     let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
     let task = {
         let counters = counters.clone();
         let state = Serve {
             session,
             topics: topics.clone(),
-            channels: Channels { ctx, topics: topics.clone(), by_key: Default::default() },
+            channels,
             server,
             geometry,
             counters,

@@ -232,17 +232,25 @@ pub fn run(args: StudyArgs) -> Result<()> {
     }
     let o = run_study(&args)?;
     let title = if o.plan.spec.title.is_empty() { o.plan.spec.name.clone() } else { o.plan.spec.title.clone() };
-    println!("{}", report::summary_md(&title, &o.summary, &o.plan.spec.study_values));
+    let mut text = report::summary_md(&title, &o.summary, &o.plan.spec.study_values);
+    text.push('\n');
     let failed_runs: Vec<&RunResult> = o.results.iter().filter(|r| r.error.is_some()).collect();
     for r in &failed_runs {
-        println!("run `{}` seed {} failed: {}", r.label, r.seed, r.error.as_deref().unwrap_or(""));
+        text.push_str(&format!("run `{}` seed {} failed: {}\n", r.label, r.seed, r.error.as_deref().unwrap_or("")));
     }
     let mut failed_checks = 0;
     for c in &o.checks {
-        println!("[{}] {} (value {:.4})", if c.passed { "ok" } else { "FAILED" }, c.what, c.value);
+        text.push_str(&format!("[{}] {} (value {:.4})\n", if c.passed { "ok" } else { "FAILED" }, c.what, c.value));
         failed_checks += (!c.passed) as usize;
     }
-    println!("results in {}", o.out.display());
+    text.push_str(&format!("results in {}\n", o.out.display()));
+    // A closed pipe (`| head`) is not an error of the study.
+    use std::io::Write as _;
+    if let Err(e) = std::io::stdout().lock().write_all(text.as_bytes()) {
+        if e.kind() != std::io::ErrorKind::BrokenPipe {
+            return Err(e).context("writing the summary");
+        }
+    }
     if args.strict && (failed_checks > 0 || !failed_runs.is_empty()) {
         bail!("{failed_checks} expectation(s) of study {} do not hold, {} run(s) failed", o.plan.spec.name, failed_runs.len());
     }
