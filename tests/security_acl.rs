@@ -20,6 +20,7 @@ use std::time::{Duration, Instant};
 use anyhow::{anyhow, Context, Result};
 use hmc_messages::{Command, PlantState, WindLoads, SCHEMA_VERSION};
 
+mod common;
 #[path = "common/faults.rs"]
 #[allow(dead_code)]
 mod faults;
@@ -271,7 +272,10 @@ async fn tls_peers_interoperate_and_only_the_controller_commands() -> Result<()>
     assert_eq!(fakes_at_server, 0, "fake plant states from clients reached the server");
     assert_eq!(server_states.len() as u64, n, "the server's own plant states (local delivery)");
     // An unknown identity cannot even listen.
-    assert!(intruder_saw.is_empty(), "the intruder received {} plant states", intruder_saw.len());
+    // (Its own fakes reach its own subscriber locally; the server's states must not reach it.)
+    let leaked = intruder_saw.iter().filter(|s| s.configuration == "hmc").count();
+    assert_eq!(leaked, 0, "the intruder received {leaked} of the server's plant states");
+    assert_eq!(intruder_saw.len() as u64, n, "the intruder's own fakes, delivered locally (the session works)");
 
     // sim/control: the operator is answered, the controller, the wind node and the intruder are not.
     let ask = |s: zenoh::Session| async move {

@@ -18,8 +18,8 @@
 //!
 //! and the HMC's PIDs ([`HmcController`]) stay as feedback on what is left (model error, the wind's force on
 //! the pendulum, the yaw the HMC cannot act on). The commands are the sums, clamped to the PID output
-//! limits and the gyroscope angle guard. The loads arrive through [`Controller::on_wind_loads`]; without
-//! them (a co-simulation controller node that does not subscribe `wind/loads`) the controller is the HMC.
+//! limits and the gyroscope angle guard. The loads arrive through [`Controller::on_wind_loads`] (same step
+//! in-process, same or previous step in the co-simulation); without them the controller is the HMC.
 //!
 //! Discretisation (exchange interval h): both filters by the bilinear (Tustin) transform, which keeps the
 //! lead's DC gain 1 and its high-frequency gain N exactly.
@@ -180,8 +180,10 @@ impl Controller for FeedForwardController {
         }
         let mut cmd = self.hmc.update(state)?;
         let m = &state.measurement;
-        // Loads for this very step only (a stale load would feed an old gust forward).
-        let loads = self.loads.as_ref().filter(|l| l.step == state.step);
+        // Loads of this step (in-process runners) or of the previous one (a co-simulation node may see
+        // `wind/loads` k only after `plant/state` k, since the wind node answers state k in parallel): a
+        // 10 ms older load is immaterial for the ≤ 1 Hz wind content; anything older is stale and ignored.
+        let loads = self.loads.as_ref().filter(|l| l.step <= state.step && l.step + 1 >= state.step);
         if let Some(l) = loads {
             let m_w = Self::roll_moment(l, state);
             // Counterweight: the slow part of the moment; gyroscopes: the rest (complementary split).
@@ -329,9 +331,17 @@ mod tests {
         assert!((FeedForwardController::roll_moment(&l, &st) - 5.0).abs() < 1e-12);
         let s = scenario();
         let mut ff = FeedForwardController::new(&s).unwrap();
-        ff.on_wind_loads(&loads(2, 1e6));
+        ff.on_wind_loads(&loads(1, 1e6));
         ff.update(&state(3)).unwrap();
-        assert_eq!(ff.terms(), (0.0, 0.0), "loads of step 2 do not drive step 3");
+        assert_eq!(ff.terms(), (0.0, 0.0), "loads of step 1 do not drive step 3");
+        // The previous step's loads are used (the co-simulation's ordering), a future step's are not.
+        ff.on_wind_loads(&loads(3, 1e6));
+        ff.update(&state(4)).unwrap();
+        assert!(ff.terms().1 != 0.0, "loads of step 3 drive step 4");
+        let mut ff = FeedForwardController::new(&s).unwrap();
+        ff.on_wind_loads(&loads(9, 1e6));
+        ff.update(&state(4)).unwrap();
+        assert_eq!(ff.terms(), (0.0, 0.0), "loads from a later step (a reset plant) are ignored");
     }
 
     #[test]

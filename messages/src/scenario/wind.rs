@@ -102,7 +102,11 @@ pub struct WindParams {
     /// Added to `run.seed` to seed the turbulence generator (different realisations with one master seed) [-].
     pub seed_offset: u64,
     /// Apply the IEC coherence also to v and w (IEC 61400-1 only specifies it for u) [-]. With `false`, v and
-    /// w are spatially uncorrelated between grid points.
+    /// w are spatially uncorrelated between grid points. Default `false`: TurbSim's default for the IEC
+    /// spectral models (`SCMod2`/`SCMod3` = "default" ⇒ no coherence for v and w), which is what the study ran
+    /// (its TurbSim input, appendix F, leaves every coherence key at "default"). With `true` the lift along the
+    /// 117 m span fluctuates coherently and the baseline root error roughly triples (2.4 m instead of 0.74 m
+    /// at seed 1), far from the study's 691 mm.
     pub coherent_vw: bool,
     /// Scale the box to the NTM standard deviations: `none`, `hub` or `all` (TurbSim's ScaleIEC 0/1/2).
     pub scale_iec: ScaleIec,
@@ -158,7 +162,7 @@ impl Default for WindParams {
             time_step: 0.05,
             box_duration: 0.0,
             seed_offset: 0,
-            coherent_vw: true,
+            coherent_vw: false,
             scale_iec: ScaleIec::Hub,
             bts_file: String::new(),
             step_time: 100.0,

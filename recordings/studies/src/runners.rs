@@ -4,7 +4,7 @@
 //!   the co-simulation's lockstep semantics (`hmc_plant::runner::run`: observe state k → wind loads k and
 //!   command k → step to k + 1). Several runs go in parallel on worker threads.
 //! - [`CoSim`] (`--cosim`): the full co-simulation, every node a separate process over Zenoh on loopback,
-//!   started as `hmc run --scenario CASE.toml --record CASE.mcap --endpoint tcp/127.0.0.1:PORT` (the launcher of
+//!   started as `hmc run --scenario CASE.toml --output CASE.mcap --port PORT --no-progress` (the launcher of
 //!   the root package; loopback only, a port per case so parallel cases do not meet); the
 //!   plant states are then read back from the MCAP recording (`plant/state` channel, JSON messages).
 //!
@@ -89,10 +89,11 @@ impl CaseRunner for CoSim {
             .arg("run")
             .arg("--scenario")
             .arg(&scenario_path)
-            .arg("--record")
+            .arg("--output")
             .arg(&mcap)
-            .arg("--endpoint")
-            .arg(format!("tcp/127.0.0.1:{port}"))
+            .arg("--port")
+            .arg(port.to_string())
+            .arg("--no-progress")
             .output()
             .with_context(|| format!("cannot start {}", self.hmc.display()))?;
         if !out.status.success() {
