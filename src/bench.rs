@@ -62,8 +62,8 @@ pub async fn run(args: BenchArgs) -> Result<()> {
     };
     let out = launch(&run).await?;
     let _ = std::fs::remove_dir_all(&dir);
-    let Some(s) = out.status else { bail!("sim-server wrote no final status") };
-    print_figures(args.kind, args.nodes, &s);
+    let Some(s) = &out.status else { bail!("sim-server wrote no final status") };
+    print_figures(args.kind, args.nodes, s);
     if !out.success() {
         bail!("the benchmark run did not finish cleanly (failed nodes: {:?})", out.failed);
     }

@@ -70,8 +70,15 @@ async fn killing_the_controller_trips_the_watchdog_and_a_new_one_resumes_control
     assert!(server.running(), "sim-server must never exit on a controller loss:\n{}", server.log());
 
     // Control queryable: status, scenario, pause/resume, stop.
-    let r = control(&session, &net.topics(), "get_status").await;
-    let st = r.status.expect("status");
+    // The status lists the new controller-node (within sim-server's 0.5 s liveliness refresh).
+    let mut st = Status::default();
+    for _ in 0..30 {
+        st = control(&session, &net.topics(), "get_status").await.status.expect("status");
+        if st.nodes_alive.iter().any(|n| n == "controller-node") {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
     assert_eq!(st.state, RunState::Running);
     assert!(st.nodes_alive.iter().any(|n| n == "controller-node"), "{:?}", st.nodes_alive);
     let r = control(&session, &net.topics(), "get_scenario").await;

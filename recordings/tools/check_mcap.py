@@ -74,7 +74,8 @@ def main(argv):
             f.seek(0)
             reader = NonSeekingReader(f, validate_crcs=True)
             try:
-                for schema, channel, message in reader.iter_messages():
+                # log_time_order=False: stream each message as read (ordering would buffer to the end).
+                for schema, channel, message in reader.iter_messages(log_time_order=False):
                     visit(schema, channel, message)
             except Exception as e2:  # noqa: BLE001 - the end of a truncated file
                 out["truncation"] = f"{type(e2).__name__}: {e2}"

@@ -50,6 +50,9 @@ pub const NODE_NAME: &str = "sim-server";
 /// Time the server stays on the bus after the run ended, so that every node sees the final status [ms].
 pub const LINGER_MS: u64 = 300;
 
+/// Period of the authoritative liveliness query that refreshes `Status.nodes_alive` [ms].
+pub const ALIVE_REFRESH_MS: u64 = 500;
+
 /// Command-line arguments of `hmc sim-server`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct SimServerArgs {
@@ -163,6 +166,36 @@ pub async fn serve(args: &SimServerArgs, scenario: Scenario, sim: Box<dyn Simula
             .await
             .map_err(|e| anyhow!("liveliness subscriber {}: {e}", topics.alive_all()))?
     };
+    // Two tokens of one name (a node restarted before the old session was cleaned up) would make a Delete
+    // hide the new node: every REFRESH_MS, take the authoritative set from a liveliness query.
+    let refresh_task = {
+        let alive = alive.clone();
+        let session = session.clone();
+        let topics = topics.clone();
+        tokio::spawn(async move {
+            let mut tick = tokio::time::interval(Duration::from_millis(ALIVE_REFRESH_MS));
+            loop {
+                tick.tick().await;
+                let Ok(replies) = session.liveliness().get(topics.alive_all()).timeout(Duration::from_millis(500)).await else {
+                    continue;
+                };
+                let mut now = BTreeSet::new();
+                while let Ok(r) = replies.recv_async().await {
+                    if let Ok(sample) = r.result() {
+                        if let Some(name) = topics.relative(sample.key_expr().as_str()).and_then(|r| r.strip_prefix("alive/")) {
+                            now.insert(name.to_string());
+                        }
+                    }
+                }
+                if let Ok(mut a) = alive.lock() {
+                    for n in now.difference(&a) {
+                        tracing::info!("node up: {n}");
+                    }
+                    *a = now;
+                }
+            }
+        })
+    };
 
     // Control queryable.
     let initial = Status {
@@ -251,6 +284,7 @@ pub async fn serve(args: &SimServerArgs, scenario: Scenario, sim: Box<dyn Simula
     let _ = session.put(topics.status(), encode(&status)).congestion_control(zenoh::qos::CongestionControl::Block).wait();
     node.close().await;
     control_task.abort();
+    refresh_task.abort();
     let _ = session.close().await;
     Ok(status)
 }

@@ -126,9 +126,11 @@ pub struct WindParams {
     /// Number of strip-theory sections along the blade [-] (study: MarIn nodes; at least 30).
     pub aero_sections: u32,
     /// Blade root position along y^b from the blade+yoke COG [m] (MODEL.md §2: −28.62 m). Must equal the
-    /// plant's. The blade extends `blade_length` from here towards +y^b.
+    /// plant's (`plant.geometry.blade_root`; the aero model refuses a mismatch). The blade extends
+    /// `blade_length` from here towards +y^b.
     pub blade_root_y: f64,
-    /// Blade length from root to tip [m] (MODEL.md §2, study E.3: 117.18 m).
+    /// Blade length from root to tip [m] (MODEL.md §2, study E.3: 117.18 m); must equal
+    /// `plant.geometry` blade_tip y − blade_root y.
     pub blade_length: f64,
     /// Number of wind vanes [-] (study table 2.7 / section 2.4.3: two, rotated by ±θ_v).
     pub vane_count: u32,
@@ -136,10 +138,10 @@ pub struct WindParams {
     pub vane_width: f64,
     /// Vane height (span, along z^h) H_v [m] (study table 2.7: 6 m).
     pub vane_height: f64,
-    /// Centre of the vanes' rotation axis in the hook frame H (from the lower-block COG) [m]. Default: r_v = 20 m
-    /// (study table 2.7) on the root side (−y^h, where drag on the vanes opposes the blade's wind moment about
-    /// z), at the blade COG height (9.45 m below the LB COG, UQC offset L_cog). **(choice)**: the study gives
-    /// only r_v; both vanes share this axis (they are flat plates without interference).
+    /// Centre of the vanes' rotation axis in the blade/yoke frame B (from the blade+yoke COG; the vanes are on
+    /// the yoke, study section 4.1.4) [m]. Default: r_v = 20 m (study table 2.7, "from blade COG") on the root
+    /// side (−y^b, where drag on the vanes opposes the blade's wind moment about z), at the COG height.
+    /// **(choice)**: the study gives only r_v; both vanes share this axis (flat plates without interference).
     pub vane_center: [f64; 3],
     /// Strip sections per vane over its height [-] (study section 4.1.4: 25 nodes).
     pub vane_sections: u32,
@@ -176,7 +178,7 @@ impl Default for WindParams {
             vane_count: 2,
             vane_width: 7.0,
             vane_height: 6.0,
-            vane_center: [0.0, -20.0, -9.45],
+            vane_center: [0.0, -20.0, 0.0],
             vane_sections: 25,
         }
     }

@@ -76,6 +76,11 @@ pub struct BridgeArgs {
     /// Write the bound port to this file once the server listens (for scripts and tests using `--port 0`).
     #[arg(long, value_name = "FILE")]
     pub port_file: Option<PathBuf>,
+    /// Key expressions to serve, relative to the run prefix (repeatable; default `**`, every topic). Each
+    /// subscribed key costs the hub one more copy per message: `--topics plant/state --topics 'sim/*'` serves
+    /// the scene and the plant plots at the least cost to a lockstep run (docs/BENCHMARKS.md, "Live view").
+    #[arg(long = "topics", value_name = "KEYEXPR")]
+    pub topics: Vec<String>,
 }
 
 impl BridgeArgs {
@@ -259,10 +264,17 @@ pub async fn start(args: BridgeArgs) -> Result<RunningBridge> {
 
     let counters = Arc::new(BridgeCounters::default());
     let (tx, rx) = tokio::sync::mpsc::channel::<(String, Vec<u8>)>(QUEUE_CAPACITY);
-    let subscriber = {
+    let keys: Vec<String> = if args.topics.is_empty() {
+        vec![topics.all()]
+    } else {
+        args.topics.iter().map(|k| format!("{}/{}", topics.prefix(), k.trim_start_matches('/'))).collect()
+    };
+    let mut subscribers = Vec::with_capacity(keys.len());
+    for key in &keys {
         let counters = counters.clone();
-        session
-            .declare_subscriber(topics.all())
+        let tx = tx.clone();
+        let sub = session
+            .declare_subscriber(key.as_str())
             .callback(move |sample| {
                 counters.received.fetch_add(1, Ordering::Relaxed);
                 let item = (sample.key_expr().as_str().to_string(), sample.payload().to_bytes().into_owned());
@@ -271,8 +283,11 @@ pub async fn start(args: BridgeArgs) -> Result<RunningBridge> {
                 }
             })
             .await
-            .map_err(|e| anyhow!("cannot subscribe to {}: {e}", topics.all()))?
-    };
+            .map_err(|e| anyhow!("cannot subscribe to {key}: {e}"))?;
+        subscribers.push(sub);
+    }
+    drop(tx);
+    let subscriber = subscribers;
     let node = NodeHandle::declare(&session, &topics, NODE_NAME).await?;
 
     let explicit = args.common.scenario.is_some() || !args.common.overrides.is_empty();

@@ -11,9 +11,9 @@
 //! study's eq. 4.54 drops the chord c, which makes M a force — kept dimensionally right here). Loads act at
 //! the quarter chord and are summed about the COG (eq. 4.56–4.57).
 //!
-//! Wind vanes: flat plates (Cl = 2 sin α cos α, Cd = 2 sin² α, Cm = −sin α / 4, eq. 4.60–4.62), span along
-//! z^h, chord along x^h rotated by ±θ_v about z^h (vane k uses +θ_v for even k, −θ_v for odd k), sections
-//! over the height, loads at the rotation axis, summed about the lower-block COG.
+//! Wind vanes: flat plates on the yoke (Cl = 2 sin α cos α, Cd = 2 sin² α, Cm = −sin α / 4, eq. 4.60–4.62),
+//! span along z^b, chord along x^b rotated by ±θ_v about z^b (vane k uses +θ_v for even k, −θ_v for odd k),
+//! sections over the height, loads at the rotation axis, summed about the lower-block COG.
 
 use hmc_messages::scenario::{Scenario, WindParams};
 use hmc_messages::{BodyState, PlantState, VaneLoads, WindLoads, SCHEMA_VERSION};
@@ -199,7 +199,22 @@ pub struct BodyLoads {
 
 impl Aero {
     /// The model of the scenario's `[wind]` section.
+    /// `wind.blade_root_y` and `wind.blade_length` must agree with `plant.geometry.blade_root` / `blade_tip`
+    /// (1 mm), so that the aero strips and the plant's blade are the same blade.
     pub fn from_scenario(s: &Scenario) -> Result<Self, WindError> {
+        let g = &s.plant.geometry;
+        if (g.blade_root[1] - s.wind.blade_root_y).abs() > 1e-3 {
+            return Err(WindError::param(
+                "wind.blade_root_y",
+                format!("{} differs from plant.geometry.blade_root y = {}", s.wind.blade_root_y, g.blade_root[1]),
+            ));
+        }
+        if (g.blade_tip[1] - g.blade_root[1] - s.wind.blade_length).abs() > 1e-3 {
+            return Err(WindError::param(
+                "wind.blade_length",
+                format!("{} differs from plant.geometry blade_tip y − blade_root y = {}", s.wind.blade_length, g.blade_tip[1] - g.blade_root[1]),
+            ));
+        }
         Self::new(&s.wind)
     }
 
@@ -259,14 +274,14 @@ impl Aero {
         &self.polars
     }
 
-    /// Loads for plant state `state`: blade loads from `bodies.blade`; vane loads (from `bodies.lower_block`
-    /// and `actuators.wind_vanes.angle`) when the configuration name contains `vane` and the scenario has
-    /// vanes. `step`, `seq` and `sim_time` are copied from the state.
+    /// Loads for plant state `state`: blade loads from `bodies.blade`; vane loads (on the yoke, i.e. moving
+    /// with `bodies.blade`, at `actuators.wind_vanes.angle`, moment about `bodies.lower_block`'s COG) when the
+    /// configuration name contains `vane` (`wind_vanes`) and the scenario has vanes. `step`, `seq` and `sim_time` are copied from the state.
     pub fn loads(&self, field: &WindField, state: &PlantState) -> WindLoads {
         let t = state.sim_time;
         let blade = self.blade_loads(field, t, &state.bodies.blade);
         let vanes = if state.configuration.contains("vane") {
-            self.vane_loads(field, t, &state.bodies.lower_block, state.actuators.wind_vanes.angle)
+            self.vane_loads(field, t, &state.bodies.blade, state.bodies.lower_block.position, state.actuators.wind_vanes.angle)
         } else {
             None
         };
@@ -313,20 +328,21 @@ impl Aero {
         BodyLoads { force: mat_vec(&r, &f_b), moment: mat_vec(&r, &m_b) }
     }
 
-    /// Aerodynamic loads on the vanes, mounted on the lower block `lb` (G), at vane angle `vane_angle` [rad]
-    /// about z^h; the moment is about the lower-block COG. `None` when the scenario has no vanes.
-    pub fn vane_loads(&self, field: &WindField, t: f64, lb: &BodyState, vane_angle: f64) -> Option<VaneLoads> {
+    /// Aerodynamic loads on the vanes, mounted on the yoke (study section 4.1.4: they move with the blade
+    /// body `blade`, G) at vane angle `vane_angle` [rad] about z^b (= z^h, UQC locked); the moment is about
+    /// the lower-block COG `lb_position` (G) as `VaneLoads` requires. `None` when the scenario has no vanes.
+    pub fn vane_loads(&self, field: &WindField, t: f64, blade: &BodyState, lb_position: Vec3, vane_angle: f64) -> Option<VaneLoads> {
         let vanes = self.vanes.as_ref()?;
-        let r = rotation(&lb.quaternion);
+        let r = rotation(&blade.quaternion);
         let half_rho = 0.5 * self.rho;
-        let mut f_h = [0.0; 3];
-        let mut m_h = [0.0; 3];
+        let mut f_b = [0.0; 3];
+        let mut m_b = [0.0; 3];
         for pt in &vanes.points {
             let arm = mat_vec(&r, pt);
-            let p = add(lb.position, arm);
-            let v_sec = add(lb.velocity, cross(lb.angular_velocity, arm));
-            let rel_h = mat_t_vec(&r, &sub(field.velocity(t, p), v_sec));
-            let (a, b) = (rel_h[0], rel_h[1]);
+            let p = add(blade.position, arm);
+            let v_sec = add(blade.velocity, cross(blade.angular_velocity, arm));
+            let rel_b = mat_t_vec(&r, &sub(field.velocity(t, p), v_sec));
+            let (a, b) = (rel_b[0], rel_b[1]);
             let v2 = a * a + b * b;
             if v2 < 1e-12 {
                 continue;
@@ -336,7 +352,7 @@ impl Aero {
             let gamma = b.atan2(a);
             for k in 0..vanes.count {
                 let theta = if k % 2 == 0 { vane_angle } else { -vane_angle };
-                // Angle from the chord (at θ about z^h) to the inflow, about +z^h; lift = z^h × inflow.
+                // Angle from the chord (at θ about z^b) to the inflow, about +z^b; lift = z^b × inflow.
                 let alpha = wrap_pi(gamma - theta);
                 let (sa, ca) = alpha.sin_cos();
                 let (cl, cd, cm) = (2.0 * sa * ca, 2.0 * sa * sa, -sa / 4.0);
@@ -344,12 +360,14 @@ impl Aero {
                 let (lift, drag) = (q * cl, q * cd);
                 let f = [drag * ux - lift * uy, drag * uy + lift * ux, 0.0];
                 let m = cross(*pt, f);
-                f_h = add(f_h, f);
-                // Nose-up (increasing α) is a rotation of the chord about −z^h.
-                m_h = add(m_h, [m[0], m[1], m[2] - q * vanes.width * cm]);
+                f_b = add(f_b, f);
+                // Nose-up (increasing α) is a rotation of the chord about −z^b.
+                m_b = add(m_b, [m[0], m[1], m[2] - q * vanes.width * cm]);
             }
         }
-        Some(VaneLoads { force: mat_vec(&r, &f_h), moment: mat_vec(&r, &m_h) })
+        let force = mat_vec(&r, &f_b);
+        let moment = add(mat_vec(&r, &m_b), cross(sub(blade.position, lb_position), force));
+        Some(VaneLoads { force, moment })
     }
 }
 

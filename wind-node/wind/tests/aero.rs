@@ -172,3 +172,17 @@ fn loads_copy_the_step_and_report_the_hub_wind() {
     assert_eq!(l.hub_wind, [15.0, 0.0, 0.0]);
     assert!(aero.sections() >= 30);
 }
+
+#[test]
+fn a_blade_that_differs_from_the_plant_blade_is_refused() {
+    // The aero strips and the plant's blade must be the same blade: a root moved in one place only is an error
+    // naming the key.
+    let mut s = Scenario::default();
+    s.wind.blade_root_y = -30.0;
+    let e = Aero::from_scenario(&s).unwrap_err().to_string();
+    assert!(e.contains("wind.blade_root_y") && e.contains("plant.geometry"), "{e}");
+    let mut s = Scenario::default();
+    s.plant.geometry.blade_tip[1] = 90.0;
+    let e = Aero::from_scenario(&s).unwrap_err().to_string();
+    assert!(e.contains("wind.blade_length"), "{e}");
+}
