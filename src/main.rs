@@ -43,6 +43,10 @@ enum Cmd {
     Report(hmc_recordings::ReportArgs),
     /// Linear controller design toolkit (margins, bandwidths of the study's 1-DOF models).
     Design(hmc_controller_node::design::DesignArgs),
+    /// Studies: the study's comparison and sensitivity sweeps over scenarios and seeds (see docs/STUDY.md).
+    Study(hmc_studies::StudyArgs),
+    /// Live bridge: serve the run's topics to Foxglove over WebSocket on 127.0.0.1 (see docs/live-view.md).
+    Bridge(hmc_live_bridge::BridgeArgs),
     /// Write the JSON Schemas of every payload to a folder.
     Schemas {
         /// Output folder.
@@ -103,6 +107,11 @@ async fn dispatch(cmd: Cmd) -> Result<()> {
         Cmd::Info(a) => hmc_recordings::info(a).map(|_| ()),
         Cmd::Report(a) => hmc_recordings::report(a).map(|_| ()),
         Cmd::Design(a) => hmc_controller_node::design::run_design(&a),
+        Cmd::Study(a) => hmc_studies::run(a),
+        Cmd::Bridge(a) => {
+            hmc_bus::init_tracing(&a.common.log);
+            hmc_live_bridge::run(a).await
+        }
         Cmd::Schemas { dir } => write_schemas(&dir),
         Cmd::Scenario { scenario, overrides } => {
             let s = hmc_messages::scenario::Scenario::load(scenario.as_deref(), &overrides).map_err(|e| anyhow::anyhow!("{e}"))?;

@@ -5,6 +5,7 @@
 # set-ups, alternating them REPS times so that background load hits all alike:
 #   none   — no bridge;
 #   bridge — the live bridge on, no viewer connected (it still builds the scene and publishes viz/** on Zenoh);
+#   lean   — the live bridge serving only plant/state and sim/* (--topics), no viewer;
 #   slow   — the live bridge on with a slow viewer (examples/slow_viewer: subscribes to every channel, reads one
 #            message per second).
 # Prints sim-server's exchanges per second (its final status, timing.exchanges_per_s) per run and the medians.
@@ -34,7 +35,9 @@ one() { # $1 = mode, $2 = rep
   "$T/wind-node" "${common[@]}" > "$WORK/$run.wind.log" 2>&1 & PIDS+=($!)
   "$T/controller-node" "${common[@]}" > "$WORK/$run.ctl.log" 2>&1 & PIDS+=($!)
   if [[ $mode != none ]]; then
-    "$T/live-bridge" "${common[@]}" --port "$wp" --exit-with-run > "$WORK/$run.bridge.log" 2>&1 & PIDS+=($!)
+    local sel=()
+    [[ $mode == lean ]] && sel=(--topics plant/state --topics 'sim/*')
+    "$T/live-bridge" "${common[@]}" --port "$wp" --exit-with-run "${sel[@]}" > "$WORK/$run.bridge.log" 2>&1 & PIDS+=($!)
   fi
   if [[ $mode == slow ]]; then
     "$T/examples/slow_viewer" --port "$wp" --delay-ms 1000 > "$WORK/$run.viewer.log" 2>&1 & PIDS+=($!)
@@ -48,14 +51,14 @@ one() { # $1 = mode, $2 = rep
 
 declare -A R
 for rep in $(seq 1 "$REPS"); do
-  for mode in none bridge slow; do
+  for mode in none bridge lean slow; do
     v=$(one "$mode" "$rep")
     R[$mode]="${R[$mode]:-} $v"
     echo "rep $rep $mode: $v exchanges/s"
   done
 done
 echo
-for mode in none bridge slow; do
+for mode in none bridge lean slow; do
   echo "$mode: ${R[$mode]} -> median $(printf '%s\n' ${R[$mode]} | sort -n | awk '{a[NR]=$1} END {print (NR%2)?a[(NR+1)/2]:(a[NR/2]+a[NR/2+1])/2}')"
 done
 echo "logs in $WORK"
