@@ -93,9 +93,8 @@ async fn every_consumed_topic_survives_bad_input_and_a_flood() {
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
     // Garbage control requests: answered with ok = false, never acted upon.
-    // (Not tried: an extra field next to a valid tag, e.g. {"request":"stop","now":true}, is accepted as
-    // that request: serde ignores unknown fields of internally tagged unit variants. See docs/RELIABILITY.md.)
-    for bad in [&b"\xff\xfe"[..], br#"{"request":"explode"}"#, br#"{"request":7}"#, br#"[1,2,3]"#] {
+    // An extra field next to a valid verb is refused too (it would otherwise stop the run).
+    for bad in [&b"\xff\xfe"[..], br#"{"request":"explode"}"#, br#"{"request":7}"#, br#"[1,2,3]"#, br#"{"request":"stop","now":true}"#] {
         let replies = session.get(topics.control()).payload(bad.to_vec()).timeout(Duration::from_secs(3)).await.expect("query");
         let reply = tokio::time::timeout(Duration::from_secs(4), replies.recv_async()).await.expect("a reply").expect("a reply");
         let r: hmc_messages::ControlReply = hmc_messages::decode(&reply.result().expect("ok").payload().to_bytes()).expect("ControlReply");

@@ -510,9 +510,10 @@ pub struct NodeStatus {
     pub error: Option<String>,
 }
 
-/// Query payload of `sim/control`.
+/// Query payload of `sim/control`: `{"request": "<verb>"}` and nothing else (an extra field is rejected as
+/// `wrong_schema`, so `{"request":"stop","now":true}` never stops a run by accident).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
-#[serde(tag = "request", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(tag = "request", rename_all = "snake_case", deny_unknown_fields, try_from = "ControlRequestWire")]
 pub enum ControlRequest {
     /// Start stepping (a server started with `--wait-start`).
     Start,
@@ -528,6 +529,34 @@ pub enum ControlRequest {
     GetScenario,
     /// Return the current status.
     GetStatus,
+}
+
+/// The wire form of [`ControlRequest`], decoded strictly: serde does not apply `deny_unknown_fields` to the
+/// unit variants of an internally tagged enum, so the request is read through this struct.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ControlRequestWire {
+    request: String,
+}
+
+impl TryFrom<ControlRequestWire> for ControlRequest {
+    type Error = String;
+    fn try_from(w: ControlRequestWire) -> Result<Self, String> {
+        Ok(match w.request.as_str() {
+            "start" => Self::Start,
+            "pause" => Self::Pause,
+            "resume" => Self::Resume,
+            "stop" => Self::Stop,
+            "reset" => Self::Reset,
+            "get_scenario" => Self::GetScenario,
+            "get_status" => Self::GetStatus,
+            other => {
+                return Err(format!(
+                    "unknown request `{other}`, expected one of start, pause, resume, stop, reset, get_scenario, get_status"
+                ))
+            }
+        })
+    }
 }
 
 /// Reply of `sim/control`.

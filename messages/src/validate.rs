@@ -288,5 +288,13 @@ mod tests {
         let r: ControlRequest = decode(br#"{"request":"pause"}"#).unwrap();
         assert_eq!(r, ControlRequest::Pause);
         assert!(decode::<ControlRequest>(br#"{"request":"explode"}"#).is_err());
+        // An extra field next to a valid verb is the wrong schema, not that verb.
+        let r = decode::<ControlRequest>(br#"{"request":"stop","now":true}"#).unwrap_err();
+        assert_eq!(r.reason, RejectReason::WrongSchema);
+        for verb in ["start", "pause", "resume", "stop", "reset", "get_scenario", "get_status"] {
+            let text = format!("{{\"request\":\"{verb}\"}}");
+            let r: ControlRequest = decode(text.as_bytes()).expect(verb);
+            assert_eq!(String::from_utf8(encode(&r)).unwrap(), text);
+        }
     }
 }

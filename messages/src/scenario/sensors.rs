@@ -35,6 +35,11 @@ pub struct SensorParams {
     pub yaw_rate_noise: f64,
     /// Added to `run.seed` for the sensor-noise stream (so noise and turbulence are independent) [-].
     pub seed_offset: u64,
+    /// Sensor dropout (fault): start time [s] of an interval during which no new measurement arrives and the
+    /// controller keeps seeing the last one (`flags.sensor_dropout` set). Works with `enabled = false` too.
+    pub dropout_start: f64,
+    /// Length of the dropout interval [s] (0 = no dropout).
+    pub dropout_duration: f64,
 }
 
 impl Default for SensorParams {
@@ -50,6 +55,8 @@ impl Default for SensorParams {
             yaw_noise: 1e-4,
             yaw_rate_noise: 1e-4,
             seed_offset: 7919,
+            dropout_start: 0.0,
+            dropout_duration: 0.0,
         }
     }
 }
@@ -65,6 +72,8 @@ impl SensorParams {
         check_range("sensors.gyro_rate_noise", self.gyro_rate_noise, 0.0, 10.0)?;
         check_range("sensors.yaw_noise", self.yaw_noise, 0.0, 10.0)?;
         check_range("sensors.yaw_rate_noise", self.yaw_rate_noise, 0.0, 10.0)?;
+        check_range("sensors.dropout_start", self.dropout_start, 0.0, 86_400.0)?;
+        check_range("sensors.dropout_duration", self.dropout_duration, 0.0, 86_400.0)?;
         Ok(())
     }
 }

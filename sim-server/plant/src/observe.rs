@@ -139,8 +139,8 @@ pub fn observe(model: &PlantModel, s: &PlantState) -> hmc_messages::PlantState {
         gyro_saturated: model.gyroscope.as_ref().is_some_and(|g| a.gyro.angle.abs() > g.saturation_angle),
         command_clamped: s.flags.command_clamped,
         safe_state: s.flags.safe_state,
-        fault_active: s.faults.any() || s.flags.uqc_slipping,
-        sensor_dropout: false,
+        fault_active: s.faults.any() || s.flags.uqc_slipping || s.sensors.dropout,
+        sensor_dropout: s.sensors.dropout,
     };
     hmc_messages::PlantState {
         schema_version: SCHEMA_VERSION,

@@ -23,6 +23,8 @@ pub struct SensorState {
     pub buffer: VecDeque<Measurement>,
     /// Delay in exchanges.
     pub delay: usize,
+    /// True while a sensor dropout holds the last measurement.
+    pub dropout: bool,
 }
 
 impl SensorState {
@@ -33,6 +35,7 @@ impl SensorState {
             rng: ChaCha8Rng::seed_from_u64(scenario.run.seed.wrapping_add(scenario.sensors.seed_offset)),
             buffer: VecDeque::with_capacity(delay + 2),
             delay,
+            dropout: false,
         }
     }
 }
@@ -47,10 +50,22 @@ fn noise(rng: &mut ChaCha8Rng, sigma: f64) -> f64 {
     }
 }
 
+/// True when `time` [s] falls in the scenario's sensor-dropout interval `[dropout_start, dropout_start +
+/// dropout_duration)`.
+pub fn in_dropout(p: &hmc_messages::scenario::SensorParams, time: f64) -> bool {
+    p.dropout_duration > 0.0 && time >= p.dropout_start && time < p.dropout_start + p.dropout_duration
+}
+
 /// Compute `s.measurement` for the current state.
 pub fn update(model: &PlantModel, s: &mut PlantState) {
-    let truth = crate::observe::truth_measurement(model, s);
     let p = &model.scenario.sensors;
+    // Dropout: no new sample arrives; the controller keeps the last measurement (what a held sensor bus
+    // value looks like), and the flag tells it so.
+    s.sensors.dropout = in_dropout(p, s.time);
+    if s.sensors.dropout {
+        return;
+    }
+    let truth = crate::observe::truth_measurement(model, s);
     if !p.enabled {
         s.measurement = truth;
         return;

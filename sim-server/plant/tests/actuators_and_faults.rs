@@ -371,3 +371,34 @@ fn linearised_modes_contain_the_pendulum_frequencies() {
     let row = lin.state_names.iter().position(|n| n == "blade.vx [m/s]").unwrap();
     assert!((lin.b[(row, fx)] * model.bodies.mass[2] - 1.0).abs() < 1e-6, "{}", lin.b[(row, fx)]);
 }
+
+#[test]
+fn a_sensor_dropout_holds_the_last_measurement_and_is_flagged() {
+    // Dropout from 1.0 s for 0.5 s: the measurement must equal the last sample before 1.0 s throughout the
+    // interval (exactly: a held value), the flag must be set exactly in [1.0, 1.5), and the measurement must
+    // follow the truth again afterwards (sensor model otherwise off ⇒ measurement = truth).
+    let mut sc = scenario(Configuration::Hmc, 3.0);
+    sc.sensors.dropout_start = 1.0;
+    sc.sensors.dropout_duration = 0.5;
+    let model = PlantModel::new(&sc).unwrap();
+    let mut states = Vec::new();
+    runner::run(&model, wind, |_| None, |s| states.push(s.clone())).unwrap();
+    let held = states.iter().rev().find(|s| s.sim_time < 1.0 - 1e-9).unwrap().measurement.clone();
+    let mut in_dropout = 0;
+    for s in &states {
+        let inside = s.sim_time >= 1.0 - 1e-9 && s.sim_time < 1.5 - 1e-9;
+        assert_eq!(s.flags.sensor_dropout, inside, "t = {}", s.sim_time);
+        if inside {
+            in_dropout += 1;
+            assert_eq!(s.measurement, held, "t = {}", s.sim_time);
+            assert!(s.flags.fault_active);
+        } else {
+            assert_eq!(s.measurement.root_position, s.blade_root.position, "t = {}", s.sim_time);
+        }
+    }
+    assert_eq!(in_dropout, 50, "0.5 s at 100 Hz");
+    // The truth kept moving under the held measurement (the wind is not zero).
+    let first = states.iter().find(|s| s.flags.sensor_dropout).unwrap();
+    let last = states.iter().rev().find(|s| s.flags.sensor_dropout).unwrap();
+    assert_ne!(first.blade_root.position, last.blade_root.position);
+}
