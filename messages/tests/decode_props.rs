@@ -502,17 +502,8 @@ generic_properties!(
 // Physical plausibility and non-finite values (the validators)
 // ------------------------------------------------------------------------------------------------
 
-/// The plausibility bounds of `hmc_messages` (`validate::bounds`, not exported from the crate — mirrored
-/// here; the properties below fail if the two ever disagree, since a value just beyond a bound that is
-/// accepted, or one just inside that is rejected, breaks them).
-mod bounds {
-    pub const MAX_FORCE: f64 = 1.0e8;
-    pub const MAX_MOMENT: f64 = 1.0e10;
-    pub const MAX_WIND: f64 = 200.0;
-    pub const MAX_STROKE_REF: f64 = 100.0;
-    pub const MAX_RATE_REF: f64 = 100.0;
-    pub const MAX_ANGLE_REF: f64 = 100.0;
-}
+/// The plausibility bounds of the decoders (`hmc_messages::bounds`).
+use hmc_messages::bounds;
 
 /// The command fields, in a fixed order, for picking one.
 fn command_field(c: &mut Command, i: usize) -> (&'static str, &mut f64, f64) {
