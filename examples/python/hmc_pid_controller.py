@@ -100,8 +100,10 @@ class HmcController:
         self.h = h
         self.lever_arm = args.root_lever_arm
         self.guard = math.radians(args.gyro_angle_guard_deg)
-        xy = (args.xy_kp, args.xy_ti, args.xy_td, args.n, args.xy_limit, args.xy_rate_limit, h)
-        self.xy = [Pid(*xy), Pid(*xy)]
+        self.xy = [
+            Pid(args.xy_kp, args.xy_ti, args.xy_td, args.n, args.xy_limit, args.xy_rate_limit, h),
+            Pid(args.xy_y_kp, args.xy_y_ti, args.xy_y_td, args.n, args.xy_y_limit, args.xy_y_rate_limit, h),
+        ]
         self.gyro = Pid(args.gyro_kp, args.gyro_ti, args.gyro_td, args.n, args.gyro_limit, args.gyro_rate_limit, h)
         self.cog = Pid(args.cog_kp, args.cog_ti, 0.0, args.n, args.cog_limit, args.cog_rate_limit, h)
         self.last_step = None
@@ -170,9 +172,14 @@ def parse_args(argv=None):
     p.add_argument("--stdio", action="store_true", help="no Zenoh: PlantState JSON lines in, Command lines out")
     p.add_argument("--idle-timeout", type=float, default=120.0, help="exit after this long without a state [s]")
     # Gains: the defaults of the [controller] section (table 3.14; XY and COG shift retuned, see docs).
-    p.add_argument("--xy-kp", type=float, default=2.0)
-    p.add_argument("--xy-ti", type=float, default=2.0)
-    p.add_argument("--xy-td", type=float, default=0.15)
+    p.add_argument("--xy-kp", type=float, default=3.0, help="x^h loop")
+    p.add_argument("--xy-ti", type=float, default=1.0)
+    p.add_argument("--xy-td", type=float, default=0.1)
+    p.add_argument("--xy-y-kp", type=float, default=1.0, help="y^h loop")
+    p.add_argument("--xy-y-ti", type=float, default=0.05)
+    p.add_argument("--xy-y-td", type=float, default=0.15)
+    p.add_argument("--xy-y-limit", type=float, default=0.5)
+    p.add_argument("--xy-y-rate-limit", type=float, default=0.5)
     p.add_argument("--xy-limit", type=float, default=0.5)
     p.add_argument("--xy-rate-limit", type=float, default=0.5)
     p.add_argument("--gyro-kp", type=float, default=9.5)
@@ -180,10 +187,10 @@ def parse_args(argv=None):
     p.add_argument("--gyro-td", type=float, default=0.8)
     p.add_argument("--gyro-limit", type=float, default=1.0)
     p.add_argument("--gyro-rate-limit", type=float, default=2.0)
-    p.add_argument("--cog-kp", type=float, default=2.0)
-    p.add_argument("--cog-ti", type=float, default=10.0)
+    p.add_argument("--cog-kp", type=float, default=1.0)
+    p.add_argument("--cog-ti", type=float, default=15.0)
     p.add_argument("--cog-limit", type=float, default=4.0)
-    p.add_argument("--cog-rate-limit", type=float, default=0.2)
+    p.add_argument("--cog-rate-limit", type=float, default=0.15)
     p.add_argument("--n", type=float, default=10.0, help="derivative filter ratio N")
     p.add_argument("--root-lever-arm", type=float, default=28.62)
     p.add_argument("--gyro-angle-guard-deg", type=float, default=80.0)
@@ -203,7 +210,7 @@ def apply_controller_section(args, c):
     """Take gains and limits from a [controller] section (ControllerParams as JSON)."""
     if "id" in c:
         args.id = c["id"]
-    for loop, prefix in (("xy_table", "xy"), ("gyroscope", "gyro"), ("cog_shift", "cog")):
+    for loop, prefix in (("xy_table", "xy"), ("xy_table_y", "xy_y"), ("gyroscope", "gyro"), ("cog_shift", "cog")):
         g = c.get(loop, {})
         for key, attr in (("kp", "kp"), ("ti", "ti"), ("td", "td"), ("output_limit", "limit"), ("rate_limit", "rate_limit")):
             if key in g and hasattr(args, f"{prefix}_{attr}"):

@@ -90,14 +90,23 @@ fn run(s: &Scenario, skip: f64) -> anyhow::Result<Kpi> {
     let mut kpi = Kpi::default();
     let t0 = std::time::Instant::now();
     let trace = std::env::var_os("HMC_TRACE").is_some();
+    let last_loads = std::cell::RefCell::new(None::<hmc_messages::WindLoads>);
     let wind = |st: &PlantState| {
         let l = aero.loads(&field, st);
+        *last_loads.borrow_mut() = Some(l.clone());
         if trace && st.step % 100 == 0 {
             eprintln!("wind t {:6.1} F [{:+.0} {:+.0} {:+.0}] M [{:+.0} {:+.0} {:+.0}]", st.sim_time, l.force[0], l.force[1], l.force[2], l.moment[0], l.moment[1], l.moment[2]);
         }
         l
     };
-    hmc_plant::runner::run(&model, wind, |st| controller.update(st), |st| kpi.add(st, skip))
+    // The wind loads of step k reach the controller with plant state k, as in lockstep.
+    let control = |st: &PlantState| {
+        if let Some(l) = last_loads.borrow_mut().take() {
+            controller.on_wind_loads(&l);
+        }
+        controller.update(st)
+    };
+    hmc_plant::runner::run(&model, wind, control, |st| kpi.add(st, skip))
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     kpi.wall_s = t0.elapsed().as_secs_f64();
     if kpi.samples > 0 {
@@ -141,7 +150,7 @@ fn main() -> anyhow::Result<()> {
         let kb = run(&b, skip)?;
         let mut h = base.clone();
         h.run.seed = *seed;
-        h.plant.configuration = Configuration::Hmc;
+        if std::env::var_os("KEEP_CFG").is_none() { h.plant.configuration = Configuration::Hmc; }
         h.controller.kind = ControllerKind::Hmc;
         let kh = run(&h, skip)?;
         let red_rad = 100.0 * (1.0 - kh.max_radial / kb.max_radial);

@@ -54,8 +54,9 @@ impl HmcController {
             hook_frame: p.error_in_hook_frame,
             xy: [
                 Pid::new(&p.xy_table, exchange_interval).map_err(ctx("xy_table"))?,
-                Pid::new(&p.xy_table, exchange_interval).map_err(ctx("xy_table"))?,
+                Pid::new(&p.xy_table_y, exchange_interval).map_err(ctx("xy_table_y"))?,
             ],
+
             gyro: Pid::new(&p.gyroscope, exchange_interval).map_err(ctx("gyroscope"))?,
             cog: Pid::new(&p.cog_shift, exchange_interval).map_err(ctx("cog_shift"))?,
             last_step: None,
@@ -70,6 +71,7 @@ impl HmcController {
     pub fn from_scenario(s: &hmc_messages::scenario::Scenario) -> Result<Self, ControlError> {
         let mut c = s.controller.clone();
         c.xy_table.output_limit = c.xy_table.output_limit.min(s.plant.xy_table.stroke_limit);
+        c.xy_table_y.output_limit = c.xy_table_y.output_limit.min(s.plant.xy_table.stroke_limit);
         c.cog_shift.output_limit = c.cog_shift.output_limit.min(s.plant.cog_shift.stroke_limit);
         c.gyroscope.output_limit = c.gyroscope.output_limit.min(s.plant.gyroscope.rate_limit);
         Self::new(&c, s.run.exchange_interval)

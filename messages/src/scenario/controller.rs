@@ -2,8 +2,8 @@
 //! (MODEL.md §6, study section 5.2, tables 3.5, 3.14, 3.17).
 //!
 //! The HMC controller has four loops (study figure 5.3):
-//! - `xy_table`: two PIDs, on the root error e₁ₓ and e₁ᵧ (rotated into the hook frame H) → XY-table cylinder
-//!   stroke references d_x, d_y [m]. Gains: table 3.5 (error in m, output in m).
+//! - `xy_table`, `xy_table_y`: two PIDs, on the root error e₁ₓ and e₁ᵧ (rotated into the hook frame H) →
+//!   XY-table cylinder stroke references d_x, d_y [m]. Gains: table 3.5 (error in m, output in m), retuned.
 //! - `gyroscope`: a PID on the root error e₁z, converted to the equivalent blade roll angle
 //!   e_φ = −e₁z / `root_lever_arm` [rad] (the 1-DOF model of study §3.4.5 / C.4 is a roll model), → gyroscope
 //!   precession-rate reference [rad/s]. Gains: table 3.14 (error in rad, output in rad/s).
@@ -91,6 +91,9 @@ impl PartialPid {
 fn de_xy<'de, D: serde::Deserializer<'de>>(d: D) -> Result<PidParams, D::Error> {
     Ok(PartialPid::deserialize(d)?.over(ControllerParams::default().xy_table))
 }
+fn de_xy_y<'de, D: serde::Deserializer<'de>>(d: D) -> Result<PidParams, D::Error> {
+    Ok(PartialPid::deserialize(d)?.over(ControllerParams::default().xy_table_y))
+}
 fn de_gyro<'de, D: serde::Deserializer<'de>>(d: D) -> Result<PidParams, D::Error> {
     Ok(PartialPid::deserialize(d)?.over(ControllerParams::default().gyroscope))
 }
@@ -119,15 +122,25 @@ pub struct ControllerParams {
     pub kind: ControllerKind,
     /// Controller identity written into every `Command.controller_id` (1..=128 characters).
     pub id: String,
-    /// XY-table loops (one PID per axis, same gains). Error e₁ₓ, e₁ᵧ in m (hook frame H), output stroke
-    /// reference in m. Study table 3.5: K_p = 1, T_i = 0.2 s, T_d = 0.15 s (GM ∞, PM 60°, BW 3.67 Hz).
-    /// Default here K_p = 2, T_i = 2 s, T_d = 0.15 s: with the study's T_i = 0.2 s (and up to 0.5 s) the x
+    /// XY-table loop along x^h (`xy_table_y` holds the y^h loop). Error e₁ₓ in m (hook frame H), output
+    /// stroke reference in m. Study table 3.5: K_p = 1, T_i = 0.2 s, T_d = 0.15 s (GM ∞, PM 60°, BW 3.67 Hz).
+    /// Default here K_p = 3, T_i = 1 s, T_d = 0.1 s: with the study's T_i = 0.2 s (and up to 0.5 s) the x
     /// loop of the 6-DOF plant excites a growing yaw/x oscillation in steady 15 m/s wind (blade yaw ±5°,
-    /// root error metres; docs/controller-design.md); T_i ≥ 1 s removes it and K_p = 2 recovers the rejection.
+    /// root error metres; docs/controller-design.md); T_i ≥ 1 s removes it, and K_p = 3 recovers the
+    /// rejection of the yaw-driven root motion (1° of yaw moves the root 0.5 m in x) without driving the
+    /// cylinder into its 100 kN force limit (K_p = 4 does, a quarter of the time). Tuning: docs/RESULTS.md.
     /// Output limit 0.5 m: the concept cylinders' 0.5 m stroke (study table 2.6 / §3.3.1). Rate limit
     /// 0.5 m/s: our choice (the study gives none): 0.5 m in 1 s, well above what the 0.1 Hz wind content needs.
     #[serde(deserialize_with = "de_xy")]
     pub xy_table: PidParams,
+    /// XY-table loop along y^h (same units; keys absent keep these defaults). Default K_p = 1, T_i = 0.05 s,
+    /// T_d = 0.15 s: the study's table-3.5 K_p and T_d with a 4× faster integral. The y loop rejects the
+    /// slow sway of the whole suspended load along y (period ≈ 11 s, almost undamped); the XY table cannot
+    /// damp that sway (table and counterweight move oppositely, the suspended COG stays put), only track it,
+    /// so the rejection is the loop gain at the sway frequency: ≈ 9 with T_i = 0.2 s (axial error −80 %
+    /// on the reference winds), ≈ 36 with T_i = 0.05 s (−92…97 %). The x loop cannot take that integral.
+    #[serde(deserialize_with = "de_xy_y")]
+    pub xy_table_y: PidParams,
     /// Gyroscope loop. Error e_φ = −e₁z/`root_lever_arm` [rad] (equivalent blade roll), output precession-rate
     /// reference [rad/s]. Study table 3.14: K_p = 9.5, T_i = 0.465 s, T_d = 0.8 s (GM 22.3 dB, PM 61°,
     /// BW 0.464 Hz). Output limit 1 rad/s and rate limit 2 rad/s²: our choice (the study gives none; the
@@ -135,10 +148,12 @@ pub struct ControllerParams {
     #[serde(deserialize_with = "de_gyro")]
     pub gyroscope: PidParams,
     /// COG-shift loop: error e₂ = 0 − θ_gy [rad] (gyroscope precession angle), output counterweight position
-    /// reference along y^h [m]. Our tuning (see docs/controller-design.md): K_p = 2 m/rad, T_i = 10 s, no D —
-    /// a loop about ten times slower than the gyroscope loop. Output limit 4 m (the plant's COG-cylinder
-    /// stroke; the study needed 3.43 m, table 5.2); rate limit 0.2 m/s (our choice: faster moves of the
-    /// 100 t counterweight exceed the 100 kN cylinder force and shake the load in y).
+    /// reference along y^h [m]. Our tuning (docs/controller-design.md, docs/RESULTS.md): K_p = 1 m/rad,
+    /// T_i = 15 s, no D, rate limit 0.15 m/s. The trade-off: every move of the 100 t counterweight pushes the
+    /// rest of the 662 t load the other way and sets the ~11 s y sway going (axial error), while a slow
+    /// counterweight leaves the gusts to the gyroscopes, which then run into the angle guard (radial
+    /// error). K_p = 2, T_i = 10 s, 0.2 m/s (session 1) lost 80 → 20 % of the axial reduction to the sway.
+    /// Output limit 4 m (the plant's COG-cylinder stroke; the study needed 3.43 m, table 5.2).
     #[serde(deserialize_with = "de_cog")]
     pub cog_shift: PidParams,
     /// Lever arm converting the vertical root error into blade roll, ℓ [m]: the root's distance from the blade
@@ -164,8 +179,17 @@ impl Default for ControllerParams {
             kind: ControllerKind::Hmc,
             id: "hmc-pid".into(),
             xy_table: PidParams {
-                kp: 2.0,
-                ti: 2.0,
+                kp: 3.0,
+                ti: 1.0,
+                td: 0.1,
+                derivative_filter: 10.0,
+                output_limit: 0.5,
+                rate_limit: 0.5,
+                tracking_time: 0.0,
+            },
+            xy_table_y: PidParams {
+                kp: 1.0,
+                ti: 0.05,
                 td: 0.15,
                 derivative_filter: 10.0,
                 output_limit: 0.5,
@@ -182,12 +206,12 @@ impl Default for ControllerParams {
                 tracking_time: 0.0,
             },
             cog_shift: PidParams {
-                kp: 2.0,
-                ti: 10.0,
+                kp: 1.0,
+                ti: 15.0,
                 td: 0.0,
                 derivative_filter: 10.0,
                 output_limit: 4.0,
-                rate_limit: 0.2,
+                rate_limit: 0.15,
                 tracking_time: 0.0,
             },
             root_lever_arm: 28.62,
@@ -209,6 +233,7 @@ impl ControllerParams {
             });
         }
         self.xy_table.validate("controller.xy_table")?;
+        self.xy_table_y.validate("controller.xy_table_y")?;
         self.gyroscope.validate("controller.gyroscope")?;
         self.cog_shift.validate("controller.cog_shift")?;
         check_range("controller.root_lever_arm", self.root_lever_arm, 0.1, 200.0)?;

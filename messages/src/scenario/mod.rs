@@ -98,7 +98,12 @@ impl Scenario {
     /// Parse a TOML document (keys absent from it keep their defaults), then apply `overrides`
     /// (`key=value` strings), then validate.
     pub fn from_toml_with(text: &str, overrides: &[String]) -> Result<Self, ScenarioError> {
-        let mut value: toml::Value = text.parse::<toml::Table>().map(toml::Value::Table).map_err(|e| ScenarioError::Syntax(e.to_string()))?;
+        let doc: toml::Value = text.parse::<toml::Table>().map(toml::Value::Table).map_err(|e| ScenarioError::Syntax(e.to_string()))?;
+        // Start from the embedded default and lay the document over it, key by key, so a file or a
+        // `--set` that names one key of a section (`plant.cog_shift.stroke_limit=5`) keeps the section's
+        // other keys at their defaults.
+        let mut value = toml::Value::try_from(Scenario::default()).map_err(|e| ScenarioError::Syntax(e.to_string()))?;
+        merge(&mut value, doc);
         for o in overrides {
             apply_override(&mut value, o)?;
         }
@@ -138,6 +143,23 @@ impl Scenario {
         self.sensors.validate()?;
         self.faults.validate()?;
         Ok(())
+    }
+}
+
+/// Lay `over` onto `base`: tables merge key by key, every other value replaces.
+fn merge(base: &mut toml::Value, over: toml::Value) {
+    match (base, over) {
+        (toml::Value::Table(b), toml::Value::Table(o)) => {
+            for (k, v) in o {
+                match b.get_mut(&k) {
+                    Some(slot) => merge(slot, v),
+                    None => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+        }
+        (slot, v) => *slot = v,
     }
 }
 
