@@ -472,6 +472,16 @@ pub async fn wait_for_run_end(session: &zenoh::Session, topics: &Topics) -> Resu
 }
 
 /// Convert a Zenoh error (a boxed error) into `anyhow` with context.
+/// Congestion control of a node's data topics (`plant/state`, `wind/loads`, `controller/command`): in lockstep
+/// `Block`, so that a slow subscriber (the recorder) never loses a message — the run waits instead; in real
+/// time `Drop`, so that no node ever blocks on a peer and the wall clock holds.
+pub fn data_congestion(pacing: hmc_messages::Pacing) -> zenoh::qos::CongestionControl {
+    match pacing {
+        hmc_messages::Pacing::Lockstep => zenoh::qos::CongestionControl::Block,
+        hmc_messages::Pacing::RealTime => zenoh::qos::CongestionControl::Drop,
+    }
+}
+
 pub fn zerr<E: std::fmt::Display>(context: &str) -> impl FnOnce(E) -> anyhow::Error + '_ {
     move |e| anyhow!("{context}: {e}")
 }

@@ -53,8 +53,11 @@ pub async fn run(args: ControllerNodeArgs) -> Result<()> {
     // Feed-forward controllers (hmc_control::FeedForwardController) read the wind loads; others ignore them.
     let loads_sub =
         session.declare_subscriber(topics.wind_loads()).await.map_err(hmc_bus::zerr("subscribe wind/loads"))?;
-    let publisher =
-        session.declare_publisher(topics.command()).await.map_err(hmc_bus::zerr("declare controller/command"))?;
+    let publisher = session
+        .declare_publisher(topics.command())
+        .congestion_control(hmc_bus::data_congestion(scenario.run.pacing))
+        .await
+        .map_err(hmc_bus::zerr("declare controller/command"))?;
     let control_key = format!("{}/{CONTROL_KEY}", topics.prefix());
     let queryable =
         session.declare_queryable(&control_key).await.map_err(hmc_bus::zerr("declare controller/control"))?;

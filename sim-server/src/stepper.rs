@@ -18,7 +18,6 @@ use hmc_messages::{
     encode, Clock, Command, Pacing, PlantState, RejectReason, Rejection, RunState, Status, Timing, WindLoads,
     SCHEMA_VERSION,
 };
-use zenoh::qos::CongestionControl;
 use zenoh::Wait;
 
 use crate::control::ControlShared;
@@ -59,10 +58,7 @@ pub struct Publishers {
 /// that a slow subscriber (the recorder) never loses a state; in real time dropping, so the server never
 /// blocks on a peer.
 pub fn publishers(session: &zenoh::Session, topics: &hmc_messages::Topics, pacing: Pacing) -> anyhow::Result<Publishers> {
-    let cc = match pacing {
-        Pacing::Lockstep => CongestionControl::Block,
-        Pacing::RealTime => CongestionControl::Drop,
-    };
+    let cc = hmc_bus::data_congestion(pacing);
     let declare = |key: String, express: bool| {
         session
             .declare_publisher(key.clone())

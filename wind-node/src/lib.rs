@@ -50,9 +50,14 @@ pub async fn run(args: WindNodeArgs) -> Result<()> {
     let session = hmc_bus::open_session(&args.common.zenoh, Mode::Client).await?;
     let node = NodeHandle::declare(&session, &topics, NODE_NAME).await?;
     let sub = session.declare_subscriber(topics.plant_state()).await.map_err(hmc_bus::zerr("subscribe plant/state"))?;
-    let loads_pub =
-        session.declare_publisher(topics.wind_loads()).await.map_err(hmc_bus::zerr("declare wind/loads"))?;
-    let hub_pub = session.declare_publisher(topics.hub_wind()).await.map_err(hmc_bus::zerr("declare wind/hub"))?;
+    let cc = hmc_bus::data_congestion(scenario.run.pacing);
+    let loads_pub = session
+        .declare_publisher(topics.wind_loads())
+        .congestion_control(cc)
+        .await
+        .map_err(hmc_bus::zerr("declare wind/loads"))?;
+    let hub_pub =
+        session.declare_publisher(topics.hub_wind()).congestion_control(cc).await.map_err(hmc_bus::zerr("declare wind/hub"))?;
     tracing::info!(prefix = topics.prefix(), real_time, "wind-node running");
     let run_end = hmc_bus::wait_for_run_end(&session, &topics);
     tokio::pin!(run_end);

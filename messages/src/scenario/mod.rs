@@ -217,4 +217,21 @@ mod tests {
         assert!(e.contains("run.duration"), "{e}");
         assert!(matches!(Scenario::from_toml_with("", &["nokey".into()]), Err(ScenarioError::Override(_))));
     }
+
+    #[test]
+    fn one_key_of_a_section_keeps_the_others_at_their_defaults() {
+        // From a `--set` and from a file that names a single key of a section without defaults of its own.
+        let d = Scenario::default();
+        let s = Scenario::from_toml_with("", &["plant.cog_shift.stroke_limit=5".into()]).unwrap();
+        assert_eq!(s.plant.cog_shift.stroke_limit, 5.0);
+        assert_eq!(s.plant.cog_shift.stiffness, d.plant.cog_shift.stiffness);
+        let s = Scenario::from_toml("[plant.tugger]\npretension = 0.0\n[plant.masses.hmc]\nblade_mass = 120000.0\n").unwrap();
+        assert_eq!(s.plant.tugger.pretension, 0.0);
+        assert_eq!(s.plant.tugger.stiffness, d.plant.tugger.stiffness);
+        assert_eq!(s.plant.masses.hmc.blade_mass, 120000.0);
+        assert_eq!(s.plant.masses.hmc.hoist_length, d.plant.masses.hmc.hoist_length);
+        // Arrays replace, they do not merge element-wise.
+        let s = Scenario::from_toml("[plant.geometry]\ncrane_tip = [40.0, 0.0, 190.0]\n").unwrap();
+        assert_eq!(s.plant.geometry.crane_tip, [40.0, 0.0, 190.0]);
+    }
 }

@@ -153,3 +153,32 @@ fn hmc_with_a_proportional_stand_in_controller_and_the_documented_signs_beats_th
     assert!(h_rad < 0.6 * b_rad && h_ax < 0.6 * b_ax, "no compensation");
     assert!(gy < 30f64.to_radians());
 }
+
+/// The locked UQC / XY-table joint is a rotational spring of K_uqc = 5e8 N m/rad (eq. 4.37, 4.45): a steady
+/// roll couple M on the blade passes through it to the lower block and rolls the blade *relative to* the
+/// lower block by M/K_uqc (2 mrad per MN m, 57 mm at the root 28.62 m from the COG). This is why, in the HMC,
+/// the COG counterweight has to over-tilt the lower block and needs ≈ 1 + K_lb/K_uqc ≈ 1.8× the rigid-body
+/// travel M/(M_cw2 g) (docs/plant.md). Static check after 200 s (the joint's own time constant is
+/// D/K = 1 s, the roll pendulum's decay a few tens of seconds): relative roll within 2 % of M/K_uqc; the
+/// 2 % covers the residual swing and the small-angle vector of the joint.
+#[test]
+fn a_roll_couple_on_the_blade_rolls_it_relative_to_the_lower_block_by_m_over_k_uqc() {
+    let sc = scenario(Configuration::Hmc, 200.0);
+    let k_uqc = sc.plant.uqc.stiffness;
+    let model = PlantModel::new(&sc).unwrap();
+    let m_x = 1.0e6;
+    let base = runner::run(&model, |_| force([0.0; 3], [0.0; 3]), |_| Some(command()), |_| {}).unwrap();
+    let loaded = runner::run(&model, |_| force([0.0; 3], [m_x, 0.0, 0.0]), |_| Some(command()), |_| {}).unwrap();
+    let roll = |s: &hmc_plant::PlantState| {
+        let b = model.observe(s).bodies;
+        (b.blade.euler[0], b.lower_block.euler[0])
+    };
+    let (b0, l0) = roll(&base);
+    let (b1, l1) = roll(&loaded);
+    let relative = (b1 - b0) - (l1 - l0);
+    let want = m_x / k_uqc;
+    assert!((relative - want).abs() < 0.02 * want, "relative roll {relative:e} rad vs M/K_uqc = {want:e} rad");
+    // The lower block rolls too (hoist bundles 10 m apart: bifilar roll stiffness of the order of 1e8–1e9).
+    let k_lb = m_x / (l1 - l0);
+    assert!(k_lb > 1e8 && k_lb < 1e9, "lower-block roll stiffness {k_lb:e} N m/rad");
+}
