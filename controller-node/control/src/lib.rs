@@ -7,6 +7,9 @@
 //! - [`Pid`]: discrete PID with filtered derivative, output and rate limits, anti-windup, bumpless start.
 //! - [`HmcController`]: the study's HMC controller (MODEL.md §6, study §5.2): XY-table PIDs on e₁ₓ, e₁ᵧ,
 //!   a gyroscope PID on e₁z, a slow COG-shift PI on the gyroscope angle.
+//! - [`FeedForwardController`]: the HMC with wind-moment feed-forward (`[controller.feedforward]`).
+//! - [`ScheduledHmcController`]: the HMC with gyroscope feed-forward, yaw compensation of the x^h loop, a soft
+//!   gyroscope angle guard, parking and gain scheduling (`[controller.scheduling]`, docs/STUDY.md).
 //! - [`design`]: the study's 1-DOF linear models (chapter 3, appendix C), poles, eigenmodes, Hautus tests,
 //!   Bode data of plant × PID, gain/phase margins and bandwidth.
 //!
@@ -27,10 +30,12 @@ pub mod design;
 mod feedforward;
 mod hmc;
 mod pid;
+mod scheduled;
 
 pub use feedforward::FeedForwardController;
 pub use hmc::HmcController;
 pub use pid::{pid_response, Pid, PidTerms};
+pub use scheduled::ScheduledHmcController;
 
 use hmc_messages::scenario::controller::ControllerKind;
 use hmc_messages::scenario::Scenario;
@@ -90,8 +95,9 @@ impl Controller for OffController {
 }
 
 /// The controller the scenario names: `off` (or `plant.configuration = "baseline"`) ⇒ [`OffController`],
-/// `hmc` ⇒ [`HmcController::from_scenario`] (output limits clipped to the plant's actuator limits),
-/// `external` ⇒ [`ControlError::External`].
+/// `hmc` ⇒ [`HmcController::from_scenario`] (output limits clipped to the plant's actuator limits), or with
+/// `controller.scheduling.enabled` [`ScheduledHmcController`], else with `controller.feedforward.enabled`
+/// [`FeedForwardController`]; `external` ⇒ [`ControlError::External`].
 pub fn from_scenario(s: &Scenario) -> Result<Box<dyn Controller>, ControlError> {
     let c = &s.controller;
     // The baseline configuration has no actuators: whatever the kind, nothing to command.
@@ -100,6 +106,7 @@ pub fn from_scenario(s: &Scenario) -> Result<Box<dyn Controller>, ControlError> 
     }
     match c.kind {
         ControllerKind::Off => Ok(Box::new(OffController::new(&c.id))),
+        ControllerKind::Hmc if c.scheduling.enabled => Ok(Box::new(ScheduledHmcController::new(s)?)),
         ControllerKind::Hmc if c.feedforward.enabled => Ok(Box::new(FeedForwardController::new(s)?)),
         ControllerKind::Hmc => Ok(Box::new(HmcController::from_scenario(s)?)),
         ControllerKind::External => Err(ControlError::External),

@@ -171,6 +171,10 @@ pub struct ControllerParams {
     /// [`FeedForwardParams`] and docs/STUDY.md). With `enabled = true` and `kind = "hmc"` the controller is
     /// `hmc_control::FeedForwardController`.
     pub feedforward: FeedForwardParams,
+    /// Scheduled HMC (`[controller.scheduling]`, off by default; see [`SchedulingParams`] and docs/STUDY.md).
+    /// With `enabled = true` and `kind = "hmc"` the controller is `hmc_control::ScheduledHmcController`
+    /// (takes precedence over `feedforward`).
+    pub scheduling: SchedulingParams,
 }
 
 impl Default for ControllerParams {
@@ -218,6 +222,7 @@ impl Default for ControllerParams {
             gyro_angle_guard: 80.0_f64.to_radians(),
             error_in_hook_frame: true,
             feedforward: FeedForwardParams::default(),
+            scheduling: SchedulingParams::default(),
         }
     }
 }
@@ -239,6 +244,7 @@ impl ControllerParams {
         check_range("controller.root_lever_arm", self.root_lever_arm, 0.1, 200.0)?;
         check_range("controller.gyro_angle_guard", self.gyro_angle_guard, 0.0, std::f64::consts::FRAC_PI_2)?;
         self.feedforward.validate()?;
+        self.scheduling.validate()?;
         Ok(())
     }
 }
@@ -307,6 +313,93 @@ impl FeedForwardParams {
         check_range("controller.feedforward.cog_gain", self.cog_gain, 0.0, 10.0)?;
         check_range("controller.feedforward.cog_time_constant", self.cog_time_constant, 0.01, 1e4)?;
         check_range("controller.feedforward.min_cos", self.min_cos, 0.01, 1.0)?;
+        Ok(())
+    }
+}
+
+/// `[controller.scheduling]`: the HMC's four loops with five additions (our design, docs/STUDY.md),
+/// `hmc_control::ScheduledHmcController`. Every addition is off at its zero value; with all of them at zero the
+/// controller is the HMC, command for command.
+///
+/// - **Gyroscope parking** (`park_angle`, `park_start`): the COG-shift PI drives the precession angle to
+///   θ_park = park_angle · sign(s) · ramp((|s| − park_start)/(s_lim − park_start)) instead of 0, s the measured
+///   counterweight stroke, s_lim its stroke limit. Near the stroke limit the counterweight can carry no more of
+///   a growing roll moment and the gyroscopes must take the gust; the angular impulse they can give is
+///   n H_s (sin θ_start − sin θ_guard) (eq. 4.65 integrated), so a gyroscope parked on the far side of zero has
+///   up to twice the impulse of one parked at 0. The steady state is unchanged (the gyroscopes carry no steady
+///   moment; the counterweight sits where the HMC would put it).
+/// - **Gain scheduling on the gyroscope angle** (`gyro_min_cos`): the gyroscope PID commands the moment-
+///   equivalent rate u and the reference is θ̇ = u/max(cos θ, c_min) (the pair's moment is n H_s θ̇ cos θ,
+///   eq. 4.65), so the roll loop's gain does not fall with the angle; 0 = off (the HMC's constant gain).
+/// - **Yaw compensation of the x^h table loop** (`yaw_gain`, `yaw_rate_gain`): the root's displacement by the
+///   measured blade yaw γ, ℓ sin γ along x (ℓ = `root_lever_arm`; 1° moves the root 0.5 m), is added to the
+///   x^h stroke reference with gain k_γ, and its rate ℓ γ̇ cos γ with k_γ̇ [s]: the yaw part of the error is
+///   cancelled kinematically, without the x loop's integral that excites the yaw/x oscillation.
+/// - **Gyroscope feed-forward** (`feedforward`): the gyroscope share of `[controller.feedforward]`.
+/// - **Soft angle guard** (`soft_guard_angle`, `soft_guard_gain`): see the fields.
+///
+/// Recommended (docs/STUDY.md, studies/controllers.toml case `hmc-sched`, max radial error −34 % against the
+/// retuned PIDs over 5 seeds at U = 15 m/s): `enabled = true`, `feedforward = true`, `yaw_gain = 0.5`,
+/// `yaw_limit = 0.2`,
+/// `soft_guard_angle = 0.698` (40°), `soft_guard_gain = 0.01`; parking and gain scheduling stay 0 (tried, worse).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct SchedulingParams {
+    /// Use the scheduled HMC (with `kind = "hmc"`).
+    pub enabled: bool,
+    /// Largest parking angle of the gyroscopes, reached at the counterweight's stroke limit [rad]; 0 = off.
+    pub park_angle: f64,
+    /// Counterweight stroke |s| from which the parking angle ramps up [m] (below: θ_park = 0, the HMC).
+    pub park_start: f64,
+    /// Smallest cos θ the gyroscope gain scheduling divides by [-]; 0 = no scheduling.
+    pub gyro_min_cos: f64,
+    /// Gain k_γ on the yaw displacement of the root added to the x^h stroke reference [-]; 0 = off.
+    pub yaw_gain: f64,
+    /// Gain k_γ̇ on the yaw velocity of the root, ℓ γ̇ cos γ, added to the x^h stroke reference [s]; 0 = off.
+    pub yaw_rate_gain: f64,
+    /// Largest magnitude of the yaw compensation along x^h [m]; 0 = no cap (it is always within the stroke).
+    pub yaw_limit: f64,
+    /// Add the gyroscope share of the wind-moment feed-forward of `[controller.feedforward]` (its `gyro_gain`,
+    /// `gyro_lead`, `gyro_lead_ratio`, `cog_time_constant`; the counterweight share stays with the COG PI) to
+    /// the scheduled gyroscope loop, in the same moment-equivalent rate. False = off.
+    pub feedforward: bool,
+    /// Soft angle guard: beyond |θ| = `soft_guard_angle` [rad] the gyroscope loop's roll error becomes
+    /// e_φ − k_s sign(θ)(|θ| − θ_s), so that a roll moment the counterweight cannot carry leaves a root error
+    /// (k_s ℓ per rad beyond θ_s) instead of driving the pair into the hard guard, where it has no authority
+    /// left in that direction; 0 = off.
+    pub soft_guard_angle: f64,
+    /// Gain k_s of the soft angle guard [rad of blade roll per rad of precession beyond `soft_guard_angle`].
+    pub soft_guard_gain: f64,
+}
+
+impl Default for SchedulingParams {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            park_angle: 0.0,
+            park_start: 0.0,
+            gyro_min_cos: 0.0,
+            yaw_gain: 0.0,
+            yaw_rate_gain: 0.0,
+            yaw_limit: 0.0,
+            feedforward: false,
+            soft_guard_angle: 0.0,
+            soft_guard_gain: 0.0,
+        }
+    }
+}
+
+impl SchedulingParams {
+    /// Check ranges; errors name the key (`controller.scheduling.<field>`).
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        check_range("controller.scheduling.park_angle", self.park_angle, 0.0, std::f64::consts::FRAC_PI_2)?;
+        check_range("controller.scheduling.park_start", self.park_start, 0.0, 1e3)?;
+        check_range("controller.scheduling.gyro_min_cos", self.gyro_min_cos, 0.0, 1.0)?;
+        check_range("controller.scheduling.yaw_gain", self.yaw_gain, -10.0, 10.0)?;
+        check_range("controller.scheduling.yaw_rate_gain", self.yaw_rate_gain, -100.0, 100.0)?;
+        check_range("controller.scheduling.yaw_limit", self.yaw_limit, 0.0, 10.0)?;
+        check_range("controller.scheduling.soft_guard_angle", self.soft_guard_angle, 0.0, std::f64::consts::FRAC_PI_2)?;
+        check_range("controller.scheduling.soft_guard_gain", self.soft_guard_gain, 0.0, 1.0)?;
         Ok(())
     }
 }

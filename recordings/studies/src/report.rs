@@ -279,13 +279,18 @@ pub fn summary_md(title: &str, sum: &[CaseSummary], study: &[StudyValue]) -> Str
     s
 }
 
-/// Three significant digits, no exponent for the magnitudes of the tables (0.0123, 1.23, 123, 1230).
+/// Three significant digits, no exponent for the magnitudes of the tables (0.0123, 1.23, 123, 1230);
+/// magnitudes below 1e-6 of the table's unit (round-off, e.g. 2e-300 kW of a gyroscope that never moved) and
+/// above 1e9 in exponent form.
 pub fn fmt_sig(v: f64) -> String {
     if !v.is_finite() {
         return format!("{v}");
     }
     if v == 0.0 {
         return "0".into();
+    }
+    if v.abs() < 1e-6 || v.abs() >= 1e9 {
+        return format!("{v:.2e}");
     }
     let digits = (2 - v.abs().log10().floor() as i32).max(0) as usize;
     format!("{v:.digits$}")
@@ -530,6 +535,16 @@ pub fn write_all(plan: &Plan, results: &[RunResult], out: &Path) -> Result<Writt
 mod tests {
     use super::*;
     use crate::spec::{PlanOptions, StudySpec};
+
+    #[test]
+    fn numbers_get_three_significant_digits_and_round_off_stays_short() {
+        assert_eq!(fmt_sig(0.0123456), "0.0123");
+        assert_eq!(fmt_sig(1.23456), "1.23");
+        assert_eq!(fmt_sig(1234.5), "1234"); // an integer above 100
+        assert_eq!(fmt_sig(0.0), "0");
+        // A gyroscope power of 2.2e-300 kW (round-off of a pair that never moved) is not 300 zeros.
+        assert_eq!(fmt_sig(2.22e-300), "2.22e-300");
+    }
 
     fn result(case: usize, label: &str, seed: u64, e: f64) -> RunResult {
         RunResult {

@@ -35,7 +35,7 @@ fn every_builtin_study_expands_to_the_cases_of_table_5_3() {
     // Case counts: S1 4 speeds, S2 8 directions (−120:30:90), S3 3 intensities, S4 5 damping factors,
     // S5 6 widths (10:2:20), S6 6 pretensions, S7 10 pitch angles (9 of table 5.3 + the reference 7°).
     let expected =
-        [("reference", 3), ("S1", 4), ("S2", 8), ("S3", 3), ("S4", 5), ("S5", 6), ("S6", 6), ("S7", 10), ("single-methods", 4), ("controllers", 3)];
+        [("reference", 3), ("S1", 4), ("S2", 8), ("S3", 3), ("S4", 5), ("S5", 6), ("S6", 6), ("S7", 10), ("single-methods", 4), ("controllers", 4)];
     assert_eq!(expected.len(), BUILTIN.len());
     for (name, n) in expected {
         let (spec, dir) = load_study(name).unwrap();
@@ -51,8 +51,10 @@ fn every_builtin_study_expands_to_the_cases_of_table_5_3() {
 #[test]
 fn reference_hmc_reduces_the_root_errors() {
     // The study's finding (≥ 85 % radial, ≥ 96 % axial reduction of the maxima, the `[[expect]]` of
-    // studies/reference.toml) is not reproduced by our model — docs/STUDY.md shows why (counterweight at its
-    // stroke limit, gyroscopes at their guard, slack tuggers). What must hold: the HMC more than halves the
+    // studies/reference.toml) is approached but not reached by our model (−82.8 % / −93.4 % over 5 seeds) —
+    // docs/STUDY.md shows why (the counterweight at its stroke limit carries at most 2.13 MN m because of the
+    // UQC compliance, the gyroscopes then reach their guard; our baseline's axial error is a third of the
+    // study's). What must hold in the quick form: the HMC more than halves the
     // maximum radial error and uses its actuators, the baseline none.
     let o = quick_with("reference", false);
     let base = o.case("baseline").unwrap();
@@ -104,11 +106,17 @@ fn single_methods_run_in_six_dof() {
 }
 
 #[test]
-fn the_feed_forward_controller_beats_the_study_pids() {
+fn the_feed_forward_and_the_scheduled_hmc_beat_the_study_pids() {
     // studies/controllers.toml expects ≥ 10 % less RMS radial error with the feed-forward (the roll
-    // moment it cancels drives the root height, the part of e_rad the gyroscopes act on).
+    // moment it cancels drives the root height, the part of e_rad the gyroscopes act on), and ≥ 10 % less
+    // RMS and maximum radial error with the scheduled HMC (feed-forward + yaw compensation + soft angle
+    // guard; full study: −44 % RMS, −34 % max over 5 seeds, docs/STUDY.md). `quick` asserts the checks; here
+    // also that the scheduled HMC stays within the actuators' limits where the PIDs do: XY force ≤ 100 kN.
     let o = quick("controllers");
     let hmc = o.case("hmc").unwrap();
     let ff = o.case("hmc-ff").unwrap();
+    let sched = o.case("hmc-sched").unwrap();
     assert!(ff.mean_of("rms_radial_error") < hmc.mean_of("rms_radial_error"));
+    assert!(sched.mean_of("max_radial_error") < hmc.mean_of("max_radial_error"));
+    assert!(sched.mean_of("max_force_xy") <= 100e3, "XY force {} N", sched.mean_of("max_force_xy"));
 }

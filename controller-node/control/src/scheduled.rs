@@ -1,0 +1,516 @@
+//! The scheduled HMC (`[controller.scheduling]`, docs/STUDY.md): the study's four loops (XY-table PIDs,
+//! gyroscope PID, COG-shift PI; [`crate::HmcController`]) with five additions, each off at its zero value.
+//!
+//! 1. **Gyroscope parking.** The COG-shift PI drives the precession angle to
+//!    θ_park = θ_p · sign(s) · ramp((|s| − s_0)/(s_lim − s_0)) instead of 0 (s measured counterweight stroke,
+//!    s_lim its stroke limit). Why: the counterweight at s carries −s M_cw2 g about x^h; once it is at its
+//!    stroke limit a growing roll moment can only go to the gyroscopes, whose angular impulse is
+//!    ∫ n H_s θ̇ cos θ dt = n H_s (sin θ_a − sin θ_b) (eq. 4.65 integrated). Gusts drive θ towards −sign(s)
+//!    (a counterweight at +y^h means a positive wind roll moment; the gyroscopes then supply the negative
+//!    excess, θ̇ < 0), so a pair parked at +sign(s)·θ_p has n H_s (sin θ_p + sin θ_guard) for the gust instead
+//!    of n H_s sin θ_guard. The steady state is unchanged: the gyroscopes carry no steady moment.
+//! 2. **Gain scheduling on the gyroscope angle.** The gyroscope PID computes a moment-equivalent rate u and
+//!    the reference is θ̇ = u / max(cos θ, c_min), so the roll loop's gain n H_s θ̇ cos θ / e_φ stays the
+//!    designed one at large angles (the PID's bounds are scaled by the same factor, so its anti-windup sees
+//!    the rate limit and the angle guard).
+//! 3. **Yaw compensation of the x^h loop.** The measured yaw γ moves the root by ℓ sin γ along x (root at
+//!    −ℓ y^b from the blade COG, ℓ = `root_lever_arm`): the stroke reference gets −k_γ ℓ sin γ − k_γ̇ ℓ γ̇ cos γ
+//!    (rotated into H like the error) on top of the x^h PID, capped at `yaw_limit` along x.
+//!
+//! 4. **Wind-moment feed-forward to the gyroscopes** (`feedforward = true`): the high-pass part of the measured
+//!    roll moment m_w = M_x cos γ + M_y sin γ, through the lead that cancels the speed loop, as
+//!    [`crate::FeedForwardController`] computes it (gains from `[controller.feedforward]`), added to the
+//!    gyroscope PID's moment-equivalent rate: u = PID(e_φ) − k_gy lead(m_w − LP(m_w))/(n H_s).
+//!
+//! 5. **Soft angle guard** (`soft_guard_angle` θ_s, `soft_guard_gain` k_s): beyond |θ| = θ_s the roll error
+//!    becomes e_φ − k_s sign(θ)(|θ| − θ_s). When the counterweight is at its stroke limit and the wind roll
+//!    moment stays above what it can carry (100 t · g · 4 m / 1.84 ≈ 2.1 MN m at the blade, docs/STUDY.md),
+//!    no actuator can hold the root height; the study's loop then runs the pair into the hard 80° guard,
+//!    after which every further gust reaches the root unopposed. With the soft guard the loop settles
+//!    short of it, accepting k_s ℓ of root error per radian beyond θ_s, and keeps authority both ways.
+//!
+//! The recommended setting (docs/STUDY.md, `studies/controllers.toml` case `hmc-sched`): feed-forward on,
+//! k_γ = 0.5 capped at 0.2 m, θ_s = 40°, k_s = 0.01; parking and gain scheduling off (both tried, both worse).
+//!
+//! With every addition at zero the commands are the HMC's, bit for bit (tested).
+
+use hmc_messages::scenario::controller::SchedulingParams;
+use hmc_messages::scenario::Scenario;
+use hmc_messages::{Command, PlantState, WindLoads, SCHEMA_VERSION};
+
+use crate::{ControlError, Controller, Pid};
+
+/// The HMC loops with gyroscope parking, gain scheduling on the gyroscope angle, yaw compensation, gyroscope
+/// feed-forward and a soft angle guard (module docs).
+#[derive(Debug, Clone)]
+pub struct ScheduledHmcController {
+    id: String,
+    h: f64,
+    lever_arm: f64,
+    angle_guard: f64,
+    hook_frame: bool,
+    gyro_limit: f64,
+    /// Rate limit of the gyroscope reference [rad/s²].
+    gyro_rate_limit: f64,
+    /// Output limits of the x^h, y^h stroke references [m].
+    xy_limits: [f64; 2],
+    cog_stroke_limit: f64,
+    p: SchedulingParams,
+    xy: [Pid; 2],
+    gyro: Pid,
+    cog: Pid,
+    last_step: Option<u64>,
+    last_command: Option<Command>,
+    seq: u64,
+    park: f64,
+    ff: Option<GyroFeedForward>,
+    loads: Option<WindLoads>,
+}
+
+/// The gyroscope share of the wind-moment feed-forward: −k_gy lead(m_w − LP(m_w))/(n H_s) [rad/s], with the
+/// low-pass LP (time constant T_c) and the lead (τ s + 1)/(τ s/N + 1) discretised by Tustin.
+#[derive(Debug, Clone)]
+struct GyroFeedForward {
+    /// k_gy/(n H_s) [rad/(N m s)].
+    gain: f64,
+    low_pass: Tustin,
+    lead: Tustin,
+}
+
+/// y = (b0 + b1 z⁻¹)/(1 + a1 z⁻¹) u: (t_num s + 1)/(t_den s + 1) by Tustin at interval h, started at rest.
+#[derive(Debug, Clone)]
+struct Tustin {
+    b0: f64,
+    b1: f64,
+    a1: f64,
+    state: Option<(f64, f64)>,
+}
+
+impl Tustin {
+    fn new(t_num: f64, t_den: f64, h: f64) -> Self {
+        let k = 2.0 / h;
+        let d = t_den * k + 1.0;
+        Self { b0: (t_num * k + 1.0) / d, b1: (1.0 - t_num * k) / d, a1: (1.0 - t_den * k) / d, state: None }
+    }
+    fn update(&mut self, u: f64) -> f64 {
+        let (u1, y1) = self.state.unwrap_or((u, u));
+        let y = self.b0 * u + self.b1 * u1 - self.a1 * y1;
+        self.state = Some((u, y));
+        y
+    }
+}
+
+impl ScheduledHmcController {
+    /// Build from a whole scenario: the `[controller]` loops (output limits clipped to the plant's actuator
+    /// limits, as [`crate::HmcController::from_scenario`]) and `[controller.scheduling]`.
+    pub fn new(s: &Scenario) -> Result<Self, ControlError> {
+        let mut c = s.controller.clone();
+        c.scheduling.validate().map_err(|e| ControlError::Parameter(e.to_string()))?;
+        if c.id.is_empty() || c.id.len() > 128 {
+            return Err(ControlError::Parameter("controller.id must be 1..=128 characters".into()));
+        }
+        if !(c.root_lever_arm.is_finite() && c.root_lever_arm > 0.0) {
+            return Err(ControlError::Parameter(format!("controller.root_lever_arm = {}", c.root_lever_arm)));
+        }
+        c.xy_table.output_limit = c.xy_table.output_limit.min(s.plant.xy_table.stroke_limit);
+        c.xy_table_y.output_limit = c.xy_table_y.output_limit.min(s.plant.xy_table.stroke_limit);
+        c.cog_shift.output_limit = c.cog_shift.output_limit.min(s.plant.cog_shift.stroke_limit);
+        c.gyroscope.output_limit = c.gyroscope.output_limit.min(s.plant.gyroscope.rate_limit);
+        let cog_stroke_limit = c.cog_shift.output_limit;
+        if c.scheduling.park_angle > 0.0 && !(c.scheduling.park_start < cog_stroke_limit) {
+            return Err(ControlError::Parameter(format!(
+                "controller.scheduling.park_start = {} m must be below the counterweight stroke limit {cog_stroke_limit} m",
+                c.scheduling.park_start
+            )));
+        }
+        let h = s.run.exchange_interval;
+        let ff = if c.scheduling.feedforward {
+            let f = &c.feedforward;
+            f.validate().map_err(|e| ControlError::Parameter(e.to_string()))?;
+            let gy = &s.plant.gyroscope;
+            let nh = gy.count as f64 * gy.spin_inertia * gy.spin_speed;
+            if !(nh > 0.0) {
+                return Err(ControlError::Parameter(format!("controller.scheduling.feedforward needs gyroscopes (n H_s = {nh} N m s)")));
+            }
+            let lead = if f.gyro_lead > 0.0 { Tustin::new(f.gyro_lead, f.gyro_lead / f.gyro_lead_ratio, h) } else { Tustin::new(0.0, 0.0, h) };
+            Some(GyroFeedForward { gain: f.gyro_gain / nh, low_pass: Tustin::new(0.0, f.cog_time_constant, h), lead })
+        } else {
+            None
+        };
+        let ctx = |name: &'static str| move |e: ControlError| ControlError::Parameter(format!("controller.{name}: {e}"));
+        Ok(Self {
+            id: c.id.clone(),
+            h,
+            lever_arm: c.root_lever_arm,
+            angle_guard: c.gyro_angle_guard,
+            hook_frame: c.error_in_hook_frame,
+            gyro_limit: c.gyroscope.output_limit,
+            gyro_rate_limit: c.gyroscope.rate_limit,
+            xy_limits: [c.xy_table.output_limit, c.xy_table_y.output_limit],
+            cog_stroke_limit,
+            xy: [
+                Pid::new(&c.xy_table, h).map_err(ctx("xy_table"))?,
+                Pid::new(&c.xy_table_y, h).map_err(ctx("xy_table_y"))?,
+            ],
+            gyro: Pid::new(&c.gyroscope, h).map_err(ctx("gyroscope"))?,
+            cog: Pid::new(&c.cog_shift, h).map_err(ctx("cog_shift"))?,
+            p: c.scheduling,
+            last_step: None,
+            last_command: None,
+            seq: 0,
+            park: 0.0,
+            ff,
+            loads: None,
+        })
+    }
+
+    /// The parking angle for counterweight stroke `s` [m] → θ_park [rad].
+    pub fn park_angle(&self, s: f64) -> f64 {
+        if self.p.park_angle <= 0.0 {
+            return 0.0;
+        }
+        let ramp = ((s.abs() - self.p.park_start) / (self.cog_stroke_limit - self.p.park_start)).clamp(0.0, 1.0);
+        self.p.park_angle * s.signum() * ramp
+    }
+
+    /// The last parking angle used [rad].
+    pub fn last_park_angle(&self) -> f64 {
+        self.park
+    }
+
+    /// G → H rotation by the measured yaw (the HMC's, when `error_in_hook_frame`).
+    fn to_hook(&self, v: [f64; 2], yaw: f64) -> [f64; 2] {
+        if self.hook_frame {
+            let (s, c) = yaw.sin_cos();
+            [c * v[0] + s * v[1], -s * v[0] + c * v[1]]
+        } else {
+            v
+        }
+    }
+}
+
+impl Controller for ScheduledHmcController {
+    fn id(&self) -> &str {
+        &self.id
+    }
+
+    fn reset(&mut self) {
+        for p in self.xy.iter_mut() {
+            p.reset();
+        }
+        self.gyro.reset();
+        self.cog.reset();
+        self.last_step = None;
+        self.last_command = None;
+        self.park = 0.0;
+        self.loads = None;
+        if let Some(f) = self.ff.as_mut() {
+            f.low_pass.state = None;
+            f.lead.state = None;
+        }
+    }
+
+    fn on_wind_loads(&mut self, loads: &WindLoads) {
+        self.loads = Some(loads.clone());
+    }
+
+    fn update(&mut self, state: &PlantState) -> Option<Command> {
+        let dt = match self.last_step {
+            Some(k) if k == state.step => return self.last_command.clone(),
+            Some(k) if state.step < k => {
+                self.reset();
+                self.h
+            }
+            Some(k) => (state.step - k) as f64 * self.h,
+            None => self.h,
+        };
+        let m = &state.measurement;
+        let t = &state.blade_root.target;
+        let e = [t[0] - m.root_position[0], t[1] - m.root_position[1], t[2] - m.root_position[2]];
+        let exy = self.to_hook([e[0], e[1]], m.blade_yaw);
+        let mut ephi = -e[2] / self.lever_arm;
+        if self.p.soft_guard_angle > 0.0 {
+            let beyond = (m.gyro_angle.abs() - self.p.soft_guard_angle).max(0.0);
+            ephi -= self.p.soft_guard_gain * m.gyro_angle.signum() * beyond;
+        }
+        self.park = self.park_angle(m.cog_shift_stroke);
+        let e2 = self.park - m.gyro_angle;
+        // Gain scheduling: the PID works in moment-equivalent rate u = θ̇ cos θ.
+        let cos = if self.p.gyro_min_cos > 0.0 { m.gyro_angle.cos().max(self.p.gyro_min_cos) } else { 1.0 };
+        if self.last_step.is_none() {
+            self.xy[0].initialise(exy[0], m.xy_strokes[0]);
+            self.xy[1].initialise(exy[1], m.xy_strokes[1]);
+            self.gyro.initialise(ephi, m.gyro_rate * cos);
+            self.cog.initialise(e2, m.cog_shift_stroke);
+        }
+        let inf = f64::INFINITY;
+        // Yaw compensation: the root's displacement and velocity by the yaw, −ℓ (sin γ, ·) in G, into H.
+        let (sg, cg) = m.blade_yaw.sin_cos();
+        let mut yaw_g = -self.lever_arm * (self.p.yaw_gain * sg + self.p.yaw_rate_gain * m.blade_yaw_rate * cg);
+        if self.p.yaw_limit > 0.0 {
+            yaw_g = yaw_g.clamp(-self.p.yaw_limit, self.p.yaw_limit);
+        }
+        let yaw_ff = self.to_hook([yaw_g, 0.0], m.blade_yaw);
+        // The PIDs' bounds leave room for the compensation, so the sums stay within the stroke limits and the
+        // anti-windup sees the limit.
+        let l = self.xy_limits;
+        let dx = self.xy[0].update_bounded(exy[0], dt, -l[0] - yaw_ff[0], l[0] - yaw_ff[0]) + yaw_ff[0];
+        let dy = self.xy[1].update_bounded(exy[1], dt, -l[1] - yaw_ff[1], l[1] - yaw_ff[1]) + yaw_ff[1];
+        let (lo, hi) = if m.gyro_angle >= self.angle_guard {
+            (-inf, 0.0)
+        } else if m.gyro_angle <= -self.angle_guard {
+            (0.0, inf)
+        } else {
+            (-inf, inf)
+        };
+        // Feed-forward (moment-equivalent rate) from the loads of this or the previous step (as
+        // FeedForwardController: older loads are stale and ignored).
+        let loads = self.loads.as_ref().filter(|l| l.step <= state.step && l.step + 1 >= state.step);
+        let u_ff = match (self.ff.as_mut(), loads) {
+            (Some(f), Some(l)) => {
+                let m_w = cg * l.moment[0] + sg * l.moment[1];
+                let slow = f.low_pass.update(m_w);
+                -f.gain * f.lead.update(m_w - slow)
+            }
+            _ => 0.0,
+        };
+        let (lo_u, hi_u) = ((lo.max(-self.gyro_limit)) * cos, (hi.min(self.gyro_limit)) * cos);
+        let u = self.gyro.update_bounded(ephi, dt, lo_u - u_ff, hi_u - u_ff) + u_ff;
+        let mut rate = (u / cos).clamp(-self.gyro_limit, self.gyro_limit);
+        if u_ff != 0.0 {
+            // The sum keeps the gyroscope loop's rate limit (the PID limits only its own part).
+            if let Some(prev) = &self.last_command {
+                let dr = self.gyro_rate_limit * dt;
+                rate = rate.clamp(prev.gyro_rate - dr, prev.gyro_rate + dr);
+            }
+            if (m.gyro_angle >= self.angle_guard && rate > 0.0) || (m.gyro_angle <= -self.angle_guard && rate < 0.0) {
+                rate = 0.0;
+            }
+        }
+        let shift = self.cog.update_bounded(e2, dt, -inf, inf);
+        let cmd = Command {
+            schema_version: SCHEMA_VERSION,
+            seq: self.seq,
+            step: state.step,
+            controller_id: self.id.clone(),
+            xy_table: [dx.clamp(-l[0], l[0]), dy.clamp(-l[1], l[1])],
+            gyro_rate: rate,
+            cog_shift: shift,
+            power_swivel_rate: 0.0,
+            wind_vane_angle: 0.0,
+        };
+        self.seq += 1;
+        self.last_step = Some(state.step);
+        self.last_command = Some(cmd.clone());
+        Some(cmd)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::HmcController;
+
+    const HUB: [f64; 3] = [41.87, -28.62, 150.0];
+
+    fn scenario(f: impl FnOnce(&mut SchedulingParams)) -> Scenario {
+        let mut s = Scenario::default();
+        s.controller.scheduling.enabled = true;
+        f(&mut s.controller.scheduling);
+        s
+    }
+
+    /// A varied state sequence: root errors in x, y, z, yaw, gyroscope angle and counterweight stroke moving.
+    fn state(k: u64) -> PlantState {
+        let t = k as f64 * 0.01;
+        let mut s = PlantState { step: k, sim_time: t, ..Default::default() };
+        s.blade_root.target = HUB;
+        s.measurement.root_position = [HUB[0] - 0.05 * (0.3 * t).sin(), HUB[1] + 0.02 * t.cos(), HUB[2] - 0.03 * (0.2 * t).sin()];
+        s.measurement.blade_yaw = 0.01 * (0.1 * t).sin();
+        s.measurement.blade_yaw_rate = 0.001 * (0.1 * t).cos();
+        s.measurement.gyro_angle = 0.8 * (0.05 * t).sin();
+        s.measurement.cog_shift_stroke = 3.5 * (0.02 * t).sin();
+        s
+    }
+
+    #[test]
+    fn with_every_addition_off_it_is_the_hmc_command_for_command() {
+        let s = scenario(|_| {});
+        let mut sched = ScheduledHmcController::new(&s).unwrap();
+        let mut hmc = HmcController::from_scenario(&s).unwrap();
+        for k in 0..3000 {
+            assert_eq!(sched.update(&state(k)), hmc.update(&state(k)), "step {k}");
+        }
+        assert!(matches!(crate::from_scenario(&s).unwrap().id(), "hmc-pid"));
+    }
+
+    #[test]
+    fn the_parking_angle_ramps_with_the_stroke_and_follows_its_sign() {
+        // θ_park = θ_p sign(s) clamp((|s| − s_0)/(s_lim − s_0), 0, 1): exact arithmetic, 1e-12.
+        let s = scenario(|p| {
+            p.park_angle = 0.5;
+            p.park_start = 2.0;
+        });
+        let c = ScheduledHmcController::new(&s).unwrap();
+        assert_eq!(c.park_angle(1.5), 0.0);
+        assert!((c.park_angle(3.0) - 0.25).abs() < 1e-12);
+        assert!((c.park_angle(-3.0) + 0.25).abs() < 1e-12);
+        assert!((c.park_angle(4.0) - 0.5).abs() < 1e-12);
+        assert!((c.park_angle(9.0) - 0.5).abs() < 1e-12, "clamped beyond the stroke limit");
+        // A park start at or beyond the stroke limit is refused, naming the key.
+        let bad = scenario(|p| {
+            p.park_angle = 0.5;
+            p.park_start = 4.0;
+        });
+        let e = ScheduledHmcController::new(&bad).unwrap_err().to_string();
+        assert!(e.contains("park_start"), "{e}");
+    }
+
+    #[test]
+    fn a_parked_gyroscope_moves_the_counterweight_towards_the_parking_angle() {
+        // Counterweight at +3.5 m, θ = 0, parking 0.5 rad from 2 m: θ_park = 0.5·(1.5/2) = 0.375 rad > θ, so
+        // the COG PI must push the counterweight further out (it lets the gyroscope precess towards +θ_park),
+        // while the HMC (θ_park = 0, e₂ = 0) leaves it where it is.
+        let mut st = state(0);
+        st.measurement.root_position = HUB;
+        st.measurement.gyro_angle = 0.0;
+        st.measurement.cog_shift_stroke = 3.5;
+        let s = scenario(|p| {
+            p.park_angle = 0.5;
+            p.park_start = 2.0;
+        });
+        let mut parked = ScheduledHmcController::new(&s).unwrap();
+        let mut plain = ScheduledHmcController::new(&scenario(|_| {})).unwrap();
+        let (mut a, mut b) = (None, None);
+        for k in 0..200 {
+            st.step = k;
+            a = parked.update(&st);
+            b = plain.update(&st);
+        }
+        assert!((parked.last_park_angle() - 0.375).abs() < 1e-12);
+        assert!(a.unwrap().cog_shift > 3.5 + 1e-3);
+        assert!((b.unwrap().cog_shift - 3.5).abs() < 1e-9);
+    }
+
+    #[test]
+    fn gain_scheduling_divides_the_rate_by_cos_theta() {
+        // Same root-height error, gyroscope at 60°: the scheduled rate is the HMC's / cos 60° = 2× (both well
+        // inside the 1 rad/s limit for a 1 mm error over one step; the PID state is identical since u is the
+        // same error history), to 1e-12.
+        let mut st = state(0);
+        st.measurement.root_position = [HUB[0], HUB[1], HUB[2] - 0.001];
+        st.measurement.gyro_angle = 60f64.to_radians();
+        let mut sched = ScheduledHmcController::new(&scenario(|p| p.gyro_min_cos = 0.3)).unwrap();
+        let mut plain = ScheduledHmcController::new(&scenario(|_| {})).unwrap();
+        for k in 0..20 {
+            st.step = k;
+            let a = sched.update(&st).unwrap().gyro_rate;
+            let b = plain.update(&st).unwrap().gyro_rate;
+            assert!((a - 2.0 * b).abs() < 1e-12 * b.abs().max(1.0), "step {k}: {a} vs 2 × {b}");
+        }
+        // Towards the guard the scheduled rate is still cut to zero.
+        st.measurement.gyro_angle = 81f64.to_radians();
+        st.measurement.root_position = [HUB[0], HUB[1], HUB[2] + 0.2];
+        for k in 20..40 {
+            st.step = k;
+            assert!(sched.update(&st).unwrap().gyro_rate <= 0.0);
+        }
+    }
+
+    #[test]
+    fn the_yaw_compensation_cancels_the_kinematic_root_displacement() {
+        // No root error, yaw 0.5° (root displaced ℓ sin γ = 0.25 m along x): with k_γ = 1 the x^h stroke
+        // reference is −ℓ sin γ rotated into H, i.e. −ℓ sin γ cos γ, to 1e-12 (the PID sees no error and
+        // starts bumpless at 0).
+        let gamma = 0.5f64.to_radians();
+        let mut st = state(0);
+        st.measurement = Default::default();
+        st.measurement.root_position = HUB;
+        st.measurement.blade_yaw = gamma;
+        let mut c = ScheduledHmcController::new(&scenario(|p| p.yaw_gain = 1.0)).unwrap();
+        let cmd = c.update(&st).unwrap();
+        let l = Scenario::default().controller.root_lever_arm;
+        assert!((cmd.xy_table[0] + l * gamma.sin() * gamma.cos()).abs() < 1e-12, "{cmd:?}");
+        assert!((cmd.xy_table[1] - l * gamma.sin() * gamma.sin()).abs() < 1e-12, "{cmd:?}");
+        // With a 0.1 m cap the compensation is −0.1 m along x (G), i.e. −0.1 cos γ along x^h, to 1e-12.
+        let mut capped = ScheduledHmcController::new(&scenario(|p| {
+            p.yaw_gain = 1.0;
+            p.yaw_limit = 0.1;
+        }))
+        .unwrap();
+        let cmd_capped = capped.update(&st).unwrap();
+        assert!((cmd_capped.xy_table[0] + 0.1 * gamma.cos()).abs() < 1e-12, "{cmd_capped:?}");
+        // A yaw beyond the stroke's reach is clamped to the 0.5 m limit.
+        st.step = 1;
+        st.measurement.blade_yaw = 3f64.to_radians();
+        let cmd = c.update(&st).unwrap();
+        assert!(cmd.xy_table[0] >= -0.5 - 1e-12 && cmd.xy_table[0] < -0.49, "{cmd:?}");
+    }
+
+    #[test]
+    fn the_gyroscope_feed_forward_is_the_feed_forward_controllers() {
+        // A 0.2 Hz, 200 kN m roll moment on a 1 MN m mean, gyroscope at θ = 0, root on target: with only the
+        // feed-forward switched on the scheduled HMC commands what FeedForwardController (counterweight share
+        // off, its default) commands — same filters, same gains, same limits — to 1e-12 rad/s.
+        let s = scenario(|p| p.feedforward = true);
+        let mut sched = ScheduledHmcController::new(&s).unwrap();
+        let mut ff_scenario = Scenario::default();
+        ff_scenario.controller.feedforward.enabled = true;
+        let mut ff = crate::FeedForwardController::new(&ff_scenario).unwrap();
+        let mut moved = 0.0f64;
+        for k in 0..2000u64 {
+            let mut st = PlantState { step: k, sim_time: k as f64 * 0.01, ..Default::default() };
+            st.blade_root.target = HUB;
+            st.measurement.root_position = HUB;
+            let loads = WindLoads {
+                step: k,
+                moment: [1e6 + 2e5 * (2.0 * std::f64::consts::PI * 0.2 * k as f64 * 0.01).sin(), 0.0, 0.0],
+                ..Default::default()
+            };
+            sched.on_wind_loads(&loads);
+            ff.on_wind_loads(&loads);
+            let (a, b) = (sched.update(&st).unwrap(), ff.update(&st).unwrap());
+            assert!((a.gyro_rate - b.gyro_rate).abs() < 1e-12, "step {k}: {} vs {}", a.gyro_rate, b.gyro_rate);
+            assert_eq!(a.cog_shift, b.cog_shift);
+            moved = moved.max(a.gyro_rate.abs());
+        }
+        assert!(moved > 1e-3, "the feed-forward commanded nothing ({moved} rad/s)");
+    }
+
+    #[test]
+    fn the_soft_guard_turns_gyroscope_angle_into_accepted_root_error() {
+        // θ = 60°, soft guard from 40° with k_s = 0.01: e_φ' = e_φ − 0.01 (20° in rad), so a root on target
+        // gets the command the plain loop gives a root low by Δz = 0.01 · 20° · ℓ (e_φ = −e₁z/ℓ), to 1e-12.
+        let theta = 60f64.to_radians();
+        let mut soft = ScheduledHmcController::new(&scenario(|p| {
+            p.soft_guard_angle = 40f64.to_radians();
+            p.soft_guard_gain = 0.01;
+        }))
+        .unwrap();
+        let mut plain = ScheduledHmcController::new(&scenario(|_| {})).unwrap();
+        let l = Scenario::default().controller.root_lever_arm;
+        let dz = 0.01 * 20f64.to_radians() * l;
+        for k in 0..100u64 {
+            let mut a = state(k);
+            a.measurement.root_position = HUB;
+            a.measurement.gyro_angle = theta;
+            a.measurement.cog_shift_stroke = 0.0;
+            let mut b = a.clone();
+            b.measurement.root_position[2] = HUB[2] - dz;
+            let (ca, cb) = (soft.update(&a).unwrap(), plain.update(&b).unwrap());
+            assert!((ca.gyro_rate - cb.gyro_rate).abs() < 1e-12, "step {k}: {ca:?} vs {cb:?}");
+        }
+        // Below the soft angle nothing changes.
+        let mut soft = ScheduledHmcController::new(&scenario(|p| {
+            p.soft_guard_angle = 40f64.to_radians();
+            p.soft_guard_gain = 0.01;
+        }))
+        .unwrap();
+        let mut plain = ScheduledHmcController::new(&scenario(|_| {})).unwrap();
+        for k in 0..100u64 {
+            let mut a = state(k);
+            a.measurement.gyro_angle = 30f64.to_radians();
+            assert_eq!(soft.update(&a), plain.update(&a));
+        }
+    }
+}
