@@ -15,7 +15,7 @@ pub use hmc_control;
 use anyhow::{anyhow, Result};
 use hmc_bus::{decode_counted, CommonArgs, Mode, NodeHandle};
 use hmc_control::{from_scenario, ControlError};
-use hmc_messages::{ControlReply, ControlRequest, PlantState, SCHEMA_VERSION};
+use hmc_messages::{ControlReply, ControlRequest, Pacing, PlantState, SCHEMA_VERSION};
 
 /// Node name: liveliness `alive/<NODE_NAME>`, status `node/<NODE_NAME>/status`.
 pub const NODE_NAME: &str = "controller-node";
@@ -71,8 +71,38 @@ pub async fn run(args: ControllerNodeArgs) -> Result<()> {
     tokio::pin!(run_end);
     let mut seq = 0u64;
     let mut result = Ok(());
+    // Lockstep with a controller that reads the wind loads: state k waits here until `wind/loads` k has
+    // arrived (the wind node answers state k in parallel), so the co-simulation is as deterministic as the
+    // in-process runners. After `load_wait` without them the state is answered anyway, once reported.
+    let wait_for_loads = controller.uses_wind_loads() && scenario.run.pacing == Pacing::Lockstep;
+    let load_wait = std::time::Duration::from_secs_f64(0.5 * scenario.run.lockstep_timeout);
+    let mut pending: Option<(PlantState, tokio::time::Instant)> = None;
+    let mut loads_step: Option<u64> = None;
+    let mut late_loads_reported = false;
     loop {
+        let deadline = pending.as_ref().map(|p| p.1);
+        let ready = pending.as_ref().is_some_and(|(st, _)| loads_step.is_some_and(|k| k >= st.step));
+        if ready {
+            if let Some((state, _)) = pending.take() {
+                answer(&mut *controller, &state, &publisher, &node, &mut seq).await;
+            }
+            continue;
+        }
         tokio::select! {
+            _ = async { if let Some(d) = deadline { tokio::time::sleep_until(d).await } }, if deadline.is_some() => {
+                if let Some((state, _)) = pending.take() {
+                    if !late_loads_reported {
+                        tracing::warn!(
+                            step = state.step,
+                            "no wind/loads for this step after {:.2} s: answering with the last loads received \
+                             (is the wind node running? the run stays lockstep but this step is not reproducible)",
+                            load_wait.as_secs_f64()
+                        );
+                        late_loads_reported = true;
+                    }
+                    answer(&mut *controller, &state, &publisher, &node, &mut seq).await;
+                }
+            }
             r = &mut run_end => {
                 if let Err(e) = r {
                     tracing::warn!("status watch ended: {e}");
@@ -86,20 +116,19 @@ pub async fn run(args: ControllerNodeArgs) -> Result<()> {
                 };
                 let bytes = sample.payload().to_bytes();
                 let Some(state) = decode_counted::<PlantState>(&node.stats, "plant/state", &bytes) else { continue };
-                if let Some(mut cmd) = controller.update(&state) {
-                    cmd.seq = seq;
-                    seq += 1;
-                    if let Err(e) = publisher.put(hmc_messages::encode(&cmd)).await {
-                        tracing::warn!("publish controller/command for step {}: {e}", state.step);
-                    } else {
-                        node.count_published("controller/command");
-                    }
+                if wait_for_loads && !loads_step.is_some_and(|k| k >= state.step) {
+                    // A newer state replaces an unanswered one (the plant was reset or moved on).
+                    pending = Some((state, tokio::time::Instant::now() + load_wait));
+                } else {
+                    answer(&mut *controller, &state, &publisher, &node, &mut seq).await;
                 }
             }
             l = loads_sub.recv_async() => {
                 let Ok(sample) = l else { continue };
                 let bytes = sample.payload().to_bytes();
                 if let Some(loads) = decode_counted::<hmc_messages::WindLoads>(&node.stats, "wind/loads", &bytes) {
+                    // A plant reset starts the steps again: loads of an earlier step are the new ones.
+                    loads_step = Some(loads.step);
                     controller.on_wind_loads(&loads);
                 }
             }
@@ -127,4 +156,23 @@ pub async fn run(args: ControllerNodeArgs) -> Result<()> {
     let _ = session.close().await;
     tracing::info!(commands = seq, "controller-node stopped");
     result
+}
+
+/// Compute and publish the command answering `state`.
+async fn answer(
+    controller: &mut dyn hmc_control::Controller,
+    state: &PlantState,
+    publisher: &zenoh::pubsub::Publisher<'_>,
+    node: &NodeHandle,
+    seq: &mut u64,
+) {
+    if let Some(mut cmd) = controller.update(state) {
+        cmd.seq = *seq;
+        *seq += 1;
+        if let Err(e) = publisher.put(hmc_messages::encode(&cmd)).await {
+            tracing::warn!("publish controller/command for step {}: {e}", state.step);
+        } else {
+            node.count_published("controller/command");
+        }
+    }
 }

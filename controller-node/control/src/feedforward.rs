@@ -169,6 +169,10 @@ impl Controller for FeedForwardController {
         self.loads = Some(loads.clone());
     }
 
+    fn uses_wind_loads(&self) -> bool {
+        true
+    }
+
     fn update(&mut self, state: &PlantState) -> Option<Command> {
         if let Some((k, cmd)) = &self.last {
             if *k == state.step {

@@ -69,6 +69,12 @@ pub trait Controller: Send {
     /// In-process runners call it before every `update`; a co-simulation controller node calls it for every
     /// accepted `wind/loads` message.
     fn on_wind_loads(&mut self, _loads: &hmc_messages::WindLoads) {}
+    /// Whether [`Controller::update`] for state k reads the wind loads of step k. In lockstep the controller
+    /// node then waits for `wind/loads` k before answering state k, so a co-simulation gives the same
+    /// commands as the in-process runners (which pass loads k before state k).
+    fn uses_wind_loads(&self) -> bool {
+        false
+    }
 }
 
 /// The controller of the baseline configuration: never commands anything.

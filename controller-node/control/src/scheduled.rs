@@ -214,6 +214,10 @@ impl Controller for ScheduledHmcController {
         self.loads = Some(loads.clone());
     }
 
+    fn uses_wind_loads(&self) -> bool {
+        self.ff.is_some()
+    }
+
     fn update(&mut self, state: &PlantState) -> Option<Command> {
         let dt = match self.last_step {
             Some(k) if k == state.step => return self.last_command.clone(),

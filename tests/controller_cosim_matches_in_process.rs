@@ -1,0 +1,69 @@
+//! A controller that reads the wind loads (the scheduled HMC with its wind-moment feed-forward,
+//! `scenarios/hmc-scheduled.toml`) gives the same plant states in the full co-simulation — every node its own
+//! process over Zenoh, lockstep — as in the in-process runner the studies use (loads k, then state k, to the
+//! controller). Before the controller node waited for `wind/loads` k, it answered state k with the loads of
+//! k − 1 whenever they raced, and the co-simulation's max radial error was 110 mm against 91 mm in-process.
+
+mod common;
+
+use std::cell::RefCell;
+use std::path::Path;
+use std::time::Duration;
+
+use hmc_messages::scenario::Scenario;
+use hmc_messages::{PlantState, WindLoads};
+
+#[test]
+fn the_feed_forward_controller_gives_the_same_states_over_zenoh_as_in_process() {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let file = repo.join("scenarios/hmc-scheduled.toml");
+    let overrides = vec!["run.duration=8".to_string()];
+    let dir = repo.join("target/test-recordings/controller-cosim");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let mcap = dir.join("scheduled.mcap");
+    let mut args = vec!["run".to_string(), "--scenario".into(), file.display().to_string(), "--no-progress".into()];
+    args.extend(["-o".to_string(), mcap.display().to_string()]);
+    for o in &overrides {
+        args.extend(["--set".to_string(), o.clone()]);
+    }
+    let mut p = common::Proc::spawn("hmc-run-scheduled", &args);
+    let status = p.wait_exit(Duration::from_secs(240)).expect("hmc run finishes");
+    assert!(status.success(), "{}", p.log());
+    let recorded = hmc_recordings::Recording::open(&mcap).unwrap().plant_states().unwrap();
+
+    // The same scenario in-process.
+    let s = Scenario::load(Some(&file), &overrides).unwrap();
+    assert!(s.controller.scheduling.enabled && s.controller.scheduling.feedforward, "the file selects the feed-forward");
+    let model = hmc_plant::PlantModel::new(&s).unwrap();
+    let field = hmc_wind::WindField::from_scenario(&s).unwrap();
+    let aero = hmc_wind::Aero::from_scenario(&s).unwrap();
+    let mut controller = hmc_control::from_scenario(&s).unwrap();
+    assert!(controller.uses_wind_loads());
+    let loads = RefCell::new(None::<WindLoads>);
+    let mut states: Vec<PlantState> = Vec::new();
+    hmc_plant::runner::run(
+        &model,
+        |st| {
+            let l = aero.loads(&field, st);
+            *loads.borrow_mut() = Some(l.clone());
+            l
+        },
+        |st| {
+            if let Some(l) = loads.borrow_mut().take() {
+                controller.on_wind_loads(&l);
+            }
+            controller.update(st)
+        },
+        |st| states.push(st.clone()),
+    )
+    .unwrap();
+
+    assert_eq!(recorded.len(), states.len(), "one recorded state per step");
+    // Exact: same libraries, same inputs, same order of operations; JSON round-trips f64 exactly.
+    for (r, i) in recorded.iter().zip(&states) {
+        assert_eq!(r.step, i.step);
+        assert_eq!(r.blade_root.position, i.blade_root.position, "step {}: root position differs", r.step);
+        assert_eq!(r.actuators.gyroscope.rate, i.actuators.gyroscope.rate, "step {}: gyro rate differs", r.step);
+    }
+}
