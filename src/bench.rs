@@ -59,6 +59,8 @@ pub async fn run(args: BenchArgs) -> Result<()> {
         log: "warn".into(),
         wind: args.nodes,
         controller: args.nodes,
+        live: false,
+        live_port: 0,
     };
     let out = launch(&run).await?;
     let _ = std::fs::remove_dir_all(&dir);

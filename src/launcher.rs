@@ -66,6 +66,13 @@ pub struct RunArgs {
     /// Controller implementation (`null`: neutral commands, for runtime tests and benchmarks).
     #[arg(long, value_enum, default_value_t = NodeImpl::Real)]
     pub controller: NodeImpl,
+    /// Live view: serve the run to Foxglove on ws://127.0.0.1:--live-port (from the recorder; with
+    /// --no-recorder from a separate `hmc bridge`), see docs/live-view.md.
+    #[arg(long)]
+    pub live: bool,
+    /// WebSocket port of the live view on 127.0.0.1 (0: a free port, printed at start).
+    #[arg(long, default_value_t = hmc_live_bridge::DEFAULT_PORT)]
+    pub live_port: u16,
 }
 
 /// What a launched run produced.
@@ -236,6 +243,17 @@ pub async fn launch(args: &RunArgs) -> Result<LaunchOutcome> {
         }
     }
 
+    let live_port = if args.live {
+        let p = if args.live_port == 0 { free_port()? } else { args.live_port };
+        // Fail here, with a clear message, rather than in the recorder once the run is starting.
+        std::net::TcpListener::bind(("127.0.0.1", p)).with_context(|| {
+            format!("the live-view port 127.0.0.1:{p} is in use (another `hmc run --live`?); choose one with --live-port")
+        })?;
+        Some(p)
+    } else {
+        None
+    };
+
     eprintln!(
         "hmc: run {run_id}: {:?}, {} s, controller {:?}, hub {endpoint}{}",
         scenario.run.pacing,
@@ -244,12 +262,26 @@ pub async fn launch(args: &RunArgs) -> Result<LaunchOutcome> {
         recording.as_ref().map(|r| format!(", recording {}", r.display())).unwrap_or_default()
     );
 
+    if let Some(p) = live_port {
+        eprintln!(
+            "hmc: live view on ws://127.0.0.1:{p} — in Foxglove: Open connection → Foxglove WebSocket → \
+             ws://127.0.0.1:{p} (layout: docs/foxglove-layout.json){}",
+            if scenario.run.pacing == Pacing::Lockstep {
+                "; lockstep runs faster than real time, use --set run.pacing='\"real_time\"' to watch at real speed"
+            } else {
+                ""
+            }
+        );
+    }
+
     let mut children = Children::new();
     let mut server = vec!["sim-server".to_string()];
     server.extend(common.iter().cloned());
     server.extend(["--summary-json".into(), summary.display().to_string(), "--run-id".into(), run_id.clone()]);
     if recording.is_some() {
         server.extend(["--require".into(), "recorder".into()]);
+    } else if live_port.is_some() {
+        server.extend(["--require".into(), hmc_live_bridge::NODE_NAME.into()]);
     }
     if scenario.run.pacing == Pacing::Lockstep && !args.no_progress {
         server.push("--progress".into());
@@ -263,7 +295,15 @@ pub async fn launch(args: &RunArgs) -> Result<LaunchOutcome> {
     if let Some(r) = &recording {
         let mut a = node(&["recorder"]);
         a.extend(["--output".into(), r.display().to_string()]);
+        if let Some(p) = live_port {
+            a.extend(["--live".into(), "--live-port".into(), p.to_string()]);
+        }
         children.spawn("recorder", &a)?;
+    } else if let Some(p) = live_port {
+        // No recorder: the stand-alone bridge serves the run (the scene is not published on the bus).
+        let mut a = node(&["bridge", "--exit-with-run", "--no-viz-on-bus"]);
+        a.extend(["--port".into(), p.to_string()]);
+        children.spawn(hmc_live_bridge::NODE_NAME, &a)?;
     }
     match args.wind {
         NodeImpl::Real => children.spawn("wind-node", &node(&["wind-node"]))?,

@@ -31,8 +31,8 @@ enum Cmd {
     WindNode(hmc_wind_node::WindNodeArgs),
     /// The controller node (the scenario's controller).
     ControllerNode(hmc_controller_node::ControllerNodeArgs),
-    /// The recorder (every topic of a run into one MCAP file).
-    Recorder(hmc_recordings::RecordArgs),
+    /// The recorder (every topic of a run into one MCAP file); `--live`: also serve the run to Foxglove.
+    Recorder(RecorderArgs),
     /// Publish a recording back under a new prefix.
     Replay(hmc_recordings::ReplayArgs),
     /// Re-simulate a recording and compare the states bit for bit.
@@ -68,6 +68,15 @@ enum Cmd {
     NullNode(null_node::NullNodeArgs),
 }
 
+/// `hmc recorder`: the recorder's arguments and its live-view option.
+#[derive(Debug, Clone, clap::Args)]
+struct RecorderArgs {
+    #[command(flatten)]
+    record: hmc_recordings::RecordArgs,
+    #[command(flatten)]
+    live: hmc_live_bridge::LiveArgs,
+}
+
 fn write_schemas(dir: &std::path::Path) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     for (name, schema) in hmc_messages::schemas() {
@@ -92,8 +101,8 @@ async fn dispatch(cmd: Cmd) -> Result<()> {
         Cmd::WindNode(a) => hmc_wind_node::run(a).await,
         Cmd::ControllerNode(a) => hmc_controller_node::run(a).await,
         Cmd::Recorder(a) => {
-            hmc_bus::init_tracing(&a.common.log);
-            hmc_recordings::record(a).await
+            hmc_bus::init_tracing(&a.record.common.log);
+            hmc_live_bridge::recorder(a.record, a.live).await
         }
         Cmd::Replay(a) => {
             hmc_bus::init_tracing("info");

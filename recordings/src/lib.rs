@@ -25,7 +25,7 @@ pub mod sink;
 pub use info::{info, InfoArgs, RecordingInfo};
 pub use kpi::{kpis_from_mcap, Kpis};
 pub use read::Recording;
-pub use record::{record, record_run, RecordArgs, RecordSummary};
+pub use record::{record, record_run, record_run_with, record_with, RecordArgs, RecordSummary, RecordTap};
 pub use replay::{replay, replay_run, ReplayArgs, ReplaySummary};
 pub use report::{report, ReportArgs, ReportOutput};
 pub use resim::{resim, ResimArgs, ResimOutcome};

@@ -47,6 +47,20 @@ pub struct RecordArgs {
     pub no_stop_at_end: bool,
 }
 
+/// Something that sees every message the recorder writes, in the recorder's writer thread, and may add
+/// messages of its own to the recording (the live view: `hmc recorder --live` in `hmc-live-bridge` serves
+/// the run to Foxglove from the recorder and records the 3D scene it builds).
+///
+/// The writer thread calls it inline, so an implementation must be cheap and must never block (a slow tap
+/// would slow the recorder and, through the recorder's receive queue, the run).
+pub trait RecordTap: Send {
+    /// Called once before the first message, with the scenario the recording carries.
+    fn begin(&mut self, _scenario: &Scenario) {}
+    /// Called for every received message (full key, payload) after it is written. Messages pushed onto
+    /// `extra` (full key, payload) are written to the recording right after it, with the same log time.
+    fn message(&mut self, key: &str, payload: &[u8], extra: &mut Vec<(String, Vec<u8>)>);
+}
+
 /// What a recording session produced.
 #[derive(Debug, Clone)]
 pub struct RecordSummary {
@@ -100,7 +114,12 @@ async fn scenario_from_server(session: &zenoh::Session, topics: &Topics, timeout
 /// `--drain`). Always closes the file properly (summary and footer) on these paths.
 pub async fn record(args: RecordArgs) -> Result<()> {
     hmc_bus::init_tracing(&args.common.log);
-    let summary = record_run(args).await?;
+    record_with(args, None).await
+}
+
+/// [`record`] with a [`RecordTap`] (tracing must already be set up): records, then prints the summary.
+pub async fn record_with(args: RecordArgs, tap: Option<Box<dyn RecordTap>>) -> Result<()> {
+    let summary = record_run_with(args, tap).await?;
     println!(
         "recorded {} messages ({:.1} MB of payload) in {:.1} s to {} ({:.1} MB); lost {}",
         summary.messages,
@@ -116,6 +135,11 @@ pub async fn record(args: RecordArgs) -> Result<()> {
 
 /// The recorder as a library call (what [`record`] runs), returning the summary.
 pub async fn record_run(args: RecordArgs) -> Result<RecordSummary> {
+    record_run_with(args, None).await
+}
+
+/// [`record_run`] with a [`RecordTap`] that sees every message in the writer thread.
+pub async fn record_run_with(args: RecordArgs, tap: Option<Box<dyn RecordTap>>) -> Result<RecordSummary> {
     if !(args.flush_interval > 0.0 && args.flush_interval.is_finite()) {
         return Err(anyhow!("--flush-interval must be a positive number of seconds"));
     }
@@ -166,6 +190,11 @@ pub async fn record_run(args: RecordArgs) -> Result<RecordSummary> {
             .spawn(move || -> Result<(RecordSummary, bool)> {
                 let start = Instant::now();
                 let mut sink = sink;
+                let mut tap = tap;
+                let mut extra: Vec<(String, Vec<u8>)> = Vec::new();
+                if let Some(t) = tap.as_mut() {
+                    t.begin(&scenario);
+                }
                 let status_key = topics.status();
                 let mut end_at: Option<Instant> = None;
                 let mut run_ended = false;
@@ -189,6 +218,12 @@ pub async fn record_run(args: RecordArgs) -> Result<RecordSummary> {
                             stats.received(&rel);
                             stats.accepted(&rel);
                             sink.write(&key, &payload, log_time)?;
+                            if let Some(t) = tap.as_mut() {
+                                t.message(&key, &payload, &mut extra);
+                                for (k, p) in extra.drain(..) {
+                                    sink.write(&k, &p, log_time)?;
+                                }
+                            }
                             if stop_at_end && end_at.is_none() && key == status_key {
                                 if let Ok(st) = hmc_messages::decode::<Status>(&payload) {
                                     if matches!(st.state, RunState::Finished | RunState::Stopped | RunState::Failed) {
@@ -205,8 +240,17 @@ pub async fn record_run(args: RecordArgs) -> Result<RecordSummary> {
                 // Drain what is already queued, then close the file.
                 while let Ok(Some(sample)) = subscriber.try_recv() {
                     let key = sample.key_expr().as_str().to_string();
-                    sink.write(&key, &sample.payload().to_bytes(), wall_ns())?;
+                    let payload = sample.payload().to_bytes();
+                    let log_time = wall_ns();
+                    sink.write(&key, &payload, log_time)?;
+                    if let Some(t) = tap.as_mut() {
+                        t.message(&key, &payload, &mut extra);
+                        for (k, p) in extra.drain(..) {
+                            sink.write(&k, &p, log_time)?;
+                        }
+                    }
                 }
+                drop(tap);
                 let path = sink.path().to_path_buf();
                 let (messages, payload_bytes) = (sink.messages(), sink.payload_bytes());
                 let gaps = sink.finish()?;

@@ -1,24 +1,37 @@
 //! # hmc-live-bridge — watch a run live in Foxglove
 //!
-//! A process of its own (`hmc bridge`, or `hmc run --live`) that subscribes to every topic of a run
-//! (`<prefix>/**`) and serves them over the Foxglove WebSocket protocol (Foxglove SDK, subprotocol
-//! `foxglove.sdk.v1`) on `127.0.0.1:<port>` (default 8765, never another address):
+//! Serves a run over the Foxglove WebSocket protocol (Foxglove SDK, subprotocol `foxglove.sdk.v1`) on
+//! `127.0.0.1:<port>` (default 8765, never another address), in one of two ways sharing the same core
+//! ([`view::LiveView`]):
 //!
+//! - **inside the recorder** ([`recorder`], `hmc recorder --live`, what `hmc run --live` starts): the recorder
+//!   already receives every topic, so the live view costs no extra Zenoh subscriber, and the scene is written
+//!   straight into the MCAP (no Zenoh round trip). This is the way that does not slow a lockstep run
+//!   (docs/BENCHMARKS.md, "Live view");
+//! - as **its own process** ([`run`], `hmc bridge` / `live-bridge`): subscribes to `<prefix>/**` and publishes
+//!   the scene on Zenoh (`<prefix>/viz/tf`, `<prefix>/viz/scene`) so a recorder records it. One more
+//!   subscriber of every plant state: it costs a lockstep run on a small machine about a quarter of its speed.
+//!
+//! Either way:
 //! - one Foxglove channel per Zenoh key, **named like the recorder's MCAP channels** (the full key, e.g.
 //!   `hmc/reference/plant/state`), message encoding `json`, schema encoding `jsonschema` with the same schemas
 //!   (`hmc_messages::schema_json`), so one Foxglove layout works live and on a recording;
-//! - for every plant state, the 3D scene of the lift ([`hmc_messages::viz`]): `foxglove.FrameTransforms` on
-//!   `<prefix>/viz/tf` and `foxglove.SceneUpdate` on `<prefix>/viz/scene`, served to Foxglove **and** published
-//!   on Zenoh (JSON), so the recorder records them with their Foxglove schemas;
+//! - the 3D scene of the lift ([`hmc_messages::viz`]): `foxglove.FrameTransforms` on `<prefix>/viz/tf` and
+//!   `foxglove.SceneUpdate` on `<prefix>/viz/scene`, to the viewers at most 30 times per wall second, and
+//!   recorded (or published) on a fixed sim-time grid (by default every 0.1 s of sim time in the recorder,
+//!   0.05 s in the stand-alone bridge);
 //! - time: every message is logged with log time = its `sim_time` (messages without one: the latest sim time
 //!   seen), and the server broadcasts the sim time (Foxglove `Time` capability), so plots follow the
-//!   simulation clock, not the wall clock, also when a lockstep run goes faster than real time.
-//!
-//! The bridge never slows the co-simulation: the Zenoh callback only copies the sample into a bounded queue
-//! (`try_send`; when the bridge falls behind, samples are dropped and counted, never waited for), and the
-//! Foxglove server queues at most a backlog per viewer and drops the oldest for a slow viewer.
+//!   simulation clock, not the wall clock, also when a lockstep run goes faster than real time;
+//! - a viewer that is absent costs nothing but a lookup per message; a slow viewer never blocks: the SDK
+//!   queues at most [`VIEWER_BACKLOG`] messages for it and drops the oldest.
 
 pub mod client;
+pub mod recorder;
+pub mod view;
+
+pub use recorder::{record_with_live, recorder, LiveArgs};
+pub use view::{LiveView, LiveViewOptions, DEFAULT_RECORDED_VIZ_INTERVAL, DEFAULT_SCENE_RATE, DEFAULT_VIZ_INTERVAL, VIEWER_BACKLOG};
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -26,24 +39,19 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::{anyhow, Context as _, Result};
-use foxglove::websocket::Capability;
-use foxglove::{ChannelBuilder, Context, PartialMetadata, RawChannel, Schema, WebSocketServer};
+use foxglove::Context;
 use hmc_bus::{CommonArgs, Mode, NodeHandle};
 use hmc_messages::scenario::Scenario;
-use hmc_messages::viz::{self, SceneGeometry};
-use hmc_messages::{ControlReply, ControlRequest, PlantState, RunState, Status, Topics};
+use hmc_messages::viz::SceneGeometry;
+use hmc_messages::{ControlReply, ControlRequest, RunState, Status, Topics};
 
 /// Name of the bridge on the bus (liveliness token, heartbeat, status).
 pub const NODE_NAME: &str = "live-bridge";
-/// Default simulation-time interval between two scenes [s] (see [`BridgeArgs::viz_interval`]).
-pub const DEFAULT_VIZ_INTERVAL: f64 = 0.05;
 /// Default WebSocket port (Foxglove's default for live connections).
 pub const DEFAULT_PORT: u16 = 8765;
 /// Samples the Zenoh callback may queue for the bridge before it drops (≈ 10 s of a run's topics at
 /// 100 Hz exchanges with ~8 topics per exchange).
 pub const QUEUE_CAPACITY: usize = 8192;
-/// Messages the Foxglove server buffers per viewer before it drops the oldest (≈ 5 s of a run).
-pub const VIEWER_BACKLOG: usize = 4096;
 
 /// Arguments of `hmc bridge`.
 #[derive(Debug, Clone, clap::Args)]
@@ -61,6 +69,12 @@ pub struct BridgeArgs {
     /// (see docs/BENCHMARKS.md, "Live view").
     #[arg(long, default_value_t = DEFAULT_VIZ_INTERVAL)]
     pub viz_interval: f64,
+    /// Maximum rate of scenes and time messages sent to the viewers [Hz of wall time] (0: no limit).
+    #[arg(long, default_value_t = DEFAULT_SCENE_RATE)]
+    pub scene_rate: f64,
+    /// Maximum rate of the messages of one topic forwarded to the viewers [Hz of wall time] (0: every one).
+    #[arg(long, default_value_t = DEFAULT_SCENE_RATE)]
+    pub forward_rate: f64,
     /// Do not publish the scene on Zenoh (it is still served to Foxglove); the recording then has no scene.
     #[arg(long)]
     pub no_viz_on_bus: bool,
@@ -206,56 +220,17 @@ async fn scenario_from_server(session: &zenoh::Session, topics: &Topics, timeout
     None
 }
 
-/// The `sim_time` of a payload, if it has one (parsed without building the whole message).
-fn payload_sim_time(bytes: &[u8]) -> Option<f64> {
-    #[derive(serde::Deserialize)]
-    struct Head {
-        sim_time: Option<f64>,
-    }
-    serde_json::from_slice::<Head>(bytes).ok().and_then(|h| h.sim_time).filter(|t| t.is_finite())
-}
-
-/// Foxglove channels, one per key, created when a key is first seen.
-struct Channels {
-    ctx: Arc<Context>,
-    topics: Topics,
-    by_key: std::collections::HashMap<String, Arc<RawChannel>>,
-}
-
-impl Channels {
-    fn get(&mut self, key: &str) -> Result<&Arc<RawChannel>> {
-        if !self.by_key.contains_key(key) {
-            let mut b = ChannelBuilder::new(key).message_encoding("json").context(&self.ctx);
-            if let Some(name) = self.topics.payload_type(key) {
-                if let Some(schema) = hmc_messages::schema_json(name) {
-                    b = b.schema(Schema::new(name, "jsonschema", schema.into_bytes()));
-                }
-            }
-            let ch = b.build_raw().map_err(|e| anyhow!("cannot create Foxglove channel {key}: {e}"))?;
-            tracing::debug!(topic = key, "advertised channel");
-            self.by_key.insert(key.to_string(), ch);
-        }
-        self.by_key.get(key).ok_or_else(|| anyhow!("channel {key} vanished"))
-    }
-}
-
 /// Start a bridge: open the Zenoh session, bind the WebSocket server, subscribe, and serve in a task.
 pub async fn start(args: BridgeArgs) -> Result<RunningBridge> {
     let own = args.common.scenario()?;
     let topics = args.common.topics(&own);
     let session = hmc_bus::open_session(&args.common.zenoh, Mode::Client).await?;
 
+    if !(args.viz_interval >= 0.0 && args.viz_interval.is_finite()) {
+        return Err(anyhow!("--viz-interval must be a number of seconds >= 0, not {}", args.viz_interval));
+    }
     let ctx = Context::new();
-    let server = WebSocketServer::new()
-        .name("hmc-cosim live bridge")
-        .bind("127.0.0.1", args.port)
-        .capabilities([Capability::Time])
-        .message_backlog_size(VIEWER_BACKLOG)
-        .tokio_runtime(&tokio::runtime::Handle::current())
-        .context(&ctx)
-        .start()
-        .await
-        .map_err(|e| anyhow!("cannot start the Foxglove WebSocket server on 127.0.0.1:{}: {e}", args.port))?;
+    let server = view::start_server(&ctx, args.port, "hmc-cosim live bridge").await?;
     let port = server.port();
     if let Some(f) = &args.port_file {
         std::fs::write(f, format!("{port}\n")).with_context(|| format!("cannot write port file {}", f.display()))?;
@@ -304,33 +279,21 @@ pub async fn start(args: BridgeArgs) -> Result<RunningBridge> {
     };
     let geometry = SceneGeometry::from_scenario(&scenario);
 
-    // Advertise the run's main topics at once, so a viewer can subscribe before the run starts.
-    let mut channels = Channels { ctx, topics: topics.clone(), by_key: Default::default() };
-    for key in [
-        topics.plant_state(),
-        topics.wind_loads(),
-        topics.hub_wind(),
-        topics.command(),
-        topics.status(),
-        topics.clock(),
-        topics.viz("tf"),
-        topics.viz("scene"),
-    ] {
-        channels.get(&key)?;
-    }
+    let server = Arc::new(server);
+    let options = LiveViewOptions {
+        viz_interval: (!args.no_viz_on_bus).then_some(args.viz_interval),
+        scene_rate: args.scene_rate,
+        forward_rate: args.forward_rate,
+    };
+    let view = LiveView::new(ctx, server.clone(), &topics, geometry, options, counters.clone())?;
 
     let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
     let task = {
-        let counters = counters.clone();
         let state = Serve {
             session,
             topics: topics.clone(),
-            channels,
+            view,
             server,
-            geometry,
-            counters,
-            viz_interval: args.viz_interval,
-            viz_on_bus: !args.no_viz_on_bus,
             exit_with_run: args.exit_with_run,
             drain: Duration::from_secs_f64(args.drain.max(0.0)),
             node,
@@ -347,15 +310,11 @@ pub async fn start(args: BridgeArgs) -> Result<RunningBridge> {
 struct Serve {
     session: zenoh::Session,
     topics: Topics,
-    channels: Channels,
-    geometry: SceneGeometry,
-    counters: Arc<BridgeCounters>,
-    viz_interval: f64,
-    viz_on_bus: bool,
+    view: LiveView,
     exit_with_run: bool,
     drain: Duration,
     node: NodeHandle,
-    server: foxglove::WebSocketServerHandle,
+    server: Arc<foxglove::WebSocketServerHandle>,
 }
 
 impl Serve {
@@ -364,10 +323,7 @@ impl Serve {
         mut rx: tokio::sync::mpsc::Receiver<(String, Vec<u8>)>,
         mut stop: tokio::sync::watch::Receiver<bool>,
     ) -> Result<BridgeSummary> {
-        let tf_key = self.topics.viz("tf");
-        let scene_key = self.topics.viz("scene");
-        let mut last_ns = 0u64;
-        let mut next_scene: Option<f64> = None;
+        let status_key = self.topics.status();
         let mut end_at: Option<tokio::time::Instant> = None;
         let result: Result<()> = loop {
             let deadline = end_at.unwrap_or_else(|| tokio::time::Instant::now() + Duration::from_secs(3600));
@@ -379,94 +335,32 @@ impl Serve {
                     None => break Ok(()),
                 },
             };
-            let Some(rel) = self.topics.relative(&key) else { continue };
-            if rel.starts_with("viz/") {
-                continue; // our own scene, already served
-            }
-            // Without a viewer the channel has no sink: only advertise it, do not even parse the time.
-            let viewer = match self.channels.get(&key) {
-                Ok(ch) => ch.has_sinks().then(|| ch.clone()),
-                Err(e) => {
-                    tracing::warn!("{e:#}");
-                    None
-                }
-            };
-            let sim_time = if viewer.is_some() || rel == "plant/state" { payload_sim_time(&bytes) } else { None };
-            let t = sim_time.map(viz::sim_time_nanos).unwrap_or(last_ns);
-            last_ns = last_ns.max(t);
-            if let Some(ch) = viewer {
-                ch.log_with_meta(&bytes, PartialMetadata { log_time: Some(t) });
-                self.counters.logged.fetch_add(1, Ordering::Relaxed);
-            }
-            match rel {
-                "plant/state" => {
-                    // Foxglove's playback clock follows the simulation (Time capability).
-                    self.server.broadcast_time(t);
-                    let due = next_scene.is_none_or(|next| sim_time.is_none_or(|st| st >= next - 1e-9));
-                    if !due {
-                        continue;
-                    }
-                    self.node.stats.received(rel);
-                    let state = match hmc_messages::decode::<PlantState>(&bytes) {
-                        Ok(s) => s,
-                        Err(r) => {
-                            self.node.stats.rejected(rel, &r);
-                            self.counters.rejected.fetch_add(1, Ordering::Relaxed);
-                            continue;
-                        }
-                    };
-                    self.node.stats.accepted(rel);
-                    self.publish_scene(&state, t, &tf_key, &scene_key).await;
-                    next_scene = Some(if self.viz_interval > 0.0 {
-                        ((state.sim_time / self.viz_interval + 1e-9).floor() + 1.0) * self.viz_interval
-                    } else {
-                        f64::NEG_INFINITY
-                    });
-                }
-                "sim/status" if self.exit_with_run && end_at.is_none() => {
-                    if let Ok(st) = hmc_messages::decode::<Status>(&bytes) {
-                        if matches!(st.state, RunState::Finished | RunState::Stopped | RunState::Failed) {
-                            tracing::info!(state = ?st.state, "run ended; the bridge exits after the drain");
-                            end_at = Some(tokio::time::Instant::now() + self.drain);
-                        }
+            if let Some(scene) = self.view.on_message(&key, &bytes, std::time::Instant::now()) {
+                for (k, payload) in scene {
+                    let rel = self.topics.relative(&k).unwrap_or(&k).to_string();
+                    match self.session.put(k.as_str(), payload).await {
+                        Ok(()) => self.node.count_published(&rel),
+                        Err(e) => tracing::warn!("cannot publish {k}: {e}"),
                     }
                 }
-                _ => {}
+            }
+            if self.exit_with_run && end_at.is_none() && key == status_key {
+                if let Ok(st) = hmc_messages::decode::<Status>(&bytes) {
+                    if matches!(st.state, RunState::Finished | RunState::Stopped | RunState::Failed) {
+                        tracing::info!(state = ?st.state, "run ended; the bridge exits after the drain");
+                        end_at = Some(tokio::time::Instant::now() + self.drain);
+                    }
+                }
             }
         };
         self.node.set_state("finished", None);
-        let summary = self.counters.summary();
+        let summary = self.view.counters().summary();
         self.node.close().await;
-        self.server.stop().wait().await;
+        drop(self.view);
+        if let Ok(server) = Arc::try_unwrap(self.server) {
+            server.stop().wait().await;
+        }
         let _ = self.session.close().await;
         result.map(|_| summary)
-    }
-
-    async fn publish_scene(&mut self, state: &PlantState, t: u64, tf_key: &str, scene_key: &str) {
-        let tf = viz::frame_transforms(state);
-        let scene = viz::scene_update(state, &self.geometry);
-        for (key, rel, msg) in [(tf_key, "viz/tf", tf), (scene_key, "viz/scene", scene)] {
-            let bytes = match serde_json::to_vec(&msg) {
-                Ok(b) => b,
-                Err(e) => {
-                    tracing::warn!("cannot encode {rel}: {e}");
-                    continue;
-                }
-            };
-            match self.channels.get(key) {
-                Ok(ch) => {
-                    ch.log_with_meta(&bytes, PartialMetadata { log_time: Some(t) });
-                    self.counters.logged.fetch_add(1, Ordering::Relaxed);
-                }
-                Err(e) => tracing::warn!("{e:#}"),
-            }
-            if self.viz_on_bus {
-                match self.session.put(key, bytes).await {
-                    Ok(()) => self.node.count_published(rel),
-                    Err(e) => tracing::warn!("cannot publish {key}: {e}"),
-                }
-            }
-        }
-        self.counters.scenes.fetch_add(1, Ordering::Relaxed);
     }
 }

@@ -51,6 +51,7 @@ async fn a_viewer_during_a_real_run_gets_what_sim_server_published() {
 
     let mut bargs: BridgeArgs = parse(&with(&["--port", "0", "--exit-with-run"]));
     bargs.port = 0;
+    bargs.forward_rate = 0.0; // every plant state to the viewer (the default is a 30 Hz display rate)
     let bridge = start(bargs).await.expect("bridge starts");
     let mut viewer = FoxgloveClient::connect(bridge.port).await.expect("viewer connects");
     let state_ch = viewer.wait_for_channel(&topics.plant_state(), Duration::from_secs(30)).await.expect("state channel");

@@ -65,6 +65,8 @@ async fn a_viewer_gets_the_channels_with_their_schemas_and_the_published_states(
     let topics = Topics::for_run("live1");
     let mut args = bridge_args(zport, "live1");
     args.viz_interval = 0.0; // a scene for every state
+    args.scene_rate = 0.0; // and every one of them to the viewer (no display-rate limit)
+    args.forward_rate = 0.0; // every state to the viewer
     let bridge = start(args).await.expect("bridge starts");
 
     // Publish until the bridge has advertised the state and scene channels to a connected viewer.
