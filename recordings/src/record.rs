@@ -59,6 +59,9 @@ pub trait RecordTap: Send {
     /// Called for every received message (full key, payload) after it is written. Messages pushed onto
     /// `extra` (full key, payload) are written to the recording right after it, with the same log time.
     fn message(&mut self, key: &str, payload: &[u8], extra: &mut Vec<(String, Vec<u8>)>);
+    /// Called once after the last message, before the file is closed (also after the run, so work done here
+    /// does not slow it). Messages pushed onto `extra` (full key, payload, log time [ns]) are written.
+    fn finish(&mut self, _extra: &mut Vec<(String, Vec<u8>, u64)>) {}
 }
 
 /// What a recording session produced.
@@ -248,6 +251,13 @@ pub async fn record_run_with(args: RecordArgs, tap: Option<Box<dyn RecordTap>>) 
                         for (k, p) in extra.drain(..) {
                             sink.write(&k, &p, log_time)?;
                         }
+                    }
+                }
+                if let Some(t) = tap.as_mut() {
+                    let mut late = Vec::new();
+                    t.finish(&mut late);
+                    for (k, p, log_time) in late {
+                        sink.write(&k, &p, log_time)?;
                     }
                 }
                 drop(tap);

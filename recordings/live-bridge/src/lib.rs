@@ -284,6 +284,8 @@ pub async fn start(args: BridgeArgs) -> Result<RunningBridge> {
         viz_interval: (!args.no_viz_on_bus).then_some(args.viz_interval),
         scene_rate: args.scene_rate,
         forward_rate: args.forward_rate,
+        // The bridge publishes its scenes on the bus for the recorder: they cannot wait for the end.
+        defer_recorded: 0,
     };
     let view = LiveView::new(ctx, server.clone(), &topics, geometry, options, counters.clone())?;
 

@@ -75,6 +75,10 @@ impl RecordTap for Tap {
             extra.extend(scene);
         }
     }
+
+    fn finish(&mut self, extra: &mut Vec<(String, Vec<u8>, u64)>) {
+        extra.extend(self.view.finish());
+    }
 }
 
 /// The recorder with the live view when `live.live` is set (else the plain recorder): binds the WebSocket
@@ -101,6 +105,8 @@ pub async fn record_with_live(args: RecordArgs, live: LiveArgs) -> Result<Record
         viz_interval: (!live.live_no_record_viz).then_some(live.live_viz_interval),
         scene_rate: live.live_scene_rate,
         forward_rate: live.live_rate,
+        // Scenes for the file are built after the run (the run does not wait for them).
+        defer_recorded: crate::view::DEFAULT_DEFER_RECORDED,
     };
     // Geometry from our own arguments until the recorder knows the scenario in force (RecordTap::begin).
     let view = LiveView::new(ctx, server.clone(), &topics, SceneGeometry::from_scenario(&own), options, counters.clone())?;

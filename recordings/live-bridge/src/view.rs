@@ -54,12 +54,32 @@ pub struct LiveViewOptions {
     /// 0 or less: every message. A lockstep run makes thousands of plant states per second, more than a
     /// viewer can draw; 30 Hz is a display rate.
     pub forward_rate: f64,
+    /// Keep up to this many plant states due for a recorded scene and build their scenes only in
+    /// [`LiveView::finish`], after the run (0: build every scene at once). Building and compressing a scene
+    /// costs ≈ 55 µs and 9.6 kB on the recorder's CPU, which on a 2-core machine slows a lockstep run by
+    /// ≈ 8 %; a kept state costs one copy of its JSON (≈ 2.5 kB). Beyond the cap the scenes are built at
+    /// once again (with their proper log time), so memory stays bounded on very long runs.
+    pub defer_recorded: usize,
 }
+
+/// Default [`LiveViewOptions::defer_recorded`]: 36 000 states (one hour of sim time on the 0.1 s grid,
+/// ≈ 90 MB).
+pub const DEFAULT_DEFER_RECORDED: usize = 36_000;
 
 impl Default for LiveViewOptions {
     fn default() -> Self {
-        Self { viz_interval: Some(DEFAULT_VIZ_INTERVAL), scene_rate: DEFAULT_SCENE_RATE, forward_rate: DEFAULT_SCENE_RATE }
+        Self {
+            viz_interval: Some(DEFAULT_VIZ_INTERVAL),
+            scene_rate: DEFAULT_SCENE_RATE,
+            forward_rate: DEFAULT_SCENE_RATE,
+            defer_recorded: 0,
+        }
     }
+}
+
+/// Wall-clock time [ns since the Unix epoch], the recorder's log time.
+fn wall_ns() -> u64 {
+    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0)
 }
 
 /// Start the Foxglove WebSocket server on `127.0.0.1:port` (0: any free port) in the current Tokio runtime.
@@ -231,6 +251,8 @@ pub struct LiveView {
     scene_cache: SceneCache,
     /// Per bus topic: the wall time from which its next message is forwarded to the viewers.
     next_forward: HashMap<String, Instant>,
+    /// Plant states due for a recorded scene, kept for [`LiveView::finish`]: (JSON, log time [ns]).
+    deferred: Vec<(Vec<u8>, u64)>,
 }
 
 impl LiveView {
@@ -272,6 +294,7 @@ impl LiveView {
             last_time: None,
             scene_cache: SceneCache::default(),
             next_forward: HashMap::new(),
+            deferred: Vec::new(),
         })
     }
 
@@ -360,6 +383,13 @@ impl LiveView {
         if !(record_due || view_due) {
             return None;
         }
+        if record_due && !view_due && self.deferred.len() < self.options.defer_recorded {
+            if let Some(st) = sim_time {
+                self.deferred.push((bytes.to_vec(), wall_ns()));
+                self.advance_scene_grid(st);
+                return None;
+            }
+        }
         let state = match hmc_messages::decode::<PlantState>(bytes) {
             Ok(s) => s,
             Err(e) => {
@@ -397,16 +427,43 @@ impl LiveView {
         if !record_due {
             return None;
         }
-        let interval = self.options.viz_interval.unwrap_or(0.0);
-        self.next_scene = Some(if interval > 0.0 {
-            ((state.sim_time / interval + 1e-9).floor() + 1.0) * interval
-        } else {
-            f64::NEG_INFINITY
-        });
-        self.counters.scenes.fetch_add(1, Ordering::Relaxed);
+        self.advance_scene_grid(state.sim_time);
         let scene = out.pop()?;
         let tf = out.pop()?;
         Some([tf, scene])
+    }
+
+    /// A recorded scene was made (or kept for later) at sim time `t`: the next one is due at the next
+    /// multiple of the interval.
+    fn advance_scene_grid(&mut self, t: f64) {
+        let interval = self.options.viz_interval.unwrap_or(0.0);
+        self.next_scene = Some(if interval > 0.0 { ((t / interval + 1e-9).floor() + 1.0) * interval } else { f64::NEG_INFINITY });
+        self.counters.scenes.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// The recorded scenes of the states kept during the run ([`LiveViewOptions::defer_recorded`]), with the
+    /// log times of their states: (full key, JSON, log time [ns]). Call once, after the last message.
+    pub fn finish(&mut self) -> Vec<(String, Vec<u8>, u64)> {
+        let mut out = Vec::with_capacity(2 * self.deferred.len());
+        for (bytes, log_time) in std::mem::take(&mut self.deferred) {
+            let state = match hmc_messages::decode::<PlantState>(&bytes) {
+                Ok(s) => s,
+                Err(e) => {
+                    tracing::debug!("plant state rejected for the scene: {e:?}");
+                    self.counters.rejected.fetch_add(1, Ordering::Relaxed);
+                    continue;
+                }
+            };
+            let tf = viz::frame_transforms(&state);
+            let scene = self.scene_cache.scene(&state, &self.geometry);
+            for (key, msg) in [(&self.tf_key, &tf), (&self.scene_key, scene)] {
+                match serde_json::to_vec(msg) {
+                    Ok(b) => out.push((key.clone(), b, log_time)),
+                    Err(e) => tracing::warn!("cannot encode {key}: {e}"),
+                }
+            }
+        }
+        out
     }
 }
 
