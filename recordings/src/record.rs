@@ -82,6 +82,20 @@ pub struct RecordSummary {
 }
 
 impl RecordSummary {
+    /// Print the one-line summary and the per-topic gaps, as `hmc recorder` does at the end.
+    pub fn print(&self) {
+        println!(
+            "recorded {} messages ({:.1} MB of payload) in {:.1} s to {} ({:.1} MB); lost {}",
+            self.messages,
+            self.payload_bytes as f64 / 1e6,
+            self.wall_time,
+            self.path.display(),
+            self.file_bytes as f64 / 1e6,
+            self.lost()
+        );
+        print!("{}", format_gaps(&self.gaps));
+    }
+
     /// Messages lost over all topics.
     pub fn lost(&self) -> u64 {
         self.gaps.values().map(|g| g.lost).sum()
@@ -122,17 +136,7 @@ pub async fn record(args: RecordArgs) -> Result<()> {
 
 /// [`record`] with a [`RecordTap`] (tracing must already be set up): records, then prints the summary.
 pub async fn record_with(args: RecordArgs, tap: Option<Box<dyn RecordTap>>) -> Result<()> {
-    let summary = record_run_with(args, tap).await?;
-    println!(
-        "recorded {} messages ({:.1} MB of payload) in {:.1} s to {} ({:.1} MB); lost {}",
-        summary.messages,
-        summary.payload_bytes as f64 / 1e6,
-        summary.wall_time,
-        summary.path.display(),
-        summary.file_bytes as f64 / 1e6,
-        summary.lost()
-    );
-    print!("{}", format_gaps(&summary.gaps));
+    record_run_with(args, tap).await?.print();
     Ok(())
 }
 

@@ -146,21 +146,26 @@ impl Controller for HmcController {
         };
         let rate = self.gyro.update_bounded(ephi, dt, lo, hi);
         let shift = self.cog.update_bounded(e2, dt, -inf, inf);
-        let cmd = Command {
-            schema_version: SCHEMA_VERSION,
-            seq: self.seq,
-            step: state.step,
-            controller_id: self.id.clone(),
-            xy_table: [dx, dy],
-            gyro_rate: rate,
-            cog_shift: shift,
-            power_swivel_rate: 0.0,
-            wind_vane_angle: 0.0,
-        };
+        let cmd = hmc_command(&self.id, self.seq, state.step, [dx, dy], rate, shift);
         self.seq += 1;
         self.last_step = Some(state.step);
         self.last_command = Some(cmd.clone());
         Some(cmd)
+    }
+}
+
+/// The command of the HMC's actuators (XY table, gyroscopes, COG shift; power swivel and wind vanes held).
+pub(crate) fn hmc_command(id: &str, seq: u64, step: u64, xy_table: [f64; 2], gyro_rate: f64, cog_shift: f64) -> Command {
+    Command {
+        schema_version: SCHEMA_VERSION,
+        seq,
+        step,
+        controller_id: id.to_string(),
+        xy_table,
+        gyro_rate,
+        cog_shift,
+        power_swivel_rate: 0.0,
+        wind_vane_angle: 0.0,
     }
 }
 

@@ -36,7 +36,7 @@
 
 use hmc_messages::scenario::controller::SchedulingParams;
 use hmc_messages::scenario::Scenario;
-use hmc_messages::{Command, PlantState, WindLoads, SCHEMA_VERSION};
+use hmc_messages::{Command, PlantState, WindLoads};
 
 use crate::{ControlError, Controller, Pid};
 
@@ -292,17 +292,7 @@ impl Controller for ScheduledHmcController {
             }
         }
         let shift = self.cog.update_bounded(e2, dt, -inf, inf);
-        let cmd = Command {
-            schema_version: SCHEMA_VERSION,
-            seq: self.seq,
-            step: state.step,
-            controller_id: self.id.clone(),
-            xy_table: [dx.clamp(-l[0], l[0]), dy.clamp(-l[1], l[1])],
-            gyro_rate: rate,
-            cog_shift: shift,
-            power_swivel_rate: 0.0,
-            wind_vane_angle: 0.0,
-        };
+        let cmd = crate::hmc::hmc_command(&self.id, self.seq, state.step, [dx.clamp(-l[0], l[0]), dy.clamp(-l[1], l[1])], rate, shift);
         self.seq += 1;
         self.last_step = Some(state.step);
         self.last_command = Some(cmd.clone());

@@ -122,16 +122,6 @@ pub async fn record_with_live(args: RecordArgs, live: LiveArgs) -> Result<Record
 
 /// `hmc recorder [--live ...]`: record (tracing must be set up), then print the summary like `hmc recorder`.
 pub async fn recorder(args: RecordArgs, live: LiveArgs) -> Result<()> {
-    let summary = record_with_live(args, live).await?;
-    println!(
-        "recorded {} messages ({:.1} MB of payload) in {:.1} s to {} ({:.1} MB); lost {}",
-        summary.messages,
-        summary.payload_bytes as f64 / 1e6,
-        summary.wall_time,
-        summary.path.display(),
-        summary.file_bytes as f64 / 1e6,
-        summary.lost()
-    );
-    print!("{}", hmc_recordings::sink::format_gaps(&summary.gaps));
+    record_with_live(args, live).await?.print();
     Ok(())
 }
