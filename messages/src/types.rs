@@ -150,8 +150,13 @@ pub struct Lines {
 pub struct Uqc {
     /// Moment transmitted by the UQC, in H `[x^h, y^h, z^h]` [N m].
     pub moment: Vec3,
-    /// Slip limit about z^h, m_slip = r_slip·μ·M_tot·g·√2 [N m] (eq. 2.4).
+    /// Slip limit about z^h, m_slip = r_slip·μ·M·g·√2 [N m] (eq. 2.4) with the mass M of
+    /// `plant.uqc.slip_mass` (default: the mass hanging from the pin); the flags and the slip model use it.
     pub slip_limit: f64,
+    /// The same with the study's M_tot, the whole suspended mass including the lower block [N m] (table 5.2's
+    /// "allowable z moment"). 0 in recordings made before it existed.
+    #[serde(default)]
+    pub slip_limit_suspended: f64,
     /// Accumulated slip rotation about z^h [rad] (0 while locked).
     pub slip_angle: f64,
 }

@@ -185,6 +185,22 @@ impl MassTable {
     }
 }
 
+/// Which of the study's geometries sets the lower-block position, hence L_mh and L_cog, of a configuration
+/// (issue #13, item 2; docs/plant.md "Decisions").
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum GeometryReading {
+    /// As the study ran: table E.3's positions (the 6-DOF simulator's, L_mh = 33.89 m, L_cog = 9.45 m) for every
+    /// configuration in 6 DOF; table E.2's per-configuration L_mh in the planar (3-DOF) models of chapter 4.
+    #[default]
+    Study,
+    /// Table E.3 for every configuration: lower block at `geometry.lower_block`.
+    TableE3,
+    /// Table E.2 for every configuration: lower block `masses.<configuration>.hoist_length` below the crane tip
+    /// (38.34 m without the XY frame, L_cog = 5.0 m, as table C.1's k_l and k_g imply).
+    TableE2,
+}
+
 /// Geometry: initial positions (table E.3) and mounting points.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
@@ -196,6 +212,11 @@ pub struct Geometry {
     /// crane tip, so the LB–yoke offset is L_cog = 193.34 − L_mh − 150 (9.45 m for L_mh = 33.89 m as in
     /// table E.1; 5.0 m for the 38.34 m hoist of the configurations without XY frame).
     pub blade_cog: [f64; 3],
+    /// Lower-block COG nominal position in G [m] (table E.3: (41.87, 0, 159.45), so L_mh = 33.89 m and
+    /// L_cog = 9.45 m as table E.1 lists). Used by the `table_e3` reading (`reading`).
+    pub lower_block: [f64; 3],
+    /// Which table sets the lower-block position of each configuration (issue #13 item 2).
+    pub reading: GeometryReading,
     /// Blade root (guide pin) in B [m] (MODEL.md §2: y^b = −28.62 m; root target p_hub = (41.87, −28.62, 150)).
     pub blade_root: [f64; 3],
     /// Blade tip in B [m] (117.18 m blade: y^b = +88.56 m).
@@ -206,8 +227,11 @@ pub struct Geometry {
     pub hoist_mount_height: f64,
     /// XY counterweight COG below the LB COG along −z^h [m] (table E.3: 159.45 − 154.73).
     pub xy_counterweight_drop: f64,
-    /// COG counterweight COG below the LB COG along −z^h [m] (table E.3: 159.45 − 157.09).
+    /// COG counterweight COG below the LB COG along −z^h [m], HMC (table E.3: 159.45 − 157.09).
     pub cog_counterweight_drop: f64,
+    /// AM5.B (`cog_shift_counterweight`): its counterweight COG below the LB COG as a fraction of L_cog [-]
+    /// (appendix F.3: "for the situation with a counterweight, it is given as L_cog/2", figure D.12).
+    pub cog_shift_counterweight_drop_fraction: f64,
     /// Density of the counterweights, modelled as solid cubes for their (small) inertia [kg/m³] (choice: steel).
     pub counterweight_density: f64,
 }
@@ -217,12 +241,15 @@ impl Default for Geometry {
         Self {
             crane_tip: [41.87, 0.0, 193.34],
             blade_cog: [41.87, 0.0, 150.0],
+            lower_block: [41.87, 0.0, 159.45],
+            reading: GeometryReading::Study,
             blade_root: [0.0, -28.62, 0.0],
             blade_tip: [0.0, 88.56, 0.0],
             lower_block_width: 10.0,
             hoist_mount_height: 2.0,
             xy_counterweight_drop: 4.72,
             cog_counterweight_drop: 2.36,
+            cog_shift_counterweight_drop_fraction: 0.5,
             counterweight_density: 7850.0,
         }
     }
@@ -254,15 +281,19 @@ impl Default for CraneParams {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct HoistParams {
-    /// Axial stiffness of one bundle k_mh [N/m] (table E.1).
+    /// Axial stiffness of one bundle k_mh [N/m] at `reference_length` (table E.1). Eq. 3.62,
+    /// k_mh = N_falls·k_ax/L_mh, scales it to each configuration's hoist length: k = stiffness·L_ref/L_mh.
     pub stiffness: f64,
-    /// Axial damping of one bundle c_mh [N s/m] (table E.1).
+    /// Hoist length at which `stiffness` holds [m] (33.89 m: table C.1's k_l = W_lb²·k_mh/2 gives k_mh =
+    /// 8.04e6 N/m in its 33.89 m column and 7.12e6 N/m in its 38.34 m column).
+    pub reference_length: f64,
+    /// Axial damping of one bundle c_mh [N s/m] (table E.1; the study gives no length dependence).
     pub damping: f64,
 }
 
 impl Default for HoistParams {
     fn default() -> Self {
-        Self { stiffness: 8.05e6, damping: 2.23e5 }
+        Self { stiffness: 8.05e6, reference_length: 33.89, damping: 2.23e5 }
     }
 }
 
@@ -279,7 +310,10 @@ pub struct TuggerParams {
     /// Static pretension of each line at the start F_pre [N] (section 2.2.3: 40 kN; the winch then holds
     /// the length, so the tension varies). 0 = lines just taut.
     pub pretension: f64,
-    /// x of the crane-side mounting in G [m] (table E.3: 33.42); its height follows the LB COG (horizontal line).
+    /// x of the crane-side mounting in G [m] at table E.3's geometry (33.42 at the LB height 159.45 m); its
+    /// height follows the LB COG (horizontal line). The mounting is on the boom: for another hoist length
+    /// it moves along the boom line from the hinge to the tip, x = x_hinge + φ_t·(x_tip − x_hinge), with
+    /// x_hinge back-computed from this value and φ_t of table E.3 (eq. 4.29–4.30).
     pub crane_mount_x: f64,
     /// Width between the two crane-side mountings W_c [m] (table E.1: 10; sensitivity S5: 20).
     pub crane_width: f64,
@@ -304,6 +338,31 @@ impl Default for TuggerParams {
     }
 }
 
+/// The frame in which the lower-block ↔ yoke/counterweight joints form their relative position (issue #13,
+/// item 1; docs/plant.md "Decisions").
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum DeflectionFrame {
+    /// The hanging body's own frame, δ^b = R(θ_b)ᵀ(η_b − η_h) (eq. 4.39, 4.48 as printed): the rest offset is
+    /// fixed in the body, so a relative rotation swings its COG about the lower-block COG.
+    #[default]
+    Body,
+    /// The hook frame, δ^h = R(θ_h)ᵀ(o_b − o_h) (what the sentence before eq. 4.39 says, "hook-fixed"; the
+    /// code's form before issue #13): a relative rotation pivots about the body's own COG.
+    Hook,
+}
+
+/// The mass the UQC slip limit (eq. 2.4) counts.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum SlipMass {
+    /// The mass hanging from the pin: suspended mass less the lower block above it (physically right).
+    #[default]
+    BelowPin,
+    /// The whole suspended mass M_tot, as the study's table 5.2 (116 kN m at 261 t, 295 kN m at 663 t).
+    Suspended,
+}
+
 /// Universal quick connector between yoke and lower block (eq. 4.37–4.44, 2.4).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
@@ -316,11 +375,29 @@ pub struct UqcParams {
     pub friction: f64,
     /// Effective slip radius r_slip [m] (back-computed from table 5.2, MODEL.md §7).
     pub slip_radius: f64,
+    /// Which mass the slip limit of eq. 2.4 counts (issue #13 item 7): `below_pin` (default, what the pin's
+    /// friction carries: the suspended mass less `lower_block_mass_above_pin`) or `suspended` (the study's
+    /// M_tot, with the lower block). Both are published (`uqc.slip_limit`, `uqc.slip_limit_suspended`).
+    pub slip_mass: SlipMass,
+    /// Mass of the lower block proper, which hangs from the hoist above the UQC pin [kg] (table E.2's
+    /// baseline M_h = 147 t; the other columns add the XY frame, gyroscopes and rails, which hang below it).
+    pub lower_block_mass_above_pin: f64,
+    /// Frame of the relative position of every lower-block joint (UQC, XY table, COG rail, counterweights):
+    /// `body` (eq. 4.39, default) or `hook`.
+    pub deflection_frame: DeflectionFrame,
 }
 
 impl Default for UqcParams {
     fn default() -> Self {
-        Self { stiffness: 5e8, damping: 5e8, friction: 0.1, slip_radius: 0.32 }
+        Self {
+            stiffness: 5e8,
+            damping: 5e8,
+            friction: 0.1,
+            slip_radius: 0.32,
+            slip_mass: SlipMass::BelowPin,
+            lower_block_mass_above_pin: 147e3,
+            deflection_frame: DeflectionFrame::Body,
+        }
     }
 }
 
@@ -387,6 +464,11 @@ pub struct GyroParams {
     /// Precession angle beyond which `flags.gyro_saturated` is raised [rad] (choice: 85°; the moment
     /// n·H_s·θ̇·cos θ itself falls to 0 at 90° — that saturation is physical and always on).
     pub saturation_angle: f64,
+    /// Include the moment of the pair's net angular momentum when the body carrying it rotates (issue #13
+    /// item 6): the precessed pair holds h = 2·H_s·sin θ along x, and a body rate ω adds −ω × h (a pitch
+    /// moment n·H_s·sin θ·ω_z, a yaw moment −n·H_s·sin θ·ω_y; ≈ 58 kN m at 78° and 0.005 rad/s). Physics that
+    /// neither the study nor eq. 4.65 has; on by default, `false` gives the study's model.
+    pub body_rotation_moment: bool,
 }
 
 impl Default for GyroParams {
@@ -402,6 +484,7 @@ impl Default for GyroParams {
             speed_loop_time_constant: 0.098,
             rate_limit: 1.0,
             saturation_angle: 85f64.to_radians(),
+            body_rotation_moment: true,
         }
     }
 }
@@ -449,12 +532,28 @@ fn vane_drive() -> DriveParams {
     }
 }
 
+/// Planar restriction: the study's 3-DOF models of chapter 4 (section 4.1.2), built from the same blocks in
+/// one plane; here the 6-DOF plant with the out-of-plane DOFs of every body locked.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum PlanarModel {
+    /// All six DOFs of every body (chapter 5's 6-DOF simulator).
+    #[default]
+    None,
+    /// The XY (yaw) plane: x, y and rotation about z free (tables 4.5 XY models: XY table, power swivel, vanes).
+    XyPlane,
+    /// The YZ (roll) plane: y, z and rotation about x free (table 4.6 YZ models: gyroscopes, COG shifting).
+    YzPlane,
+}
+
 /// `[plant]` section.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlantParams {
     /// Actuation configuration (default: the study's HMC, chapter 5).
     pub configuration: Configuration,
+    /// Planar restriction (`none`: 6 DOF; `xy_plane`, `yz_plane`: the 3-DOF models of chapter 4).
+    pub planar: PlanarModel,
     /// Gravitational acceleration g [m/s²] (table E.1).
     pub gravity: f64,
     /// Mass properties per configuration (table E.2).
@@ -485,6 +584,7 @@ impl Default for PlantParams {
     fn default() -> Self {
         Self {
             configuration: Configuration::Hmc,
+            planar: PlanarModel::None,
             gravity: 9.81,
             masses: MassTable::default(),
             geometry: Geometry::default(),
@@ -514,6 +614,66 @@ impl Default for DriveParams {
 }
 
 impl PlantParams {
+    /// The geometry reading in force: `study` resolves to table E.3 in 6 DOF and to table E.2 in the planar
+    /// models (chapter 4's 3-DOF models use table E.2's lengths, as table C.1 does).
+    pub fn effective_reading(&self) -> GeometryReading {
+        match self.geometry.reading {
+            GeometryReading::Study if self.planar == PlanarModel::None => GeometryReading::TableE3,
+            GeometryReading::Study => GeometryReading::TableE2,
+            r => r,
+        }
+    }
+
+    /// Main-hoist length L_mh between crane tip and lower-block COG of the configuration [m]
+    /// (table E.3: 193.34 − 159.45 = 33.89; table E.2: its column).
+    pub fn hoist_length(&self) -> f64 {
+        match self.effective_reading() {
+            GeometryReading::TableE2 => self.masses.get(self.configuration).hoist_length,
+            _ => self.geometry.crane_tip[2] - self.geometry.lower_block[2],
+        }
+    }
+
+    /// Offset L_cog between lower-block COG and blade COG along z^h at t = 0 [m] (9.45 m with table E.3;
+    /// blade COG at hub height in every reading).
+    pub fn lower_block_to_blade(&self) -> f64 {
+        self.geometry.crane_tip[2] - self.hoist_length() - self.geometry.blade_cog[2]
+    }
+
+    /// Axial stiffness of one hoist bundle at this configuration's hoist length [N/m] (eq. 3.62).
+    pub fn hoist_stiffness(&self) -> f64 {
+        self.hoist.stiffness * self.hoist.reference_length / self.hoist_length()
+    }
+
+    /// Tugger follow ratio φ_t = (H_c − H_pd − L_mh)/(H_c − H_pd) (eq. 4.29) at length `l_mh` [-].
+    pub fn tugger_ratio_at(&self, l_mh: f64) -> f64 {
+        let span = self.tugger.crane_height - self.tugger.pedestal_height;
+        (span - l_mh) / span
+    }
+
+    /// Tugger follow ratio φ_t of this configuration (eq. 4.29) [-].
+    pub fn tugger_ratio(&self) -> f64 {
+        self.tugger_ratio_at(self.hoist_length())
+    }
+
+    /// x of the tugger mounting on the boom [m]: on the boom line through the hinge and the tip,
+    /// x = x_hinge + φ_t (x_tip − x_hinge) (eq. 4.30), the hinge back-computed from `tugger.crane_mount_x` at
+    /// table E.3's geometry (x_hinge = 8.0 m for the defaults), so table E.3's 33.42 m is reproduced there.
+    pub fn tugger_mount_x(&self) -> f64 {
+        let tip_x = self.geometry.crane_tip[0];
+        let phi_e3 = self.tugger_ratio_at(self.geometry.crane_tip[2] - self.geometry.lower_block[2]);
+        let hinge_x = (self.tugger.crane_mount_x - phi_e3 * tip_x) / (1.0 - phi_e3);
+        hinge_x + self.tugger_ratio() * (tip_x - hinge_x)
+    }
+
+    /// COG-counterweight drop below the lower-block COG [m]: table E.3's for the HMC, L_cog/2 for AM5.B
+    /// (appendix F.3).
+    pub fn cog_counterweight_drop(&self) -> f64 {
+        match self.configuration {
+            Configuration::CogShiftCounterweight => self.geometry.cog_shift_counterweight_drop_fraction * self.lower_block_to_blade(),
+            _ => self.geometry.cog_counterweight_drop,
+        }
+    }
+
     /// Check ranges; errors name the key (`plant.<field>`).
     pub fn validate(&self) -> Result<(), ScenarioError> {
         check_range("plant.gravity", self.gravity, 0.0, 100.0)?;
@@ -531,13 +691,21 @@ impl PlantParams {
         check_range("plant.geometry.hoist_mount_height", g.hoist_mount_height, -20.0, 20.0)?;
         check_range("plant.geometry.xy_counterweight_drop", g.xy_counterweight_drop, -50.0, 50.0)?;
         check_range("plant.geometry.cog_counterweight_drop", g.cog_counterweight_drop, -50.0, 50.0)?;
+        check_range("plant.geometry.cog_shift_counterweight_drop_fraction", g.cog_shift_counterweight_drop_fraction, 0.0, 1.0)?;
+        for i in 0..3 {
+            check_range(&format!("plant.geometry.lower_block[{i}]"), g.lower_block[i], -1e4, 1e4)?;
+        }
         check_range("plant.geometry.counterweight_density", g.counterweight_density, 100.0, 50_000.0)?;
-        let m = self.masses.get(self.configuration);
-        let drop = g.crane_tip[2] - m.hoist_length - g.blade_cog[2];
+        let l_mh = self.hoist_length();
+        let drop = g.crane_tip[2] - l_mh - g.blade_cog[2];
         if drop <= 0.1 {
+            let key = match self.effective_reading() {
+                GeometryReading::TableE2 => format!("plant.masses.{}.hoist_length", self.configuration.name()),
+                _ => "plant.geometry.lower_block".to_string(),
+            };
             return Err(ScenarioError::Range {
-                key: format!("plant.masses.{}.hoist_length", self.configuration.name()),
-                value: m.hoist_length.to_string(),
+                key,
+                value: l_mh.to_string(),
                 message: format!(
                     "the lower block would sit {drop:.2} m above the blade COG; needs crane_tip.z − hoist_length − blade_cog.z > 0.1 m"
                 ),
@@ -549,6 +717,7 @@ impl PlantParams {
             check_range(&format!("plant.crane.damping[{i}]"), self.crane.damping[i], 0.0, 1e14)?;
         }
         check_range("plant.hoist.stiffness", self.hoist.stiffness, 1e3, 1e11)?;
+        check_range("plant.hoist.reference_length", self.hoist.reference_length, 1.0, 500.0)?;
         check_range("plant.hoist.damping", self.hoist.damping, 0.0, 1e10)?;
         let t = &self.tugger;
         check_range("plant.tugger.stiffness", t.stiffness, 1.0, 1e10)?;
@@ -562,6 +731,7 @@ impl PlantParams {
         check_range("plant.uqc.damping", self.uqc.damping, 0.0, 1e11)?;
         check_range("plant.uqc.friction", self.uqc.friction, 0.0, 2.0)?;
         check_range("plant.uqc.slip_radius", self.uqc.slip_radius, 0.0, 10.0)?;
+        check_range("plant.uqc.lower_block_mass_above_pin", self.uqc.lower_block_mass_above_pin, 0.0, 1e7)?;
         self.xy_table.validate("plant.xy_table")?;
         self.cog_shift.validate("plant.cog_shift")?;
         let gy = &self.gyroscope;

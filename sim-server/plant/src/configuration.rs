@@ -12,7 +12,7 @@
 //! | `cog_shift_counterweight` (AM5.B) | UQC locked | COG CW on a y^h rail | 1 cylinder |
 //! | `hmc` | XY table | XY CW + COG CW | 2 + 1 cylinders, gyroscopes |
 
-use hmc_messages::scenario::plant::Configuration;
+use hmc_messages::scenario::plant::{Configuration, SlipMass};
 use hmc_messages::scenario::Scenario;
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -68,12 +68,17 @@ pub struct PlantModel {
     pub cog_moves_blade: bool,
     /// Gyroscope pair.
     pub gyroscope: Option<Gyroscope>,
+    /// The body the gyroscopes (and the vanes) are mounted on: the yoke in AM4 and AM3 (sections 2.4.4,
+    /// 4.1.4), the lower-block frame in the HMC (table E.2) — issue #13 item 5.
+    pub actuator_body: usize,
     /// Power-swivel drive.
     pub swivel: Option<MotorGearbox>,
     /// Wind-vane drive.
     pub vanes: Option<MotorGearbox>,
-    /// UQC slip limit m_slip (eq. 2.4) [N m].
+    /// UQC slip limit m_slip (eq. 2.4) with the mass of `plant.uqc.slip_mass` [N m].
     pub slip_limit: f64,
+    /// The slip limit with the study's M_tot (the whole suspended mass) [N m].
+    pub slip_limit_suspended: f64,
     /// The slip model (fault) is on.
     pub slip_enabled: bool,
     /// Blade root in B [m].
@@ -100,8 +105,10 @@ impl PlantModel {
         let v = |a: [f64; 3]| Vector3::new(a[0], a[1], a[2]);
         let tip = v(g.crane_tip);
         let blade = v(g.blade_cog);
-        // (choice, MODEL.md §2 / plant.rs) blade COG at hub height, LB L_mh below the tip.
-        let lb = Vector3::new(blade.x, blade.y, tip.z - ms.hoist_length);
+        // Blade COG at hub height, LB L_mh below the tip; L_mh from table E.3 or E.2 (`plant.geometry.reading`,
+        // issue #13 item 2, docs/plant.md "Decisions").
+        let hoist_length = p.hoist_length();
+        let lb = Vector3::new(blade.x, blade.y, tip.z - hoist_length);
         let l_cog = lb.z - blade.z;
 
         let has_xy_cw = cfg.has_xy_table() && ms.xy_counterweight_mass > 0.0;
@@ -132,7 +139,7 @@ impl PlantModel {
             Vector3::zeros(),
             Vector3::new(0.0, 0.0, -l_cog),
             Vector3::new(0.0, 0.0, -g.xy_counterweight_drop),
-            Vector3::new(0.0, 0.0, -g.cog_counterweight_drop),
+            Vector3::new(0.0, 0.0, -p.cog_counterweight_drop()), // E.3 (HMC), L_cog/2 (AM5.B, F.3)
         ];
 
         let u = &p.uqc;
@@ -154,7 +161,14 @@ impl PlantModel {
             ),
             _ => uqc::locked(u.stiffness, u.damping, body_offsets[BLADE]),
         };
-        let slip_limit = uqc::slip_limit(u.slip_radius, u.friction, m_tot, p.gravity);
+        joint_blade.frame = u.deflection_frame; // eq. 4.39 (issue #13 item 1)
+        // Eq. 2.4 with the mass the pin carries (issue #13 item 7), and with the study's M_tot for comparison.
+        let slip_limit_suspended = uqc::slip_limit(u.slip_radius, u.friction, m_tot, p.gravity);
+        let slip_limit_below_pin = uqc::slip_limit(u.slip_radius, u.friction, uqc::mass_below_pin(m_tot, u.lower_block_mass_above_pin), p.gravity);
+        let slip_limit = match u.slip_mass {
+            SlipMass::BelowPin => slip_limit_below_pin,
+            SlipMass::Suspended => slip_limit_suspended,
+        };
         let slip_enabled = scenario.faults.uqc_slip;
         if slip_enabled {
             joint_blade.limit[5] = slip_limit;
@@ -175,30 +189,32 @@ impl PlantModel {
         // The force limit is the yoke-side cylinders' (relief valve + yield); the counterweight cylinders
         // (CWH) follow −u_h without a limit: they share the piston reference, and a relief of their own
         // without a piston state would let the counterweight slide off.
-        let joint_xy_cw = has_xy_cw.then(|| {
-            xy_table::table(LB, CW_XY, xyc.stiffness, xyc.damping, u.stiffness, u.damping, f64::INFINITY, body_offsets[CW_XY])
+        let joint_xy_cw = has_xy_cw.then(|| Bushing {
+            frame: u.deflection_frame,
+            ..xy_table::table(LB, CW_XY, xyc.stiffness, xyc.damping, u.stiffness, u.damping, f64::INFINITY, body_offsets[CW_XY])
         });
-        let joint_cog_cw = has_cog_cw.then(|| {
-            cog_shift::rail(LB, CW_COG, cgc.stiffness, cgc.damping, u.stiffness, u.damping, cgc.force_limit, body_offsets[CW_COG])
+        let joint_cog_cw = has_cog_cw.then(|| Bushing {
+            frame: u.deflection_frame,
+            ..cog_shift::rail(LB, CW_COG, cgc.stiffness, cgc.damping, u.stiffness, u.damping, cgc.force_limit, body_offsets[CW_COG])
         });
 
         let half = g.lower_block_width / 2.0;
         let hoist = MainHoist {
-            stiffness: p.hoist.stiffness,
+            stiffness: p.hoist_stiffness(), // eq. 3.62: ∝ 1/L_mh (issue #13 item 4)
             damping: p.hoist.damping,
             rest_length: [0.0; 2],
             crane_points: [Vector3::new(0.0, half, 0.0), Vector3::new(0.0, -half, 0.0)],
             block_points: [Vector3::new(0.0, half, g.hoist_mount_height), Vector3::new(0.0, -half, g.hoist_mount_height)],
         };
         let t = &p.tugger;
-        let phi = (t.crane_height - t.pedestal_height - ms.hoist_length) / (t.crane_height - t.pedestal_height); // eq. 4.29
+        let phi = p.tugger_ratio(); // eq. 4.29
         let tuggers = Tuggers {
             enabled: t.enabled,
             stiffness: t.stiffness,
             damping: t.damping,
             rest_length: [0.0; 2],
             phi,
-            crane_centre: Vector3::new(t.crane_mount_x, lb.y, lb.z),
+            crane_centre: Vector3::new(p.tugger_mount_x(), lb.y, lb.z), // on the boom line (issue #13 item 5)
             crane_half_width: t.crane_width / 2.0,
             crane_tip_nominal: tip,
             block_points: [Vector3::new(0.0, half, 0.0), Vector3::new(0.0, -half, 0.0)],
@@ -217,6 +233,7 @@ impl PlantModel {
             time_constant: gy.speed_loop_time_constant,
             rate_limit: gy.rate_limit,
             saturation_angle: gy.saturation_angle,
+            body_rotation_moment: gy.body_rotation_moment,
             cached_step: (h, (-h / gy.speed_loop_time_constant).exp()),
         });
         let drive = |d: &hmc_messages::scenario::plant::DriveParams| MotorGearbox {
@@ -252,9 +269,11 @@ impl PlantModel {
             cog_cylinder,
             cog_moves_blade: cfg == Configuration::CogShift,
             gyroscope,
+            actuator_body: if matches!(cfg, Configuration::Gyroscopes | Configuration::WindVanes) { BLADE } else { LB },
             swivel,
             vanes,
             slip_limit,
+            slip_limit_suspended,
             slip_enabled,
             root_in_blade: v(g.blade_root),
             root_target: blade + v(g.blade_root),

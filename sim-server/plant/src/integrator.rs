@@ -108,8 +108,10 @@ pub struct Report {
     pub xy_cw: BushingOut,
     /// LB ↔ COG counterweight joint.
     pub cog_cw: BushingOut,
-    /// Gyroscopic moment on the LB about x^h [N m].
+    /// Gyroscopic moment on the carrying body about its x axis (eq. 4.65) [N m].
     pub gyro_moment: f64,
+    /// The whole moment of the pair on the carrying body, body axes (eq. 4.65 and −ω × h) [N m].
+    pub gyro_moment_body: Vector3<f64>,
 }
 
 /// Flags accumulated over one exchange.
@@ -246,15 +248,20 @@ pub fn forces(
     if let Some(j) = &model.joint_cog_cw {
         rep.cog_cw = j.apply(m, &kin, &rcog, false, gen);
     }
+    let carrier = model.actuator_body; // LB frame (HMC) or yoke (AM3, AM4): issue #13 item 5
     if let Some(g) = &model.gyroscope {
-        rep.gyro_moment = g.moment(&act.gyro); // eq. 4.65, on the frame (LB) about x^h
-        gen[6 * LB + 3] += rep.gyro_moment;
+        // eq. 4.65 about x, and −ω × h of the precessed pair (issue #13 item 6)
+        rep.gyro_moment_body = g.body_moment(&act.gyro, &m.ang(carrier));
+        rep.gyro_moment = rep.gyro_moment_body.x;
+        add_block(gen, 6 * carrier + 3, &rep.gyro_moment_body);
     }
     if model.vanes.is_some() {
-        gen[6 * LB + 5] -= act.vane.torque; // gearbox reaction on the block
-        let rt = kin.rot[LB].transpose();
-        add_block(gen, 6 * LB, &(rt * env.vane_force));
-        add_block(gen, 6 * LB + 3, &(rt * env.vane_moment));
+        gen[6 * carrier + 5] -= act.vane.torque; // gearbox reaction on the yoke (the vane turns against it)
+        // The wind node gives the vane wrench about the LB COG (`VaneLoads`): move it to the carrier's COG.
+        let lever = m.position[LB] - m.position[carrier];
+        let rt = kin.rot[carrier].transpose();
+        add_block(gen, 6 * carrier, &(rt * env.vane_force));
+        add_block(gen, 6 * carrier + 3, &(rt * (env.vane_moment + lever.cross(&env.vane_force))));
     }
     let rt = kin.rot[BLADE].transpose();
     add_block(gen, 6 * BLADE, &(rt * env.wind_force));
@@ -508,7 +515,7 @@ fn substep(model: &PlantModel, s: &mut PlantState, env: &Environment, gen: &mut 
         if s.faults.spin_failed {
             a.gyro.spin_momentum *= (-h / model.scenario.faults.gyro_spin_down_time_constant).exp();
         }
-        g.advance(&mut a.gyro, s.mech.velocity[6 * LB + 3], h);
+        g.advance(&mut a.gyro, s.mech.velocity[6 * model.actuator_body + 3], h);
     }
     if let Some(d) = &model.swivel {
         d.advance_speed(&mut a.swivel, h);

@@ -166,7 +166,7 @@ pub fn observe(model: &PlantModel, s: &PlantState) -> hmc_messages::PlantState {
         },
         actuators: Actuators { xy_table: xy, cog_shift: cog, gyroscope: gyro, power_swivel: swivel, wind_vanes: vanes, total_power },
         lines: Lines { main_hoist: s.report.hoist, tuggers: tug },
-        uqc: Uqc { moment: arr(&uqc_moment), slip_limit: model.slip_limit, slip_angle: a.slip_angle },
+        uqc: Uqc { moment: arr(&uqc_moment), slip_limit: model.slip_limit, slip_limit_suspended: model.slip_limit_suspended, slip_angle: a.slip_angle },
         flags,
         measurement: s.measurement.clone(),
     }

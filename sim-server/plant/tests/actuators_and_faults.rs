@@ -350,8 +350,9 @@ fn bad_scenarios_are_config_errors_naming_the_key() {
 #[test]
 fn linearised_modes_contain_the_pendulum_frequencies() {
     // Baseline without tuggers: the two lowest pendulum modes of the linearisation equal the periods the
-    // time simulation gives (VC1 test, 12.83 s in x and 12.26 s in y, which match the analytic models):
-    // tolerance 1 % (central differences around the exact equilibrium).
+    // time simulation gives (VC1 test at table E.3's geometry, L_mh = 33.89 m, L_cog = 9.45 m: 12.51 s in x and
+    // 11.53 s in y, within 0.4 % of the analytic models): tolerance 1 % (central differences around the exact
+    // equilibrium).
     let mut sc = scenario(Configuration::Baseline, 1.0);
     sc.plant.tugger.enabled = false;
     let model = PlantModel::new(&sc).unwrap();
@@ -362,7 +363,7 @@ fn linearised_modes_contain_the_pendulum_frequencies() {
     let modes = linearise::modes(&lin);
     let periods: Vec<f64> = modes.iter().map(|m| 1.0 / m.freq_hz).filter(|p| *p > 5.0).collect();
     eprintln!("periods > 5 s: {periods:?}; first modes {:?}", modes.iter().take(6).map(|m| (m.freq_hz, m.damping)).collect::<Vec<_>>());
-    for target in [12.828, 12.259] {
+    for target in [12.510, 11.530] {
         assert!(periods.iter().any(|p| (p / target - 1.0).abs() < 0.01), "{target} not in {periods:?}");
     }
     // B: a wind force along x accelerates the blade's body-axes x velocity by 1/m_b (relative 1e-6: central

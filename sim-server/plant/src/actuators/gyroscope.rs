@@ -6,8 +6,13 @@
 //!   The last term is the gyroscopic reaction of the lower block's roll rate ω_x on the gimbal; the study
 //!   leaves it out, it is kept here because without it the pair would create energy (the moment on the
 //!   block does work n·H_s·θ̇·cos θ·ω_x that the motors must supply).
-//! - Moment on the lower block about x^h (eq. 4.65): n·H_s·θ̇·cos θ — it vanishes at θ = 90° (the real
-//!   saturation, never switched off).
+//! - Moment on the carrying body about its x axis (eq. 4.65): n·H_s·θ̇·cos θ — it vanishes at θ = 90° (the
+//!   real saturation, never switched off). The body is the lower-block frame in the HMC and the yoke in AM4
+//!   (section 2.4.4).
+//! - Moment of the pair's net angular momentum when the body rotates (issue #13 item 6; neither the study nor
+//!   eq. 4.65 has it): the pair holds h = (−n·H_s·sin θ, 0, 0) in body axes (eq. 4.65 is −ḣ_x), and Euler's
+//!   equation of body + wheels, I·ω̇ + ω × I·ω = −ḣ − ω × h, adds −ω × h = (0, n·H_s·sin θ·ω_z,
+//!   −n·H_s·sin θ·ω_y). It does no work (its power (−ω × h)·ω is 0); switch: `body_rotation_moment`.
 
 /// Fixed parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -28,6 +33,8 @@ pub struct Gyroscope {
     pub rate_limit: f64,
     /// Flag angle [rad].
     pub saturation_angle: f64,
+    /// Include −ω × h (see the module doc).
+    pub body_rotation_moment: bool,
     /// Cached (h, e^(−h/τ)).
     pub cached_step: (f64, f64),
 }
@@ -57,13 +64,25 @@ impl Gyroscope {
         self.count * s.spin_momentum * s.rate * s.angle.cos()
     }
 
+    /// Moment of the pair on the carrying body, body axes [N m], for the body's angular velocity `omega`
+    /// (body axes) [rad/s]: eq. 4.65 about x plus, when enabled, −ω × h.
+    pub fn body_moment(&self, s: &GyroscopeState, omega: &nalgebra::Vector3<f64>) -> nalgebra::Vector3<f64> {
+        let mut m = nalgebra::Vector3::new(self.moment(s), 0.0, 0.0);
+        if self.body_rotation_moment {
+            let h = self.count * s.spin_momentum * s.angle.sin(); // |h_x|, h_x = −h
+            m.y += h * omega.z;
+            m.z -= h * omega.y;
+        }
+        m
+    }
+
     /// Clamp a rate reference; returns (clamped, was_clamped).
     pub fn clamp_reference(&self, r: f64) -> (f64, bool) {
         let c = r.clamp(-self.rate_limit, self.rate_limit);
         (c, c != r)
     }
 
-    /// Advance by `h` with the lower block's roll rate `omega_x` (body axes) [rad/s].
+    /// Advance by `h` with the carrying body's roll rate `omega_x` (body axes) [rad/s].
     pub fn advance(&self, s: &mut GyroscopeState, omega_x: f64, h: f64) {
         let a = super::hydraulic_cylinder::lag_factor(self.cached_step, h, self.time_constant);
         s.motor_rate = s.reference + (s.motor_rate - s.reference) * a;

@@ -2,14 +2,23 @@
 //! the UQC (eq. 4.37, 4.41), the XY-table / counterweight cylinders (eq. 4.45–4.50), the COG-shift cylinder
 //! and the power swivel (eq. 4.38, 4.42).
 //!
-//! Relative pose in H (eq. 4.39–4.40, 4.44): δ = Rₕᵀ(o_b − o_h), δ̇ = Rₕᵀ(v_b − v_h) − ωₕ × δ,
-//! relative rotation Rᵣ = R_z(ψ₀)ᵀ Rₕᵀ R_b (ψ₀ the rest angle about z^h: swivel motor angle, slip angle)
-//! with the small-angle vector e_θ = vee((Rᵣ − Rᵣᵀ)/2) and rate ω_b^h − ω_h^h.
-//! Load on B in H (eq. 4.41/4.45): f = K(δ₀ − δ) − D δ̇, m = −K_θ e_θ − D_θ(ω_rel − ψ̇₀ ẑ); the reaction
-//! on A is −f at B's COG plus −m (eq. 4.43: moment −m + δ × (−f) about A's COG).
+//! Relative position (eq. 4.39–4.40, [`DeflectionFrame`]):
+//! - `Body` (default, the study's eq. 4.39): δ^b = R_bᵀ(o_b − o_h), in B's own axes, with its exact rate
+//!   δ̇^b = R_bᵀ(v_b − v_h) − ω_b × δ^b. The rest offset δ₀ is then fixed in B: the spring holds B's COG at
+//!   o_h + R_b·δ₀, so a rotation of B relative to A swings B's COG about A's COG (the joint's rotational
+//!   compliance pivots at the lower block).
+//! - `Hook` (the form used before issue #13): δ^h = Rₕᵀ(o_b − o_h), δ̇^h = Rₕᵀ(v_b − v_h) − ωₕ × δ^h; the rest
+//!   offset is fixed in H and a relative rotation of B pivots about B's own COG.
+//!
+//! Relative rotation Rᵣ = R_z(ψ₀)ᵀ Rₕᵀ R_b (ψ₀ the rest angle about z^h: swivel motor angle, slip angle) with the
+//! small-angle vector e_θ = vee((Rᵣ − Rᵣᵀ)/2) and rate ω_b^h − ω_h^h (H axes; K_θ is isotropic in x, y).
+//! Load on B (eq. 4.41/4.45/4.48): f = K(δ₀ + u − δ) − D δ̇ in the deflection frame, acting at B's COG,
+//! m = −K_θ e_θ − D_θ(ω_rel − ψ̇₀ ẑ); the reaction on A (eq. 4.43/4.49) is −R_bh·f at B's COG plus −m, i.e.
+//! moment −m + p_bh × (−R_bh f) about A's COG with p_bh = Rₕᵀ(o_b − o_h) (eq. 4.44/4.50).
 //! Axes with a force limit (cylinders) are clamped to ±limit and reported as limited, except when the
 //! piston sits at its end stop and the load drives it into the stop (the stop carries the load).
 
+pub use hmc_messages::scenario::plant::DeflectionFrame;
 use nalgebra::Vector3;
 
 use super::{add_wrench_body, Kinematics};
@@ -30,8 +39,10 @@ pub struct Bushing {
     pub stiff: [bool; 6],
     /// Load limit per axis [N, N m] (∞ = none).
     pub limit: [f64; 6],
-    /// Static rest offset δ₀ of B's COG from A's COG in H [m] (eq. 4.41).
+    /// Static rest offset δ₀ of B's COG from A's COG [m] (eq. 4.41; H and B are aligned at rest).
     pub offset: Vector3<f64>,
+    /// The frame the relative position is formed in (eq. 4.39: B's own).
+    pub frame: DeflectionFrame,
 }
 
 /// The moving part of the rest pose (actuator outputs).
@@ -52,17 +63,17 @@ pub struct Rest {
 /// What one joint did in one evaluation.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct BushingOut {
-    /// Force on B, H axes [N].
+    /// Force on B along the joint's axes, in the deflection frame (the cylinder loads, after clamping) [N].
     pub force: Vector3<f64>,
     /// Moment on B about its COG, H axes [N m].
     pub moment: Vector3<f64>,
-    /// Load per axis before clamping [N, N m].
+    /// Load per axis before clamping (forces in the deflection frame, moments in H) [N, N m].
     pub unclamped: [f64; 6],
     /// Axes at their limit.
     pub limited: [bool; 6],
-    /// Relative position δ − δ₀ (without the actuator part), H [m].
+    /// Relative position δ − δ₀ (without the actuator part), deflection frame [m].
     pub deflection: Vector3<f64>,
-    /// Relative velocity δ̇, H [m/s].
+    /// Relative velocity δ̇, deflection frame [m/s].
     pub rate: Vector3<f64>,
     /// Relative rotation about z^h (without rest angle) [rad], and its rate [rad/s].
     pub yaw: f64,
@@ -78,11 +89,20 @@ impl Bushing {
         let ra = &kin.rot[a];
         let rat = ra.transpose();
         let rab = rat * kin.rot[b]; // B axes → H axes
-        let d = rat * (m.position[b] - m.position[a]);
+        let rba = rab.transpose();
+        let d = rat * (m.position[b] - m.position[a]); // p_bh^h (eq. 4.44)
         let wa = m.ang(a);
-        let wb_h = rab * m.ang(b);
-        let vrel = rat * (kin.rot[b] * m.lin(b)) - m.lin(a) - wa.cross(&d);
-        let e = d - self.offset - rest.offset;
+        let wb = m.ang(b);
+        let wb_h = rab * wb;
+        // Relative position and its rate in the deflection frame (eq. 4.39–4.40).
+        let (delta, vrel) = match self.frame {
+            DeflectionFrame::Body => {
+                let db = rba * d; // R_bᵀ(o_b − o_h)
+                (db, m.lin(b) - rba * m.lin(a) - wb.cross(&db))
+            }
+            DeflectionFrame::Hook => (d, rat * (kin.rot[b] * m.lin(b)) - m.lin(a) - wa.cross(&d)),
+        };
+        let e = delta - self.offset - rest.offset;
         let rr = if rest.angle_z == 0.0 { rab } else { rot_z(rest.angle_z).transpose() * rab };
         let eth = small_rotation(&rr);
         let wrel = wb_h - wa;
@@ -106,16 +126,19 @@ impl Bushing {
                 f
             };
         }
-        let f = Vector3::new(load[0], load[1], load[2]);
-        let mo = Vector3::new(load[3], load[4], load[5]);
-        // On B (body axes of B).
-        let rba = rab.transpose();
-        add_wrench_body(gen, b, &(rba * f), &(rba * mo));
-        // Reaction on A (eq. 4.43): −f at B's COG, −m.
+        let fd = Vector3::new(load[0], load[1], load[2]); // in the deflection frame
+        let mo = Vector3::new(load[3], load[4], load[5]); // H axes
+        let (f_b, f) = match self.frame {
+            DeflectionFrame::Body => (fd, rab * fd),
+            DeflectionFrame::Hook => (rba * fd, fd),
+        };
+        // On B (body axes of B), at B's COG (eq. 4.41).
+        add_wrench_body(gen, b, &f_b, &(rba * mo));
+        // Reaction on A (eq. 4.43): −R_bh f at B's COG, −m.
         add_wrench_body(gen, a, &(-f), &(-mo + d.cross(&(-f))));
-        out.force = f;
+        out.force = fd;
         out.moment = mo;
-        out.deflection = d - self.offset;
+        out.deflection = delta - self.offset;
         out.rate = vrel;
         out.yaw = eth[2] + rest.angle_z;
         out.yaw_rate = wrel[2];

@@ -5,7 +5,7 @@
 
 use nalgebra::Vector3;
 
-use super::bushing::Bushing;
+use super::bushing::{Bushing, DeflectionFrame};
 
 /// The joint with a cylinder along y^h.
 #[allow(clippy::too_many_arguments)]
@@ -19,5 +19,6 @@ pub fn rail(a: usize, b: usize, k_h: f64, c_h: f64, k_uqc: f64, c_uqc: f64, f_ma
         stiff: [true, false, true, true, true, true],
         limit: [inf, f_max, inf, inf, inf, inf],
         offset,
+        frame: DeflectionFrame::Body,
     }
 }

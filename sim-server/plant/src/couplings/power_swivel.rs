@@ -4,7 +4,7 @@
 
 use nalgebra::Vector3;
 
-use super::bushing::Bushing;
+use super::bushing::{Bushing, DeflectionFrame};
 use crate::bodies::{BLADE, LB};
 
 /// The swivel joint.
@@ -17,5 +17,6 @@ pub fn swivel(k_uqc: f64, c_uqc: f64, k_gb: f64, c_gb: f64, offset: Vector3<f64>
         stiff: [true, true, true, true, true, false],
         limit: [f64::INFINITY; 6],
         offset,
+        frame: DeflectionFrame::Body,
     }
 }

@@ -5,17 +5,23 @@
 
 use nalgebra::Vector3;
 
-use super::bushing::Bushing;
+use super::bushing::{Bushing, DeflectionFrame};
 use crate::bodies::{BLADE, LB};
 
 /// The locked UQC between lower block and yoke, `offset` = δ₀ in H [m].
 pub fn locked(k: f64, c: f64, offset: Vector3<f64>) -> Bushing {
-    Bushing { a: LB, b: BLADE, stiffness: [k; 6], damping: [c; 6], stiff: [true; 6], limit: [f64::INFINITY; 6], offset }
+    Bushing { a: LB, b: BLADE, stiffness: [k; 6], damping: [c; 6], stiff: [true; 6], limit: [f64::INFINITY; 6], offset, frame: DeflectionFrame::Body }
 }
 
 /// Slip limit m_slip = r_slip·μ·M_tot·g·√2 [N m] (eq. 2.4), M_tot the suspended mass [kg].
 pub fn slip_limit(r_slip: f64, mu: f64, m_tot: f64, g: f64) -> f64 {
     r_slip * mu * m_tot * g * std::f64::consts::SQRT_2
+}
+
+/// Mass hanging from the UQC pin [kg]: the suspended mass `m_tot` less the lower block above the pin
+/// (issue #13 item 7: the lower block hangs from the hoist, not from the pin).
+pub fn mass_below_pin(m_tot: f64, lower_block_above_pin: f64) -> f64 {
+    (m_tot - lower_block_above_pin).max(0.0)
 }
 
 #[cfg(test)]
@@ -28,5 +34,15 @@ mod tests {
         let b = super::slip_limit(0.32, 0.1, 663e3, 9.81);
         assert!((a / 116e3 - 1.0).abs() < 0.01, "{a}");
         assert!((b / 295e3 - 1.0).abs() < 0.01, "{b}");
+    }
+
+    #[test]
+    fn slip_limit_below_the_pin_leaves_out_the_lower_block() {
+        // HMC: 663 t suspended, 147 t of it the lower block above the pin ⇒ 516 t on the pin,
+        // 0.32·0.1·516e3·9.81·√2 = 229 kN m (issue #13 item 7); baseline 114 t ⇒ 50.6 kN m. 0.5 %: rounding.
+        let hmc = super::slip_limit(0.32, 0.1, super::mass_below_pin(663e3, 147e3), 9.81);
+        let base = super::slip_limit(0.32, 0.1, super::mass_below_pin(261e3, 147e3), 9.81);
+        assert!((hmc / 229.1e3 - 1.0).abs() < 0.005, "{hmc}");
+        assert!((base / 50.61e3 - 1.0).abs() < 0.005, "{base}");
     }
 }

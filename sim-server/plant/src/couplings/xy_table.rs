@@ -5,7 +5,7 @@
 
 use nalgebra::Vector3;
 
-use super::bushing::Bushing;
+use super::bushing::{Bushing, DeflectionFrame};
 
 /// The yoke (or counterweight) joint with cylinders along x^h and y^h.
 #[allow(clippy::too_many_arguments)]
@@ -19,5 +19,6 @@ pub fn table(a: usize, b: usize, k_h: f64, c_h: f64, k_uqc: f64, c_uqc: f64, f_m
         stiff: [false, false, true, true, true, true],
         limit: [f_max, f_max, inf, inf, inf, inf],
         offset,
+        frame: DeflectionFrame::Body,
     }
 }
