@@ -64,6 +64,36 @@ pub enum ScaleIec {
     All,
 }
 
+/// How the blade table's twist enters the angle of attack α = θ_z + β₀ + γ (study eq. 4.55). The table
+/// (`wind-node/wind/data/iea15mw_blade.csv`) stores AeroDyn's `BlTwist` (+15.59° at the root, −1.24° at the
+/// tip); the HAWC2 blade files the study's eq. 4.55 takes θ_z from (MarIn's `init_blade_hawc2`, c2_def) give
+/// −15.59° … +1.24° for the same geometry (the two agree to 0.08° with the sign flipped). Derivation and the
+/// load figures of the study against both readings: docs/wind.md, "Twist sign (issue #13, item 3)".
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum TwistConvention {
+    /// θ_z = HAWC2 twist = −`BlTwist` (−15.59° at the root), as eq. 4.55 says: a right-handed rotation about
+    /// the blade axis (root → tip), positive = leading edge towards the suction side (nose up, towards stall);
+    /// the root is turned 15.6° nose-down (towards feather) from the tip, as on the real blade. With β₀ = 7°
+    /// at 15 m/s: lift 46.6 kN, roll moment 2.00 MN m about the COG; zero roll moment at β₀ = −3.6°.
+    #[default]
+    Hawc2,
+    /// θ_z = +`BlTwist` (+15.59° at the root): AeroDyn's number added as if it were HAWC2's (the model before
+    /// issue #13). The blade becomes its own mirror image in twist (root turned nose-up, towards stall):
+    /// lift 87.9 kN, roll moment 1.72 MN m at β₀ = 7°, 15 m/s; zero roll moment at β₀ = −1.9°.
+    Aerodyn,
+}
+
+impl TwistConvention {
+    /// Factor applied to the table's `BlTwist` to get θ_z of eq. 4.55 [-]: −1 for `hawc2`, +1 for `aerodyn`.
+    pub fn sign(&self) -> f64 {
+        match self {
+            Self::Hawc2 => -1.0,
+            Self::Aerodyn => 1.0,
+        }
+    }
+}
+
 /// `[wind]` section.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
@@ -121,6 +151,11 @@ pub struct WindParams {
     /// Static blade pitch in the yoke β₀ [rad] (study section 2.2.2: 7° = 0.12217 rad; figure 5.17 sweeps it).
     /// Applied by the aero model: the plant's blade frame is the yoke frame (zero rotation at rest).
     pub static_pitch: f64,
+    /// Sign convention of the blade twist θ_z in α = θ_z + β₀ + γ (study eq. 4.55) [-]: `hawc2` (default:
+    /// θ_z = −BlTwist, −15.59° at the root, the HAWC2 files the study names, the real blade's geometry in B)
+    /// or `aerodyn` (θ_z = +BlTwist, +15.59° at the root: a mirror-twisted blade, the model before issue
+    /// #13). See [`TwistConvention`] and docs/wind.md "Twist sign (issue #13, item 3)".
+    pub twist_convention: TwistConvention,
     /// Air density ρ_air [kg/m³] (MODEL.md §5; IEA 15 MW windIO `environment`: 1.225).
     pub air_density: f64,
     /// Number of strip-theory sections along the blade [-] (study: MarIn nodes; at least 30).
@@ -171,6 +206,7 @@ impl Default for WindParams {
             step_delta: 5.0,
             step_rise_time: 0.0,
             static_pitch: 7.0_f64.to_radians(),
+            twist_convention: TwistConvention::Hawc2,
             air_density: 1.225,
             aero_sections: 50,
             blade_root_y: -28.62,
@@ -295,5 +331,21 @@ mod tests {
         assert!(e.contains("wind.bts_file"), "{e}");
         let e = Scenario::from_toml_with("", &["wind.turbulence_class=\"D\"".into()]).unwrap_err().to_string();
         assert!(e.contains("wind.turbulence_class"), "{e}");
+        let e = Scenario::from_toml_with("", &["wind.twist_convention=\"openfast\"".into()]).unwrap_err().to_string();
+        assert!(e.contains("wind.twist_convention"), "{e}");
+    }
+
+    #[test]
+    fn the_twist_convention_defaults_to_the_hawc2_sign_of_eq_4_55_and_both_readings_parse() {
+        // Default: θ_z = −BlTwist (HAWC2 c2_def, −15.59° at the root), docs/wind.md "Twist sign".
+        assert_eq!(WindParams::default().twist_convention, TwistConvention::Hawc2);
+        assert_eq!(TwistConvention::Hawc2.sign(), -1.0);
+        assert_eq!(TwistConvention::Aerodyn.sign(), 1.0);
+        for (text, want) in [("hawc2", TwistConvention::Hawc2), ("aerodyn", TwistConvention::Aerodyn)] {
+            let s = Scenario::from_toml_with("", &[format!("wind.twist_convention=\"{text}\"")]).expect("parses");
+            assert_eq!(s.wind.twist_convention, want);
+            // Printed back under the same name (`hmc scenario`).
+            assert!(s.to_toml().contains(&format!("twist_convention = \"{text}\"")), "{}", s.to_toml());
+        }
     }
 }

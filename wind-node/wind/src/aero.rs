@@ -3,7 +3,12 @@
 //!
 //! Blade frame B: origin at the blade+yoke COG, y^b along the blade axis (root at `blade_root_y` < 0, tip
 //! towards +y^b), z^b up at rest. The plant's blade orientation is the yoke's (identity at rest); this model
-//! applies the static pitch β₀ itself: section i has pitch φ_i = twist_i + β₀ about y^b. With the relative
+//! applies the static pitch β₀ itself: section i has pitch φ_i = θ_z,i + β₀ about y^b, θ_z the twist in the
+//! sign convention `wind.twist_convention` selects (default `hawc2`: θ_z = −BlTwist, −15.59° at the root; see
+//! docs/wind.md "Twist sign (issue #13, item 3)"). Geometry at φ = 0: chord along x^b with the leading edge
+//! at −x^b (into a wind along +x^b), suction side up (+z^b) — with the root at −y^b that is the real blade's
+//! handedness (leading edge, suction side, tip form a right-handed triple as HAWC2's x, y, z do); φ > 0
+//! turns the leading edge up (right-handed about +y^b, nose up). With the relative
 //! inflow w = wind − section velocity expressed in B, only its (x^b, z^b) part counts (cross flow); its
 //! angle γ = atan2(w_z, w_x) gives the angle of attack α = φ + γ (eq. 4.55). Drag acts along the inflow,
 //! lift perpendicular to it (towards +z^b for γ = 0, α > 0), the pitching moment (Cm about the quarter chord,
@@ -15,6 +20,7 @@
 //! span along z^b, chord along x^b rotated by ±θ_v about z^b (vane k uses +θ_v for even k, −θ_v for odd k),
 //! sections over the height, loads at the rotation axis, summed about the lower-block COG.
 
+use hmc_messages::scenario::wind::TwistConvention;
 use hmc_messages::scenario::{Scenario, WindParams};
 use hmc_messages::{BodyState, PlantState, VaneLoads, WindLoads, SCHEMA_VERSION};
 
@@ -118,7 +124,8 @@ pub struct BladeStation {
     pub span_fraction: f64,
     /// Chord [m].
     pub chord: f64,
-    /// Aerodynamic twist [rad] (added to β₀, eq. 4.55).
+    /// Aerodynamic twist [rad], AeroDyn's `BlTwist` as the table stores it (+15.59° at the root, positive
+    /// towards feather); θ_z of eq. 4.55 is `TwistConvention::sign() · twist`.
     pub twist: f64,
     /// Relative thickness t/c [%].
     pub thickness: f64,
@@ -160,7 +167,7 @@ struct Section {
     area: f64,
     /// Chord [m].
     chord: f64,
-    /// Section pitch φ = twist + β₀ [rad].
+    /// Section pitch φ = θ_z + β₀ [rad] (θ_z = sign · BlTwist, [`TwistConvention::sign`]).
     phi: f64,
     /// Polar bracket by thickness.
     bracket: (usize, usize, f64),
@@ -183,6 +190,7 @@ struct Vanes {
 pub struct Aero {
     rho: f64,
     static_pitch: f64,
+    twist_convention: TwistConvention,
     sections: Vec<Section>,
     polars: Polars,
     vanes: Option<Vanes>,
@@ -227,11 +235,12 @@ impl Aero {
         let polars = Polars::parse(POLARS_CSV)?;
         let n = w.aero_sections as usize;
         let ds = w.blade_length / n as f64;
+        let twist_sign = w.twist_convention.sign();
         let sections = (0..n)
             .map(|i| {
                 let s = (i as f64 + 0.5) / n as f64;
                 let st = interp_station(&table, s);
-                let phi = st.twist + w.static_pitch;
+                let phi = twist_sign * st.twist + w.static_pitch;
                 // Chord direction (leading → trailing edge) in the x^b–z^b plane: (cos φ, 0, −sin φ); the quarter
                 // chord lies (pitch_axis − 0.25)·c from the pitch axis towards the leading edge.
                 let lead = (st.pitch_axis - 0.25) * st.chord;
@@ -251,12 +260,23 @@ impl Aero {
                 area: w.vane_width * dh,
             }
         });
-        Ok(Self { rho: w.air_density, static_pitch: w.static_pitch, sections, polars, vanes })
+        Ok(Self { rho: w.air_density, static_pitch: w.static_pitch, twist_convention: w.twist_convention, sections, polars, vanes })
     }
 
     /// Static pitch β₀ applied by this model [rad].
     pub fn static_pitch(&self) -> f64 {
         self.static_pitch
+    }
+
+    /// Twist sign convention in use (`wind.twist_convention`).
+    pub fn twist_convention(&self) -> TwistConvention {
+        self.twist_convention
+    }
+
+    /// Pitch φ_i = θ_z,i + β₀ of each section about +y^b, root first [rad]: the angle of attack in a wind
+    /// along +x^b (eq. 4.55 with γ = 0). φ > 0 is nose up (leading edge towards +z^b).
+    pub fn section_pitches(&self) -> impl Iterator<Item = f64> + '_ {
+        self.sections.iter().map(|s| s.phi)
     }
 
     /// Number of blade sections.

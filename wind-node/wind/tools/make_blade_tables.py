@@ -60,7 +60,10 @@ def main(ref, out):
         f.write("#   OpenFAST/IEA-15-240-RWT/IEA-15-240-RWT_ElastoDyn_blade.dat (PitchAxis, fraction of chord from the LE).\n")
         f.write(f"# span_fraction = BlSpn / {ad_len:.6f} m (AeroDyn length along the pitch axis); the model scales it to\n")
         f.write(f"# the study's blade length 117.18 m (HAWC2 curved length {ae_len:.4f} m). Prebend and sweep are not used\n")
-        f.write("# (straight blade, as the study's cross-flow model). Twist [deg] as in AeroDyn; the model\n# adds it to the static pitch (study eq. 4.55). pitch_axis: fraction of chord from the leading edge.\n")
+        f.write("# (straight blade, as the study's cross-flow model). Twist [deg] as in AeroDyn (BlTwist, positive\n")
+        f.write("# towards feather; HAWC2's c2_def twist is its negative within 0.08 deg). The model uses\n")
+        f.write("# theta_z = -twist (wind.twist_convention = \"hawc2\", default) or +twist (\"aerodyn\") in study\n")
+        f.write("# eq. 4.55, see docs/wind.md \"Twist sign\". pitch_axis: fraction of chord from the leading edge.\n")
         f.write("span_fraction,chord_m,twist_deg,thickness_pct,pitch_axis\n")
         for r in ad_rows:
             s = r[0] / ad_len
