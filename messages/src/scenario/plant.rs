@@ -469,6 +469,10 @@ pub struct GyroParams {
     /// moment n·H_s·sin θ·ω_z, a yaw moment −n·H_s·sin θ·ω_y; ≈ 58 kN m at 78° and 0.005 rad/s). Physics that
     /// neither the study nor eq. 4.65 has; on by default, `false` gives the study's model.
     pub body_rotation_moment: bool,
+    /// The moment follows the precession angle, n·H_s·θ̇·cos θ (eq. 4.65), and falls to 0 at 90°: real and on
+    /// by default. `false` reproduces the study's idealised gyroscope run of section 4.4.4 / table 4.6
+    /// ("neglecting the saturation dynamics", eq. 4.72: n·H_s·θ̇ at any angle; then no −ω × h either).
+    pub saturation: bool,
 }
 
 impl Default for GyroParams {
@@ -485,6 +489,7 @@ impl Default for GyroParams {
             rate_limit: 1.0,
             saturation_angle: 85f64.to_radians(),
             body_rotation_moment: true,
+            saturation: true,
         }
     }
 }

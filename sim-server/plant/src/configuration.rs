@@ -12,12 +12,12 @@
 //! | `cog_shift_counterweight` (AM5.B) | UQC locked | COG CW on a y^h rail | 1 cylinder |
 //! | `hmc` | XY table | XY CW + COG CW | 2 + 1 cylinders, gyroscopes |
 
-use hmc_messages::scenario::plant::{Configuration, SlipMass};
+use hmc_messages::scenario::plant::{Configuration, PlanarModel, SlipMass};
 use hmc_messages::scenario::Scenario;
 use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::actuators::{Cylinder, Gyroscope, MotorGearbox};
-use crate::bodies::{cube_inertia, BodySet, Mechanics, VecN, BLADE, CRANE, CW_COG, CW_XY, LB, NBODY};
+use crate::bodies::{cube_inertia, BodySet, Mechanics, VecN, BLADE, CRANE, CW_COG, CW_XY, LB, NBODY, NDOF};
 use crate::couplings::bushing::Bushing;
 use crate::couplings::main_hoist::MainHoist;
 use crate::couplings::tugger::Tuggers;
@@ -38,6 +38,10 @@ pub struct PlantModel {
     pub bodies: BodySet,
     /// Diagonal of the generalised mass matrix.
     pub mass_diagonal: VecN,
+    /// DOFs held at rest by the planar restriction (`plant.planar`), per body `[x, y, z, rx, ry, rz]`.
+    pub locked: [bool; NDOF],
+    /// A planar restriction is on.
+    pub planar: bool,
     /// g [m/s²].
     pub gravity: f64,
     /// Main hoist.
@@ -233,7 +237,8 @@ impl PlantModel {
             time_constant: gy.speed_loop_time_constant,
             rate_limit: gy.rate_limit,
             saturation_angle: gy.saturation_angle,
-            body_rotation_moment: gy.body_rotation_moment,
+            body_rotation_moment: gy.body_rotation_moment && gy.saturation,
+            saturation: gy.saturation,
             cached_step: (h, (-h / gy.speed_loop_time_constant).exp()),
         });
         let drive = |d: &hmc_messages::scenario::plant::DriveParams| MotorGearbox {
@@ -248,12 +253,21 @@ impl PlantModel {
         let vanes = cfg.has_wind_vanes().then(|| drive(&p.wind_vanes));
 
         let mass_diagonal = bodies.mass_diagonal();
+        // Planar models (section 4.1.2): XY plane keeps x, y, rz; YZ plane keeps y, z, rx — of every body.
+        let free: Option<[bool; 6]> = match p.planar {
+            PlanarModel::None => None,
+            PlanarModel::XyPlane => Some([true, true, false, false, false, true]),
+            PlanarModel::YzPlane => Some([false, true, true, true, false, false]),
+        };
+        let locked: [bool; NDOF] = std::array::from_fn(|i| free.is_some_and(|f| !f[i % 6]));
         let mut model = PlantModel {
             scenario: scenario.clone(),
             configuration: cfg,
             step: StepParameters::from_run(&scenario.run),
             bodies,
             mass_diagonal,
+            locked,
+            planar: free.is_some(),
             gravity: p.gravity,
             hoist,
             tuggers,

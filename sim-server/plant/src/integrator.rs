@@ -351,13 +351,13 @@ pub fn build_implicit(model: &PlantModel, m: &Mechanics, rebuilds: u64) -> Resul
         d.set_column(j, &(-(fp - fm) / 2e-3));
     }
     let mut w = MatN::from_diagonal(&model.mass_diagonal) + d * h + k * (h * h);
-    for b in 1..NBODY {
-        if !model.bodies.active[b] {
-            for i in 6 * b..6 * b + 6 {
-                w.row_mut(i).fill(0.0);
-                w.column_mut(i).fill(0.0);
-                w[(i, i)] = 1.0;
-            }
+    // Inactive bodies and the DOFs the planar restriction locks leave the system (identity rows/columns):
+    // the free DOFs solve the reduced system, the locked ones are held at rest after the update.
+    for i in 6..NDOF {
+        if !model.bodies.active[i / 6] || model.locked[i] {
+            w.row_mut(i).fill(0.0);
+            w.column_mut(i).fill(0.0);
+            w[(i, i)] = 1.0;
         }
     }
     let winv = w.try_inverse().ok_or_else(|| PlantError::Numerics("implicit operator M + hD + h²K is singular".into()))?;
@@ -477,6 +477,14 @@ fn substep(model: &PlantModel, s: &mut PlantState, env: &Environment, gen: &mut 
     let h = model.step.plant_step;
     let rep = forces(model, &s.mech, &s.act, env, TuggerLaw::Elastic, &s.faults, gen);
     apply_implicit(&s.implicit, &model.mass_diagonal, h, gen, &mut s.mech.velocity);
+    if model.planar {
+        // The planar (3-DOF) models of chapter 4: out-of-plane velocities stay 0 (section 4.1.2).
+        for (v, &l) in s.mech.velocity.iter_mut().zip(model.locked.iter()) {
+            if l {
+                *v = 0.0;
+            }
+        }
+    }
     let dx = s.mech.velocity * h;
     retract(model, &mut s.mech, &dx);
     // Actuators (after the mechanics: Gauss–Seidel).

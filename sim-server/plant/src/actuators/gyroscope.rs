@@ -35,6 +35,9 @@ pub struct Gyroscope {
     pub saturation_angle: f64,
     /// Include −ω × h (see the module doc).
     pub body_rotation_moment: bool,
+    /// The moment follows the precession angle (eq. 4.65, 4.71); `false` is the study's idealised run of
+    /// section 4.4.4, "the exerted moment is independent of the precession angle" (eq. 4.72).
+    pub saturation: bool,
     /// Cached (h, e^(−h/τ)).
     pub cached_step: (f64, f64),
 }
@@ -61,7 +64,16 @@ pub struct GyroscopeState {
 impl Gyroscope {
     /// Moment on the lower block about x^h, n·H_s·θ̇·cos θ [N m] (eq. 4.65).
     pub fn moment(&self, s: &GyroscopeState) -> f64 {
-        self.count * s.spin_momentum * s.rate * s.angle.cos()
+        self.count * s.spin_momentum * s.rate * self.projection(s.angle)
+    }
+
+    /// cos θ (eq. 4.65), or 1 without saturation (eq. 4.72).
+    fn projection(&self, angle: f64) -> f64 {
+        if self.saturation {
+            angle.cos()
+        } else {
+            1.0
+        }
     }
 
     /// Moment of the pair on the carrying body, body axes [N m], for the body's angular velocity `omega`
@@ -88,7 +100,7 @@ impl Gyroscope {
         s.motor_rate = s.reference + (s.motor_rate - s.reference) * a;
         s.motor_angle += h * s.motor_rate;
         s.torque = self.stiffness * (s.motor_angle - s.angle) + self.damping * (s.motor_rate - s.rate);
-        let reaction = -s.spin_momentum * omega_x * s.angle.cos();
+        let reaction = -s.spin_momentum * omega_x * self.projection(s.angle);
         s.rate += h * (s.torque + reaction) / self.precession_inertia;
         s.angle += h * s.rate;
     }
