@@ -17,7 +17,8 @@ use hmc_messages::scenario::Scenario;
 /// Arguments of `hmc design`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct DesignArgs {
-    /// Model: xy_table, power_swivel, wind_vanes, gyroscopes, cog_shifting, or all.
+    /// Model: xy_table, power_swivel, wind_vanes, gyroscopes, cog_shifting, a variant (xy_table_t34,
+    /// wind_vanes_t310, gyroscopes_eq377, gyroscopes_t313, cog_shifting_fcog, cog_shifting_both), or all.
     #[arg(long, default_value = "all")]
     pub model: String,
     /// Proportional gain K_p (overrides the default gains of the model).
@@ -29,10 +30,19 @@ pub struct DesignArgs {
     /// Derivative time T_d [s] (0 = none).
     #[arg(long)]
     pub td: Option<f64>,
-    /// Derivative filter ratio N [-] (the study's ideal derivative cannot be realised; 10 is the controller's
-    /// default).
+    /// Derivative filter ratio N [-] (10 is the controller's default; `inf` is the study's ideal derivative of
+    /// eq. 3.90, which the study's tables were computed with).
     #[arg(long, default_value_t = 10.0)]
     pub n: f64,
+    /// Mean wind speed U [m/s] for the wind-vane gain K_v (eq. 3.60; default 15 m/s, the reference case).
+    #[arg(long, value_name = "M_PER_S")]
+    pub vane_wind_speed: Option<f64>,
+    /// Leave the actuator inner loops (valve, motor drives) out: the loop closes on the actuator position.
+    #[arg(long)]
+    pub no_actuator_lag: bool,
+    /// Print the audit against the study's tables 3.5, 3.8, 3.11, 3.14, 3.17 (issue #13) instead.
+    #[arg(long)]
+    pub audit: bool,
     /// Take the XY-table and gyroscope gains from this scenario's `[controller]` section.
     #[arg(long, value_name = "FILE.toml")]
     pub scenario: Option<PathBuf>,
@@ -69,6 +79,11 @@ pub struct ModelReport {
 
 /// Run `hmc design`: print the tables, write CSV/PNG when `--out` is given.
 pub fn run_design(args: &DesignArgs) -> Result<()> {
+    if args.audit {
+        let evaluations = hmc_control::design::audit::evaluate_all().map_err(|e| anyhow!("audit: {e}"))?;
+        println!("{}", hmc_control::design::audit::report(&evaluations));
+        return Ok(());
+    }
     let reports = analyse(args)?;
     for r in &reports {
         println!("{}", r.text);
@@ -135,10 +150,17 @@ pub fn analyse(args: &DesignArgs) -> Result<Vec<ModelReport>> {
     } else {
         None
     };
-    if !(args.n.is_finite() && args.n >= 1.0) {
-        return Err(anyhow!("--n = {} must be a finite number ≥ 1", args.n));
+    if !(args.n >= 1.0) {
+        return Err(anyhow!("--n = {} must be ≥ 1 (or inf)", args.n));
     }
-    let params = LinearParams::default();
+    let mut params = LinearParams::default();
+    if let Some(u) = args.vane_wind_speed {
+        if !(u.is_finite() && u > 0.0) {
+            return Err(anyhow!("--vane-wind-speed = {u} must be a positive speed"));
+        }
+        params.mean_wind = u;
+    }
+    params.actuator_lag = !args.no_actuator_lag;
     let mut out = Vec::new();
     for m in models {
         let mut pid = PidGains { n: args.n, ..m.study_pid() };
@@ -240,18 +262,24 @@ fn report(m: ModelKind, params: &LinearParams, pid: PidGains, args: &DesignArgs)
             "closed loop UNSTABLE"
         }
     );
+    let list = |v: &[hmc_control::design::Crossover], unit: &str| {
+        v.iter().map(|c| format!("{:.1} {unit} @ {:.4} Hz", c.margin, c.frequency_hz)).collect::<Vec<_>>().join(", ")
+    };
+    let _ = writeln!(t, "  all phase crossovers (GM): [{}]", list(&a.gain_margins, "dB"));
+    let _ = writeln!(t, "  all gain crossovers (PM): [{}]", list(&a.phase_margins, "deg"));
     let gm = a.gain_margin_db.map(|g| format!("{g:.2} dB at {:.4} Hz", a.phase_crossover_hz.unwrap_or(f64::NAN)));
     let pm = a.phase_margin_deg.map(|p| format!("{p:.1} deg at {:.4} Hz", a.gain_crossover_hz.unwrap_or(f64::NAN)));
     let _ = writeln!(
         t,
-        "  GM {} | PM {} | BW {}",
+        "  GM {} | PM {} | closed-loop -3 dB {} (margins nearest 0 dB / 0 deg, as MATLAB's margin)",
         gm.unwrap_or_else(|| "inf (no phase crossover)".into()),
         pm.unwrap_or_else(|| "none (no gain crossover)".into()),
         a.bandwidth_hz.map(|b| format!("{b:.4} Hz")).unwrap_or_else(|| "n/a".into())
     );
     let _ = writeln!(
         t,
-        "  study: GM {} | PM {spm} deg | BW {sbw} Hz",
+        "  study (table {}): GM {} | PM {spm} deg | BW {sbw} Hz (compare with the crossover)",
+        m.study_table(),
         sgm.map(|g| format!("{g} dB")).unwrap_or_else(|| "inf".into())
     );
     let unstable: Vec<_> = a.closed_loop_poles.iter().filter(|p| p.value.re >= 0.0).collect();

@@ -1,6 +1,7 @@
-//! Print poles, Hautus tests and margins of the study's 1-DOF models with the study's PIDs (N = 10 and,
-//! for the margins only, N → ∞ approximated by N = 1e6), without plots: `cargo run --release -p hmc-control
-//! --example design_report`. The full CLI with CSV/PNG output is `hmc design`.
+//! Print poles, Hautus tests and margins of the study's 1-DOF models with the study's PIDs (N = 10 and the
+//! ideal derivative N = ∞ of eq. 3.90), then the audit against the study's tables 3.5–3.17 (issue #13),
+//! without plots: `cargo run --release -p hmc-control --example design_report`. The full CLI with CSV/PNG
+//! output is `hmc design` (`hmc design --audit` prints the audit alone).
 
 use hmc_control::design::models::{LinearParams, ModelKind};
 use hmc_control::design::PidGains;
@@ -22,7 +23,7 @@ fn main() {
         }
         let h = ss.hautus(&[0]);
         println!("  Hautus: controllable {} stabilisable {}", h.controllable, h.stabilisable);
-        for n in [10.0, 1e6] {
+        for n in [10.0, f64::INFINITY] {
             let pid = PidGains { n, ..m.study_pid() };
             match ss.analyse_loop(0, 0, &pid, 1e-4, 50.0, 500) {
                 Ok(a) => println!(
@@ -48,5 +49,9 @@ fn main() {
             }
         }
         println!("  study: poles {:?} margins {:?}", m.study_poles(), m.study_margins());
+    }
+    match hmc_control::design::audit::evaluate_all() {
+        Ok(e) => println!("\n{}", hmc_control::design::audit::report(&e)),
+        Err(e) => println!("audit failed: {e}"),
     }
 }

@@ -4,6 +4,7 @@
 //! The study's 1-DOF models are in [`models`]. Any other linear model (e.g. a linearisation of the 6-DOF plant)
 //! can be analysed the same way by building a [`StateSpace`] from its matrices.
 
+pub mod audit;
 pub mod models;
 
 use nalgebra::{Complex, DMatrix, DVector};
@@ -148,17 +149,37 @@ pub struct BodePoint {
     pub closed_db: f64,
 }
 
+/// One crossover of the open loop L = C G: a gain margin [dB] at a phase crossover (∠L = −180° mod 360°), or a
+/// phase margin [deg] at a gain crossover (|L| = 1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Crossover {
+    /// Gain margin −20 log₁₀|L| [dB], or phase margin 180° + ∠L wrapped into (−180°, 180°] [deg].
+    pub margin: f64,
+    /// Frequency [Hz].
+    pub frequency_hz: f64,
+}
+
 /// Margins, bandwidth and closed-loop stability of plant × PID.
+///
+/// With several crossovers the reported margin is the one MATLAB's `margin` reports (the study's tool, §4:
+/// "Matlab/Simulink"): the gain margin nearest 0 dB and the phase margin nearest 0° in absolute value, the
+/// phase margin wrapped into (−180°, 180°]. A gain crossover with ∠L ≈ 0° (PM ≈ ±180°) is therefore never
+/// the one reported. All crossovers are kept in `gain_margins` / `phase_margins`; stability is decided from
+/// the closed-loop poles, not from the margins.
 #[derive(Debug, Clone)]
 pub struct LoopAnalysis {
-    /// Smallest gain margin over all phase crossovers [dB]; None = no phase crossover (∞).
+    /// Gain margin nearest 0 dB over all phase crossovers [dB]; None = no phase crossover (∞).
     pub gain_margin_db: Option<f64>,
     /// Frequency of that phase crossover [Hz].
     pub phase_crossover_hz: Option<f64>,
-    /// Smallest phase margin over all gain crossovers [deg]; None = no gain crossover.
+    /// Phase margin nearest 0° over all gain crossovers [deg]; None = no gain crossover.
     pub phase_margin_deg: Option<f64>,
-    /// Frequency of that gain crossover [Hz].
+    /// Frequency of that gain crossover [Hz] (the study's "BW", see docs/controller-design.md).
     pub gain_crossover_hz: Option<f64>,
+    /// Every phase crossover on the grid with its gain margin, in frequency order.
+    pub gain_margins: Vec<Crossover>,
+    /// Every gain crossover on the grid with its phase margin, in frequency order.
+    pub phase_margins: Vec<Crossover>,
     /// Closed-loop bandwidth: first frequency where |T| falls below −3 dB [Hz] (None if never on the grid).
     pub bandwidth_hz: Option<f64>,
     /// All closed-loop poles strictly in the left half plane (Re λ < −1e-9·max|λ|).
@@ -166,7 +187,7 @@ pub struct LoopAnalysis {
     /// Not stable, but no pole has Re λ > 1e-9·max|λ|: a pole on the imaginary axis, typically the PID
     /// integrator cancelled by a plant zero at s = 0 (the gyroscope model of eq. C.8).
     pub marginal: bool,
-    /// Closed-loop poles (plant + PID states; needs a finite N).
+    /// Closed-loop poles (plant + PID states; with N = ∞ the ideal derivative acts on ẏ = C A x).
     pub closed_loop_poles: Vec<Pole>,
     /// The Bode data the margins were read from.
     pub bode: Vec<BodePoint>,
@@ -289,7 +310,14 @@ impl StateSpace {
     }
 
     /// Closed loop of this plant (input `input` → output `output`) with the PID on e = r − y: poles.
+    ///
+    /// With an ideal derivative (N = ∞, study eq. 3.90) the derivative of the error is −ẏ = −C A x, which
+    /// needs C B = 0 (relative degree ≥ 2 from the input, true for every model here: the input enters
+    /// through an actuator lag); otherwise the loop is algebraic and an error is returned.
     pub fn closed_loop_poles(&self, input: usize, output: usize, pid: &PidGains) -> Result<Vec<Pole>, ControlError> {
+        if pid.td > 0.0 && !pid.n.is_finite() {
+            return self.closed_loop_poles_ideal_derivative(input, output, pid);
+        }
         let (ac, bc, cc, dc) = pid.realisation()?;
         let n = self.order();
         let nc = ac.nrows();
@@ -301,6 +329,39 @@ impl StateSpace {
         a.view_mut((0, n), (n, nc)).copy_from(&(&bu * &cc));
         a.view_mut((n, 0), (nc, n)).copy_from(&(-&bc * &cy));
         a.view_mut((n, n), (nc, nc)).copy_from(&ac);
+        let mut p: Vec<Pole> = a.complex_eigenvalues().iter().map(|&l| Pole::new(l)).collect();
+        p.sort_by(|x, y| x.value.norm().partial_cmp(&y.value.norm()).unwrap_or(std::cmp::Ordering::Equal));
+        Ok(p)
+    }
+
+    fn closed_loop_poles_ideal_derivative(
+        &self,
+        input: usize,
+        output: usize,
+        pid: &PidGains,
+    ) -> Result<Vec<Pole>, ControlError> {
+        let n = self.order();
+        let bu = self.b.column(input).into_owned();
+        let cy = self.c.row(output).into_owned();
+        let cb = (&cy * &bu)[(0, 0)];
+        let scale = (cy.norm() * bu.norm()).max(f64::MIN_POSITIVE);
+        if cb.abs() > 1e-12 * scale || self.d[(output, input)] != 0.0 {
+            return Err(ControlError::Numeric(
+                "an ideal derivative needs C B = 0 and D = 0 (otherwise the loop is algebraic)".into(),
+            ));
+        }
+        // u = K_p (−C x) + (K_p/T_i) x_i + K_p T_d (−C A x), ẋ_i = −C x (reference 0).
+        let with_i = pid.ti > 0.0;
+        let nc = with_i as usize;
+        let k_row = -(&cy * pid.kp) - (&cy * &self.a) * (pid.kp * pid.td);
+        let mut a = DMatrix::zeros(n + nc, n + nc);
+        a.view_mut((0, 0), (n, n)).copy_from(&(&self.a + &bu * &k_row));
+        if with_i {
+            for i in 0..n {
+                a[(i, n)] = bu[i] * pid.kp / pid.ti;
+                a[(n, i)] = -cy[i];
+            }
+        }
         let mut p: Vec<Pole> = a.complex_eigenvalues().iter().map(|&l| Pole::new(l)).collect();
         p.sort_by(|x, y| x.value.norm().partial_cmp(&y.value.norm()).unwrap_or(std::cmp::Ordering::Equal));
         Ok(p)
@@ -345,7 +406,7 @@ impl StateSpace {
                 closed_db: db(t.norm()),
             });
         }
-        let (mut gm, mut gm_f, mut pm, mut pm_f, mut bw) = (None::<f64>, None, None::<f64>, None, None);
+        let (mut gms, mut pms, mut bw) = (Vec::new(), Vec::new(), None);
         for w in bode.windows(2) {
             let (a, b) = (w[0], w[1]);
             let frac = |ya: f64, yb: f64, y: f64| if yb != ya { (y - ya) / (yb - ya) } else { 0.0 };
@@ -357,10 +418,7 @@ impl StateSpace {
                 let level = -180.0 + 360.0 * ka.max(kb);
                 let t = frac(a.loop_deg, b.loop_deg, level);
                 let margin = -(a.loop_db + t * (b.loop_db - a.loop_db));
-                if gm.is_none_or(|g| margin < g) {
-                    gm = Some(margin);
-                    gm_f = Some(lerp_f(t));
-                }
+                gms.push(Crossover { margin, frequency_hz: lerp_f(t) });
             }
             // Gain crossovers: |L| crosses 0 dB.
             if (a.loop_db >= 0.0) != (b.loop_db >= 0.0) {
@@ -368,26 +426,31 @@ impl StateSpace {
                 let phase = a.loop_deg + t * (b.loop_deg - a.loop_deg);
                 let margin = (phase + 180.0).rem_euclid(360.0);
                 let margin = if margin > 180.0 { margin - 360.0 } else { margin };
-                if pm.is_none_or(|p| margin < p) {
-                    pm = Some(margin);
-                    pm_f = Some(lerp_f(t));
-                }
+                pms.push(Crossover { margin, frequency_hz: lerp_f(t) });
             }
             let minus3 = -3.0103;
             if bw.is_none() && a.closed_db >= minus3 && b.closed_db < minus3 {
                 bw = Some(lerp_f(frac(a.closed_db, b.closed_db, minus3)));
             }
         }
+        // MATLAB `margin`: the margins nearest 0 (dB, deg) in absolute value.
+        let nearest = |v: &[Crossover]| {
+            v.iter().copied().min_by(|x, y| x.margin.abs().partial_cmp(&y.margin.abs()).unwrap_or(std::cmp::Ordering::Equal))
+        };
+        let gm = nearest(&gms);
+        let pm = nearest(&pms);
         let closed = self.closed_loop_poles(input, output, pid)?;
         let scale = closed.iter().map(|p| p.value.norm()).fold(1.0, f64::max);
         let tol = 1e-9 * scale;
         let stable = closed.iter().all(|p| p.value.re < -tol);
         let marginal = !stable && closed.iter().all(|p| p.value.re <= tol);
         Ok(LoopAnalysis {
-            gain_margin_db: gm,
-            phase_crossover_hz: gm_f,
-            phase_margin_deg: pm,
-            gain_crossover_hz: pm_f,
+            gain_margin_db: gm.map(|c| c.margin),
+            phase_crossover_hz: gm.map(|c| c.frequency_hz),
+            phase_margin_deg: pm.map(|c| c.margin),
+            gain_crossover_hz: pm.map(|c| c.frequency_hz),
+            gain_margins: gms,
+            phase_margins: pms,
             bandwidth_hz: bw,
             stable,
             marginal,

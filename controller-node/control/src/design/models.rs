@@ -10,7 +10,11 @@
 //! - COG shifting: appendix C has no C.5; the model is assembled from eq. 3.83–3.89. Taken literally, the
 //!   coupling equations 3.81 (m_cog ∋ L_cog M_b ẍ_h) and 3.82 (F_cog = I ẍ_b/L_cog) make the mass matrix
 //!   singular (det [[I, L M],[I/L, M]] = 0). Here the coupling is one way: m_cog = M_b g (x_h − x_lb) + L_cog F_h
-//!   with F_h the cylinder force on the blade (= M_b ẍ_h without F_cog), and F_cog = 0.
+//!   with F_h the cylinder force on the blade (= M_b ẍ_h without F_cog), and F_cog = 0. The other readings of
+//!   the coupling are variants ([`ModelKind::CogShiftingFcog`], [`ModelKind::CogShiftingBoth`]).
+//!
+//! The `*_t3x` variants are the readings under which the study's own pole tables (3.4, 3.10, 3.13) come out of
+//! table C.1's numbers; docs/controller-design.md ("Audit against appendix C") gives the evidence for each.
 
 use nalgebra::DMatrix;
 
@@ -36,18 +40,53 @@ pub enum ModelKind {
     GyroscopesEq377,
     /// COG shifting, rotation about x coupled with translation along y (§3.4.6, eq. 3.83).
     CogShifting,
+    /// XY table as table 3.3/3.4 evidently computed it: both tugger lines in parallel along x (2 k_t, 2 c_t;
+    /// table C.1's k_t is one line's) and the crane's x-direction equivalent mass M_c,x = 3.65e5 kg (E.3)
+    /// instead of C.1's 2.86e5 kg (the y-direction value). Reproduces every pole and mode amplitude of
+    /// tables 3.3/3.4 to the printed digits.
+    XyTableT34,
+    /// Wind vanes with the vane drive of table 3.10: inertia M_v alone (no J_gb) on half the gearbox stiffness,
+    /// k_gb/2; gives the study's −1.14 ± 22.80i, and C.1's c_gb = 3.57e4 is exactly eq. 3.27's 5 % for it.
+    WindVanesT310,
+    /// Gyroscopes, eq. 3.77 in full, with the hoist roll damping table 3.13's poles need (c_l = 2 × C.1,
+    /// ζ = 10 %) and the gearbox damping of eq. 3.27 with the drive's whole inertia (J_gb + M_gy).
+    GyroscopesT313,
+    /// COG shifting with only eq. 3.82 as coupling: F_cog = (I_b* + I_lb) ẍ_b / L_cog on the blade's
+    /// translation, m_cog = m_g (no L_cog M_b* ẍ_h term).
+    CogShiftingFcog,
+    /// COG shifting with both coupling equations, each evaluated with the other sub-model's uncoupled
+    /// acceleration (eq. 3.81 with ẍ_h = F_h/M_b*, eq. 3.82 with ẍ_b from the rotational equation without
+    /// m_cog's acceleration term) — the explicit way to avoid the singular mass matrix.
+    CogShiftingBoth,
 }
 
 impl ModelKind {
-    /// All five.
-    pub const ALL: [ModelKind; 6] = [
+    /// All five models and their variants.
+    pub const ALL: [ModelKind; 11] = [
         ModelKind::XyTable,
+        ModelKind::XyTableT34,
         ModelKind::PowerSwivel,
         ModelKind::WindVanes,
+        ModelKind::WindVanesT310,
         ModelKind::Gyroscopes,
         ModelKind::GyroscopesEq377,
+        ModelKind::GyroscopesT313,
         ModelKind::CogShifting,
+        ModelKind::CogShiftingFcog,
+        ModelKind::CogShiftingBoth,
     ];
+
+    /// The model as appendix C prints it (or, for COG shifting, as assembled from eq. 3.83–3.89) that this
+    /// kind is a variant of.
+    pub fn base(&self) -> ModelKind {
+        match self {
+            ModelKind::XyTable | ModelKind::XyTableT34 => ModelKind::XyTable,
+            ModelKind::PowerSwivel => ModelKind::PowerSwivel,
+            ModelKind::WindVanes | ModelKind::WindVanesT310 => ModelKind::WindVanes,
+            ModelKind::Gyroscopes | ModelKind::GyroscopesEq377 | ModelKind::GyroscopesT313 => ModelKind::Gyroscopes,
+            ModelKind::CogShifting | ModelKind::CogShiftingFcog | ModelKind::CogShiftingBoth => ModelKind::CogShifting,
+        }
+    }
 
     /// Short name used on the command line and in file names.
     pub fn name(&self) -> &'static str {
@@ -58,6 +97,11 @@ impl ModelKind {
             ModelKind::Gyroscopes => "gyroscopes",
             ModelKind::GyroscopesEq377 => "gyroscopes_eq377",
             ModelKind::CogShifting => "cog_shifting",
+            ModelKind::XyTableT34 => "xy_table_t34",
+            ModelKind::WindVanesT310 => "wind_vanes_t310",
+            ModelKind::GyroscopesT313 => "gyroscopes_t313",
+            ModelKind::CogShiftingFcog => "cog_shifting_fcog",
+            ModelKind::CogShiftingBoth => "cog_shifting_both",
         }
     }
 
@@ -69,25 +113,23 @@ impl ModelKind {
     /// The study's PID for this model (tables 3.5, 3.8, 3.11, 3.14, 3.17), ideal derivative as in eq. 3.90.
     pub fn study_pid(&self) -> PidGains {
         let inf = f64::INFINITY;
-        match self {
+        match self.base() {
             ModelKind::XyTable => PidGains { kp: 1.0, ti: 0.2, td: 0.15, n: inf },
             ModelKind::PowerSwivel => PidGains { kp: 0.45, ti: 11.8, td: 2.0, n: inf },
             ModelKind::WindVanes => PidGains { kp: 10.0, ti: 0.5, td: 10.0, n: inf },
-            ModelKind::Gyroscopes | ModelKind::GyroscopesEq377 => PidGains { kp: 9.5, ti: 0.465, td: 0.8, n: inf },
-            ModelKind::CogShifting => PidGains { kp: 3.0, ti: 0.02, td: 0.0, n: inf },
+            ModelKind::Gyroscopes => PidGains { kp: 9.5, ti: 0.465, td: 0.8, n: inf },
+            _ => PidGains { kp: 3.0, ti: 0.02, td: 0.0, n: inf },
         }
     }
 
     /// The study's reported poles (tables 3.4, 3.7, 3.10, 3.13, 3.16), upper-half-plane members only [1/s].
     pub fn study_poles(&self) -> &'static [(f64, f64)] {
-        match self {
+        match self.base() {
             ModelKind::XyTable => &[(-0.05, 1.47), (-0.42, 7.46), (-1.64, 11.10), (-3.38, 15.60), (-31.4, 0.0)],
             ModelKind::PowerSwivel => &[(-0.03, 0.0), (-0.01, 0.45), (-0.22, 4.25), (-1.39, 5.62)],
             ModelKind::WindVanes => &[(-0.01, 0.60), (-1.11, 0.0), (-0.17, 4.50), (-1.14, 22.80)],
-            ModelKind::Gyroscopes | ModelKind::GyroscopesEq377 => {
-                &[(-0.19, 2.46), (-0.13, 3.21), (-10.0, 0.0), (-1.35, 27.0)]
-            }
-            ModelKind::CogShifting => &[
+            ModelKind::Gyroscopes => &[(-0.19, 2.46), (-0.13, 3.21), (-10.0, 0.0), (-1.35, 27.0)],
+            _ => &[
                 (-0.02, 0.63),
                 (-1.51, 0.0),
                 (-0.18, 2.64),
@@ -101,24 +143,37 @@ impl ModelKind {
 
     /// The study's margins for its PID: (GM [dB] or None = ∞, PM [deg], BW [Hz]).
     pub fn study_margins(&self) -> (Option<f64>, f64, f64) {
-        match self {
+        match self.base() {
             ModelKind::XyTable => (None, 60.0, 3.67),
             ModelKind::PowerSwivel => (Some(6.6), 61.0, 0.0043),
             ModelKind::WindVanes => (Some(55.5), 62.0, 0.102),
-            ModelKind::Gyroscopes | ModelKind::GyroscopesEq377 => (Some(22.3), 61.0, 0.464),
-            ModelKind::CogShifting => (Some(8.4), 81.0, 0.104),
+            ModelKind::Gyroscopes => (Some(22.3), 61.0, 0.464),
+            _ => (Some(8.4), 81.0, 0.104),
+        }
+    }
+
+    /// The study's table of gains and margins for this model.
+    pub fn study_table(&self) -> &'static str {
+        match self.base() {
+            ModelKind::XyTable => "3.5",
+            ModelKind::PowerSwivel => "3.8",
+            ModelKind::WindVanes => "3.11",
+            ModelKind::Gyroscopes => "3.14",
+            _ => "3.17",
         }
     }
 
     /// The position coordinates whose amplitudes the eigenmode tables list.
     pub fn coordinates(&self) -> &'static [&'static str] {
         match self {
-            ModelKind::XyTable => &["x_b", "x_cw", "x_lb", "x_c", "valve"],
-            ModelKind::PowerSwivel => &["x_b", "x_lb", "x_c", "gearbox"],
-            ModelKind::WindVanes => &["x_b", "x_c", "x_v", "gearbox"],
-            ModelKind::Gyroscopes => &["x_b", "x_c", "x_gy", "gearbox"],
-            ModelKind::GyroscopesEq377 => &["x_b", "x_c", "x_gy", "theta_m", "gearbox"],
-            ModelKind::CogShifting => &["x_b", "x_c", "x_h", "x_lb", "x_bm", "valve"],
+            ModelKind::GyroscopesEq377 | ModelKind::GyroscopesT313 => &["x_b", "x_c", "x_gy", "theta_m", "gearbox"],
+            _ => match self.base() {
+                ModelKind::XyTable => &["x_b", "x_cw", "x_lb", "x_c", "valve"],
+                ModelKind::PowerSwivel => &["x_b", "x_lb", "x_c", "gearbox"],
+                ModelKind::WindVanes => &["x_b", "x_c", "x_v", "gearbox"],
+                ModelKind::Gyroscopes => &["x_b", "x_c", "x_gy", "gearbox"],
+                _ => &["x_b", "x_c", "x_h", "x_lb", "x_bm", "valve"],
+            },
         }
     }
 
@@ -131,6 +186,11 @@ impl ModelKind {
             ModelKind::Gyroscopes => gyroscopes(p),
             ModelKind::GyroscopesEq377 => gyroscopes_eq377(p),
             ModelKind::CogShifting => cog_shifting(p),
+            ModelKind::XyTableT34 => xy_table_t34(p),
+            ModelKind::WindVanesT310 => wind_vanes_t310(p),
+            ModelKind::GyroscopesT313 => gyroscopes_t313(p),
+            ModelKind::CogShiftingFcog => cog_shifting_with(p, CogCoupling::TranslationOnly),
+            ModelKind::CogShiftingBoth => cog_shifting_with(p, CogCoupling::BothExplicit),
         }
     }
 }
@@ -195,6 +255,26 @@ pub struct LinearParams {
     pub air_density: f64,
     /// Mean wind speed U [m/s] for the vane gain.
     pub mean_wind: f64,
+    /// Put the actuator inner loops (valve, motor drives) in series with the control input (§3.3; the study's
+    /// pole tables list them). `false` closes the loop on the actuator position itself (a reading of the audit).
+    pub actuator_lag: bool,
+    /// Crane equivalent mass along x, M_c,x [kg] (E.3: M_c = diag{3.65e5, …}; eq. 3.7). Table C.1's XY column
+    /// lists 2.86e5, the y-direction value (E.3's second entry, eq. 3.11); used by `xy_table_t34`.
+    pub crane_mass_x: f64,
+    /// Number of tugger lines acting in parallel along x [-] (E.3: two lines at y = ±5 m). Table C.1's k_t is
+    /// one line's: its power-swivel k_t,rot = W_lb² k_t/2 = 2.34e7 (eq. 3.45, W_lb = 10 m) with k_t = 4.74e5.
+    pub tugger_lines: f64,
+    /// Gearbox damping ratio ζ_gb [-] (§3.3.2, eq. 3.27: 5 %).
+    pub gearbox_damping_ratio: f64,
+    /// Roll damping of the main hoist for `gyroscopes_t313` [N m s/rad]: 2 × table C.1's 1.40e7 (ζ = 10 %
+    /// instead of §3.4.5's 5 %), the value table 3.13's roll poles −0.19 ± 2.46i, −0.13 ± 3.21i need (the
+    /// trace of the roll block fixes Σ Re λ = −(c_l/I_b + (c_l + c_c)/I_c)/… ⇒ c_l = 2.7e7 from the rounded
+    /// table; 2.80e7 reproduces its digits).
+    pub gyro_hoist_damping_t313: f64,
+    /// Stiffness factor of the vane drive for `wind_vanes_t310` [-]: ½, with the drive inertia M_v alone —
+    /// the only reading of C.1's numbers that gives table 3.10's −1.14 ± 22.80i (ζ 0.05):
+    /// c_gb/M_v = 2.29 ⇒ −1.14, (k_gb/2)/M_v = 522 ⇒ 22.8 rad/s, and 2·0.05·√(M_v k_gb/2) = 3.57e4 = C.1's c_gb.
+    pub vane_drive_stiffness_factor_t310: f64,
 }
 
 impl Default for LinearParams {
@@ -227,6 +307,12 @@ impl Default for LinearParams {
             vane_geometry: [2.0, 7.0, 6.0, 20.0],
             air_density: 1.225,
             mean_wind: 15.0,
+            actuator_lag: true,
+            crane_mass_x: 3.65e5,
+            tugger_lines: 2.0,
+            gearbox_damping_ratio: 0.05,
+            gyro_hoist_damping_t313: 2.80e7,
+            vane_drive_stiffness_factor_t310: 0.5,
         }
     }
 }
@@ -252,6 +338,16 @@ impl LinearParams {
     }
 }
 
+impl StateSpace {
+    fn with_lag_if(self, p: &LinearParams, tau: f64, name: &str, input_name: &str) -> StateSpace {
+        if p.actuator_lag {
+            self.with_input_lag(0, tau, name, input_name)
+        } else {
+            self
+        }
+    }
+}
+
 fn names(v: &[&str]) -> Vec<String> {
     v.iter().map(|s| s.to_string()).collect()
 }
@@ -264,9 +360,19 @@ fn first_output(n: usize) -> DMatrix<f64> {
 
 /// XY table, eq. C.1 with the B of eq. C.3; states [x_b, ẋ_b, x_cw, ẋ_cw, x_lb, ẋ_lb, x_c, ẋ_c] + valve.
 pub fn xy_table(p: &LinearParams) -> StateSpace {
-    let [mc, mb, mlb, mcw] = p.xy_masses;
+    xy_table_with(p, p.xy_masses[0], 1.0)
+}
+
+/// XY table as tables 3.3/3.4 evidently computed it: `tugger_lines` × (k_t, c_t) and M_c = `crane_mass_x`.
+pub fn xy_table_t34(p: &LinearParams) -> StateSpace {
+    xy_table_with(p, p.crane_mass_x, p.tugger_lines)
+}
+
+fn xy_table_with(p: &LinearParams, mc: f64, tuggers: f64) -> StateSpace {
+    let [_, mb, mlb, mcw] = p.xy_masses;
     let [kc, kl, kt, kh] = p.xy_stiffness;
     let [cc, cl, ct, ch] = p.xy_damping;
+    let (kt, ct) = (kt * tuggers, ct * tuggers);
     let ph = p.phi_t();
     #[rustfmt::skip]
     let a = DMatrix::from_row_slice(8, 8, &[
@@ -292,7 +398,7 @@ pub fn xy_table(p: &LinearParams) -> StateSpace {
         inputs: names(&["d [m]", "F_w [N]"]),
         outputs: names(&["x_b [m]"]),
     }
-    .with_input_lag(0, p.valve_tau(), "valve", "d_ref [m]")
+    .with_lag_if(p, p.valve_tau(), "valve", "d_ref [m]")
 }
 
 /// Power swivel, eq. C.4; states [x_b, ẋ_b, x_lb, ẋ_lb, x_c, ẋ_c] + motor inner loop (τ = 39.6 s).
@@ -324,17 +430,25 @@ pub fn power_swivel(p: &LinearParams) -> StateSpace {
         inputs: names(&["theta_m [rad]", "M_w [N m]"]),
         outputs: names(&["x_b [rad]"]),
     }
-    .with_input_lag(0, p.drive_time_constants[0], "gearbox", "theta_m_ref [rad]")
+    .with_lag_if(p, p.drive_time_constants[0], "gearbox", "theta_m_ref [rad]")
 }
 
 /// Wind vanes, eq. C.6; states [x_b, ẋ_b, x_c, ẋ_c, x_v, ẋ_v] + motor inner loop (τ = 0.896 s).
 pub fn wind_vanes(p: &LinearParams) -> StateSpace {
-    let [ic, ib, iv] = p.vane_inertias;
-    let [kc, kl, kt, kgb] = p.vane_stiffness;
+    wind_vanes_with(p, p.gearbox_inertia + p.vane_inertias[2], p.vane_stiffness[3])
+}
+
+/// Wind vanes with the vane drive of table 3.10: inertia M_v alone, stiffness k_gb/2 (see [`ModelKind`]).
+pub fn wind_vanes_t310(p: &LinearParams) -> StateSpace {
+    wind_vanes_with(p, p.vane_inertias[2], p.vane_stiffness[3] * p.vane_drive_stiffness_factor_t310)
+}
+
+fn wind_vanes_with(p: &LinearParams, mv: f64, kgb: f64) -> StateSpace {
+    let [ic, ib, _] = p.vane_inertias;
+    let [kc, kl, kt, _] = p.vane_stiffness;
     let [cc, cl, ct, cgb] = p.vane_damping;
     let ph = p.phi_t();
     let kv = p.vane_gain();
-    let mv = p.gearbox_inertia + iv;
     #[rustfmt::skip]
     let a = DMatrix::from_row_slice(6, 6, &[
         0.0, 1.0, 0.0, 0.0, 0.0, 0.0,
@@ -356,14 +470,18 @@ pub fn wind_vanes(p: &LinearParams) -> StateSpace {
         inputs: names(&["theta_m [rad]", "M_w [N m]"]),
         outputs: names(&["x_b [rad]"]),
     }
-    .with_input_lag(0, p.drive_time_constants[1], "gearbox", "theta_m_ref [rad]")
+    .with_lag_if(p, p.drive_time_constants[1], "gearbox", "theta_m_ref [rad]")
 }
 
 /// Gyroscopes, eq. C.8; states [x_b, ẋ_b, x_c, ẋ_c, x_gy, ẋ_gy] + speed inner loop (τ = 0.098 s).
 pub fn gyroscopes(p: &LinearParams) -> StateSpace {
+    gyroscopes_with(p, p.gyro_damping[1], p.gyro_damping[2])
+}
+
+fn gyroscopes_with(p: &LinearParams, cl: f64, cgb: f64) -> StateSpace {
     let [ic, ib, igy] = p.gyro_inertias;
     let [kc, kl, kgb, kg] = p.gyro_stiffness;
-    let [cc, cl, cgb] = p.gyro_damping;
+    let [cc, _, _] = p.gyro_damping;
     let kgy = p.gyro_gain();
     let mb = ib + p.gearbox_inertia;
     let mg = p.gearbox_inertia + igy;
@@ -388,14 +506,29 @@ pub fn gyroscopes(p: &LinearParams) -> StateSpace {
         inputs: names(&["theta_m_dot [rad/s]", "M_w [N m]"]),
         outputs: names(&["x_b [rad]"]),
     }
-    .with_input_lag(0, p.drive_time_constants[2], "gearbox", "theta_m_dot_ref [rad/s]")
+    .with_lag_if(p, p.drive_time_constants[2], "gearbox", "theta_m_dot_ref [rad/s]")
 }
 
 /// Gyroscopes with eq. 3.77 in full; states [x_b, ẋ_b, x_c, ẋ_c, x_gy, ẋ_gy, θ_m] + speed inner loop
 /// (the inner-loop state is the actual motor rate θ̇_m).
 pub fn gyroscopes_eq377(p: &LinearParams) -> StateSpace {
-    let lit = gyroscopes(p);
-    // Literal model: 7 states, the last the inner-loop rate w = θ̇_m with ẍ_gy ∋ c_gb/M_g · w.
+    with_eq377(p, gyroscopes(p))
+}
+
+/// Gyroscopes as table 3.13 evidently computed them: eq. 3.77 in full, c_l = `gyro_hoist_damping_t313` and
+/// c_gb = 2 ζ_gb √(k_gb (J_gb + M_gy)) (eq. 3.27 with the drive's whole inertia; C.1's 5.16e4 is 5 % of
+/// √(k_gb M_gy) alone).
+pub fn gyroscopes_t313(p: &LinearParams) -> StateSpace {
+    let [_, _, igy] = p.gyro_inertias;
+    let [_, _, kgb, _] = p.gyro_stiffness;
+    let cgb = 2.0 * p.gearbox_damping_ratio * (kgb * (p.gearbox_inertia + igy)).sqrt();
+    with_eq377(p, gyroscopes_with(p, p.gyro_hoist_damping_t313, cgb))
+}
+
+/// Adds θ_m = ∫θ̇_m as a state and the spring k_gb θ_m of eq. 3.77 to a C.8 model.
+fn with_eq377(p: &LinearParams, lit: StateSpace) -> StateSpace {
+    // Literal model: 7 states, the last the inner-loop rate w = θ̇_m with ẍ_gy ∋ c_gb/M_g · w (without the
+    // inner loop, θ̇_m is the input itself and θ̇_m = u).
     let n = lit.order();
     let mut a = DMatrix::zeros(n + 1, n + 1);
     a.view_mut((0, 0), (n, n)).copy_from(&lit.a);
@@ -403,9 +536,13 @@ pub fn gyroscopes_eq377(p: &LinearParams) -> StateSpace {
     let [_, _, kgb, _] = p.gyro_stiffness;
     let mg = p.gearbox_inertia + igy;
     a[(5, n)] = kgb / mg; // spring on θ_m
-    a[(n, n - 1)] = 1.0; // θ̇_m = w
     let mut b = DMatrix::zeros(n + 1, lit.b.ncols());
     b.view_mut((0, 0), (n, lit.b.ncols())).copy_from(&lit.b);
+    if p.actuator_lag {
+        a[(n, n - 1)] = 1.0; // θ̇_m = w
+    } else {
+        b[(n, 0)] = 1.0; // θ̇_m = u
+    }
     let mut c = DMatrix::zeros(1, n + 1);
     c[(0, 0)] = 1.0;
     let mut states = lit.states.clone();
@@ -413,9 +550,26 @@ pub fn gyroscopes_eq377(p: &LinearParams) -> StateSpace {
     StateSpace { a, b, c, d: lit.d.clone(), states, inputs: lit.inputs.clone(), outputs: lit.outputs.clone() }
 }
 
+/// How the COG-shifting sub-models are coupled (eq. 3.81, 3.82 cannot both hold with accelerations on both
+/// sides: the mass matrix [[I, L M],[I/L, M]] is singular).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CogCoupling {
+    /// Eq. 3.81 only: m_cog = m_g + L_cog M_b* ẍ_h with M_b* ẍ_h = F_h (F_cog = 0). The toolkit's default.
+    RotationOnly,
+    /// Eq. 3.82 only: F_cog = (I_b* + I_lb) ẍ_b / L_cog on the blade's translation, m_cog = m_g.
+    TranslationOnly,
+    /// Both, each with the other sub-model's acceleration computed without the coupling term.
+    BothExplicit,
+}
+
 /// COG shifting, eq. 3.83–3.89 with the one-way coupling described in the module docs; states
 /// [x_b, ẋ_b, x_c, ẋ_c (rotations), x_h, ẋ_h, x_lb, ẋ_lb, x_bm, ẋ_bm (translations)] + valve.
 pub fn cog_shifting(p: &LinearParams) -> StateSpace {
+    cog_shifting_with(p, CogCoupling::RotationOnly)
+}
+
+/// COG shifting with the coupling `coupling`; states as [`cog_shifting`].
+pub fn cog_shifting_with(p: &LinearParams, coupling: CogCoupling) -> StateSpace {
     let [ic, irot, mbm, mb, mlb] = p.cog_masses;
     let [kc, kl, kg, kh, kbm, kp] = p.cog_stiffness;
     let [cc, cl, ch, cbm, cp] = p.cog_damping;
@@ -423,28 +577,61 @@ pub fn cog_shifting(p: &LinearParams) -> StateSpace {
     // Gravity as a force along −z: F_g,b* = −M_b* g (with +M_b* g the loop has the opposite DC sign and the
     // study's PI of table 3.17 is unstable).
     let w = -mb * GRAVITY;
-    // Rotational: I ẍ_b = −M_w − m_cog − k_l (x_b − x_c) − c_l (ẋ_b − ẋ_c) − k_g x_b,
-    //   m_cog = W (x_h − x_lb) + L F_h, F_h = −k_h (x_h − x_lb − d) − c_h (ẋ_h − ẋ_lb).
-    // Translational: M_b ẍ_h = F_h; M_lb ẍ_lb = −k_p (x_lb − x_bm) − c_p (…) − F_h;
-    //   M_bm ẍ_bm = −k_bm x_bm − c_bm ẋ_bm + k_p (x_lb − x_bm) + c_p (…).
-    #[rustfmt::skip]
-    let a = DMatrix::from_row_slice(10, 10, &[
-        0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-        (-kl - kg) / irot, -cl / irot, kl / irot, cl / irot, (-w + l * kh) / irot, l * ch / irot, (w - l * kh) / irot, -l * ch / irot, 0.0, 0.0,
-        0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-        kl / ic, cl / ic, (-kl - kc) / ic, (-cl - cc) / ic, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-        0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0,
-        0.0, 0.0, 0.0, 0.0, -kh / mb, -ch / mb, kh / mb, ch / mb, 0.0, 0.0,
-        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0,
-        0.0, 0.0, 0.0, 0.0, kh / mlb, ch / mlb, (-kh - kp) / mlb, (-ch - cp) / mlb, kp / mlb, cp / mlb,
-        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0,
-        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, kp / mbm, cp / mbm, (-kp - kbm) / mbm, (-cp - cbm) / mbm,
-    ]);
+    // Generalised forces as rows over [10 states, d, M_w] (eq. 3.84–3.89; F_h is the cylinder force on the
+    // blade, −(F_s,h + F_d,h)).
+    const N: usize = 12;
+    type Row = [f64; N];
+    const D: usize = 10;
+    const MW: usize = 11;
+    let (xb, vb, xc, vc, xh, vh, xl, vl, xm, vm) = (0, 1, 2, 3, 4, 5, 6, 7, 8, 9);
+    let row = |terms: &[(usize, f64)]| {
+        let mut r = [0.0; N];
+        for &(i, v) in terms {
+            r[i] += v;
+        }
+        r
+    };
+    let lin = |terms: &[(f64, &Row)]| {
+        let mut r = [0.0; N];
+        for (c, t) in terms {
+            for i in 0..N {
+                r[i] += c * t[i];
+            }
+        }
+        r
+    };
+    let f_h = row(&[(xh, -kh), (xl, kh), (D, kh), (vh, -ch), (vl, ch)]);
+    let f_p = row(&[(xl, kp), (xm, -kp), (vl, cp), (vm, -cp)]);
+    let f_bm = row(&[(xm, kbm), (vm, cbm)]);
+    // Rotational forces other than m_cog: −M_w − k_l (x_b − x_c) − c_l (ẋ_b − ẋ_c) − k_g x_b.
+    let r_rot = row(&[(MW, -1.0), (xb, -kl - kg), (xc, kl), (vb, -cl), (vc, cl)]);
+    let m_g = row(&[(xh, w), (xl, -w)]);
+    let r_crane = row(&[(xc, -kl - kc), (xb, kl), (vc, -cl - cc), (vb, cl)]);
+    // Uncoupled accelerations.
+    let acc_b_unc = lin(&[(1.0 / irot, &r_rot), (-1.0 / irot, &m_g)]);
+    let acc_h_unc = lin(&[(1.0 / mb, &f_h)]);
+    // I ẍ_b = R − m_cog, m_cog = m_g + L M_b ẍ_h; M_b ẍ_h = F_h − F_cog, F_cog = I ẍ_b / L.
+    let (acc_b, acc_h) = match coupling {
+        CogCoupling::RotationOnly => (lin(&[(1.0, &acc_b_unc), (-l * mb / irot, &acc_h_unc)]), acc_h_unc),
+        CogCoupling::TranslationOnly => (acc_b_unc, lin(&[(1.0, &acc_h_unc), (-irot / (l * mb), &acc_b_unc)])),
+        CogCoupling::BothExplicit => (
+            lin(&[(1.0, &acc_b_unc), (-l * mb / irot, &acc_h_unc)]),
+            lin(&[(1.0, &acc_h_unc), (-irot / (l * mb), &acc_b_unc)]),
+        ),
+    };
+    let acc_c = lin(&[(1.0 / ic, &r_crane)]);
+    let acc_l = lin(&[(-1.0 / mlb, &f_h), (-1.0 / mlb, &f_p)]);
+    let acc_m = lin(&[(1.0 / mbm, &f_p), (-1.0 / mbm, &f_bm)]);
+    let mut a = DMatrix::zeros(10, 10);
     let mut b = DMatrix::zeros(10, 2);
-    b[(1, 0)] = -l * kh / irot;
-    b[(5, 0)] = kh / mb;
-    b[(7, 0)] = -kh / mlb;
-    b[(1, 1)] = -1.0 / irot;
+    for (pos, acc) in [(xb, acc_b), (xc, acc_c), (xh, acc_h), (xl, acc_l), (xm, acc_m)] {
+        a[(pos, pos + 1)] = 1.0;
+        for j in 0..10 {
+            a[(pos + 1, j)] = acc[j];
+        }
+        b[(pos + 1, 0)] = acc[D];
+        b[(pos + 1, 1)] = acc[MW];
+    }
     StateSpace {
         a,
         b,
@@ -454,7 +641,7 @@ pub fn cog_shifting(p: &LinearParams) -> StateSpace {
         inputs: names(&["d [m]", "M_w [N m]"]),
         outputs: names(&["x_b [rad]"]),
     }
-    .with_input_lag(0, p.valve_tau(), "valve", "d_ref [m]")
+    .with_lag_if(p, p.valve_tau(), "valve", "d_ref [m]")
 }
 
 #[cfg(test)]
