@@ -183,3 +183,111 @@ fn pin(e: &Evaluation, gm: Option<f64>, pm: Option<f64>, fc: Option<f64>) {
         (x, y) => panic!("{}: fc {x:?} vs doc {y:?}", e.reading.id),
     }
 }
+
+#[test]
+fn table_3_5_xy_phase_margin_stays_10_degrees_short_under_every_reading() {
+    let e = table(ModelKind::XyTable);
+    assert!(e.iter().all(|x| !x.matches()), "a reading now matches table 3.5: update the doc");
+    // The study's own controller (ideal derivative, eq. 3.90) on C.1/C.3: GM ∞ as in the study, PM 50.2° vs
+    // 60°, crossover 3.45 vs 3.67 Hz.
+    pin(get(&e, "3.5 a"), None, Some(50.2), Some(3.452));
+    assert!(get(&e, "3.5 a").gm_ok && !get(&e, "3.5 a").pm_ok);
+    pin(get(&e, "3.5 b"), Some(11.2), Some(31.5), Some(3.535));
+    // Pendulum and crane as in table 3.4: the phase margin does not move (they sit a decade below crossover).
+    pin(get(&e, "3.5 c"), None, Some(50.2), Some(3.452));
+    let (a, c) = (get(&e, "3.5 a"), get(&e, "3.5 c"));
+    assert!((a.analysis.phase_margin_deg.unwrap() - c.analysis.phase_margin_deg.unwrap()).abs() < 0.1);
+    // The valve lag is the element that matters (−36° at 3.67 Hz): without it 84.5° (ideal D) / 64.2° (N = 10).
+    pin(get(&e, "3.5 d"), None, Some(84.5), Some(3.914));
+    pin(get(&e, "3.5 e"), None, Some(64.2), Some(4.000));
+    assert!(get(&e, "3.5 e").pm_ok && !get(&e, "3.5 e").crossover_ok);
+    // Driving the blade cylinder alone destabilises the pendulum: not the study's loop.
+    assert!(!get(&e, "3.5 f").analysis.stable);
+    for id in ["3.5 a", "3.5 b", "3.5 c", "3.5 d", "3.5 e"] {
+        assert!(get(&e, id).analysis.stable, "{id}");
+    }
+}
+
+#[test]
+fn table_3_8_power_swivel_margins_match_the_study() {
+    let e = table(ModelKind::PowerSwivel);
+    for id in ["3.8 a", "3.8 b"] {
+        let x = get(&e, id);
+        assert!(x.matches() && x.analysis.stable, "{id}: {:?}", x.analysis.gain_margin_db);
+    }
+    pin(get(&e, "3.8 a"), Some(7.4), Some(60.8), Some(0.00430));
+    pin(get(&e, "3.8 b"), Some(6.7), Some(60.8), Some(0.00430));
+    // The parallel-form reading of §3.5 (K_i = 1/T_i) misses the study's PM by 17°: the study used eq. 3.90.
+    assert!(!get(&e, "3.8 c").pm_ok);
+    pin(get(&e, "3.8 c"), Some(8.2), Some(43.5), Some(0.0068));
+}
+
+#[test]
+fn table_3_11_wind_vanes_match_with_the_table_3_10_drive_at_9_m_s() {
+    let e = table(ModelKind::WindVanes);
+    let f = get(&e, "3.11 f");
+    assert!(f.matches() && f.analysis.stable);
+    // Study: 55.5 dB, 62°, 0.102 Hz.
+    pin(f, Some(55.5), Some(61.6), Some(0.1022));
+    for id in ["3.11 a", "3.11 b", "3.11 c", "3.11 d", "3.11 e"] {
+        assert!(!get(&e, id).matches(), "{id}");
+    }
+    pin(get(&e, "3.11 a"), Some(50.8), Some(49.9), Some(0.1185));
+    pin(get(&e, "3.11 d"), Some(46.6), Some(49.8), Some(0.1185));
+    // C.6's own drive at 9 m/s: PM and crossover fit, GM 4 dB high.
+    let x = get(&e, "3.11 e");
+    assert!(x.pm_ok && x.crossover_ok && !x.gm_ok);
+    // With N = 10 the derivative filter (1 rad/s) sits at crossover: unstable.
+    assert!(!get(&e, "3.11 b").analysis.stable);
+    // The MATLAB convention skips the crossover where ∠L ≈ +22° (PM −158°, far from −1): it is in the list.
+    let a = &get(&e, "3.11 a").analysis;
+    assert!(a.phase_margins.iter().any(|c| c.margin < -150.0) && a.phase_margin_deg.unwrap() > 0.0);
+}
+
+#[test]
+fn table_3_14_gyroscopes_match_with_table_3_13_damping_and_simulinks_derivative_filter() {
+    let e = table(ModelKind::Gyroscopes);
+    // C.8 as printed has no gain crossover at all (a zero at s = 0): not the study's model.
+    let a = get(&e, "3.14 a");
+    assert!(a.analysis.gain_crossover_hz.is_none());
+    pin(get(&e, "3.14 b"), Some(17.6), Some(55.7), Some(0.4670));
+    pin(get(&e, "3.14 c"), Some(18.4), Some(42.5), Some(0.4728));
+    // Table 3.13's damping: PM and crossover as the study's, GM 4 dB short with the ideal derivative …
+    let d = get(&e, "3.14 d");
+    assert!(d.pm_ok && d.crossover_ok && !d.gm_ok);
+    pin(d, Some(18.2), Some(61.8), Some(0.4647));
+    // … and all three within tolerance with Simulink's default derivative filter.
+    let x = get(&e, "3.14 e");
+    assert!(x.matches());
+    pin(x, Some(20.9), Some(59.8), Some(0.4658));
+    // Marginal, not unstable: the precession angle is a neutral state x_b does not see.
+    for id in ["3.14 b", "3.14 c", "3.14 d", "3.14 e"] {
+        let an = &get(&e, id).analysis;
+        assert!(an.marginal && !an.stable, "{id}");
+    }
+}
+
+#[test]
+fn table_3_17_cog_shifting_pi_is_unstable_under_every_reading() {
+    let e = table(ModelKind::CogShifting);
+    for x in &e {
+        assert!(!x.analysis.stable && !x.analysis.marginal, "{}: now stable, update the doc", x.reading.id);
+        assert!(!x.matches(), "{}", x.reading.id);
+    }
+    pin(get(&e, "3.17 a"), Some(-3.9), Some(-7.8), Some(0.0860));
+    pin(get(&e, "3.17 b"), Some(-5.3), Some(56.8), Some(0.3977));
+    pin(get(&e, "3.17 c"), Some(-25.3), Some(-77.2), Some(0.5077));
+    pin(get(&e, "3.17 e"), Some(-20.2), Some(81.2), Some(0.1530));
+}
+
+#[test]
+fn the_audit_report_lists_every_reading_with_its_command() {
+    let all = audit::evaluate_all().unwrap();
+    let text = audit::report(&all);
+    for x in &all {
+        assert!(text.contains(&x.reading.id) && text.contains(&x.reading.command));
+    }
+    for t in ["3.5", "3.8", "3.11", "3.14", "3.17"] {
+        assert!(text.contains(&format!("table {t} ")), "{t}");
+    }
+}

@@ -29,6 +29,11 @@ pub const GRID: (f64, f64, usize) = (1e-4, 50.0, 500);
 /// D·N/(1 + N/s)); as a ratio N = 100 rad/s · T_d.
 pub const SIMULINK_DEFAULT_FILTER_RAD_S: f64 = 100.0;
 
+/// Mean wind speed [m/s] at which the vane gain K_v (eq. 3.60) reproduces table 3.11: 9 m/s, one of the mean
+/// wind speeds of the study's TurbSim boxes (6, 9, 12, 15, 18 m/s, §4.1.4). §3.4.4 does not state the speed
+/// the vane controller was designed at ("the controller might have to be tuned to various wind speeds").
+pub const VANE_DESIGN_WIND_T311: f64 = 9.0;
+
 /// One reading of a model for one of the study's tables.
 #[derive(Debug, Clone)]
 pub struct Reading {
@@ -132,7 +137,7 @@ pub fn readings(base: ModelKind) -> Vec<Reading> {
         modify: None,
     };
     let no_lag = LinearParams { actuator_lag: false, ..p.clone() };
-    let u10 = LinearParams { mean_wind: 10.0, ..p.clone() };
+    let u9 = LinearParams { mean_wind: VANE_DESIGN_WIND_T311, ..p.clone() };
     match base.base() {
         ModelKind::XyTable => {
             let m = ModelKind::XyTable;
@@ -194,13 +199,13 @@ pub fn readings(base: ModelKind) -> Vec<Reading> {
                 r("d", "vane drive of table 3.10 (M_v alone, k_gb/2), ideal D", v, p.clone(), ideal(m), cmd(v, "--n inf")),
                 r(
                     "e",
-                    "vane gain K_v at U = 10 m/s (the installation weather limit, §1.1), ideal D",
+                    "vane gain K_v at U = 9 m/s (one of the study's wind boxes, §4.1.4), ideal D",
                     m,
-                    u10.clone(),
+                    u9.clone(),
                     ideal(m),
-                    cmd(m, "--n inf --vane-wind-speed 10"),
+                    cmd(m, "--n inf --vane-wind-speed 9"),
                 ),
-                r("f", "vane drive of table 3.10 and U = 10 m/s, ideal D", v, u10, ideal(m), cmd(v, "--n inf --vane-wind-speed 10")),
+                r("f", "vane drive of table 3.10 and U = 9 m/s, ideal D", v, u9, ideal(m), cmd(v, "--n inf --vane-wind-speed 9")),
             ]
         }
         ModelKind::Gyroscopes => {

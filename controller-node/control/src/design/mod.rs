@@ -542,6 +542,38 @@ mod tests {
     }
 
     #[test]
+    fn an_ideal_pid_on_a_mass_spring_damper_has_the_analytic_closed_loop_poles() {
+        // G = 1/(m s² + c s + k), C = K_p (1 + 1/(T_i s) + T_d s): 1 + C G = 0 ⇔
+        // m s³ + (c + K_p T_d) s² + (k + K_p) s + K_p/T_i = 0.
+        let (m, c, k) = (2.0, 0.4, 50.0);
+        let pid = PidGains { kp: 20.0, ti: 0.5, td: 0.1, n: f64::INFINITY };
+        let ss = msd(m, c, k);
+        let poles = ss.closed_loop_poles(0, 0, &pid).unwrap();
+        assert_eq!(poles.len(), 3);
+        let cubic = |z: C64| ((z * m + (c + pid.kp * pid.td)) * z + (k + pid.kp)) * z + pid.kp / pid.ti;
+        for p in &poles {
+            // Roots of a cubic with O(10) coefficients from a 3×3 eigenproblem: 1e-9 of the polynomial's scale.
+            assert!(cubic(p.value).norm() < 1e-9 * (k + pid.kp) * p.value.norm().max(1.0), "{}", p.value);
+        }
+        // A finite N → ∞ realisation converges to the same poles (the filter pole itself goes to −∞).
+        let filtered = ss.closed_loop_poles(0, 0, &PidGains { n: 1e6, ..pid }).unwrap();
+        for p in &poles {
+            assert!(filtered.iter().any(|q| (q.value - p.value).norm() < 1e-4 * p.value.norm()), "{}", p.value);
+        }
+        // Relative degree 1 (C B ≠ 0): an ideal derivative makes the loop algebraic, an error not a panic.
+        let lag = StateSpace {
+            a: DMatrix::from_row_slice(1, 1, &[-1.0]),
+            b: DMatrix::from_row_slice(1, 1, &[1.0]),
+            c: DMatrix::from_row_slice(1, 1, &[1.0]),
+            d: DMatrix::zeros(1, 1),
+            states: vec!["x".into()],
+            inputs: vec!["u".into()],
+            outputs: vec!["y".into()],
+        };
+        assert!(lag.closed_loop_poles(0, 0, &pid).is_err());
+    }
+
+    #[test]
     fn margins_of_a_known_loop() {
         // Plant 1/(s+1)³ with P gain K: phase −180° at ω = √3 where |G| = 1/8 ⇒ GM = 8/K; K = 4 ⇒ 6.02 dB.
         // Realised as three first-order lags in series.
