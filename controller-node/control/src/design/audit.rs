@@ -320,7 +320,7 @@ pub fn report(evaluations: &[Evaluation]) -> String {
         "Audit against the study's tables (GM ±{GM_TOLERANCE_DB} dB, PM ±{PM_TOLERANCE_DEG}°, crossover ±{:.0} %; MATLAB margin convention)",
         CROSSOVER_TOLERANCE * 100.0
     );
-    let _ = writeln!(t, "{:<7} {:>14} {:>14} {:>11}  {:<9} {}", "reading", "GM [dB]", "PM [deg]", "fc [Hz]", "closed", "description | command");
+    let _ = writeln!(t, "{:<7} {:>14} {:>14} {:>11}  {:<9} description | command", "reading", "GM [dB]", "PM [deg]", "fc [Hz]", "closed");
     let fmt = |v: Option<f64>, d: usize| v.map(|x| format!("{x:.d$}")).unwrap_or_else(|| "inf".into());
     let mut last_table = "";
     for e in evaluations {

@@ -267,9 +267,9 @@ pub struct LinearParams {
     /// Gearbox damping ratio ζ_gb [-] (§3.3.2, eq. 3.27: 5 %).
     pub gearbox_damping_ratio: f64,
     /// Roll damping of the main hoist for `gyroscopes_t313` [N m s/rad]: 2 × table C.1's 1.40e7 (ζ = 10 %
-    /// instead of §3.4.5's 5 %), the value table 3.13's roll poles −0.19 ± 2.46i, −0.13 ± 3.21i need (the
-    /// trace of the roll block fixes Σ Re λ = −(c_l/I_b + (c_l + c_c)/I_c)/… ⇒ c_l = 2.7e7 from the rounded
-    /// table; 2.80e7 reproduces its digits).
+    /// instead of §3.4.5's 5 %), the value table 3.13's roll poles −0.19 ± 2.46i, −0.13 ± 3.21i need: the
+    /// trace of the blade/crane roll block is the sum of its four eigenvalues, −(c_l/I_b + (c_l + c_c)/I_c)
+    /// = 2·(−0.19 − 0.13) ⇒ c_l ≈ 2.7e7 from the rounded table; 2.80e7 reproduces its digits.
     pub gyro_hoist_damping_t313: f64,
     /// Stiffness factor of the vane drive for `wind_vanes_t310` [-]: ½, with the drive inertia M_v alone —
     /// the only reading of C.1's numbers that gives table 3.10's −1.14 ± 22.80i (ζ 0.05):
