@@ -12,10 +12,11 @@
 //! - COG shift: e₂ = 0 − θ_gy; s_ref = PI(e₂). A gyroscope that has precessed to θ > 0 has been delivering a
 //!   positive moment about x, i.e. it fights a steady negative wind moment; a counterweight at s < 0 along y^h
 //!   adds the positive gravity moment −s·M_cw2·g about x^h and lets the gyroscope PID bring θ back to 0.
+//! - COG shift alone (`controller.cog_shift_input = "root_height"`, AM5/AM5.B): e = e₁z/ℓ; +shift raises the root.
 //! - Angle guard: a rate reference that would drive |θ_gy| beyond `gyro_angle_guard` is set to 0 (the PID's
 //!   anti-windup sees it as a limit).
 
-use hmc_messages::scenario::controller::ControllerParams;
+use hmc_messages::scenario::controller::{CogShiftInput, ControllerParams};
 use hmc_messages::{Command, PlantState, SCHEMA_VERSION};
 
 use crate::{ControlError, Controller, Pid};
@@ -28,6 +29,7 @@ pub struct HmcController {
     lever_arm: f64,
     angle_guard: f64,
     hook_frame: bool,
+    cog_input: CogShiftInput,
     xy: [Pid; 2],
     gyro: Pid,
     cog: Pid,
@@ -52,6 +54,7 @@ impl HmcController {
             lever_arm: p.root_lever_arm,
             angle_guard: p.gyro_angle_guard,
             hook_frame: p.error_in_hook_frame,
+            cog_input: p.cog_shift_input,
             xy: [
                 Pid::new(&p.xy_table, exchange_interval).map_err(ctx("xy_table"))?,
                 Pid::new(&p.xy_table_y, exchange_interval).map_err(ctx("xy_table_y"))?,
@@ -88,7 +91,12 @@ impl HmcController {
         } else {
             [e[0], e[1]]
         };
-        (exy, -e[2] / self.lever_arm, -m.gyro_angle)
+        let e2 = match self.cog_input {
+            CogShiftInput::GyroAngle => -m.gyro_angle,
+            // COG shifting alone (AM5/AM5.B): +shift raises the root, so the loop acts on +e₁z/ℓ.
+            CogShiftInput::RootHeight => e[2] / self.lever_arm,
+        };
+        (exy, -e[2] / self.lever_arm, e2)
     }
 
     /// The PIDs (x, y, gyroscope, COG shift), for inspection.

@@ -36,6 +36,17 @@ pub enum ControllerKind {
     External,
 }
 
+/// The error the COG-shift loop acts on (`controller.cog_shift_input`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum CogShiftInput {
+    /// The gyroscope precession angle (HMC): e₂ = 0 − θ_gy [rad].
+    #[default]
+    GyroAngle,
+    /// The root height (COG shifting alone): e = e₁z/ℓ [rad].
+    RootHeight,
+}
+
 /// Gains and limits of one PID loop.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -167,6 +178,11 @@ pub struct ControllerParams {
     /// Rotate the horizontal root error from G into the hook frame H by the measured blade yaw before the
     /// XY-table PIDs (the cylinders act along x^h, y^h). True by default.
     pub error_in_hook_frame: bool,
+    /// What the COG-shift loop acts on: `gyro_angle` (the HMC, section 5.2: unload the gyroscopes, e₂ = 0 − θ_gy)
+    /// or `root_height` (COG shifting alone, AM5/AM5.B, section 3.5.5: e = e₁z/ℓ, the blade roll error, with the
+    /// table 3.17 gains K_p = 3 m/rad, T_i = 0.02 s; +shift raises the root).
+    #[serde(default)]
+    pub cog_shift_input: CogShiftInput,
     /// Wind-load feed-forward on top of the HMC loops (`[controller.feedforward]`, off by default; see
     /// [`FeedForwardParams`] and docs/STUDY.md). With `enabled = true` and `kind = "hmc"` the controller is
     /// `hmc_control::FeedForwardController`.
@@ -221,6 +237,7 @@ impl Default for ControllerParams {
             root_lever_arm: 28.62,
             gyro_angle_guard: 80.0_f64.to_radians(),
             error_in_hook_frame: true,
+            cog_shift_input: CogShiftInput::GyroAngle,
             feedforward: FeedForwardParams::default(),
             scheduling: SchedulingParams::default(),
         }
@@ -242,7 +259,8 @@ impl ControllerParams {
         self.gyroscope.validate("controller.gyroscope")?;
         self.cog_shift.validate("controller.cog_shift")?;
         check_range("controller.root_lever_arm", self.root_lever_arm, 0.1, 200.0)?;
-        check_range("controller.gyro_angle_guard", self.gyro_angle_guard, 0.0, std::f64::consts::FRAC_PI_2)?;
+        // Above π/2 the guard never engages (the study's unsaturated gyroscope of table 4.6 precesses freely).
+        check_range("controller.gyro_angle_guard", self.gyro_angle_guard, 0.0, 1e3)?;
         self.feedforward.validate()?;
         self.scheduling.validate()?;
         Ok(())

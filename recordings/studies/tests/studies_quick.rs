@@ -35,7 +35,7 @@ fn every_builtin_study_expands_to_the_cases_of_table_5_3() {
     // Case counts: S1 4 speeds, S2 8 directions (−120:30:90), S3 3 intensities, S4 5 damping factors,
     // S5 6 widths (10:2:20), S6 6 pretensions, S7 10 pitch angles (9 of table 5.3 + the reference 7°).
     let expected =
-        [("reference", 3), ("S1", 4), ("S2", 8), ("S3", 3), ("S4", 5), ("S5", 6), ("S6", 6), ("S7", 10), ("single-methods", 4), ("controllers", 4)];
+        [("reference", 3), ("S1", 4), ("S2", 8), ("S3", 3), ("S4", 5), ("S5", 6), ("S6", 6), ("S7", 10), ("single-methods", 11), ("controllers", 4)];
     assert_eq!(expected.len(), BUILTIN.len());
     for (name, n) in expected {
         let (spec, dir) = load_study(name).unwrap();
@@ -101,8 +101,17 @@ fn s7_static_pitch_changes_the_root_error() {
 }
 
 #[test]
-fn single_methods_run_in_six_dof() {
-    quick("single-methods");
+fn single_methods_in_the_study_s_planes_cut_the_error_as_tables_4_5_and_4_6() {
+    // The quick form runs the XY-plane baseline and XY table, the YZ-plane baseline and the unsaturated
+    // gyroscopes (studies/single-methods.toml); its `[[expect]]` asks ≥ 60 % less max radial error from each
+    // method (the study: 88 % and 92 %). Here also: the planar runs keep their out-of-plane motion at rest, so
+    // the XY plane has (almost) no axial error from roll and the YZ plane's XY table strokes stay 0.
+    let o = quick("single-methods");
+    let xy = o.case("xy-xy_table").unwrap();
+    assert!(xy.mean_of("stroke_xy_x") > 0.1, "the XY table works in the XY plane: {}", xy.mean_of("stroke_xy_x"));
+    let gy = o.case("yz-gyroscopes").unwrap();
+    assert!(gy.mean_of("max_gyro_angle") > std::f64::consts::PI, "unsaturated gyroscopes precess past 180°");
+    assert_eq!(gy.mean_of("stroke_xy_x"), 0.0);
 }
 
 #[test]
