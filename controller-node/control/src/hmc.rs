@@ -31,6 +31,7 @@ pub struct HmcController {
     xy: [Pid; 2],
     gyro: Pid,
     cog: Pid,
+    yaw: YawDecoupling,
     last_step: Option<u64>,
     last_command: Option<Command>,
     seq: u64,
@@ -59,6 +60,7 @@ impl HmcController {
 
             gyro: Pid::new(&p.gyroscope, exchange_interval).map_err(ctx("gyroscope"))?,
             cog: Pid::new(&p.cog_shift, exchange_interval).map_err(ctx("cog_shift"))?,
+            yaw: YawDecoupling::new(p.x_yaw_decoupling_corner, p.root_lever_arm),
             last_step: None,
             last_command: None,
             seq: 0,
@@ -108,6 +110,7 @@ impl Controller for HmcController {
         }
         self.gyro.reset();
         self.cog.reset();
+        self.yaw.reset();
         self.last_step = None;
         self.last_command = None;
     }
@@ -124,8 +127,9 @@ impl Controller for HmcController {
             Some(k) => (state.step - k) as f64 * self.h,
             None => self.h,
         };
-        let (exy, ephi, e2) = self.errors(state);
+        let (mut exy, ephi, e2) = self.errors(state);
         let m = &state.measurement;
+        exy[0] += self.yaw.update(m.blade_yaw, dt);
         if self.last_step.is_none() {
             // Bumpless start from the actuators' present positions / rate.
             self.xy[0].initialise(exy[0], m.xy_strokes[0]);
@@ -151,6 +155,42 @@ impl Controller for HmcController {
         self.last_step = Some(state.step);
         self.last_command = Some(cmd.clone());
         Some(cmd)
+    }
+}
+
+/// The x^h loop's yaw decoupling (`controller.x_yaw_decoupling_corner`, issue #13): ℓ·HP(sin γ) with
+/// HP(s) = s/(s + ω_c), added to e_h,x so that the x PID sees the yaw-driven root motion ℓ sin γ only below
+/// ω_c. The low-pass LP = 1 − HP is discretised by backward Euler, LP_k = LP_{k−1} + h/(τ + h)(u_k − LP_{k−1}),
+/// τ = 1/ω_c, and starts at the first input (no step). Corner 0: off (output 0).
+#[derive(Debug, Clone)]
+pub(crate) struct YawDecoupling {
+    tau: f64,
+    lever_arm: f64,
+    low: Option<f64>,
+}
+
+impl YawDecoupling {
+    pub(crate) fn new(corner_hz: f64, lever_arm: f64) -> Self {
+        let tau = if corner_hz > 0.0 { 1.0 / (2.0 * std::f64::consts::PI * corner_hz) } else { 0.0 };
+        Self { tau, lever_arm, low: None }
+    }
+
+    pub(crate) fn reset(&mut self) {
+        self.low = None;
+    }
+
+    /// The term to add to e_h,x [m] for the measured yaw γ [rad] after `dt` [s].
+    pub(crate) fn update(&mut self, yaw: f64, dt: f64) -> f64 {
+        if self.tau <= 0.0 {
+            return 0.0;
+        }
+        let u = yaw.sin();
+        let low = match self.low {
+            Some(l) => l + dt / (self.tau + dt) * (u - l),
+            None => u,
+        };
+        self.low = Some(low);
+        self.lever_arm * (u - low)
     }
 }
 

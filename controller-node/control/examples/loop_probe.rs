@@ -1,0 +1,334 @@
+//! Linear probe of the HMC loops on the 6-DOF plant at a precessed gyroscope state (issue #13).
+//!
+//! `cargo run --release -p hmc-control --example loop_probe -- [--angles 0,20,40,60,80] [--open x]
+//!  [--loops x,y,gyro,cog] [--set key=value ...]`
+//!
+//! 1. Runs the scenario (default: the reference case in *steady* wind) with the HMC for `--settle` seconds
+//!    in-process and keeps the plant state (the steady operating point: counterweight out, gyro near 0).
+//! 2. For every precession angle θ₀ of `--angles` [deg]: sets the gyroscope pair to θ₀ (motor angle with it,
+//!    so the gearbox torque is unchanged), linearises the plant there (`hmc_plant::linearise`), closes the
+//!    loops of `--loops` with the continuous PIDs of the scenario (C(s) = K_p(1 + 1/(T_i s) + T_d s/(1 + T_d s/N)),
+//!    the discrete controller's continuous law; limits and the 10 ms sampling left out) and prints the
+//!    closed-loop eigenvalues with the least damping (unstable ones first), and for the loop named by
+//!    `--open` the loop transfer L(jω) = −C(jω)·G(jω) with every other listed loop closed: gain crossover,
+//!    phase margin, and |L|, ∠L at the frequencies of `--freqs` [Hz].
+
+use hmc_messages::scenario::controller::PidParams;
+use hmc_messages::scenario::Scenario;
+use nalgebra::{Complex, DMatrix, DVector};
+
+struct Loop {
+    name: &'static str,
+    /// e = row · x (plant states).
+    row: DVector<f64>,
+    /// Plant input index driven by the loop.
+    input: usize,
+    pid: PidParams,
+    /// Notches (f [Hz], ζ_zero, ζ_pole) in front of the PID.
+    notches: Vec<(f64, f64, f64)>,
+    /// First-order high-pass s/(s + 2π f_c) in front, and a gain.
+    hp: Option<(f64, f64)>,
+}
+
+/// The loop's controller (notches then PID) as a state-space block.
+fn ctrl_ss(l: &Loop) -> (DMatrix<f64>, DVector<f64>, DVector<f64>, f64) {
+    let (mut a, mut b, mut c, mut d) = pid_ss(&l.pid);
+    for &(f, zz, zp) in &l.notches {
+        // N(s) = (s² + 2ζ_z ω s + ω²)/(s² + 2ζ_p ω s + ω²) = 1 + (2(ζ_z − ζ_p) ω s)/(s² + 2ζ_p ω s + ω²).
+        let w = 2.0 * std::f64::consts::PI * f;
+        let an = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -w * w, -2.0 * zp * w]);
+        let bn = DVector::from_vec(vec![0.0, 1.0]);
+        let cn = DVector::from_vec(vec![0.0, 2.0 * (zz - zp) * w]);
+        // Series: notch first, then the previous block: z_n' = an z_n + bn e; e_f = cn·z_n + e.
+        let k = a.nrows();
+        let mut a2 = DMatrix::zeros(k + 2, k + 2);
+        a2.view_mut((0, 0), (2, 2)).copy_from(&an);
+        a2.view_mut((2, 2), (k, k)).copy_from(&a);
+        a2.view_mut((2, 0), (k, 2)).copy_from(&(&b * cn.transpose()));
+        let mut b2 = DVector::zeros(k + 2);
+        b2.rows_mut(0, 2).copy_from(&bn);
+        b2.rows_mut(2, k).copy_from(&b);
+        let mut c2 = DVector::zeros(k + 2);
+        c2.rows_mut(0, 2).copy_from(&(&cn * d));
+        c2.rows_mut(2, k).copy_from(&c);
+        a = a2;
+        b = b2;
+        c = c2;
+        d *= 1.0;
+    }
+    if let Some((fc, gain)) = l.hp {
+        let wc = 2.0 * std::f64::consts::PI * fc;
+        // e_f = gain·(e − wc z), z' = −wc z + e.
+        let k = a.nrows();
+        let mut a2 = DMatrix::zeros(k + 1, k + 1);
+        a2[(0, 0)] = -wc;
+        a2.view_mut((1, 1), (k, k)).copy_from(&a);
+        a2.view_mut((1, 0), (k, 1)).copy_from(&(&b * (-wc * gain)));
+        let mut b2 = DVector::zeros(k + 1);
+        b2[0] = 1.0;
+        b2.rows_mut(1, k).copy_from(&(&b * gain));
+        let mut c2 = DVector::zeros(k + 1);
+        c2[0] = -wc * gain * d;
+        c2.rows_mut(1, k).copy_from(&c);
+        a = a2;
+        b = b2;
+        c = c2;
+        d *= gain;
+    }
+    (a, b, c, d)
+}
+
+fn ctrl_response(l: &Loop, w: f64) -> Complex<f64> {
+    let s = Complex::new(0.0, w);
+    let mut r = pid_response(&l.pid, w);
+    for &(f, zz, zp) in &l.notches {
+        let wn = 2.0 * std::f64::consts::PI * f;
+        r *= (s * s + s * (2.0 * zz * wn) + wn * wn) / (s * s + s * (2.0 * zp * wn) + wn * wn);
+    }
+    if let Some((fc, gain)) = l.hp {
+        r *= s / (s + 2.0 * std::f64::consts::PI * fc) * gain;
+    }
+    r
+}
+
+/// The PID as a state-space block (a_c, b_c, c_c, d_c): ż = a_c z + b_c e, u = c_c z + d_c e.
+fn pid_ss(p: &PidParams) -> (DMatrix<f64>, DVector<f64>, DVector<f64>, f64) {
+    let mut diag = Vec::new();
+    let mut b = Vec::new();
+    let mut c = Vec::new();
+    let mut d = p.kp;
+    if p.ti > 0.0 {
+        diag.push(0.0);
+        b.push(1.0);
+        c.push(p.kp / p.ti);
+    }
+    if p.td > 0.0 {
+        let tau = p.td / p.derivative_filter;
+        diag.push(-1.0 / tau);
+        b.push(1.0 / tau);
+        c.push(-p.kp * p.td / tau);
+        d += p.kp * p.td / tau;
+    }
+    (DMatrix::from_diagonal(&DVector::from_vec(diag)), DVector::from_vec(b), DVector::from_vec(c), d)
+}
+
+fn pid_response(p: &PidParams, w: f64) -> Complex<f64> {
+    let s = Complex::new(0.0, w);
+    let mut c = Complex::new(1.0, 0.0);
+    if p.ti > 0.0 {
+        c += 1.0 / (s * p.ti);
+    }
+    if p.td > 0.0 {
+        c += s * p.td / (1.0 + s * p.td / p.derivative_filter);
+    }
+    c * p.kp
+}
+
+/// Closed-loop A of the plant with `loops` closed.
+fn close(a: &DMatrix<f64>, b: &DMatrix<f64>, loops: &[&Loop]) -> DMatrix<f64> {
+    let n = a.nrows();
+    let blocks: Vec<_> = loops.iter().map(|l| ctrl_ss(l)).collect();
+    let m: usize = blocks.iter().map(|bl| bl.0.nrows()).sum();
+    let mut acl = DMatrix::zeros(n + m, n + m);
+    acl.view_mut((0, 0), (n, n)).copy_from(a);
+    let mut off = n;
+    for (l, (ac, bc, cc, dc)) in loops.iter().zip(&blocks) {
+        let bu = b.column(l.input).into_owned();
+        // x' += B_u (d_c row·x + c_c z)
+        let k = ac.nrows();
+        acl.view_mut((0, 0), (n, n)).add_assign(&(&bu * l.row.transpose() * *dc));
+        if k > 0 {
+            acl.view_mut((0, off), (n, k)).add_assign(&(&bu * cc.transpose()));
+            acl.view_mut((off, off), (k, k)).copy_from(ac);
+            acl.view_mut((off, 0), (k, n)).copy_from(&(bc * l.row.transpose()));
+        }
+        off += k;
+    }
+    acl
+}
+
+trait AddAssign {
+    fn add_assign(&mut self, m: &DMatrix<f64>);
+}
+impl AddAssign for nalgebra::DMatrixViewMut<'_, f64> {
+    fn add_assign(&mut self, m: &DMatrix<f64>) {
+        for i in 0..m.nrows() {
+            for j in 0..m.ncols() {
+                self[(i, j)] += m[(i, j)];
+            }
+        }
+    }
+}
+
+fn main() -> anyhow::Result<()> {
+    let mut angles = vec![0.0, 20.0, 40.0, 60.0, 80.0];
+    let mut open = "x".to_string();
+    let mut loop_names = vec!["x".to_string(), "y".into(), "gyro".into(), "cog".into()];
+    let mut freqs = vec![0.02, 0.05, 0.1, 0.2, 0.5, 1.0];
+    let mut settle = 300.0;
+    let mut shapes = false;
+    let mut yawrate_gain = 0.0;
+    let mut yaw_gain = 0.0;
+    let mut yaw_hp = (0.2, 0.0);
+    let mut yaw_notch: Vec<(f64, f64, f64)> = Vec::new();
+    let mut notches: Vec<(f64, f64, f64)> = Vec::new();
+    let mut overrides = vec!["wind.model=\"steady\"".to_string()];
+    let mut args = std::env::args().skip(1);
+    let list = |v: String| -> anyhow::Result<Vec<f64>> { Ok(v.split(',').map(|x| x.trim().parse()).collect::<Result<_, _>>()?) };
+    while let Some(a) = args.next() {
+        let mut val = || args.next().ok_or_else(|| anyhow::anyhow!("{a} needs a value"));
+        match a.as_str() {
+            "--angles" => angles = list(val()?)?,
+            "--freqs" => freqs = list(val()?)?,
+            "--open" => open = val()?,
+            "--loops" => loop_names = val()?.split(',').map(|s| s.trim().to_string()).collect(),
+            "--shapes" => shapes = true,
+            "--yawrate" => yawrate_gain = val()?.parse()?,
+            "--yawnotch" => {
+                let v = list(val()?)?;
+                yaw_notch.push((v[0], v[1], v[2]));
+            }
+            "--yawhp" => {
+                let v = list(val()?)?;
+                yaw_hp = (v[0], v[1]);
+            }
+            "--yaw" => yaw_gain = val()?.parse()?,
+            "--notch" => {
+                let v = list(val()?)?;
+                anyhow::ensure!(v.len() == 3, "--notch f,zeta_zero,zeta_pole");
+                notches.push((v[0], v[1], v[2]));
+            }
+            "--settle" => settle = val()?.parse()?,
+            "--set" => overrides.push(val()?),
+            other => anyhow::bail!("unknown argument {other}"),
+        }
+    }
+    let mut s = Scenario::from_toml_with("", &overrides).map_err(|e| anyhow::anyhow!("{e}"))?;
+    s.run.duration = settle;
+    let model = hmc_plant::PlantModel::new(&s).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let field = hmc_wind::WindField::from_scenario(&s).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let aero = hmc_wind::Aero::from_scenario(&s).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut controller = hmc_control::from_scenario(&s)?;
+    let op = hmc_plant::runner::run(&model, |st| aero.loads(&field, st), |st| controller.update(st), |_| {})
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let obs = model.observe(&op);
+    println!(
+        "operating point after {settle} s: cog {:.3} m, gyro {:.2}°, xy [{:.3}, {:.3}] m, blade yaw {:.3}°, body_rotation_moment {}",
+        obs.actuators.cog_shift.stroke,
+        obs.actuators.gyroscope.angle.to_degrees(),
+        obs.actuators.xy_table[0].stroke,
+        obs.actuators.xy_table[1].stroke,
+        obs.measurement.blade_yaw.to_degrees(),
+        s.plant.gyroscope.body_rotation_moment
+    );
+    let c = &s.controller;
+    for th in &angles {
+        let mut st = op.clone();
+        let d = th.to_radians() - st.act.gyro.angle;
+        st.act.gyro.angle += d;
+        st.act.gyro.motor_angle += d;
+        let lin = hmc_plant::linearise::linearise(&model, &st);
+        let find = |names: &[String], key: &str| names.iter().position(|n| n.starts_with(key)).ok_or_else(|| anyhow::anyhow!("no {key} in {names:?}"));
+        let out = |key: &str| -> anyhow::Result<DVector<f64>> { Ok(lin.c.row(find(&lin.output_names, key)?).transpose()) };
+        let (sg, cg) = obs.measurement.blade_yaw.sin_cos();
+        let (rx, ry, rz, ga) = (out("root x")?, out("root y")?, out("root z")?, out("gyro.angle")?);
+        let all = [
+            Loop { name: "x", row: -(&rx * cg + &ry * sg), input: find(&lin.input_names, "xy_table[0]")?, pid: c.xy_table.clone(), notches: notches.clone(), hp: None },
+            Loop { name: "y", row: -(&ry * cg - &rx * sg), input: find(&lin.input_names, "xy_table[1]")?, pid: c.xy_table_y.clone(), notches: vec![], hp: None },
+            Loop { name: "gyro", row: &rz / c.root_lever_arm, input: find(&lin.input_names, "gyro_rate")?, pid: c.gyroscope.clone(), notches: vec![], hp: None },
+            Loop { name: "cog", row: -ga, input: find(&lin.input_names, "cog_shift")?, pid: c.cog_shift.clone(), notches: vec![], hp: None },
+        ];
+        let pure = |kp: f64| PidParams { kp, ti: 0.0, td: 0.0, derivative_filter: 10.0, output_limit: 1.0, rate_limit: 1.0, tracking_time: 0.0 };
+        let extra = [
+            Loop { name: "yawrate", row: out("blade yaw rate")?, input: find(&lin.input_names, "xy_table[0]")?, pid: pure(yawrate_gain), notches: vec![], hp: None },
+            Loop { name: "yaw", row: out("blade yaw [")?, input: find(&lin.input_names, "xy_table[0]")?, pid: pure(yaw_gain), notches: vec![], hp: None },
+        ];
+        let mut chosen: Vec<&Loop> = all.iter().filter(|l| loop_names.iter().any(|n| n == l.name)).collect();
+        if yawrate_gain != 0.0 {
+            chosen.push(&extra[0]);
+        }
+        if yaw_gain != 0.0 {
+            chosen.push(&extra[1]);
+        }
+        // The yaw part of the x error, high-passed: the x PID sees ℓ·HP(γ) added back (e_x + ℓγ_HP).
+        let yawhp = Loop { name: "yawhp", row: out("blade yaw [")?, input: find(&lin.input_names, "xy_table[0]")?, pid: c.xy_table.clone(), notches: notches.clone(), hp: Some((yaw_hp.0, yaw_hp.1)) };
+        if yaw_hp.1 != 0.0 {
+            chosen.push(&yawhp);
+        }
+        // With `--yawnotch`: the yaw part reaches the x PID through the notch only: e_x + ℓγ − ℓ N(s) γ.
+        let yawn = Loop { name: "yawnotch", row: out("blade yaw [")?, input: find(&lin.input_names, "xy_table[0]")?, pid: c.xy_table.clone(), notches: yaw_notch.clone(), hp: Some((1e-6, -c.root_lever_arm)) };
+        let yawall = Loop { name: "yawall", row: out("blade yaw [")?, input: find(&lin.input_names, "xy_table[0]")?, pid: c.xy_table.clone(), notches: vec![], hp: Some((1e-6, c.root_lever_arm)) };
+        if !yaw_notch.is_empty() {
+            chosen.push(&yawn);
+            chosen.push(&yawall);
+        }
+        let acl = close(&lin.a, &lin.b, &chosen);
+        let mut ev: Vec<Complex<f64>> = acl.complex_eigenvalues().iter().copied().filter(|e| e.im >= 0.0).collect();
+        let zeta = |e: &Complex<f64>| if e.norm() > 0.0 { -e.re / e.norm() } else { 1.0 };
+        ev.sort_by(|a, b| zeta(a).total_cmp(&zeta(b)));
+        let unstable = ev.iter().filter(|e| e.re > 1e-6).count();
+        println!("θ₀ = {th:5.1}°  loops {loop_names:?}: {unstable} unstable eigenvalue(s); least damped:");
+        for e in ev.iter().filter(|e| e.norm() > 1e-4).take(5) {
+            println!("    σ = {:+.4} 1/s, f = {:.4} Hz, ζ = {:+.4}", e.re, e.im / (2.0 * std::f64::consts::PI), zeta(e));
+            if shapes && e.re > 1e-6 {
+                // Mode shape by inverse iteration, displacements only, normalised to the largest.
+                let n = acl.nrows();
+                let shift = *e + Complex::new(1e-9, 0.0);
+                let m = DMatrix::from_fn(n, n, |i, j| Complex::new(acl[(i, j)], 0.0) - if i == j { shift } else { Complex::new(0.0, 0.0) });
+                let lu = m.lu();
+                let mut v = DVector::from_element(n, Complex::new(1.0, 0.0));
+                for _ in 0..3 {
+                    v = lu.solve(&v).unwrap_or(v.clone());
+                    let nv = v.norm();
+                    v /= Complex::new(nv, 0.0);
+                }
+                let nd = lin.state_names.iter().take_while(|s| !s.contains(".v")).count();
+                let big = (0..nd).map(|i| v[i].norm()).fold(0.0, f64::max);
+                let mut idx: Vec<usize> = (0..nd).collect();
+                idx.sort_by(|a, b| v[*b].norm().total_cmp(&v[*a].norm()));
+                let line: Vec<String> = idx.iter().take(14).map(|&i| format!("{} {:.2}∠{:.0}°", lin.state_names[i], v[i].norm() / big, v[i].arg().to_degrees())).collect();
+                println!("      shape: {}", line.join(", "));
+                let na = lin.state_names.len();
+                let acts: Vec<String> = (2 * nd..na).map(|i| format!("{} {:.2e}", lin.state_names[i], v[i].norm() / big)).collect();
+                println!("      actuators (per unit of the largest displacement): {}", acts.join(", "));
+            }
+        }
+        // Open loop `open` with the others closed.
+        if let Some(l) = all.iter().find(|l| l.name == open) {
+            let others: Vec<&Loop> = chosen.iter().copied().filter(|o| o.name != open).collect();
+            let ao = close(&lin.a, &lin.b, &others);
+            let n = ao.nrows();
+            let mut bo = DVector::zeros(n);
+            bo.rows_mut(0, lin.b.nrows()).copy_from(&lin.b.column(l.input));
+            let mut eo = DVector::zeros(n);
+            eo.rows_mut(0, l.row.len()).copy_from(&l.row);
+            let g = |w: f64| -> Complex<f64> {
+                let m = DMatrix::from_fn(n, n, |i, j| Complex::new(if i == j { 0.0 } else { 0.0 }, if i == j { w } else { 0.0 }) - Complex::new(ao[(i, j)], 0.0));
+                let rhs = DVector::from_fn(n, |i, _| Complex::new(bo[i], 0.0));
+                let x = m.lu().solve(&rhs).unwrap_or_else(|| DVector::zeros(n));
+                (0..n).map(|i| x[i] * eo[i]).sum::<Complex<f64>>()
+            };
+            let lw = |w: f64| -ctrl_response(l, w) * g(w);
+            let mut line = String::new();
+            for f in &freqs {
+                let v = lw(2.0 * std::f64::consts::PI * f);
+                line += &format!("  {f} Hz: |L| {:.2}, ∠L {:.0}°;", v.norm(), v.arg().to_degrees());
+            }
+            println!("  open {open} loop:{line}");
+            // Gain crossovers on a log grid 0.005–5 Hz.
+            let mut prev: Option<(f64, f64)> = None;
+            for k in 0..=600 {
+                let f = 0.005 * 1000f64.powf(k as f64 / 600.0);
+                let v = lw(2.0 * std::f64::consts::PI * f);
+                if let Some((_, pm)) = prev {
+                    if (pm - 1.0) * (v.norm() - 1.0) < 0.0 {
+                        let pmarg = 180.0 + v.arg().to_degrees();
+                        println!("    |L| = 1 at {f:.4} Hz: phase margin {:.0}°", if pmarg > 180.0 { pmarg - 360.0 } else { pmarg });
+                    }
+                }
+                prev = Some((f, v.norm()));
+            }
+        }
+    }
+    Ok(())
+}
