@@ -107,10 +107,14 @@ async fn malformed_wrong_schema_and_nan_commands_are_rejected_counted_and_logged
     let _wind = net.spawn("wind", &["null-node", "--role", "wind"]);
     let session = net.session().await;
     let (_sub, seen) = watch_states(&session, &net).await;
-    wait_until(Duration::from_secs(30), "stepping", || seen.lock().unwrap().states.len() > 20);
     let key = net.topics().command();
     let valid = hmc_messages::Command { schema_version: hmc_messages::SCHEMA_VERSION, controller_id: "test".into(), ..Default::default() };
     let valid_text = String::from_utf8(hmc_messages::encode(&valid)).unwrap();
+    // The run starts once state 0 is answered (real time too): answer it once, then go silent (the
+    // watchdog holds the plant in the safe state from then on).
+    wait_until(Duration::from_secs(30), "state 0", || !seen.lock().unwrap().states.is_empty());
+    session.put(key.as_str(), valid_text.clone()).await.expect("put");
+    wait_until(Duration::from_secs(30), "stepping", || seen.lock().unwrap().states.len() > 20);
     // What a sloppy encoder writes for NaN (Python's json.dumps): not JSON, so "malformed".
     let nan = valid_text.replace("\"gyro_rate\":0.0", "\"gyro_rate\":NaN");
     // What JavaScript's JSON.stringify writes for NaN: null where a number belongs, so "wrong_schema".
@@ -127,15 +131,15 @@ async fn malformed_wrong_schema_and_nan_commands_are_rejected_counted_and_logged
     for _ in 0..50 {
         let st: Status = control(&session, &topics, "get_status").await.status.expect("status");
         let c = st.inputs.iter().find(|i| i.topic == "controller/command").cloned();
-        if c.as_ref().is_some_and(|c| c.received >= 20) {
+        if c.as_ref().is_some_and(|c| c.received >= 21) {
             counted = c;
             break;
         }
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
     let c = counted.expect("command counters in status");
-    assert_eq!(c.received, 20);
-    assert_eq!(c.accepted, 0);
+    assert_eq!(c.received, 21);
+    assert_eq!(c.accepted, 1, "the answer to state 0");
     assert_eq!(c.rejected.get("malformed"), Some(&10), "garbage + NaN: {:?}", c.rejected);
     assert_eq!(c.rejected.get("wrong_schema"), Some(&10), "wrong fields + null number: {:?}", c.rejected);
     let log = server.log();

@@ -249,11 +249,42 @@ impl InputStats {
         self.with(topic, |t| t.counters.stale += 1);
     }
 
+    /// Count one received message that was used (`late`: it answered an older step than expected), in one
+    /// update with `received`, so that every snapshot keeps `received = accepted + Σ rejected + stale`.
+    pub fn received_accepted(&self, topic: &str, late: bool) {
+        self.with(topic, |t| {
+            t.counters.received += 1;
+            t.counters.accepted += 1;
+            if late {
+                t.counters.late += 1;
+            }
+        });
+    }
+    /// Count one received message that was valid but not used (a past step, a repeated answer, or one that
+    /// arrived while the run was not stepping), in one update with `received`.
+    pub fn received_stale(&self, topic: &str) {
+        self.with(topic, |t| {
+            t.counters.received += 1;
+            t.counters.stale += 1;
+        });
+    }
+    /// Count one received message and its rejection in one update (see [`InputStats::rejected`]).
+    pub fn received_rejected(&self, topic: &str, rejection: &Rejection) {
+        self.reject(topic, rejection, true);
+    }
+
     /// Count a rejection and log it: the first of each (topic, reason) at once, then at most once per
     /// [`REJECTION_LOG_INTERVAL`] with the number suppressed meanwhile.
     pub fn rejected(&self, topic: &str, rejection: &Rejection) {
+        self.reject(topic, rejection, false);
+    }
+
+    fn reject(&self, topic: &str, rejection: &Rejection, received: bool) {
         let tag = rejection.reason.as_str().to_string();
         let log = self.with(topic, |t| {
+            if received {
+                t.counters.received += 1;
+            }
             *t.counters.rejected.entry(tag.clone()).or_insert(0) += 1;
             let now = Instant::now();
             match t.last_logged.get_mut(&tag) {
@@ -297,7 +328,24 @@ impl InputStats {
     }
 }
 
-/// Decode a payload received on `topic`, counting it in `stats`.
+/// Decode a payload received on `topic` for a node that classifies what it decoded itself (sim-server:
+/// a valid command may still answer the wrong step): a rejected payload is counted at once (`received` and
+/// `rejected`), a valid one not at all — the caller counts it with [`InputStats::received_accepted`] or
+/// [`InputStats::received_stale`] (or rejects it with [`InputStats::received_rejected`]) once it knows.
+pub fn decode_unclassified<T>(stats: &InputStats, topic: &str, bytes: &[u8]) -> Option<T>
+where
+    T: serde::de::DeserializeOwned + hmc_messages::Validate,
+{
+    match hmc_messages::decode::<T>(bytes) {
+        Ok(m) => Some(m),
+        Err(r) => {
+            stats.received_rejected(topic, &r);
+            None
+        }
+    }
+}
+
+/// Decode a payload received on `topic`, counting it in `stats` (every valid payload counts as accepted).
 pub fn decode_counted<T>(stats: &InputStats, topic: &str, bytes: &[u8]) -> Option<T>
 where
     T: serde::de::DeserializeOwned + hmc_messages::Validate,

@@ -389,23 +389,25 @@ pub struct Clock {
     pub real_time_factor: f64,
 }
 
-/// Counters of one input topic of a node.
+/// Counters of one input topic of a node. Every received message is counted exactly once as accepted,
+/// rejected (by reason) or stale: `received = accepted + Σ rejected + stale`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct InputCounters {
     /// Topic key, relative to the run prefix.
     pub topic: String,
-    /// Messages received.
+    /// Messages received (= accepted + Σ rejected + stale).
     pub received: u64,
-    /// Messages accepted.
+    /// Messages accepted: valid and used (sim-server: the answer to the expected step, or a late one).
     pub accepted: u64,
-    /// Rejected messages by reason tag (see [`crate::RejectReason`]).
+    /// Rejected messages by reason tag (see [`crate::RejectReason`]), `wrong_step` included.
     pub rejected: std::collections::BTreeMap<String, u64>,
-    /// Arrived after the exchange they answer had been advanced (real time) [count].
+    /// Of the accepted: arrived after the exchange they answer had been advanced (real time) [count].
     pub late: u64,
-    /// Exchanges with no fresh message (zero-order hold used) [count].
+    /// Exchanges with no fresh message (zero-order hold used) [count]; not a count of messages.
     pub missing: u64,
-    /// Messages older than the held one (step from the past) [count].
+    /// Valid messages not used: a step from the past, a second answer to a step, or one that arrived while
+    /// the run was not stepping [count].
     pub stale: u64,
 }
 

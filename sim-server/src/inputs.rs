@@ -144,6 +144,11 @@ impl<T: Answer + Clone> Held<T> {
         }
     }
 
+    /// True when a fresh (or late) value came since the last [`Held::take_updated`]; keeps the mark.
+    pub fn is_updated(&self) -> bool {
+        self.updated
+    }
+
     /// True when this exchange got a fresh (or late) value since the last call; clears the mark.
     pub fn take_updated(&mut self) -> bool {
         std::mem::take(&mut self.updated)

@@ -33,7 +33,7 @@ use std::sync::{mpsc, Arc, Mutex};
 use std::time::Duration;
 
 use anyhow::{anyhow, Context, Result};
-use hmc_bus::{decode_counted, CommonArgs, InputStats, Mode, NodeHandle};
+use hmc_bus::{decode_unclassified, CommonArgs, InputStats, Mode, NodeHandle};
 use hmc_messages::scenario::Scenario;
 use hmc_messages::{decode, encode, Command, ControlReply, ControlRequest, RunState, Status, WindLoads, SCHEMA_VERSION};
 use zenoh::sample::SampleKind;
@@ -68,12 +68,19 @@ pub struct SimServerArgs {
     /// Show a progress bar on stderr (lockstep).
     #[arg(long)]
     pub progress: bool,
-    /// Run id reported in status (default: the scenario's `run.name`).
+    /// Run id reported in status (default: `--run`, else `--prefix`, else the scenario's `run.name`).
     #[arg(long)]
     pub run_id: Option<String>,
     /// Write the final status (JSON, the `Status` payload) to this file.
     #[arg(long, value_name = "FILE.json")]
     pub summary_json: Option<PathBuf>,
+}
+
+/// The run id reported in status: `--run-id`, else the run the topics are named after (`--run`, or the
+/// `--prefix`), else the scenario's `run.name`.
+pub fn run_id(args: &SimServerArgs, scenario: &Scenario) -> String {
+    let z = &args.common.zenoh;
+    args.run_id.clone().or_else(|| z.run.clone()).or_else(|| z.prefix.clone()).unwrap_or_else(|| scenario.run.name.clone())
 }
 
 /// Run the server with the plant of `hmc-plant` until the run ends. Errors when the run failed.
@@ -90,7 +97,7 @@ pub async fn run(args: SimServerArgs) -> Result<()> {
 /// Run the server with any [`Simulator`]; returns the final status (Finished, Stopped or Failed).
 pub async fn serve(args: &SimServerArgs, scenario: Scenario, sim: Box<dyn Simulator>) -> Result<Status> {
     let topics = args.common.topics(&scenario);
-    let run_id = args.run_id.clone().unwrap_or_else(|| scenario.run.name.clone());
+    let run_id = run_id(args, &scenario);
     let session = hmc_bus::open_session(&args.common.zenoh, Mode::Router).await?;
     tracing::info!(
         "sim-server on {} (prefix {}), {:?}, {} s, exchange {} s, plant step {} s",
@@ -102,7 +109,8 @@ pub async fn serve(args: &SimServerArgs, scenario: Scenario, sim: Box<dyn Simula
         scenario.run.plant_step
     );
 
-    // Inputs: decode + count in the callback, hand valid messages to the stepping thread.
+    // Inputs: decode in the callback (counting the rejected), hand valid messages to the stepping thread,
+    // which counts each as accepted, stale or wrong_step once it knows which exchange it answers.
     let node = NodeHandle::declare(&session, &topics, NODE_NAME).await?;
     let (tx, rx) = mpsc::channel::<Input>();
     let stats: InputStats = node.stats.clone();
@@ -113,7 +121,7 @@ pub async fn serve(args: &SimServerArgs, scenario: Scenario, sim: Box<dyn Simula
             .declare_subscriber(topics.wind_loads())
             .callback(move |sample| {
                 let at = std::time::Instant::now();
-                if let Some(msg) = decode_counted::<WindLoads>(&stats, WIND_TOPIC, &sample.payload().to_bytes()) {
+                if let Some(msg) = decode_unclassified::<WindLoads>(&stats, WIND_TOPIC, &sample.payload().to_bytes()) {
                     let _ = tx.send(Input::Wind(Arrival { msg, at }));
                 }
             })
@@ -127,7 +135,7 @@ pub async fn serve(args: &SimServerArgs, scenario: Scenario, sim: Box<dyn Simula
             .declare_subscriber(topics.command())
             .callback(move |sample| {
                 let at = std::time::Instant::now();
-                if let Some(msg) = decode_counted::<Command>(&stats, COMMAND_TOPIC, &sample.payload().to_bytes()) {
+                if let Some(msg) = decode_unclassified::<Command>(&stats, COMMAND_TOPIC, &sample.payload().to_bytes()) {
                     let _ = tx.send(Input::Command(Arrival { msg, at }));
                 }
             })

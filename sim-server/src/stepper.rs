@@ -148,6 +148,9 @@ pub struct Stepper {
     last_status: Option<Instant>,
     last_state: RunState,
     run_start: Instant,
+    /// When stepping began (the answers to the first state were in) and at which step: the base of
+    /// `exchanges_per_s`, which must not include the wait for a late node.
+    stepping_since: Option<(Instant, u64)>,
     published_at: Vec<Option<Instant>>,
     jitter: Histogram,
     latency: Histogram,
@@ -204,6 +207,7 @@ impl Stepper {
             last_status: None,
             last_state: RunState::Idle,
             run_start: Instant::now(),
+            stepping_since: None,
             published_at: vec![None; PUBLISHED_RING],
             jitter: Histogram::new(),
             latency: Histogram::new(),
@@ -224,9 +228,23 @@ impl Stepper {
         self.step as f64 * self.dt()
     }
 
+    /// Exchanges per second of wall time since stepping began (0 before).
+    fn exchanges_per_s(&self) -> f64 {
+        match self.stepping_since {
+            Some((at, step)) => {
+                let wall = at.elapsed().as_secs_f64();
+                if wall > 0.0 {
+                    self.step.saturating_sub(step) as f64 / wall
+                } else {
+                    0.0
+                }
+            }
+            None => 0.0,
+        }
+    }
+
     /// Build the current status.
     pub fn status(&self, state: RunState) -> Status {
-        let wall = self.run_start.elapsed().as_secs_f64();
         Status {
             schema_version: SCHEMA_VERSION,
             seq: self.status_seq,
@@ -246,7 +264,7 @@ impl Stepper {
                 jitter_max_us: self.jitter.max_us(),
                 lag_s: self.lag_s,
                 overruns: self.overruns,
-                exchanges_per_s: if wall > 0.0 { self.step as f64 / wall } else { 0.0 },
+                exchanges_per_s: self.exchanges_per_s(),
                 plant_step_us: self.plant_time.mean_us(),
                 lag_max_s: self.lag_max_s,
                 command_latency_p50_us: self.latency.quantile_us(0.5),
@@ -312,12 +330,14 @@ impl Stepper {
         }
     }
 
+    /// Count a valid message once its verdict is known: accepted (fresh or late), stale or wrong_step,
+    /// each together with `received` (the subscriber callbacks only count what they reject).
     fn count(&self, topic: &str, verdict: Verdict, step: u64) {
         match verdict {
-            Verdict::Fresh => {}
-            Verdict::Late => self.stats.late(topic),
-            Verdict::Stale => self.stats.stale(topic),
-            Verdict::Future => self.stats.rejected(
+            Verdict::Fresh => self.stats.received_accepted(topic, false),
+            Verdict::Late => self.stats.received_accepted(topic, true),
+            Verdict::Stale => self.stats.received_stale(topic),
+            Verdict::Future => self.stats.received_rejected(
                 topic,
                 &Rejection::new(
                     if topic == WIND_TOPIC { "WindLoads" } else { "Command" },
@@ -325,6 +345,17 @@ impl Stepper {
                     format!("answers step {step}, but the plant is at step {}", self.step),
                 ),
             ),
+        }
+    }
+
+    /// Take every input waiting in the channel without using it (the run is not stepping): each counts
+    /// as received and stale.
+    fn drain_unused(&self) {
+        while let Ok(input) = self.inputs.try_recv() {
+            self.stats.received_stale(match input {
+                Input::Wind(_) => WIND_TOPIC,
+                Input::Command(_) => COMMAND_TOPIC,
+            });
         }
     }
 
@@ -379,7 +410,7 @@ impl Stepper {
             let state = if started { RunState::Paused } else { RunState::Idle };
             self.publish_status(state, false);
             // Drain inputs meanwhile so that the channel never grows.
-            while self.inputs.try_recv().is_ok() {}
+            self.drain_unused();
             std::thread::sleep(Duration::from_millis(10));
         }
     }
@@ -418,7 +449,7 @@ impl Stepper {
                 logged = true;
             }
             self.publish_status(RunState::Idle, false);
-            while self.inputs.try_recv().is_ok() {}
+            self.drain_unused();
             std::thread::sleep(Duration::from_millis(5));
         }
     }
@@ -449,6 +480,8 @@ impl Stepper {
         if self.progress {
             eprintln!();
         }
+        // What is still queued was never used: count it, so that the final counters add up.
+        self.drain_unused();
         self.publish_status(state, true);
         Outcome { status: self.status(state) }
     }
@@ -479,7 +512,7 @@ impl Stepper {
         self.publish_state();
         let first = self.step;
         loop {
-            self.wait_for_answers(self.step == first)?;
+            self.wait_for_answers(self.step == first, true)?;
             if self.step >= n {
                 // The answers to the last state are in: every node has seen the whole run.
                 break;
@@ -516,18 +549,23 @@ impl Stepper {
         Ok(())
     }
 
-    /// Lockstep: wait for the answers to the current state. `first`: the first exchange after start or
-    /// resume, which may take up to `run.startup_timeout` (a node subscribing late) and republishes the
-    /// state every [`REPUBLISH_MS`] until answered.
-    fn wait_for_answers(&mut self, first: bool) -> Result<(), Halt> {
+    /// Wait for the answers to the current state (lockstep, and the first exchange of a real-time run).
+    /// `first`: the first exchange of the run, which may take up to `run.startup_timeout` (a node
+    /// subscribing late, an external controller started by hand), republishes the state every
+    /// [`REPUBLISH_MS`] until answered, and reports the run `idle` meanwhile (it is not stepping yet).
+    /// `consume`: clear the "fresh" marks of the answers (lockstep); real time keeps them for its first
+    /// exchange, which then uses the answers to state 0 as fresh ones.
+    fn wait_for_answers(&mut self, first: bool, consume: bool) -> Result<(), Halt> {
         let k = self.step;
         let run = &self.scenario.run;
         let timeout = Duration::from_secs_f64(if first { run.startup_timeout.max(run.lockstep_timeout) } else { run.lockstep_timeout });
         let on_loss = run.on_node_loss;
+        let shown = if first { RunState::Idle } else { RunState::Running };
+        let before = self.stats.snapshot();
         let mut deadline = Instant::now() + timeout;
         let mut republish_at = Instant::now() + Duration::from_millis(REPUBLISH_MS);
-        let mut have_wind = self.wind.step() == Some(k) && self.wind.take_updated();
-        let mut have_cmd = !self.expect.commands || (self.command.step() == Some(k) && self.command.take_updated());
+        let mut have_wind = self.wind.step() == Some(k) && self.wind.is_updated();
+        let mut have_cmd = !self.expect.commands || (self.command.step() == Some(k) && self.command.is_updated());
         while !(have_wind && have_cmd) {
             let now = Instant::now();
             let slice = deadline.saturating_duration_since(now).min(Duration::from_millis(50));
@@ -555,26 +593,14 @@ impl Stepper {
             if self.control.stop_requested() {
                 return Err(Halt::Stop);
             }
-            self.publish_status(RunState::Running, false);
+            self.publish_status(shown, false);
             let now = Instant::now();
             if first && now >= republish_at {
                 self.republish_state();
                 republish_at = now + Duration::from_millis(REPUBLISH_MS);
             }
             if now >= deadline {
-                let mut who = Vec::new();
-                if !have_wind {
-                    who.push("wind-node");
-                }
-                if !have_cmd {
-                    who.push(self.expect.controller_name.as_str());
-                }
-                let text = format!(
-                    "lockstep: {} did not answer plant state step {k} (t = {:.3} s) within {:.3} s",
-                    who.join(" and "),
-                    self.sim_time(),
-                    timeout.as_secs_f64()
-                );
+                let text = self.no_answer_text(have_wind, have_cmd, &before, timeout);
                 match on_loss {
                     OnNodeLoss::Fail => return Err(Halt::Fail(format!("{text} (run.on_node_loss = fail)"))),
                     OnNodeLoss::Wait => {
@@ -585,9 +611,69 @@ impl Stepper {
                 }
             }
         }
-        self.wind.take_updated();
-        self.command.take_updated();
+        if consume {
+            self.wind.take_updated();
+            self.command.take_updated();
+        }
+        if self.stepping_since.is_none() {
+            self.stepping_since = Some((Instant::now(), self.step));
+        }
         Ok(())
+    }
+
+    /// Why the answers to the current state did not come, naming the nodes: "did not answer" for a node
+    /// that sent nothing since the wait began, what became of its messages for one whose every message
+    /// was refused (rejected, or valid but answering another step).
+    fn no_answer_text(&self, have_wind: bool, have_cmd: bool, before: &[hmc_messages::InputCounters], timeout: Duration) -> String {
+        let now = self.stats.snapshot();
+        let find = |list: &[hmc_messages::InputCounters], topic: &str| list.iter().find(|c| c.topic == topic).cloned().unwrap_or_default();
+        let mut silent: Vec<&str> = Vec::new();
+        let mut refused: Vec<String> = Vec::new();
+        for (have, topic, name) in [(have_wind, WIND_TOPIC, "wind-node"), (have_cmd, COMMAND_TOPIC, self.expect.controller_name.as_str())] {
+            if have {
+                continue;
+            }
+            let (a, b) = (find(&now, topic), find(before, topic));
+            let received = a.received.saturating_sub(b.received);
+            if received == 0 {
+                silent.push(name);
+                continue;
+            }
+            let mut why: Vec<String> = a
+                .rejected
+                .iter()
+                .map(|(reason, n)| (reason, n.saturating_sub(b.rejected.get(reason).copied().unwrap_or(0))))
+                .filter(|(_, n)| *n > 0)
+                .map(|(reason, n)| format!("rejected {reason} {n}"))
+                .collect();
+            let stale = a.stale.saturating_sub(b.stale);
+            if stale > 0 {
+                why.push(format!("stale {stale} (an older step, or a second answer)"));
+            }
+            refused.push(format!(
+                "{name} sent {received} message{} on {topic}, none a valid answer ({})",
+                if received == 1 { "" } else { "s" },
+                why.join(", ")
+            ));
+        }
+        let pacing = match self.scenario.run.pacing {
+            Pacing::Lockstep => "lockstep",
+            Pacing::RealTime => "real time, first exchange",
+        };
+        let what = format!("plant state step {} (t = {:.3} s) within {:.3} s", self.step, self.sim_time(), timeout.as_secs_f64());
+        let mut text = if silent.is_empty() {
+            format!("{pacing}: no valid answer to {what}: {}", refused.join("; "))
+        } else {
+            let mut t = format!("{pacing}: {} did not answer {what}", silent.join(" and "));
+            for r in &refused {
+                t.push_str(&format!("; {r}"));
+            }
+            t
+        };
+        if !refused.is_empty() {
+            text.push_str(" (every field is checked: docs/controller-contract.md, \"Rejections\")");
+        }
+        text
     }
 
     // --------------------------------------------------------------------------------------------
@@ -603,10 +689,16 @@ impl Stepper {
         let n = self.scenario.run.exchanges();
         let period = Duration::from_secs_f64(self.dt() / self.scenario.run.real_time_factor);
         let watchdog = Duration::from_secs_f64(self.scenario.run.watchdog_timeout);
+        self.publish_state();
+        // The first exchange starts like a lockstep one: the wall clock starts once state 0 is answered
+        // (up to run.startup_timeout, state 0 re-sent every second), so a controller that comes up late
+        // finds the plant at step 0, not in the safe state hundreds of steps later. Its answers are then
+        // used (fresh) by the first exchange.
+        self.wait_for_answers(true, false)?;
         let mut origin = Instant::now();
         let mut origin_step = self.step;
         let mut last_command = Instant::now();
-        self.publish_state();
+        self.stepping_since = Some((origin, self.step));
         while self.step < n {
             let due = origin + period * ((self.step + 1 - origin_step) as u32);
             sleep_until(due);
