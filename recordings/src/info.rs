@@ -135,17 +135,18 @@ pub fn format_info(path: &std::path::Path, info: &RecordingInfo) -> String {
         let _ = writeln!(out, "sim time:  {t:.3} s (last plant state)");
     }
     let _ = writeln!(out, "lost:      {} (sequence-number gaps)", info.lost());
-    let _ = writeln!(out, "\n{:<32} {:<12} {:>9} {:>10} {:>6} {:>6}", "topic", "schema", "count", "rate [Hz]", "lost", "ooo");
+    let _ = writeln!(out, "\n{:<32} {:<12} {:>9} {:>10} {:>6} {:>6} {:>8}", "topic", "schema", "count", "rate [Hz]", "lost", "repeat", "restarts");
     for t in &info.topics {
         let _ = writeln!(
             out,
-            "{:<32} {:<12} {:>9} {:>10.2} {:>6} {:>6}",
+            "{:<32} {:<12} {:>9} {:>10.2} {:>6} {:>6} {:>8}",
             t.topic,
             t.schema.as_deref().unwrap_or("-"),
             t.count,
             t.rate,
             t.gaps.lost,
-            t.gaps.out_of_order
+            t.gaps.repeated,
+            t.gaps.restarts
         );
     }
     if let Some(g) = info.metadata.get(crate::read::meta::GAPS) {

@@ -362,13 +362,19 @@ fn label(configuration: &str) -> &str {
     }
 }
 
+/// Below this magnitude, in the table's display unit (mm, kN, kW, deg, m …), a KPI prints as `0`: a
+/// millionth of the unit (1 µm, 1 mW, 1 N) is far below anything the study reports (table 5.2 gives three
+/// significant digits of values ≥ 0.01), and such values are rounding residue — a mean power of 5.87e-239 kW
+/// is an actuator that never moved (denormal products of zero velocities).
+pub const DISPLAY_RESOLUTION: f64 = 1e-6;
+
 fn fmt(v: f64) -> String {
     if !v.is_finite() {
         return "n/a".into();
     }
     // Three significant digits like the study's table, without scientific notation for ordinary values.
     let a = v.abs();
-    if a == 0.0 {
+    if a < DISPLAY_RESOLUTION {
         "0".into()
     } else if a >= 100.0 {
         format!("{v:.0}")
@@ -414,6 +420,17 @@ pub fn kpis_from_mcap_with(path: impl AsRef<std::path::Path>, skip_before: Optio
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn values_below_the_display_resolution_print_as_zero_and_small_ones_readably() {
+        assert_eq!(fmt(5.87e-239), "0", "a denormal mean power");
+        assert_eq!(fmt(-3e-12), "0");
+        assert_eq!(fmt(0.0), "0");
+        assert_eq!(fmt(2.35e-4), "2.350e-4");
+        assert_eq!(fmt(0.0123), "0.0123");
+        assert_eq!(fmt(123.4), "123");
+        assert_eq!(fmt(f64::NAN), "n/a");
+    }
 
     /// A state whose root moves on a circle of radius `a` at angular rate `w` in the XZ plane around the hub.
     fn circle_state(t: f64, a: f64, w: f64) -> PlantState {

@@ -21,7 +21,7 @@ pub mod meta {
     pub const SCENARIO: &str = "scenario";
     /// Metadata record `run`: keys `run_id`, `prefix`, `seed`, `version`, `pacing`, `started_unix_ns`.
     pub const RUN: &str = "run";
-    /// Metadata record `gaps`, written at the end: one key per topic with `lost=N out_of_order=M received=K`.
+    /// Metadata record `gaps`, written at the end: one key per topic with `received=K lost=N gaps=G repeated=R restarts=S`.
     pub const GAPS: &str = "gaps";
 }
 

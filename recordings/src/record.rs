@@ -302,11 +302,12 @@ pub async fn record_run_with(args: RecordArgs, tap: Option<Box<dyn RecordTap>>) 
                 for _ in 0..g.lost {
                     node.stats.missing(topic);
                 }
-                for _ in 0..g.out_of_order {
-                    node.stats.stale(topic);
+                if g.lost > 0 {
+                    tracing::warn!(topic, lost = g.lost, gaps = g.gaps, "sequence gaps");
                 }
-                if g.lost > 0 || g.out_of_order > 0 {
-                    tracing::warn!(topic, lost = g.lost, gaps = g.gaps, out_of_order = g.out_of_order, "sequence gaps");
+                // Neither is a loss: a documented re-send (state 0 until answered), a restarted publisher.
+                if g.repeated > 0 || g.restarts > 0 {
+                    tracing::info!(topic, repeated = g.repeated, restarts = g.restarts, "repeated messages / publisher restarts");
                 }
             }
             node.set_state("finished", None);

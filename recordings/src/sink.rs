@@ -42,9 +42,12 @@ pub struct GapCounter {
     pub received: u64,
     /// Messages never received: the sum of the jumps in `seq` [count].
     pub lost: u64,
-    /// Messages whose `seq` was not larger than the previous one (reordered, duplicated or a restarted
-    /// publisher) [count].
-    pub out_of_order: u64,
+    /// Messages with the same `seq` as the previous one: the same message sent again (sim-server re-sends
+    /// state 0, same bytes and `seq`, until it is answered; docs/messages.md). Not a gap [count].
+    pub repeated: u64,
+    /// Times `seq` went below the previous one: a publisher that restarted from 0 (a controller killed and
+    /// started again), or a second publisher on the topic. Counting resumes from the new `seq` [count].
+    pub restarts: u64,
     /// Number of separate gaps.
     pub gaps: u64,
     /// `seq` of the first message received (a publisher that started before the recorder starts above 0;
@@ -69,10 +72,11 @@ impl GapCounter {
                 self.lost += seq - last - 1;
                 self.gaps += 1;
             }
-            Some(_) => {
-                self.out_of_order += 1;
+            Some(last) if seq == last => {
+                self.repeated += 1;
                 return;
             }
+            Some(_) => self.restarts += 1,
         }
         self.last_seq = Some(seq);
     }
@@ -86,8 +90,8 @@ pub fn format_gaps(report: &GapReport) -> String {
     let mut out = String::new();
     for (topic, g) in report {
         out.push_str(&format!(
-            "  {topic}: received {}, lost {} in {} gaps, out of order {}\n",
-            g.received, g.lost, g.gaps, g.out_of_order
+            "  {topic}: received {}, lost {} in {} gaps, repeated {}, publisher restarts {}\n",
+            g.received, g.lost, g.gaps, g.repeated, g.restarts
         ));
     }
     out
@@ -272,7 +276,7 @@ impl McapSink {
         let gaps: BTreeMap<String, String> = self
             .gaps
             .iter()
-            .map(|(t, g)| (t.clone(), format!("received={} lost={} gaps={} out_of_order={}", g.received, g.lost, g.gaps, g.out_of_order)))
+            .map(|(t, g)| (t.clone(), format!("received={} lost={} gaps={} repeated={} restarts={}", g.received, g.lost, g.gaps, g.repeated, g.restarts)))
             .collect();
         self.writer
             .write_metadata(&Metadata { name: crate::read::meta::GAPS.into(), metadata: gaps })
@@ -282,5 +286,43 @@ impl McapSink {
         use std::io::Write;
         inner.flush().with_context(|| format!("flush {}", self.path.display()))?;
         Ok(self.gaps)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn count(seqs: &[u64]) -> GapCounter {
+        let mut g = GapCounter::default();
+        for &s in seqs {
+            g.push(Some(s));
+        }
+        g
+    }
+
+    #[test]
+    fn a_re_sent_message_is_a_repeat_not_a_gap() {
+        // sim-server re-sends state 0 (same seq) until it is answered, then goes on.
+        let g = count(&[0, 0, 0, 1, 2, 3]);
+        assert_eq!((g.received, g.lost, g.gaps, g.repeated, g.restarts), (6, 0, 0, 2, 0));
+    }
+
+    #[test]
+    fn a_restarted_publisher_is_one_restart_and_counting_resumes() {
+        // A controller killed after 3000 commands and started again from seq 0.
+        let mut seqs: Vec<u64> = (0..3000).collect();
+        seqs.extend(0..3000);
+        let g = count(&seqs);
+        assert_eq!((g.lost, g.gaps, g.repeated, g.restarts), (0, 0, 0, 1), "{g:?}");
+        // A gap after the restart is still seen.
+        let g = count(&[0, 1, 2, 0, 1, 5]);
+        assert_eq!((g.lost, g.gaps, g.restarts), (3, 1, 1), "{g:?}");
+    }
+
+    #[test]
+    fn lost_messages_are_the_sum_of_the_jumps() {
+        let g = count(&[5, 6, 9, 10, 12]);
+        assert_eq!((g.first_seq, g.lost, g.gaps, g.repeated, g.restarts), (Some(5), 3, 2, 0, 0));
     }
 }

@@ -64,9 +64,9 @@ async fn nothing_is_lost_at_the_reference_rate_and_at_ten_times_it() {
     for (rate, n, run) in [(100.0, 200u64, "rec-ref"), (1000.0, 2000u64, "rec-10x")] {
         let (file, summary) = record_at(rate, n, run).await;
         let g = &summary.gaps["plant/state"];
-        assert_eq!((g.received, g.lost, g.out_of_order), (n, 0, 0), "{run}: {g:?}");
+        assert_eq!((g.received, g.lost, g.repeated, g.restarts), (n, 0, 0, 0), "{run}: {g:?}");
         let g = &summary.gaps["wind/loads"];
-        assert_eq!((g.received, g.lost, g.out_of_order), (n, 0, 0), "{run}: {g:?}");
+        assert_eq!((g.received, g.lost, g.repeated, g.restarts), (n, 0, 0, 0), "{run}: {g:?}");
 
         let rec = Recording::open(&file).unwrap();
         assert!(rec.complete, "{run}: file closed properly");
