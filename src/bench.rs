@@ -50,6 +50,7 @@ pub async fn run(args: BenchArgs) -> Result<()> {
         scenario: None,
         overrides,
         external_controller: false,
+        require: Vec::new(),
         no_recorder: args.no_recorder,
         output: Some(dir.join("bench.mcap")),
         run_id: Some(format!("bench-{}", std::process::id())),

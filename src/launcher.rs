@@ -35,19 +35,26 @@ pub struct RunArgs {
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
     /// Start every node but the controller and wait for an external one on `controller/command`
-    /// (sets `controller.kind = "external"`; see docs/controller-contract.md).
+    /// (sets `controller.kind = "external"`; see docs/controller-contract.md). The run starts when it has
+    /// answered state 0 (within `run.startup_timeout`), in lockstep and in real time.
     #[arg(long)]
     pub external_controller: bool,
+    /// Also wait for the liveliness token `alive/NODE` before publishing state 0 (repeatable), e.g. your
+    /// controller's: `--external-controller --require my-controller` (passed to sim-server).
+    #[arg(long = "require", value_name = "NODE")]
+    pub require: Vec<String>,
     /// Do not start the recorder (no MCAP file, no KPIs).
     #[arg(long)]
     pub no_recorder: bool,
     /// Recording file (default `runs/<run-id>.mcap`).
     #[arg(long, short = 'o', value_name = "FILE.mcap")]
     pub output: Option<PathBuf>,
-    /// Run id: topic prefix `hmc/<run-id>` and file name (default `<run.name>-<UTC date-time>`).
+    /// Run id: topic prefix `hmc/<run-id>` and file name (default `<run.name>-<UTC date-time>`). Printed on
+    /// stdout at start as `HMC_RUN=<run-id>` (with `HMC_ENDPOINT=` and `HMC_PREFIX=`).
     #[arg(long)]
     pub run_id: Option<String>,
-    /// Loopback TCP port of the hub (default: a free port).
+    /// Loopback TCP port of the hub (default: a free port). Printed on stdout at start as
+    /// `HMC_ENDPOINT=tcp/127.0.0.1:<port>`.
     #[arg(long)]
     pub port: Option<u16>,
     /// Zenoh JSON5 config given to every node instead of the loopback default (multi-host, see
@@ -262,6 +269,15 @@ pub async fn launch(args: &RunArgs) -> Result<LaunchOutcome> {
         recording.as_ref().map(|r| format!(", recording {}", r.display())).unwrap_or_default()
     );
 
+    // For scripts and for the user's controller: one `NAME=value` line each, on stdout, before anything
+    // else is started (the variables hmc's own nodes read: HMC_ENDPOINT, HMC_RUN).
+    match &args.zenoh_config {
+        Some(cfg) => stdout_line(&format!("HMC_ZENOH_CONFIG={}", cfg.display())),
+        None => stdout_line(&format!("HMC_ENDPOINT={endpoint}")),
+    }
+    stdout_line(&format!("HMC_RUN={run_id}"));
+    stdout_line(&format!("HMC_PREFIX=hmc/{run_id}"));
+
     if let Some(p) = live_port {
         eprintln!(
             "hmc: live view on ws://127.0.0.1:{p} — in Foxglove: Open connection → Foxglove WebSocket → \
@@ -282,6 +298,9 @@ pub async fn launch(args: &RunArgs) -> Result<LaunchOutcome> {
         server.extend(["--require".into(), "recorder".into()]);
     } else if live_port.is_some() {
         server.extend(["--require".into(), hmc_live_bridge::NODE_NAME.into()]);
+    }
+    for name in &args.require {
+        server.extend(["--require".into(), name.clone()]);
     }
     if scenario.run.pacing == Pacing::Lockstep && !args.no_progress {
         server.push("--progress".into());
@@ -311,8 +330,9 @@ pub async fn launch(args: &RunArgs) -> Result<LaunchOutcome> {
     }
     match (scenario.controller.kind, args.controller) {
         (ControllerKind::External, _) => eprintln!(
-            "hmc: waiting for an external controller on hmc/{run_id}/controller/command (hub {endpoint}, \
-             within run.startup_timeout = {} s)",
+            "hmc: waiting for an external controller{} to answer plant state 0 on hmc/{run_id}/controller/command \
+             (hub {endpoint}, within run.startup_timeout = {} s; see docs/controller-contract.md)",
+            if args.require.is_empty() { String::new() } else { format!(" (alive/{})", args.require.join(", alive/")) },
             scenario.run.startup_timeout
         ),
         (_, NodeImpl::Real) => children.spawn("controller-node", &node(&["controller-node"]))?,
@@ -371,18 +391,40 @@ pub async fn launch(args: &RunArgs) -> Result<LaunchOutcome> {
     Ok(LaunchOutcome { status, recording, failed, interrupted })
 }
 
+/// Write one line on stdout, ignoring a closed pipe (a script that read what it needed must not make the
+/// launcher panic).
+fn stdout_line(line: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let _ = writeln!(out, "{line}");
+    let _ = out.flush();
+}
+
+/// Why a run has no KPIs worth printing: it did not complete one exchange (failed or stopped at step 0),
+/// so the table would only show the start pose (all zeros).
+pub fn no_kpis_reason(status: Option<&Status>) -> Option<String> {
+    let s = status?;
+    (s.step == 0 && s.state != RunState::Finished).then(|| {
+        let state = format!("{:?}", s.state).to_lowercase();
+        format!("no KPIs: the run ended {state} at step 0, before any exchange completed")
+    })
+}
+
 /// `hmc run`: launch, print the KPIs, map the outcome to an exit code.
 pub async fn run(args: RunArgs) -> Result<()> {
     let out = launch(&args).await?;
     if let Some(path) = &out.recording {
-        match hmc_recordings::kpi::kpis_from_mcap_with(path, None, out.interrupted) {
-            Ok(k) => {
-                println!("\nKPIs of {} (study section 2.5 / table 5.2):", path.display());
-                println!("{}", k.table(None));
-            }
-            Err(e) => eprintln!("hmc: no KPIs from {}: {e:#}", path.display()),
+        match no_kpis_reason(out.status.as_ref()) {
+            Some(why) => eprintln!("hmc: {why}"),
+            None => match hmc_recordings::kpi::kpis_from_mcap_with(path, None, out.interrupted) {
+                Ok(k) => {
+                    stdout_line(&format!("\nKPIs of {} (study section 2.5 / table 5.2):", path.display()));
+                    stdout_line(&k.table(None));
+                }
+                Err(e) => eprintln!("hmc: no KPIs from {}: {e:#}", path.display()),
+            },
         }
-        println!("recording: {}", path.display());
+        stdout_line(&format!("recording: {}", path.display()));
     }
     for (name, st) in &out.failed {
         eprintln!("hmc: {name} failed: {st}");
@@ -411,6 +453,16 @@ mod tests {
         assert_eq!(&s[8..9], "T");
         assert!(s[..8].chars().all(|c| c.is_ascii_digit()) && s[9..].chars().all(|c| c.is_ascii_digit()));
         assert!(s.as_str() >= "20240101T000000");
+    }
+
+    #[test]
+    fn a_run_that_ended_at_step_0_has_no_kpis_and_a_finished_one_has() {
+        let st = |state, step| Status { state, step, ..Default::default() };
+        assert!(no_kpis_reason(Some(&st(RunState::Failed, 0))).is_some_and(|w| w.contains("failed at step 0")));
+        assert!(no_kpis_reason(Some(&st(RunState::Stopped, 0))).is_some());
+        assert_eq!(no_kpis_reason(Some(&st(RunState::Failed, 12))), None);
+        assert_eq!(no_kpis_reason(Some(&st(RunState::Finished, 500))), None);
+        assert_eq!(no_kpis_reason(None), None);
     }
 
     #[test]
