@@ -1,4 +1,5 @@
-//! A minimal Foxglove WebSocket client (subprotocol `foxglove.sdk.v1`), for tests and scripts: connect,
+//! A minimal Foxglove WebSocket client (subprotocol `foxglove.sdk.v1`, or any other offer with
+//! [`FoxgloveClient::connect_with`]), for tests and scripts: connect,
 //! collect the advertised channels, subscribe, receive message data and time.
 //!
 //! Protocol (Foxglove ws-protocol v1): the server sends JSON text frames (`serverInfo`, `advertise`,
@@ -67,9 +68,15 @@ pub struct FoxgloveClient {
 impl FoxgloveClient {
     /// Connect to `ws://127.0.0.1:<port>` with subprotocol [`SUBPROTOCOL`].
     pub async fn connect(port: u16) -> Result<Self> {
+        Self::connect_with(port, SUBPROTOCOL).await
+    }
+
+    /// Connect to `ws://127.0.0.1:<port>` offering `subprotocol` (e.g. `foxglove.websocket.v1`, the name
+    /// `@foxglove/ws-protocol` and Lichtblick offer; a comma-separated list offers several).
+    pub async fn connect_with(port: u16, subprotocol: &str) -> Result<Self> {
         let url = format!("ws://127.0.0.1:{port}");
         let mut req = url.as_str().into_client_request().with_context(|| format!("bad url {url}"))?;
-        req.headers_mut().insert("Sec-WebSocket-Protocol", SUBPROTOCOL.parse().map_err(|e| anyhow!("{e}"))?);
+        req.headers_mut().insert("Sec-WebSocket-Protocol", subprotocol.parse().map_err(|e| anyhow!("{e}"))?);
         let (ws, resp) = tokio_tungstenite::connect_async(req).await.with_context(|| format!("cannot connect to {url}"))?;
         let subprotocol =
             resp.headers().get("sec-websocket-protocol").and_then(|v| v.to_str().ok()).map(str::to_string);

@@ -1,6 +1,7 @@
 //! # hmc-live-bridge — watch a run live in Foxglove
 //!
-//! Serves a run over the Foxglove WebSocket protocol (Foxglove SDK, subprotocol `foxglove.sdk.v1`) on
+//! Serves a run over the Foxglove WebSocket protocol (Foxglove SDK; subprotocol `foxglove.sdk.v1`, or its
+//! older name `foxglove.websocket.v1` for `@foxglove/ws-protocol` clients and Lichtblick, see [`front`]) on
 //! `127.0.0.1:<port>` (default 8765, never another address), in one of two ways sharing the same core
 //! ([`view::LiveView`]):
 //!
@@ -27,6 +28,7 @@
 //!   queues at most [`VIEWER_BACKLOG`] messages for it and drops the oldest.
 
 pub mod client;
+pub mod front;
 pub mod recorder;
 pub mod view;
 
@@ -230,8 +232,8 @@ pub async fn start(args: BridgeArgs) -> Result<RunningBridge> {
         return Err(anyhow!("--viz-interval must be a number of seconds >= 0, not {}", args.viz_interval));
     }
     let ctx = Context::new();
-    let server = view::start_server(&ctx, args.port, "hmc-cosim live bridge").await?;
-    let port = server.port();
+    let live = view::start_server(&ctx, args.port, "hmc-cosim live bridge").await?;
+    let port = live.port;
     if let Some(f) = &args.port_file {
         std::fs::write(f, format!("{port}\n")).with_context(|| format!("cannot write port file {}", f.display()))?;
     }
@@ -279,7 +281,6 @@ pub async fn start(args: BridgeArgs) -> Result<RunningBridge> {
     };
     let geometry = SceneGeometry::from_scenario(&scenario);
 
-    let server = Arc::new(server);
     let options = LiveViewOptions {
         viz_interval: (!args.no_viz_on_bus).then_some(args.viz_interval),
         scene_rate: args.scene_rate,
@@ -287,7 +288,7 @@ pub async fn start(args: BridgeArgs) -> Result<RunningBridge> {
         // The bridge publishes its scenes on the bus for the recorder: they cannot wait for the end.
         defer_recorded: 0,
     };
-    let view = LiveView::new(ctx, server.clone(), &topics, geometry, options, counters.clone())?;
+    let view = LiveView::new(ctx, live.handle.clone(), &topics, geometry, options, counters.clone())?;
 
     let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
     let task = {
@@ -295,7 +296,7 @@ pub async fn start(args: BridgeArgs) -> Result<RunningBridge> {
             session,
             topics: topics.clone(),
             view,
-            server,
+            live,
             exit_with_run: args.exit_with_run,
             drain: Duration::from_secs_f64(args.drain.max(0.0)),
             node,
@@ -316,7 +317,7 @@ struct Serve {
     exit_with_run: bool,
     drain: Duration,
     node: NodeHandle,
-    server: Arc<foxglove::WebSocketServerHandle>,
+    live: view::LiveServer,
 }
 
 impl Serve {
@@ -359,9 +360,7 @@ impl Serve {
         let summary = self.view.counters().summary();
         self.node.close().await;
         drop(self.view);
-        if let Ok(server) = Arc::try_unwrap(self.server) {
-            server.stop().wait().await;
-        }
+        self.live.stop().await;
         let _ = self.session.close().await;
         result.map(|_| summary)
     }

@@ -94,8 +94,8 @@ pub async fn record_with_live(args: RecordArgs, live: LiveArgs) -> Result<Record
     let own = args.common.scenario()?;
     let topics = args.common.topics(&own);
     let ctx = Context::new();
-    let server = Arc::new(view::start_server(&ctx, live.live_port, "hmc-cosim recorder (live view)").await?);
-    let port = server.port();
+    let server = view::start_server(&ctx, live.live_port, "hmc-cosim recorder (live view)").await?;
+    let port = server.port;
     if let Some(f) = &live.live_port_file {
         std::fs::write(f, format!("{port}\n")).with_context(|| format!("cannot write port file {}", f.display()))?;
     }
@@ -109,14 +109,12 @@ pub async fn record_with_live(args: RecordArgs, live: LiveArgs) -> Result<Record
         defer_recorded: crate::view::DEFAULT_DEFER_RECORDED,
     };
     // Geometry from our own arguments until the recorder knows the scenario in force (RecordTap::begin).
-    let view = LiveView::new(ctx, server.clone(), &topics, SceneGeometry::from_scenario(&own), options, counters.clone())?;
+    let view = LiveView::new(ctx, server.handle.clone(), &topics, SceneGeometry::from_scenario(&own), options, counters.clone())?;
     let result = hmc_recordings::record_run_with(args, Some(Box::new(Tap { view }))).await;
     let s = counters.summary();
     tracing::info!(logged = s.logged, scenes = s.scenes, rejected = s.rejected, "live view stopped");
     // The tap (and its clone of the handle) went with the writer thread.
-    if let Ok(server) = Arc::try_unwrap(server) {
-        server.stop().wait().await;
-    }
+    server.stop().await;
     result
 }
 

@@ -21,7 +21,7 @@ use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use anyhow::{anyhow, Result};
+use anyhow::{anyhow, Context as _, Result};
 use foxglove::websocket::Capability;
 use foxglove::{ChannelBuilder, Context, PartialMetadata, RawChannel, Schema, WebSocketServer, WebSocketServerHandle};
 use hmc_messages::viz::{self, SceneGeometry};
@@ -82,18 +82,46 @@ fn wall_ns() -> u64 {
     std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0)
 }
 
-/// Start the Foxglove WebSocket server on `127.0.0.1:port` (0: any free port) in the current Tokio runtime.
-pub async fn start_server(ctx: &Arc<Context>, port: u16, name: &str) -> Result<WebSocketServerHandle> {
-    WebSocketServer::new()
+/// The live view's WebSocket server: the Foxglove SDK's server on a private loopback port behind the
+/// [`crate::front`] door on the user's port, which accepts both subprotocol names (`foxglove.sdk.v1`,
+/// `foxglove.websocket.v1`).
+pub struct LiveServer {
+    /// The SDK server (channels, viewers, time broadcast).
+    pub handle: Arc<WebSocketServerHandle>,
+    /// The port viewers connect to on 127.0.0.1.
+    pub port: u16,
+    front: crate::front::FrontDoor,
+}
+
+impl LiveServer {
+    /// Close the port and stop the SDK server (once no [`LiveView`] holds its handle any more).
+    pub async fn stop(self) {
+        let LiveServer { handle, front, .. } = self;
+        drop(front);
+        if let Ok(server) = Arc::try_unwrap(handle) {
+            server.stop().wait().await;
+        }
+    }
+}
+
+/// Start the live view's server on `127.0.0.1:port` (0: any free port) in the current Tokio runtime.
+pub async fn start_server(ctx: &Arc<Context>, port: u16, name: &str) -> Result<LiveServer> {
+    // Fail on a busy port before anything else starts.
+    let probe = std::net::TcpListener::bind(("127.0.0.1", port))
+        .with_context(|| format!("cannot listen on 127.0.0.1:{port} for the live view (in use?)"))?;
+    drop(probe);
+    let handle = WebSocketServer::new()
         .name(name)
-        .bind("127.0.0.1", port)
+        .bind("127.0.0.1", 0)
         .capabilities([Capability::Time])
         .message_backlog_size(VIEWER_BACKLOG)
         .tokio_runtime(&tokio::runtime::Handle::current())
         .context(ctx)
         .start()
         .await
-        .map_err(|e| anyhow!("cannot start the Foxglove WebSocket server on 127.0.0.1:{port}: {e}"))
+        .map_err(|e| anyhow!("cannot start the Foxglove WebSocket server on 127.0.0.1: {e}"))?;
+    let front = crate::front::open(port, handle.port()).await?;
+    Ok(LiveServer { port: front.port, handle: Arc::new(handle), front })
 }
 
 /// The `sim_time` of a payload, if it has one (parsed without building the whole message).
@@ -532,7 +560,8 @@ mod tests {
     #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
     async fn without_a_viewer_nothing_is_encoded_and_the_scene_follows_the_sim_time_grid() {
         let ctx = Context::new();
-        let server = Arc::new(start_server(&ctx, 0, "test").await.expect("server"));
+        let live = start_server(&ctx, 0, "test").await.expect("server");
+        let server = live.handle.clone();
         let topics = Topics::for_run("viewtest");
         let counters = Arc::new(BridgeCounters::default());
         let geo = SceneGeometry::from_scenario(&Scenario::default());
@@ -561,18 +590,17 @@ mod tests {
         opts.viz_interval = None;
         let c2 = Arc::new(BridgeCounters::default());
         let ctx2 = Context::new();
-        let server2 = Arc::new(start_server(&ctx2, 0, "test2").await.expect("server"));
+        let live2 = start_server(&ctx2, 0, "test2").await.expect("server");
+        let server2 = live2.handle.clone();
         let mut v2 = LiveView::new(ctx2, server2.clone(), &topics, SceneGeometry::from_scenario(&Scenario::default()), opts, c2.clone())
             .expect("view");
         for k in 0..50u64 {
             assert!(v2.on_message(&topics.plant_state(), &hmc_messages::encode(&state(k)), now).is_none());
         }
         assert_eq!(c2.summary().scenes, 0);
-        drop((view, v2));
-        for s in [server, server2] {
-            if let Ok(s) = Arc::try_unwrap(s) {
-                s.stop().wait().await;
-            }
+        drop((view, v2, server, server2));
+        for s in [live, live2] {
+            s.stop().await;
         }
     }
 }

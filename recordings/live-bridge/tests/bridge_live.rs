@@ -216,3 +216,51 @@ async fn recorded_scene_and_transforms_validate_against_the_foxglove_schemas() {
     let _ = std::fs::remove_dir_all(&dir);
     hub.close().await.expect("close");
 }
+
+/// Both names of the Foxglove WebSocket subprotocol are accepted: `foxglove.sdk.v1` (the Foxglove SDK and
+/// app) and `foxglove.websocket.v1` (`@foxglove/ws-protocol` 0.8, Lichtblick ≤ 1.21). Each viewer gets its
+/// own offer back, the server info, the advertised channels and the published states; an unknown offer is
+/// still refused.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_viewer_offering_either_subprotocol_name_is_served() {
+    let zport = free_port();
+    let hub = router(zport).await;
+    let topics = Topics::for_run("live-subprotocols");
+    let mut args = bridge_args(zport, "live-subprotocols");
+    args.forward_rate = 0.0; // every state to the viewers
+    let bridge = start(args).await.expect("bridge starts");
+    let state_key = topics.plant_state();
+    for (i, offer) in hmc_live_bridge::front::ACCEPTED_SUBPROTOCOLS.into_iter().enumerate() {
+        let mut viewer = FoxgloveClient::connect_with(bridge.port, offer).await.unwrap_or_else(|e| panic!("{offer}: {e:#}"));
+        assert_eq!(viewer.subprotocol.as_deref(), Some(offer), "the server selects the client's own offer");
+        let info = viewer.next_event(Duration::from_secs(5)).await.expect("first message");
+        match &info {
+            ServerEvent::Json(v) => assert_eq!(v["op"], "serverInfo", "{offer}: {v}"),
+            other => panic!("{offer}: expected serverInfo, got {other:?}"),
+        }
+        let ch = viewer.wait_for_channel(&state_key, Duration::from_secs(5)).await.expect("state channel advertised");
+        assert_eq!(ch.schema_name, "PlantState");
+        viewer.subscribe(1, ch.id).await.expect("subscribe");
+        tokio::time::sleep(Duration::from_millis(200)).await;
+        let deadline = tokio::time::Instant::now() + Duration::from_secs(10);
+        let mut got = None;
+        let mut k = 1000 * (i as u64 + 1);
+        while got.is_none() {
+            assert!(tokio::time::Instant::now() < deadline, "{offer}: no plant state served");
+            hub.put(&state_key, hmc_messages::encode(&state(k))).await.expect("put");
+            k += 1;
+            while let Ok(ev) = viewer.next_event(Duration::from_millis(50)).await {
+                if let ServerEvent::Message { subscription: 1, payload, .. } = ev {
+                    got = Some(hmc_messages::decode::<PlantState>(&payload).expect("state decodes"));
+                    break;
+                }
+            }
+        }
+        assert!(got.is_some_and(|s| s.step >= 1000 * (i as u64 + 1)), "{offer}");
+        viewer.close().await;
+    }
+    let refused = FoxgloveClient::connect_with(bridge.port, "some.other.protocol").await;
+    assert!(refused.is_err(), "an unknown subprotocol is refused");
+    bridge.stop().await.expect("bridge stops cleanly");
+    hub.close().await.expect("close");
+}
