@@ -8,7 +8,9 @@ state with one ``<prefix>/controller/command`` for the same ``step``, declares t
 Run it against a live run (sim-server started with ``controller.kind = "external"``)::
 
     python3 -m venv .venv && .venv/bin/pip install eclipse-zenoh==1.10.2
-    .venv/bin/python examples/python/hmc_pid_controller.py --prefix hmc/reference
+    hmc run --external-controller --require python-controller > run.log &   # prints HMC_ENDPOINT=, HMC_RUN=
+    export $(grep '^HMC_' run.log)
+    .venv/bin/python examples/python/hmc_pid_controller.py                  # reads HMC_ENDPOINT, HMC_RUN
 
 Without Zenoh, ``--stdio`` reads one PlantState JSON per line on stdin and writes one Command JSON per line
 on stdout (used by the tests to check this file against the Rust controller).
@@ -22,6 +24,7 @@ Loops (MODEL.md section 6; gains default to the scenario defaults of messages/sr
 import argparse
 import json
 import math
+import os
 import queue
 import sys
 import threading
@@ -164,8 +167,10 @@ class HmcController:
 
 def parse_args(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--endpoint", default="tcp/127.0.0.1:7447", help="Zenoh endpoint of sim-server (loopback)")
-    p.add_argument("--prefix", default="hmc/reference", help="run prefix, hmc/<run>")
+    p.add_argument("--endpoint", default=os.environ.get("HMC_ENDPOINT", "tcp/127.0.0.1:7447"),
+                   help="Zenoh endpoint of sim-server (loopback; default $HMC_ENDPOINT, as `hmc run` prints it)")
+    p.add_argument("--prefix", default="hmc/" + os.environ.get("HMC_RUN", "reference"),
+                   help="run prefix, hmc/<run> (default hmc/$HMC_RUN)")
     p.add_argument("--id", default="python-pid", help="controller id written into every command")
     p.add_argument("--node", default="python-controller", help="node name for liveliness/heartbeat")
     p.add_argument("--dt", type=float, default=0.01, help="exchange interval [s] (run.exchange_interval)")
@@ -257,11 +262,13 @@ def run_zenoh(ctrl, args):
             pass
 
     with zenoh.open(config) as session:
-        token = session.liveliness().declare_token(f"{prefix}/alive/{args.node}")
-        publisher = session.declare_publisher(f"{prefix}/controller/command")
+        # Subscribers and publisher first, the liveliness token last: sim-server publishes state 0 as soon
+        # as it sees the token (docs/messages.md). Express: a command leaves at once, not batched.
+        publisher = session.declare_publisher(f"{prefix}/controller/command", express=True)
         # Callbacks run on Zenoh's threads: hand the payload to the main thread through a queue.
         state_sub = session.declare_subscriber(f"{prefix}/plant/state", lambda s: states.put(s.payload.to_bytes()))
         status_sub = session.declare_subscriber(f"{prefix}/sim/status", on_status)
+        token = session.liveliness().declare_token(f"{prefix}/alive/{args.node}")
         print(f"{args.node}: controlling {prefix} as {ctrl.id!r}", file=sys.stderr, flush=True)
         rejected = 0
         last_state = time.monotonic()

@@ -1,0 +1,366 @@
+//! The controllers of docs/controller-contract.md against the plant, written only from the contract:
+//!
+//! - the page's Python blocks, extracted from the Markdown in order and run as one script (so the page
+//!   cannot drift from what works), in lockstep and in real time, through `hmc run --external-controller
+//!   --require NAME` and the `HMC_ENDPOINT`/`HMC_RUN` lines it prints;
+//! - `examples/rust_controller.rs`, the same law in Rust on the contract types, in lockstep.
+//!
+//! In lockstep, 60 s of the reference scenario (wind, seed 1): each must hold the blade like the built-in
+//! controller (max radial root error within 2× of it, the acceptance of the Python example in
+//! tests/python_controller.rs) and well below the baseline on the same wind; the Rust example and the
+//! page's Python must give the same run (the same law: lockstep is deterministic). In real time, 20 s with
+//! the controller started 3 s after the launcher: no safe state, every exchange answered, the blade held.
+//!
+//! Python: a venv under the target directory with eclipse-zenoh from PyPI (shared with
+//! tests/python_controller.rs). The Rust example is built with `cargo build --release --example`.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::{Mutex, MutexGuard, OnceLock};
+use std::time::{Duration, Instant};
+
+use anyhow::{anyhow, bail, Context, Result};
+use hmc_messages::{RunState, Status};
+
+/// PyPI version of the Zenoh Python binding, matching the Rust zenoh 1.10 of the workspace.
+const ECLIPSE_ZENOH: &str = "eclipse-zenoh==1.10.2";
+
+/// Simulated seconds of the lockstep comparisons (as tests/python_controller.rs).
+const LOCKSTEP_DURATION: f64 = 60.0;
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn scratch(tag: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("ctldoc-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).expect("scratch dir");
+    d
+}
+
+/// One run at a time: each takes the machine's cores, and the real-time one measures the wall clock.
+fn serial() -> MutexGuard<'static, ()> {
+    static LOCK: Mutex<()> = Mutex::new(());
+    LOCK.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// The ```python blocks of docs/controller-contract.md, in order, as one script.
+fn contract_script() -> Result<String> {
+    let path = repo().join("docs/controller-contract.md");
+    let text = std::fs::read_to_string(&path).with_context(|| format!("read {}", path.display()))?;
+    let mut blocks = Vec::new();
+    let mut current: Option<Vec<&str>> = None;
+    for line in text.lines() {
+        match (&mut current, line.trim_start()) {
+            (None, l) if l.starts_with("```python") => current = Some(Vec::new()),
+            (Some(_), l) if l.starts_with("```") => blocks.push(current.take().map(|b| b.join("\n")).unwrap_or_default()),
+            (Some(b), _) => b.push(line),
+            (None, _) => {}
+        }
+    }
+    if blocks.len() < 4 {
+        bail!("docs/controller-contract.md has {} Python blocks; the controller needs its 4 parts", blocks.len());
+    }
+    Ok(blocks.join("\n\n") + "\n")
+}
+
+/// The venv with eclipse-zenoh, created once under the target directory (as tests/python_controller.rs).
+fn python_with_zenoh() -> Result<PathBuf> {
+    let target = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
+    let venv = target.parent().unwrap_or(&target).join("pyenv");
+    let py = venv.join("bin/python");
+    let has = |py: &Path| {
+        Command::new(py).args(["-c", "import zenoh"]).stdout(Stdio::null()).stderr(Stdio::null()).status().is_ok_and(|s| s.success())
+    };
+    if py.exists() && has(&py) {
+        return Ok(py);
+    }
+    let st = Command::new("python3").args(["-m", "venv"]).arg(&venv).status().context("python3 -m venv")?;
+    if !st.success() {
+        bail!("python3 -m venv {} failed", venv.display());
+    }
+    let st = Command::new(venv.join("bin/pip"))
+        .args(["install", "--quiet", "--disable-pip-version-check", ECLIPSE_ZENOH])
+        .status()
+        .context("pip install eclipse-zenoh")?;
+    if !st.success() || !has(&py) {
+        bail!("pip install {ECLIPSE_ZENOH} into {} failed", venv.display());
+    }
+    Ok(py)
+}
+
+/// examples/rust_controller.rs, built by cargo into this target directory (once per test run).
+fn rust_example() -> Result<PathBuf> {
+    static BUILT: OnceLock<std::result::Result<PathBuf, String>> = OnceLock::new();
+    BUILT
+        .get_or_init(|| {
+            let st = Command::new(env!("CARGO"))
+                .args(["build", "--release", "--quiet", "-p", "hmc-cosim", "--example", "rust_controller"])
+                .current_dir(repo())
+                .status()
+                .map_err(|e| format!("cargo build --example rust_controller: {e}"))?;
+            if !st.success() {
+                return Err("cargo build --example rust_controller failed".into());
+            }
+            // target/release/examples/, next to the hmc binary under test (target/release/hmc).
+            let hmc = PathBuf::from(env!("CARGO_BIN_EXE_hmc"));
+            let exe = hmc.parent().map(|d| d.join("examples/rust_controller")).ok_or("no target dir")?;
+            if exe.exists() {
+                Ok(exe)
+            } else {
+                Err(format!("{} not built", exe.display()))
+            }
+        })
+        .clone()
+        .map_err(|e| anyhow!(e))
+}
+
+/// A child process killed on drop (SIGTERM, then SIGKILL), output into `log`.
+struct Proc {
+    child: Child,
+    log: PathBuf,
+    out: Option<PathBuf>,
+}
+
+impl Proc {
+    fn start(mut cmd: Command, log: PathBuf, stdout: Option<PathBuf>) -> Result<Self> {
+        let err = std::fs::File::create(&log)?;
+        let out = match &stdout {
+            Some(p) => std::fs::File::create(p)?,
+            None => err.try_clone()?,
+        };
+        let child = cmd.stdin(Stdio::null()).stdout(out).stderr(err).spawn().with_context(|| format!("start {cmd:?}"))?;
+        Ok(Self { child, log, out: stdout })
+    }
+    fn text(&self) -> String {
+        let mut t = std::fs::read_to_string(&self.log).unwrap_or_default();
+        if let Some(o) = &self.out {
+            t = format!("{}\n{t}", std::fs::read_to_string(o).unwrap_or_default());
+        }
+        t
+    }
+    fn wait(&mut self, timeout: Duration) -> Result<std::process::ExitStatus> {
+        let end = Instant::now() + timeout;
+        loop {
+            if let Some(s) = self.child.try_wait()? {
+                return Ok(s);
+            }
+            if Instant::now() > end {
+                bail!("still running after {timeout:?}:\n{}", self.text());
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+}
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        if let Ok(None) = self.child.try_wait() {
+            // SAFETY: kill(2) on our own child.
+            unsafe {
+                libc::kill(self.child.id() as libc::pid_t, libc::SIGTERM);
+            }
+            let end = Instant::now() + Duration::from_secs(5);
+            while matches!(self.child.try_wait(), Ok(None)) && Instant::now() < end {
+                std::thread::sleep(Duration::from_millis(50));
+            }
+            let _ = self.child.kill();
+        }
+        let _ = self.child.wait();
+    }
+}
+
+/// The external controller of a run.
+enum Ctl {
+    /// The built-in controller-node (`hmc run`).
+    BuiltIn,
+    /// No control, baseline configuration.
+    Baseline,
+    /// The contract page's Python blocks.
+    Doc(PathBuf),
+    /// examples/rust_controller.rs.
+    Rust(PathBuf),
+}
+
+/// What one run gave.
+struct Outcome {
+    max_radial: f64,
+    final_status: Status,
+    safe_states: u64,
+    first_step_seen: Option<u64>,
+    log: String,
+}
+
+/// `hmc run` with `sets`; an external controller is started `delay` after the launcher printed its
+/// `HMC_` lines, with those in its environment and `HMC_NODE` = the name given to `--require`.
+fn run(tag: &str, ctl: &Ctl, sets: &[String], delay: Duration) -> Result<Outcome> {
+    let dir = scratch(tag);
+    let mcap = dir.join(format!("{tag}.mcap"));
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_hmc"));
+    cmd.args(["run", "--no-progress", "-o"]).arg(&mcap).env("NO_COLOR", "1");
+    for s in sets {
+        cmd.args(["--set", s]);
+    }
+    let node = format!("{tag}-controller");
+    match ctl {
+        Ctl::BuiltIn => {}
+        Ctl::Baseline => {
+            cmd.args(["--set", "controller.kind=\"off\"", "--set", "plant.configuration=\"baseline\""]);
+        }
+        Ctl::Doc(_) | Ctl::Rust(_) => {
+            cmd.args(["--external-controller", "--require", &node]);
+        }
+    }
+    let stdout = dir.join("launcher.out");
+    let mut launcher = Proc::start(cmd, dir.join("launcher.err"), Some(stdout.clone()))?;
+    let mut controller = None;
+    if let Ctl::Doc(_) | Ctl::Rust(_) = ctl {
+        let t0 = Instant::now();
+        let vars: BTreeMap<String, String> = loop {
+            let text = std::fs::read_to_string(&stdout).unwrap_or_default();
+            if text.contains("HMC_PREFIX=") {
+                break text.lines().filter_map(|l| l.split_once('=')).filter(|(k, _)| k.starts_with("HMC_")).map(|(k, v)| (k.into(), v.into())).collect();
+            }
+            if t0.elapsed() > Duration::from_secs(30) {
+                bail!("no HMC_ lines on the launcher's stdout:\n{}", launcher.text());
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        };
+        std::thread::sleep(delay);
+        let mut c = match ctl {
+            Ctl::Doc(script) => {
+                let mut c = Command::new(python_with_zenoh()?);
+                c.arg(script);
+                c
+            }
+            Ctl::Rust(exe) => Command::new(exe),
+            _ => unreachable!(),
+        };
+        for (k, v) in &vars {
+            c.env(k, v);
+        }
+        c.env("HMC_NODE", &node).args(if let Ctl::Rust(_) = ctl { vec!["--node", node.as_str()] } else { vec![] });
+        controller = Some(Proc::start(c, dir.join("controller.log"), None)?);
+    }
+    let st = launcher.wait(Duration::from_secs(400))?;
+    let mut log = launcher.text();
+    if let Some(mut c) = controller {
+        let cst = c.wait(Duration::from_secs(20))?;
+        log = format!("{log}\n--- controller\n{}", c.text());
+        if !cst.success() {
+            bail!("the controller exited with {cst}:\n{log}");
+        }
+    }
+    if !st.success() {
+        bail!("hmc run failed ({st}):\n{log}");
+    }
+    let rec = hmc_recordings::read::Recording::open(&mcap)?;
+    let states = rec.plant_states()?;
+    let max_radial = states.iter().map(|s| s.blade_root.radial_error).fold(0.0, f64::max);
+    let safe_states = states.iter().filter(|s| s.flags.safe_state).count() as u64;
+    let final_status = rec
+        .payloads("sim/status")
+        .iter()
+        .filter_map(|m| hmc_messages::decode::<Status>(&m.data).ok())
+        .last()
+        .ok_or_else(|| anyhow!("no sim/status recorded"))?;
+    if final_status.state != RunState::Finished {
+        bail!("run ended {:?}: {:?}\n{log}", final_status.state, final_status.error);
+    }
+    let first_step_seen = states.first().map(|s| s.step);
+    Ok(Outcome { max_radial, final_status, safe_states, first_step_seen, log })
+}
+
+fn lockstep_sets() -> Vec<String> {
+    vec![format!("run.duration={LOCKSTEP_DURATION}")]
+}
+
+fn command_counters(o: &Outcome) -> hmc_messages::InputCounters {
+    o.final_status.inputs.iter().find(|c| c.topic == "controller/command").cloned().unwrap_or_default()
+}
+
+/// The baseline and the built-in controller's max radial error over the lockstep run [m], once.
+fn references() -> (f64, f64) {
+    static REF: OnceLock<(f64, f64)> = OnceLock::new();
+    *REF.get_or_init(|| {
+        let b = run("baseline", &Ctl::Baseline, &lockstep_sets(), Duration::ZERO).expect("baseline run");
+        let h = run("builtin", &Ctl::BuiltIn, &lockstep_sets(), Duration::ZERO).expect("built-in run");
+        (b.max_radial, h.max_radial)
+    })
+}
+
+#[test]
+fn the_contracts_python_and_the_rust_example_hold_the_blade_in_lockstep() -> Result<()> {
+    let _serial = serial();
+    let script = scratch("script").join("my_controller.py");
+    std::fs::write(&script, contract_script()?)?;
+    let (baseline, builtin) = references();
+    let doc = run("doc-lockstep", &Ctl::Doc(script), &lockstep_sets(), Duration::from_secs(2))?;
+    let rust = run("rust-lockstep", &Ctl::Rust(rust_example()?), &lockstep_sets(), Duration::from_secs(2))?;
+    println!(
+        "max radial root error over {LOCKSTEP_DURATION} s (lockstep): baseline {:.1} mm, built-in {:.1} mm, \
+         contract's Python {:.1} mm, Rust example {:.1} mm",
+        baseline * 1e3,
+        builtin * 1e3,
+        doc.max_radial * 1e3,
+        rust.max_radial * 1e3
+    );
+    let exchanges = (LOCKSTEP_DURATION / 0.01).round() as u64;
+    for (name, o) in [("contract's Python", &doc), ("Rust example", &rust)] {
+        assert_eq!(o.final_status.step, exchanges, "{name}: whole run");
+        let c = command_counters(o);
+        assert_eq!((c.accepted, c.rejected.values().sum::<u64>()), (exchanges + 1, 0), "{name}: every state answered once, nothing rejected: {c:?}");
+        assert!(o.max_radial <= 2.0 * builtin, "{name}: {:.4} m vs built-in {builtin:.4} m", o.max_radial);
+        assert!(o.max_radial < 0.5 * baseline, "{name}: {:.4} m vs baseline {baseline:.4} m", o.max_radial);
+        assert_eq!(o.first_step_seen, Some(0), "{name}");
+    }
+    // Same law, same states: the two runs agree (to the last bit when both use the same libm).
+    let d = (doc.max_radial - rust.max_radial).abs();
+    assert!(d <= 1e-9 * baseline.max(1.0), "Python {} m vs Rust {} m: not the same law", doc.max_radial, rust.max_radial);
+    Ok(())
+}
+
+#[test]
+fn the_contracts_python_controls_in_real_time_started_late() -> Result<()> {
+    let _serial = serial();
+    let script = scratch("script-rt").join("my_controller.py");
+    std::fs::write(&script, contract_script()?)?;
+    let (baseline, _) = references();
+    let duration = 20.0;
+    let sets = vec![format!("run.duration={duration}"), "run.pacing=\"real_time\"".to_string()];
+    let rt = run("doc-realtime", &Ctl::Doc(script), &sets, Duration::from_secs(3))?;
+    let c = command_counters(&rt);
+    let exchanges = (duration / 0.01_f64).round() as u64;
+    println!(
+        "real time {duration} s, controller started 3 s late: max radial error {:.1} mm (lockstep baseline over 60 s {:.1} mm); \
+         commands {c:?}; round trip p50 {:.0} µs p99 {:.0} µs",
+        rt.max_radial * 1e3,
+        baseline * 1e3,
+        rt.final_status.timing.command_latency_p50_us,
+        rt.final_status.timing.command_latency_p99_us
+    );
+    assert_eq!(rt.first_step_seen, Some(0), "the recording starts at state 0");
+    assert_eq!(rt.safe_states, 0, "the plant never went to the safe state: the run waited for the controller\n{}", rt.log);
+    assert_eq!(rt.final_status.step, exchanges);
+    assert_eq!(c.rejected.values().sum::<u64>(), 0, "{c:?}");
+    // Every exchange answered in time, but for a few on a loaded 2-core machine.
+    assert!(c.accepted >= exchanges * 95 / 100, "{c:?}\n{}", rt.log);
+    assert!(rt.max_radial < 0.5 * baseline, "{:.4} m vs baseline {baseline:.4} m", rt.max_radial);
+    Ok(())
+}
+
+#[test]
+fn the_contract_page_has_the_whole_controller_and_no_other_python() -> Result<()> {
+    let script = contract_script()?;
+    for needle in ["import zenoh", "class Pid", "def control(st)", "declare_token", "express=True", "math.radians(80.0)"] {
+        assert!(script.contains(needle), "the contract's Python lacks `{needle}`");
+    }
+    // Python parses it (no Zenoh needed for that).
+    let dir = scratch("syntax");
+    let path = dir.join("my_controller.py");
+    std::fs::write(&path, &script)?;
+    let out = Command::new("python3").args(["-m", "py_compile"]).arg(&path).output().context("python3 -m py_compile")?;
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    Ok(())
+}
