@@ -3,7 +3,9 @@
 //! - the page's Python blocks, extracted from the Markdown in order and run as one script (so the page
 //!   cannot drift from what works), in lockstep and in real time, through `hmc run --external-controller
 //!   --require NAME` and the `HMC_ENDPOINT`/`HMC_RUN` lines it prints;
-//! - `examples/rust_controller.rs`, the same law in Rust on the contract types, in lockstep.
+//! - `examples/rust_controller.rs`, the same law in Rust on the contract types, in lockstep;
+//! - the page's HIL rehearsal (section 14) on loopback: the shipped `configs/hil-tls/` configs with
+//!   certificates made here, mutual TLS and the access-control list, the page's Python as `controller-node`.
 //!
 //! In lockstep, 60 s of the reference scenario (wind, seed 1): each must hold the blade like the built-in
 //! controller (max radial root error within 2× of it, the acceptance of the Python example in
@@ -362,5 +364,114 @@ fn the_contract_page_has_the_whole_controller_and_no_other_python() -> Result<()
     std::fs::write(&path, &script)?;
     let out = Command::new("python3").args(["-m", "py_compile"]).arg(&path).output().context("python3 -m py_compile")?;
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    Ok(())
+}
+
+// ------------------------------------------------------------------------------------------------
+// The HIL rehearsal of the contract page (section 14), on loopback
+// ------------------------------------------------------------------------------------------------
+
+fn ca(cn: &str) -> Result<(rcgen::Certificate, rcgen::KeyPair)> {
+    let mut p = rcgen::CertificateParams::new(Vec::<String>::new())?;
+    p.distinguished_name = rcgen::DistinguishedName::new();
+    p.distinguished_name.push(rcgen::DnType::CommonName, cn);
+    p.is_ca = rcgen::IsCa::Ca(rcgen::BasicConstraints::Unconstrained);
+    p.key_usages = vec![rcgen::KeyUsagePurpose::KeyCertSign, rcgen::KeyUsagePurpose::CrlSign];
+    let key = rcgen::KeyPair::generate()?;
+    let cert = p.self_signed(&key)?;
+    Ok((cert, key))
+}
+
+/// The rig's certificates, named as configs/hil-tls/gen-certs.sh names them (ECDSA P-256, made with rcgen
+/// like tests/security_acl.rs, so the test needs no openssl).
+fn rig_certificates(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let rig = ca("hmc-cosim rig CA")?;
+    std::fs::write(dir.join("ca.pem"), rig.0.pem())?;
+    for (name, cn, sans) in [
+        ("sim-server", "hmc-sim-server", vec!["127.0.0.1", "localhost"]),
+        ("controller", "hmc-controller", vec!["hmc-controller"]),
+        ("wind", "hmc-wind", vec!["hmc-wind"]),
+        ("recorder", "hmc-recorder", vec!["hmc-recorder"]),
+    ] {
+        let mut p = rcgen::CertificateParams::new(sans.iter().map(|s| s.to_string()).collect::<Vec<_>>())?;
+        p.distinguished_name = rcgen::DistinguishedName::new();
+        p.distinguished_name.push(rcgen::DnType::CommonName, cn);
+        p.is_ca = rcgen::IsCa::ExplicitNoCa;
+        p.key_usages = vec![rcgen::KeyUsagePurpose::DigitalSignature];
+        p.extended_key_usages = vec![rcgen::ExtendedKeyUsagePurpose::ServerAuth, rcgen::ExtendedKeyUsagePurpose::ClientAuth];
+        let key = rcgen::KeyPair::generate()?;
+        let cert = p.signed_by(&key, &rig.0, &rig.1)?;
+        std::fs::write(dir.join(format!("{name}.pem")), cert.pem())?;
+        std::fs::write(dir.join(format!("{name}.key")), key.serialize_pem())?;
+    }
+    Ok(())
+}
+
+/// The shipped configs/hil-tls/<file> with only the certificate directory and the port replaced (what
+/// step 1 of the rehearsal edits on a rig: the certificate path stays, the address changes).
+fn rig_config(file: &str, certs: &Path, port: u16, out: &Path) -> Result<PathBuf> {
+    let text = std::fs::read_to_string(repo().join("configs/hil-tls").join(file))?;
+    anyhow::ensure!(text.contains("/etc/hmc-cosim/certs/") && text.contains("127.0.0.1:7447"), "{file} layout changed");
+    let text = text.replace("/etc/hmc-cosim/certs", &certs.display().to_string()).replace("127.0.0.1:7447", &format!("127.0.0.1:{port}"));
+    let path = out.join(file);
+    std::fs::write(&path, text)?;
+    Ok(path)
+}
+
+/// Steps 2–4 and 7 of the rehearsal: sim-server, wind-node and recorder with their TLS configs, real time,
+/// and the page's Python controller, unchanged, on the controller certificate with the node name the
+/// access-control list allows (`controller-node`).
+#[test]
+fn the_hil_rehearsal_runs_the_contracts_python_over_mutual_tls() -> Result<()> {
+    let _serial = serial();
+    let dir = scratch("hil");
+    let certs = dir.join("certs");
+    rig_certificates(&certs)?;
+    let port = std::net::TcpListener::bind("127.0.0.1:0")?.local_addr()?.port();
+    let cfg = |f: &str| rig_config(f, &certs, port, &dir);
+    let script = dir.join("my_controller.py");
+    std::fs::write(&script, contract_script()?)?;
+    let summary = dir.join("status.json");
+    let mcap = dir.join("rig1.mcap");
+    let duration = 10.0;
+    let sets = ["--run".to_string(), "rig1".into(), "--set".into(), "controller.kind=\"external\"".into(), "--set".into(),
+        "run.pacing=\"real_time\"".into(), "--set".into(), format!("run.duration={duration}"), "--log".into(), "info".into()];
+    let hmc = |sub: &str, config: PathBuf| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_hmc"));
+        c.arg(sub).arg("--zenoh-config").arg(config).args(&sets).env("NO_COLOR", "1");
+        c
+    };
+    let mut server = hmc("sim-server", cfg("sim-server.json5")?);
+    server.args(["--require", "controller-node", "--require", "recorder", "--summary-json"]).arg(&summary);
+    let mut server = Proc::start(server, dir.join("sim-server.log"), None)?;
+    let _wind = Proc::start(hmc("wind-node", cfg("wind-node.json5")?), dir.join("wind-node.log"), None)?;
+    let mut recorder = hmc("recorder", cfg("recorder.json5")?);
+    recorder.arg("--output").arg(&mcap);
+    let mut recorder = Proc::start(recorder, dir.join("recorder.log"), None)?;
+    let mut ctl = Command::new(python_with_zenoh()?);
+    ctl.arg(&script)
+        .env("HMC_ZENOH_CONFIG", cfg("controller-node.json5")?)
+        .env("HMC_RUN", "rig1")
+        .env("HMC_NODE", "controller-node");
+    let mut ctl = Proc::start(ctl, dir.join("controller.log"), None)?;
+    let st = server.wait(Duration::from_secs(120))?;
+    let cst = ctl.wait(Duration::from_secs(20))?;
+    let logs = || format!("--- sim-server\n{}\n--- controller\n{}", server.text(), ctl.text());
+    assert!(st.success(), "{}", logs());
+    assert!(cst.success(), "{}", logs());
+    recorder.wait(Duration::from_secs(20))?;
+    let fin: Status = serde_json::from_slice(&std::fs::read(&summary)?)?;
+    let c = fin.inputs.iter().find(|c| c.topic == "controller/command").cloned().unwrap_or_default();
+    let exchanges = (duration / 0.01_f64).round() as u64;
+    println!("HIL rehearsal over mutual TLS, real time {duration} s: {c:?}, round trip p99 {:.0} µs", fin.timing.command_latency_p99_us);
+    assert_eq!((fin.state, fin.step), (RunState::Finished, exchanges), "{}", logs());
+    assert!(fin.nodes_alive.iter().any(|n| n == "controller-node"), "{:?}", fin.nodes_alive);
+    assert_eq!(c.rejected.values().sum::<u64>(), 0, "{c:?}");
+    assert!(c.accepted >= exchanges * 95 / 100, "{c:?}\n{}", logs());
+    let rec = hmc_recordings::read::Recording::open(&mcap)?;
+    let states = rec.plant_states()?;
+    assert_eq!(states.first().map(|s| s.step), Some(0));
+    assert_eq!(states.iter().filter(|s| s.flags.safe_state).count(), 0, "no safe state\n{}", logs());
     Ok(())
 }

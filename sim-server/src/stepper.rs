@@ -436,12 +436,21 @@ impl Stepper {
                 return Err(Halt::Stop);
             }
             if start.elapsed() >= timeout {
+                // hmc's own nodes are started as `hmc <name>`; any other name is a node of the user's
+                // (an external controller given to --require), whose token may also have been dropped
+                // by an access-control list (the HIL configs allow only hmc's node names).
+                let own = ["wind-node", "controller-node", "recorder", "live-bridge"];
+                let hint = match missing.iter().find(|n| own.contains(&n.as_str())) {
+                    Some(n) => format!("start {} (e.g. `hmc {n}`)", if missing.len() == 1 { "it" } else { "them" }),
+                    None => "is the node running with this run prefix, and does it declare its liveliness token \
+                             alive/<name>? (an access-control list may drop tokens of other names, \
+                             docs/controller-contract.md)"
+                        .to_string(),
+                };
                 return Err(Halt::Fail(format!(
-                    "startup: {} not alive after {:.1} s (run.startup_timeout); start {} (e.g. `hmc {}`)",
+                    "startup: {} not alive after {:.1} s (run.startup_timeout); {hint}",
                     missing.join(", "),
                     timeout.as_secs_f64(),
-                    if missing.len() == 1 { "it" } else { "them" },
-                    missing[0]
                 )));
             }
             if !logged && start.elapsed() > Duration::from_millis(500) {
