@@ -97,7 +97,15 @@ fn rust_example() -> Result<PathBuf> {
     static BUILT: OnceLock<std::result::Result<PathBuf, String>> = OnceLock::new();
     BUILT
         .get_or_init(|| {
-            let st = Command::new(env!("CARGO"))
+            let mut cargo = Command::new(env!("CARGO"));
+            // Without the variables `cargo test` sets for a test process: with them the inner build sees
+            // another environment than a build from the shell, and recompiles a good part of the graph.
+            for (k, _) in std::env::vars() {
+                if (k.starts_with("CARGO_") && k != "CARGO_HOME") || ["LD_LIBRARY_PATH", "RUSTUP_TOOLCHAIN_SOURCE", "RUST_RECURSION_COUNT"].contains(&k.as_str()) {
+                    cargo.env_remove(k);
+                }
+            }
+            let st = cargo
                 .args(["build", "--release", "--quiet", "-p", "hmc-cosim", "--example", "rust_controller"])
                 .current_dir(repo())
                 .status()
