@@ -75,8 +75,95 @@ pub trait Validate {
     }
 }
 
+/// A JSON value parsed strictly: an object with a repeated key is an error (RFC 8259 §4 leaves duplicate
+/// names to the implementation; serde_json keeps the last one, which would let a payload mean two things).
+struct StrictJson(serde_json::Value);
+
+impl<'de> serde::Deserialize<'de> for StrictJson {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(StrictVisitor).map(StrictJson)
+    }
+}
+
+struct StrictVisitor;
+
+impl<'de> serde::de::Visitor<'de> for StrictVisitor {
+    type Value = serde_json::Value;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a JSON value")
+    }
+    fn visit_bool<E>(self, v: bool) -> Result<Self::Value, E> {
+        Ok(v.into())
+    }
+    fn visit_i64<E>(self, v: i64) -> Result<Self::Value, E> {
+        Ok(v.into())
+    }
+    fn visit_u64<E>(self, v: u64) -> Result<Self::Value, E> {
+        Ok(v.into())
+    }
+    fn visit_f64<E>(self, v: f64) -> Result<Self::Value, E> {
+        Ok(serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, serde_json::Value::Number))
+    }
+    fn visit_str<E>(self, v: &str) -> Result<Self::Value, E> {
+        Ok(v.into())
+    }
+    fn visit_string<E>(self, v: String) -> Result<Self::Value, E> {
+        Ok(v.into())
+    }
+    fn visit_unit<E>(self) -> Result<Self::Value, E> {
+        Ok(serde_json::Value::Null)
+    }
+    fn visit_none<E>(self) -> Result<Self::Value, E> {
+        Ok(serde_json::Value::Null)
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+        let mut out = Vec::new();
+        while let Some(StrictJson(v)) = seq.next_element()? {
+            out.push(v);
+        }
+        Ok(serde_json::Value::Array(out))
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+        let mut out = serde_json::Map::new();
+        while let Some(key) = map.next_key::<String>()? {
+            if out.contains_key(&key) {
+                return Err(serde::de::Error::custom(format!("duplicate key `{key}`")));
+            }
+            let StrictJson(v) = map.next_value()?;
+            out.insert(key, v);
+        }
+        Ok(serde_json::Value::Object(out))
+    }
+}
+
+fn json_kind(v: &serde_json::Value) -> &'static str {
+    match v {
+        serde_json::Value::Null => "null",
+        serde_json::Value::Bool(_) => "a boolean",
+        serde_json::Value::Number(_) => "a number",
+        serde_json::Value::String(_) => "a string",
+        serde_json::Value::Array(_) => "an array",
+        serde_json::Value::Object(_) => "an object",
+    }
+}
+
+/// The first path where `input` has an array and the message's own encoding `canonical` an object.
+fn array_for_object(input: &serde_json::Value, canonical: &serde_json::Value, path: &str) -> Option<String> {
+    use serde_json::Value::{Array, Object};
+    match (input, canonical) {
+        (Array(_), Object(_)) => Some(if path.is_empty() { "(top level)".into() } else { path.to_string() }),
+        (Object(a), Object(b)) => b.iter().find_map(|(k, vb)| {
+            let p = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
+            a.get(k).and_then(|va| array_for_object(va, vb, &p))
+        }),
+        (Array(a), Array(b)) => a.iter().zip(b).enumerate().find_map(|(i, (va, vb))| array_for_object(va, vb, &format!("{path}[{i}]"))),
+        _ => None,
+    }
+}
+
 /// Decode and validate a payload of type `T`.
-pub fn decode<T: DeserializeOwned + Validate>(bytes: &[u8]) -> Result<T, Rejection> {
+pub fn decode<T: DeserializeOwned + Serialize + Validate>(bytes: &[u8]) -> Result<T, Rejection> {
     if bytes.len() > MAX_PAYLOAD_BYTES {
         return Err(Rejection::new(
             T::NAME,
@@ -86,11 +173,31 @@ pub fn decode<T: DeserializeOwned + Validate>(bytes: &[u8]) -> Result<T, Rejecti
     }
     let text = std::str::from_utf8(bytes)
         .map_err(|e| Rejection::new(T::NAME, RejectReason::Malformed, format!("not UTF-8: {e}")))?;
-    // First parse as untyped JSON to tell garbage apart from the wrong schema.
-    let value: serde_json::Value = serde_json::from_str(text)
-        .map_err(|e| Rejection::new(T::NAME, RejectReason::Malformed, format!("not JSON: {e}")))?;
-    let msg: T = serde_json::from_value(value)
+    // First parse as untyped JSON to tell garbage apart from the wrong schema. Strict: a repeated key is
+    // malformed (serde_json alone keeps the last one, so two readers could see two different messages).
+    let value: serde_json::Value = serde_json::from_str::<StrictJson>(text)
+        .map_err(|e| Rejection::new(T::NAME, RejectReason::Malformed, format!("not strict JSON: {e}")))?
+        .0;
+    if !value.is_object() {
+        return Err(Rejection::new(
+            T::NAME,
+            RejectReason::WrongSchema,
+            format!("expected a JSON object, found {}", json_kind(&value)),
+        ));
+    }
+    let msg: T = serde_json::from_value(value.clone())
         .map_err(|e| Rejection::new(T::NAME, RejectReason::WrongSchema, e.to_string()))?;
+    // serde's derived structs also accept a JSON array (fields by position): refuse an array wherever the
+    // message's own encoding has an object.
+    let canonical = serde_json::to_value(&msg)
+        .map_err(|e| Rejection::new(T::NAME, RejectReason::WrongSchema, format!("cannot re-encode: {e}")))?;
+    if let Some(path) = array_for_object(&value, &canonical, "") {
+        return Err(Rejection::new(
+            T::NAME,
+            RejectReason::WrongSchema,
+            format!("`{path}` is a JSON array where an object is expected"),
+        ));
+    }
     if msg.schema_version() != SCHEMA_VERSION {
         return Err(Rejection::new(
             T::NAME,
@@ -281,6 +388,61 @@ mod tests {
         assert_eq!(decode::<Command>(v.to_string().as_bytes()).unwrap_err().reason, RejectReason::WrongVersion);
         let big = vec![b' '; MAX_PAYLOAD_BYTES + 1];
         assert_eq!(decode::<Command>(&big).unwrap_err().reason, RejectReason::TooLarge);
+    }
+
+    #[test]
+    fn a_repeated_key_is_malformed_not_last_wins() {
+        // Two `controller_id` keys: serde_json alone would keep the second one.
+        let text = serde_json::to_string(&command()).unwrap().replacen("\"controller_id\":\"test\"", "\"controller_id\":\"test\",\"controller_id\":\"impostor\"", 1);
+        assert!(text.contains("impostor"), "{text}");
+        let r = decode::<Command>(text.as_bytes()).unwrap_err();
+        assert_eq!(r.reason, RejectReason::Malformed, "{r}");
+        assert!(r.detail.contains("duplicate key `controller_id`"), "{r}");
+        // Also inside a nested object.
+        let text = br#"{"request":"pause","request":"stop"}"#;
+        assert_eq!(decode::<ControlRequest>(text).unwrap_err().reason, RejectReason::Malformed);
+    }
+
+    /// The values of a JSON object's text as an array, in the text's order (serde_json's `Map` sorts keys).
+    fn fields_in_order(object: &str) -> serde_json::Value {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = Vec<serde_json::Value>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("an object")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut m: A) -> Result<Self::Value, A::Error> {
+                let mut out = Vec::new();
+                while let Some((_, v)) = m.next_entry::<String, serde_json::Value>()? {
+                    out.push(v);
+                }
+                Ok(out)
+            }
+        }
+        use serde::Deserializer as _;
+        serde_json::Value::Array(serde_json::Deserializer::from_str(object).deserialize_map(V).unwrap())
+    }
+
+    #[test]
+    fn a_json_array_is_refused_where_an_object_is_expected() {
+        // serde's derive reads a struct from an array of its fields in order: the whole message as an array …
+        let as_array = fields_in_order(&serde_json::to_string(&command()).unwrap()).to_string();
+        let back: Command = serde_json::from_str(&as_array).expect("serde alone reads the array by position");
+        assert_eq!(back, command());
+        let r = decode::<Command>(as_array.as_bytes()).unwrap_err();
+        assert_eq!(r.reason, RejectReason::WrongSchema, "{r}");
+        assert!(r.detail.contains("expected a JSON object, found an array"), "{r}");
+        for t in ["[]", "1", "\"x\"", "null"] {
+            assert_eq!(decode::<Command>(t.as_bytes()).unwrap_err().reason, RejectReason::WrongSchema, "{t}");
+        }
+        // … and a nested struct (the plant state's `blade_root`) given as an array.
+        let s = PlantState { schema_version: SCHEMA_VERSION, ..Default::default() };
+        let mut v = serde_json::to_value(&s).unwrap();
+        assert!(decode::<PlantState>(v.to_string().as_bytes()).is_ok(), "the valid state decodes");
+        v["blade_root"] = fields_in_order(&serde_json::to_string(&s.blade_root).unwrap());
+        let r = decode::<PlantState>(v.to_string().as_bytes()).unwrap_err();
+        assert_eq!(r.reason, RejectReason::WrongSchema, "{r}");
+        assert!(r.detail.contains("`blade_root` is a JSON array"), "{r}");
     }
 
     #[test]
