@@ -63,8 +63,9 @@ impl Rejection {
     }
 }
 
-/// Checks beyond the JSON shape: schema version, finiteness, physical ranges.
-pub trait Validate {
+/// Checks beyond the JSON shape: schema version, finiteness, physical ranges. `Serialize` so that
+/// [`decode`] can compare the input's shape with the message's own encoding.
+pub trait Validate: Serialize {
     /// Type name used in rejections.
     const NAME: &'static str;
     /// The `schema_version` field.
@@ -163,7 +164,7 @@ fn array_for_object(input: &serde_json::Value, canonical: &serde_json::Value, pa
 }
 
 /// Decode and validate a payload of type `T`.
-pub fn decode<T: DeserializeOwned + Serialize + Validate>(bytes: &[u8]) -> Result<T, Rejection> {
+pub fn decode<T: DeserializeOwned + Validate>(bytes: &[u8]) -> Result<T, Rejection> {
     if bytes.len() > MAX_PAYLOAD_BYTES {
         return Err(Rejection::new(
             T::NAME,

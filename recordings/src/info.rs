@@ -55,6 +55,8 @@ pub struct RecordingInfo {
     pub complete: bool,
     /// Why reading stopped early (truncated file).
     pub truncation: Option<String>,
+    /// Damage found (each naming its byte offset).
+    pub corruption: Vec<String>,
 }
 
 impl RecordingInfo {
@@ -106,6 +108,7 @@ pub fn describe(rec: &Recording) -> RecordingInfo {
         metadata: rec.metadata.clone(),
         complete: rec.complete,
         truncation: rec.truncation.clone(),
+        corruption: rec.corruption.clone(),
     }
 }
 
@@ -115,10 +118,15 @@ pub fn format_info(path: &std::path::Path, info: &RecordingInfo) -> String {
     let _ = writeln!(out, "file:      {} ({:.2} MB)", path.display(), info.file_bytes as f64 / 1e6);
     let status = if info.complete {
         "complete".to_string()
+    } else if !info.corruption.is_empty() {
+        format!("DAMAGED ({} damaged part(s); the messages around them are counted)", info.corruption.len())
     } else {
         format!("TRUNCATED ({})", info.truncation.as_deref().unwrap_or("no footer"))
     };
     let _ = writeln!(out, "status:    {status}");
+    for c in &info.corruption {
+        let _ = writeln!(out, "  {c}");
+    }
     if let Some(run) = info.metadata.get(crate::read::meta::RUN) {
         for k in ["run_id", "prefix", "seed", "pacing", "version"] {
             if let Some(v) = run.get(k) {

@@ -168,7 +168,16 @@ impl Kpis {
     /// KPIs over the states with `sim_time >= skip_before`. An empty series gives `samples == 0` and
     /// NaN / ±∞ statistics (the table prints them as `n/a`).
     pub fn from_states<'a>(states: impl Iterator<Item = &'a PlantState>, skip_before: f64) -> Kpis {
-        let mut k = Kpis {
+        let mut k = Kpis::new(skip_before);
+        for s in states {
+            k.push(s);
+        }
+        k.finish()
+    }
+
+    /// An empty accumulator: [`Kpis::push`] every state, then [`Kpis::finish`] (streaming, O(1) memory).
+    pub fn new(skip_before: f64) -> Kpis {
+        Kpis {
             skip_before,
             samples: 0,
             t_start: f64::NAN,
@@ -192,10 +201,15 @@ impl Kpis {
             uqc_slip_limit: Stat::empty(),
             gyro_angle: Stat::empty(),
             flags: FlagCounts::default(),
-        };
-        for s in states {
-            if s.sim_time < skip_before {
-                continue;
+        }
+    }
+
+    /// Add one state (ignored when `sim_time < skip_before`).
+    pub fn push(&mut self, s: &PlantState) {
+        let k = self;
+        {
+            if s.sim_time < k.skip_before {
+                return;
             }
             if k.samples == 0 {
                 k.t_start = s.sim_time;
@@ -238,6 +252,11 @@ impl Kpis {
             fc.fault_active += u64::from(f.fault_active);
             fc.sensor_dropout += u64::from(f.sensor_dropout);
         }
+    }
+
+    /// The statistics of the states pushed.
+    pub fn finish(mut self) -> Kpis {
+        let k = &mut self;
         for st in [
             &mut k.radial_error,
             &mut k.axial_error,
@@ -261,7 +280,7 @@ impl Kpis {
         for st in &mut k.xy_stroke {
             st.finish();
         }
-        k
+        self
     }
 
     /// The rows of the table, in display units: (label, unit, value).
@@ -405,10 +424,34 @@ pub fn kpis_from_mcap(path: impl AsRef<std::path::Path>) -> anyhow::Result<Kpis>
 pub fn kpis_from_mcap_with(path: impl AsRef<std::path::Path>, skip_before: Option<f64>, allow_truncated: bool) -> anyhow::Result<Kpis> {
     let rec = crate::read::Recording::open(path.as_ref())?;
     rec.require_complete(allow_truncated)?;
-    let states = rec.plant_states()?;
-    let duration = states.last().map(|s| s.sim_time).unwrap_or(0.0);
+    Ok(kpis_of_recording(&rec, skip_before)?.0)
+}
+
+/// KPIs of an opened recording in one streaming pass (memory independent of the run's length), and what
+/// was skipped as undecodable on `plant/state` (warned about once). Without `skip_before` the study's rule
+/// [`default_skip`] of the last state's time applies: it is either 0 or [`STUDY_TRANSIENT_SKIP`], so both
+/// are accumulated and the right one kept at the end.
+pub fn kpis_of_recording(rec: &crate::read::Recording, skip_before: Option<f64>) -> anyhow::Result<(Kpis, crate::read::Skipped)> {
+    let mut states = rec.decoded::<PlantState>("plant/state");
+    let skips: Vec<f64> = match skip_before {
+        Some(s) => vec![s],
+        None => vec![0.0, STUDY_TRANSIENT_SKIP],
+    };
+    let mut acc: Vec<Kpis> = skips.iter().map(|&s| Kpis::new(s)).collect();
+    let mut last: Option<f64> = None;
+    for s in states.by_ref() {
+        last = Some(s.sim_time);
+        for k in &mut acc {
+            k.push(&s);
+        }
+    }
+    states.skipped.warn(&rec.path, "plant/state");
+    let Some(duration) = last else {
+        anyhow::bail!("{} holds no decodable plant/state messages ({})", rec.path.display(), states.skipped.line("plant/state"));
+    };
     let skip = skip_before.unwrap_or_else(|| default_skip(duration));
-    Ok(Kpis::from_states(states.iter(), skip))
+    let k = acc.into_iter().find(|k| k.skip_before == skip).ok_or_else(|| anyhow::anyhow!("default_skip gave {skip} s, not 0 or {STUDY_TRANSIENT_SKIP} s"))?;
+    Ok((k.finish(), states.skipped))
 }
 
 #[cfg(test)]

@@ -20,6 +20,7 @@ pub mod record;
 pub mod replay;
 pub mod report;
 pub mod resim;
+pub mod scan;
 pub mod sink;
 
 pub use info::{info, InfoArgs, RecordingInfo};

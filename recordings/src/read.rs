@@ -1,18 +1,20 @@
 //! Reading a recording: channels, metadata, messages, and what was lost if the file is incomplete.
 //!
-//! The reader scans the data section linearly (it never needs the summary), so a file whose recorder was
-//! killed — complete chunks, no summary, no footer — is read up to its last complete chunk and reported as
-//! truncated. Commands refuse a truncated file unless given `--allow-truncated`.
+//! The reader ([`crate::scan`]) streams the data section linearly (it never needs the summary) with every
+//! allocation bounded, so a file whose recorder was killed — complete chunks, no summary, no footer — is
+//! read up to its last complete chunk and reported as truncated, and a damaged file (a flipped byte, a
+//! wrong size field) is read around its damaged chunks, each reported with its byte offset. Commands refuse
+//! a truncated or damaged file unless given `--allow-truncated`.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{anyhow, bail, Result};
 use hmc_messages::scenario::Scenario;
 use hmc_messages::PlantState;
-use mcap::read::{ChunkFlattener, Options};
-use mcap::records::Record;
 use serde::Deserialize;
+
+use crate::scan::{Entry, Scanner};
 
 /// Metadata record names written by the recorder.
 pub mod meta {
@@ -73,12 +75,12 @@ impl PayloadHeader {
     }
 }
 
-/// A recording opened for reading. The file's bytes are held in memory (compressed); messages are
-/// decompressed on each pass.
+/// A recording opened for reading. Only its description is held in memory; every pass over the messages
+/// streams the file again through the bounded [`Scanner`] (memory independent of the run's length).
 pub struct Recording {
     /// File path.
     pub path: PathBuf,
-    bytes: Vec<u8>,
+    file_len: u64,
     /// Channels by id.
     pub channels: BTreeMap<u16, ChannelInfo>,
     /// Metadata records by name.
@@ -87,115 +89,179 @@ pub struct Recording {
     pub counts: BTreeMap<u16, u64>,
     /// First and last log time over all messages [ns since the epoch].
     pub log_time_range: Option<(u64, u64)>,
-    /// True when the footer was read: the recorder closed the file properly.
+    /// True when the footer was read and nothing was damaged: the recorder closed the file properly.
     pub complete: bool,
-    /// Why reading stopped before the footer, for an incomplete file.
+    /// Why reading stopped before the footer, for a file that really ends early (killed recorder).
     pub truncation: Option<String>,
+    /// Damage found, each naming its byte offset: parts skipped (a bad chunk) and what ended the scan.
+    pub corruption: Vec<String>,
+}
+
+/// Undecodable messages skipped on one topic.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Skipped {
+    /// Messages of the topic seen.
+    pub seen: u64,
+    /// Of these, skipped because they do not decode.
+    pub skipped: u64,
+    /// The first one skipped: "#index: reason".
+    pub first: Option<String>,
+}
+
+impl Skipped {
+    /// Warn once (with the count) when anything was skipped.
+    pub fn warn(&self, path: &Path, topic: &str) {
+        if self.skipped > 0 {
+            tracing::warn!(
+                "{}: skipped {} of {} {topic} messages that do not decode (first {}); computed from the rest",
+                path.display(),
+                self.skipped,
+                self.seen,
+                self.first.as_deref().unwrap_or("")
+            );
+        }
+    }
+    /// One line for reports, e.g. `plant/state: 1 of 6001 skipped (first #1943: …)`.
+    pub fn line(&self, topic: &str) -> String {
+        format!("{topic}: {} of {} skipped (first {})", self.skipped, self.seen, self.first.as_deref().unwrap_or(""))
+    }
+}
+
+/// Decoded payloads of one topic, in file order; undecodable ones are skipped and counted in
+/// [`Decoded::skipped`].
+pub struct Decoded<T> {
+    messages: Messages,
+    channel: Option<u16>,
+    /// What was skipped so far.
+    pub skipped: Skipped,
+    _t: std::marker::PhantomData<T>,
+}
+
+impl<T: serde::de::DeserializeOwned + hmc_messages::Validate> Iterator for Decoded<T> {
+    type Item = T;
+    fn next(&mut self) -> Option<T> {
+        let id = self.channel?;
+        for m in self.messages.by_ref() {
+            if m.channel != id {
+                continue;
+            }
+            let i = self.skipped.seen;
+            self.skipped.seen += 1;
+            match hmc_messages::decode::<T>(&m.data) {
+                Ok(v) => return Some(v),
+                Err(e) => {
+                    self.skipped.skipped += 1;
+                    if self.skipped.first.is_none() {
+                        self.skipped.first = Some(format!("#{i}: {e}"));
+                    }
+                }
+            }
+        }
+        None
+    }
+}
+
+/// Every message of a recording in file order, streamed.
+pub struct Messages {
+    scanner: Option<Scanner>,
+}
+
+impl Iterator for Messages {
+    type Item = RecordedMessage;
+    fn next(&mut self) -> Option<RecordedMessage> {
+        let s = self.scanner.as_mut()?;
+        loop {
+            match s.next_entry()? {
+                Entry::Message(m) => return Some(m),
+                _ => continue,
+            }
+        }
+    }
 }
 
 impl Recording {
-    /// Open and scan a recording. Fails with a clear message for a missing, empty or non-MCAP file and for
-    /// a file truncated before its first message; a file truncated later opens with `complete == false`.
+    /// Open and scan a recording. Fails with a clear message for a missing, empty, non-regular or non-MCAP
+    /// file and for a file with no readable message; a file truncated or damaged later opens with
+    /// `complete == false` (see [`Recording::require_complete`]).
     pub fn open(path: &Path) -> Result<Self> {
-        let bytes = std::fs::read(path).with_context(|| format!("cannot read recording {}", path.display()))?;
-        if bytes.len() < mcap::MAGIC.len() || &bytes[..mcap::MAGIC.len()] != mcap::MAGIC {
-            bail!(
-                "{} is not an MCAP file (it does not start with the MCAP magic bytes; {} bytes)",
-                path.display(),
-                bytes.len()
-            );
-        }
-        let mut rec = Recording {
-            path: path.to_path_buf(),
-            bytes,
-            channels: BTreeMap::new(),
-            metadata: BTreeMap::new(),
-            counts: BTreeMap::new(),
-            log_time_range: None,
-            complete: false,
-            truncation: None,
-        };
+        let mut scanner = Scanner::open(path)?;
         let mut schemas: BTreeMap<u16, (String, String)> = BTreeMap::new();
         let mut channels = BTreeMap::new();
         let mut metadata = BTreeMap::new();
         let mut counts = BTreeMap::new();
         let mut range: Option<(u64, u64)> = None;
-        let mut complete = false;
-        let mut truncation = None;
-        let reader = ChunkFlattener::new_with_options(&rec.bytes, Options::IgnoreEndMagic.into())
-            .map_err(|e| anyhow!("{}: cannot read MCAP: {e}", path.display()))?;
-        for r in reader {
-            match r {
-                Ok(Record::Schema { header, .. }) => {
-                    schemas.insert(header.id, (header.name, header.encoding));
+        for e in scanner.by_ref() {
+            match e {
+                Entry::Schema { id, name, encoding } => {
+                    schemas.insert(id, (name, encoding));
                 }
-                Ok(Record::Channel(c)) => {
-                    let (schema_name, schema_encoding) = match schemas.get(&c.schema_id) {
+                Entry::Channel { id, schema_id, topic, message_encoding } => {
+                    let (schema_name, schema_encoding) = match schemas.get(&schema_id) {
                         Some((n, e)) => (Some(n.clone()), Some(e.clone())),
                         None => (None, None),
                     };
-                    channels.insert(
-                        c.id,
-                        ChannelInfo { id: c.id, topic: c.topic, message_encoding: c.message_encoding, schema_name, schema_encoding },
-                    );
+                    channels.insert(id, ChannelInfo { id, topic, message_encoding, schema_name, schema_encoding });
                 }
-                Ok(Record::Message { header, .. }) => {
-                    *counts.entry(header.channel_id).or_insert(0u64) += 1;
+                Entry::Message(m) => {
+                    *counts.entry(m.channel).or_insert(0u64) += 1;
                     range = Some(match range {
-                        None => (header.log_time, header.log_time),
-                        Some((a, b)) => (a.min(header.log_time), b.max(header.log_time)),
+                        None => (m.log_time, m.log_time),
+                        Some((a, b)) => (a.min(m.log_time), b.max(m.log_time)),
                     });
                 }
-                Ok(Record::Metadata(m)) => {
-                    metadata.insert(m.name, m.metadata);
+                Entry::Metadata { name, metadata: m } => {
+                    metadata.insert(name, m);
                 }
-                Ok(Record::Footer(_)) => {
-                    complete = true;
-                    break;
-                }
-                Ok(_) => {}
-                Err(e) => {
-                    truncation = Some(e.to_string());
-                    break;
-                }
+                Entry::Footer => break,
             }
         }
-        if !complete && truncation.is_none() {
-            truncation = Some("file ends before the MCAP footer".into());
+        let mut corruption: Vec<String> = scanner.skipped.iter().map(ToString::to_string).collect();
+        let mut truncation = None;
+        match &scanner.stopped {
+            Some(p) if p.is_truncation() => truncation = Some(p.to_string()),
+            Some(p) => corruption.push(p.to_string()),
+            None => {}
         }
+        let complete = scanner.footer && corruption.is_empty() && truncation.is_none();
         if counts.is_empty() && !complete {
-            bail!(
-                "{} is truncated before its first message ({}): nothing to recover",
-                path.display(),
-                truncation.unwrap_or_default()
-            );
+            if let Some(t) = truncation.filter(|_| corruption.is_empty()) {
+                bail!("{} is truncated before its first message ({t}): nothing to recover", path.display());
+            }
+            bail!("{} has no readable message: {}", path.display(), corruption.join("; "));
         }
-        rec.channels = channels;
-        rec.metadata = metadata;
-        rec.counts = counts;
-        rec.log_time_range = range;
-        rec.complete = complete;
-        rec.truncation = truncation;
-        Ok(rec)
+        Ok(Recording {
+            path: path.to_path_buf(),
+            file_len: scanner.file_len(),
+            channels,
+            metadata,
+            counts,
+            log_time_range: range,
+            complete,
+            truncation,
+            corruption,
+        })
     }
 
     /// Size of the file [bytes].
     pub fn file_len(&self) -> u64 {
-        self.bytes.len() as u64
+        self.file_len
     }
 
-    /// Error for an incomplete file unless `allow_truncated`.
+    /// Error for an incomplete (truncated or damaged) file unless `allow_truncated`.
     pub fn require_complete(&self, allow_truncated: bool) -> Result<()> {
         if self.complete || allow_truncated {
             if !self.complete {
-                tracing::warn!(
-                    "{} is truncated ({}); using the {} messages recovered",
-                    self.path.display(),
-                    self.truncation.as_deref().unwrap_or(""),
-                    self.total_messages()
-                );
+                tracing::warn!("{} is {}; using the {} messages recovered", self.path.display(), self.defect(), self.total_messages());
             }
             return Ok(());
+        }
+        if !self.corruption.is_empty() {
+            return Err(anyhow!(
+                "{} is damaged: {}; {} messages readable. Pass --allow-truncated to use them.",
+                self.path.display(),
+                self.defect(),
+                self.total_messages()
+            ));
         }
         Err(anyhow!(
             "{} is truncated ({}; {} messages recovered up to there). The recorder did not close it — \
@@ -206,25 +272,30 @@ impl Recording {
         ))
     }
 
+    /// What is wrong with an incomplete file, in one phrase.
+    pub fn defect(&self) -> String {
+        match (self.corruption.as_slice(), &self.truncation) {
+            ([], Some(t)) => format!("truncated ({t})"),
+            ([], None) => "complete".into(),
+            ([one], _) => one.clone(),
+            (many, _) => format!("{} (and {} more damaged part(s))", many[0], many.len() - 1),
+        }
+    }
+
     /// Total number of messages.
     pub fn total_messages(&self) -> u64 {
         self.counts.values().sum()
     }
 
-    /// Every message in file order. Reading stops silently at the truncation point (already reported by
-    /// [`Recording::open`]).
-    pub fn messages(&self) -> impl Iterator<Item = RecordedMessage> + '_ {
-        let reader = ChunkFlattener::new_with_options(&self.bytes, Options::IgnoreEndMagic.into()).ok();
-        reader.into_iter().flatten().map_while(|r| r.ok()).filter_map(|r| match r {
-            Record::Message { header, data } => Some(RecordedMessage {
-                channel: header.channel_id,
-                sequence: header.sequence,
-                log_time: header.log_time,
-                publish_time: header.publish_time,
-                data: data.into_owned(),
-            }),
-            _ => None,
-        })
+    /// Every message in file order, streamed from the file. Damaged parts are skipped and reading stops
+    /// at the truncation point, as reported by [`Recording::open`].
+    pub fn messages(&self) -> Messages {
+        Messages { scanner: Scanner::open(&self.path).ok() }
+    }
+
+    /// The payloads of topic `rel` decoded as `T`, streamed; undecodable ones are skipped and counted.
+    pub fn decoded<T>(&self, rel: &str) -> Decoded<T> {
+        Decoded { messages: self.messages(), channel: self.channel_id(rel), skipped: Skipped::default(), _t: std::marker::PhantomData }
     }
 
     /// The run prefix of the recording (metadata `run.prefix`), else guessed from the `plant/state` topic.
@@ -266,20 +337,17 @@ impl Recording {
         }
     }
 
-    /// Every recorded plant state, decoded and validated. A payload that does not decode is an error
-    /// naming its position.
+    /// Every recorded plant state that decodes and validates, in file order (held in memory: for long runs
+    /// prefer [`Recording::decoded`]). Undecodable states are skipped, counted and warned about once; no
+    /// decodable state at all is an error.
     pub fn plant_states(&self) -> Result<Vec<PlantState>> {
-        let msgs = self.payloads("plant/state");
-        if msgs.is_empty() {
-            bail!("{} holds no plant/state messages", self.path.display());
+        let mut it = self.decoded::<PlantState>("plant/state");
+        let states: Vec<PlantState> = it.by_ref().collect();
+        it.skipped.warn(&self.path, "plant/state");
+        if states.is_empty() {
+            bail!("{} holds no decodable plant/state messages ({})", self.path.display(), it.skipped.line("plant/state"));
         }
-        msgs.iter()
-            .enumerate()
-            .map(|(i, m)| {
-                hmc_messages::decode::<PlantState>(&m.data)
-                    .map_err(|e| anyhow!("{}: plant/state message #{i} does not decode: {e}", self.path.display()))
-            })
-            .collect()
+        Ok(states)
     }
 
     /// The scenario recorded in the metadata.
