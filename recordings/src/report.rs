@@ -18,7 +18,7 @@ use hmc_messages::PlantState;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::kpi::{default_skip, Kpis, PIN_ACCURACY};
+use crate::kpi::{Kpis, PIN_ACCURACY};
 use crate::read::Recording;
 
 /// `hmc report`: KPIs, figures and a Markdown report of a recording.
@@ -58,25 +58,142 @@ pub struct ReportOutput {
 
 struct Run {
     name: String,
-    states: Vec<PlantState>,
+    curves: Curves,
     kpis: Kpis,
     recording: Recording,
+    skipped: crate::read::Skipped,
 }
 
-fn load(path: &Path, skip: Option<f64>, allow_truncated: bool) -> Result<Run> {
+/// Points kept by min/max decimation to ~2·`buckets` points, computed while streaming `total` points:
+/// the same points as [`decimate`] of the whole series (per bucket of ⌈total/buckets⌉ points, its first
+/// minimum and last maximum, in time order), with O(buckets) memory.
+struct Decimator {
+    /// Points per bucket; 0 keeps every point.
+    per: usize,
+    out: Vec<(f64, f64)>,
+    in_bucket: usize,
+    lo: (usize, (f64, f64)),
+    hi: (usize, (f64, f64)),
+}
+
+impl Decimator {
+    fn new(total: u64, buckets: usize) -> Self {
+        let total = total as usize;
+        let per = if total <= 2 * buckets || buckets == 0 { 0 } else { total.div_ceil(buckets) };
+        Self { per, out: Vec::new(), in_bucket: 0, lo: (0, (0.0, 0.0)), hi: (0, (0.0, 0.0)) }
+    }
+    fn push(&mut self, p: (f64, f64)) {
+        if self.per == 0 {
+            self.out.push(p);
+            return;
+        }
+        let i = self.in_bucket;
+        if i == 0 || p.1.total_cmp(&self.lo.1 .1).is_lt() {
+            self.lo = (i, p);
+        }
+        if i == 0 || !p.1.total_cmp(&self.hi.1 .1).is_lt() {
+            self.hi = (i, p);
+        }
+        self.in_bucket += 1;
+        if self.in_bucket == self.per {
+            self.flush();
+        }
+    }
+    fn flush(&mut self) {
+        if self.in_bucket == 0 {
+            return;
+        }
+        let (a, b) = if self.lo.0 <= self.hi.0 { (self.lo, self.hi) } else { (self.hi, self.lo) };
+        self.out.push(a.1);
+        if b.0 != a.0 {
+            self.out.push(b.1);
+        }
+        self.in_bucket = 0;
+    }
+    fn finish(mut self) -> Vec<(f64, f64)> {
+        self.flush();
+        self.out
+    }
+}
+
+/// Signals drawn, by name; each as (t, value) after the skipped transient.
+const SIGNALS: [&str; 14] =
+    ["radial", "axial", "xy_x", "xy_y", "cog", "p_xy", "p_cog", "p_gyro", "p_total", "tug0", "tug1", "tug_min", "uqc", "gyro"];
+
+fn signal(name: &str, s: &PlantState) -> f64 {
+    let deg = 180.0 / std::f64::consts::PI;
+    let a = &s.actuators;
+    match name {
+        "radial" => s.blade_root.radial_error * 1e3,
+        "axial" => s.blade_root.axial_error * 1e3,
+        "xy_x" => a.xy_table[0].stroke,
+        "xy_y" => a.xy_table[1].stroke,
+        "cog" => a.cog_shift.stroke,
+        "p_xy" => (a.xy_table[0].power.abs() + a.xy_table[1].power.abs()) / 1e3,
+        "p_cog" => a.cog_shift.power.abs() / 1e3,
+        "p_gyro" => a.gyroscope.power.abs() / 1e3,
+        "p_total" => a.total_power / 1e3,
+        "tug0" => s.lines.tuggers[0] / 1e3,
+        "tug1" => s.lines.tuggers[1] / 1e3,
+        "tug_min" => s.lines.tuggers[0].min(s.lines.tuggers[1]) / 1e3,
+        "uqc" => s.uqc.moment[2].abs() / 1e3,
+        "gyro" => a.gyroscope.angle * deg,
+        _ => f64::NAN,
+    }
+}
+
+/// The decimated curves of one run (second streaming pass).
+struct Curves {
+    /// Root position relative to the hub in the XZ plane [mm], every ⌈n/20000⌉-th state.
+    xz: Vec<(f64, f64)>,
+    series: std::collections::BTreeMap<&'static str, Vec<(f64, f64)>>,
+}
+
+impl Curves {
+    fn get(&self, name: &str) -> Vec<(f64, f64)> {
+        self.series.get(name).cloned().unwrap_or_default()
+    }
+}
+
+fn curves(rec: &Recording, skip: f64, samples: u64) -> Curves {
+    let names: Vec<&'static str> = SIGNALS.to_vec();
+    let mut dec: Vec<Decimator> = names.iter().map(|_| Decimator::new(samples, 2500)).collect();
+    let stride = (samples as usize).div_ceil(20_000).max(1);
+    let mut xz = Vec::new();
+    let mut i = 0usize;
+    for s in rec.decoded::<PlantState>("plant/state") {
+        if s.sim_time < skip {
+            continue;
+        }
+        if i % stride == 0 {
+            xz.push(((s.blade_root.position[0] - s.blade_root.target[0]) * 1e3, (s.blade_root.position[2] - s.blade_root.target[2]) * 1e3));
+        }
+        i += 1;
+        for (d, n) in dec.iter_mut().zip(&names) {
+            d.push((s.sim_time, signal(n, &s)));
+        }
+    }
+    Curves { xz, series: names.into_iter().zip(dec.into_iter().map(Decimator::finish)).collect() }
+}
+
+fn load(path: &Path, skip: Option<f64>, allow_truncated: bool, figures: bool) -> Result<Run> {
     let recording = Recording::open(path)?;
     recording.require_complete(allow_truncated)?;
-    let states = recording.plant_states()?;
-    let duration = states.last().map(|s| s.sim_time).unwrap_or(0.0);
-    let skip = skip.unwrap_or_else(|| default_skip(duration));
-    let kpis = Kpis::from_states(states.iter(), skip);
+    // Pass 1: the KPIs (and the number of states drawn); pass 2: the curves. Both stream the file.
+    let (kpis, skipped) = crate::kpi::kpis_of_recording(&recording, skip)?;
+    let curves = if figures {
+        curves(&recording, kpis.skip_before, kpis.samples)
+    } else {
+        Curves { xz: Vec::new(), series: Default::default() }
+    };
     let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "run".into());
-    Ok(Run { name, states, kpis, recording })
+    Ok(Run { name, curves, kpis, recording, skipped })
 }
 
 type Series = (String, Vec<(f64, f64)>, RGBColor);
 
 /// Keep at most ~2·`buckets` points: for each bucket the min and the max (in time order), so peaks survive.
+#[cfg(test)]
 fn decimate(points: Vec<(f64, f64)>, buckets: usize) -> Vec<(f64, f64)> {
     if points.len() <= 2 * buckets || buckets == 0 {
         return points;
@@ -226,94 +343,69 @@ fn figure(
     Ok(())
 }
 
-fn ts(states: &[PlantState], skip: f64, f: impl Fn(&PlantState) -> f64) -> Vec<(f64, f64)> {
-    decimate(states.iter().filter(|s| s.sim_time >= skip).map(|s| (s.sim_time, f(s))).collect(), 2500)
-}
-
 fn draw_all(dir: &Path, run: &Run, base: Option<&Run>) -> Result<Vec<PathBuf>> {
     let mut w = Vec::new();
-    let skip = run.kpis.skip_before;
-    let bskip = base.map(|b| b.kpis.skip_before).unwrap_or(skip);
-    let deg = 180.0 / std::f64::consts::PI;
-    let with_base = |mut s: Vec<Series>, f: &dyn Fn(&PlantState) -> f64, label: &str| {
+    let c = &run.curves;
+    let with_base = |mut s: Vec<Series>, name: &str, label: &str| {
         if let Some(b) = base {
-            s.insert(0, (format!("{label} ({})", b.name), ts(&b.states, bskip, f), GREY));
+            s.insert(0, (format!("{label} ({})", b.name), b.curves.get(name), GREY));
         }
         s
     };
 
     // Root motion in the XZ plane, relative to the hub (fig. 5.6).
-    let xz = |states: &[PlantState], skip: f64| -> Vec<(f64, f64)> {
-        let pts: Vec<(f64, f64)> = states
-            .iter()
-            .filter(|s| s.sim_time >= skip)
-            .map(|s| ((s.blade_root.position[0] - s.blade_root.target[0]) * 1e3, (s.blade_root.position[2] - s.blade_root.target[2]) * 1e3))
-            .collect();
-        let stride = pts.len().div_ceil(20_000).max(1);
-        pts.into_iter().step_by(stride).collect()
-    };
-    let mut s: Vec<Series> = vec![(run.name.clone(), xz(&run.states, skip), PALETTE[0])];
+    let mut s: Vec<Series> = vec![(run.name.clone(), c.xz.clone(), PALETTE[0])];
     if let Some(b) = base {
-        s.insert(0, (b.name.clone(), xz(&b.states, bskip), GREY));
+        s.insert(0, (b.name.clone(), b.curves.xz.clone(), GREY));
     }
     figure(dir, "root_xz", "Blade-root motion in the XZ plane (fig. 5.6)", "x − x_hub [mm]", "z − z_hub [mm]", &s, &[], Some(PIN_ACCURACY * 1e3), &mut w)?;
 
     let s = with_base(
-        vec![
-            ("radial error".into(), ts(&run.states, skip, |s| s.blade_root.radial_error * 1e3), PALETTE[0]),
-            ("axial error".into(), ts(&run.states, skip, |s| s.blade_root.axial_error * 1e3), PALETTE[1]),
-        ],
-        &|s: &PlantState| s.blade_root.radial_error * 1e3,
+        vec![("radial error".into(), c.get("radial"), PALETTE[0]), ("axial error".into(), c.get("axial"), PALETTE[1])],
+        "radial",
         "radial error",
     );
     figure(dir, "root_error", "Blade-root error", "t [s]", "error [mm]", &s, &[("pin accuracy 60 mm".into(), PIN_ACCURACY * 1e3)], None, &mut w)?;
 
     let s = vec![
-        ("XY table x".into(), ts(&run.states, skip, |s| s.actuators.xy_table[0].stroke), PALETTE[0]),
-        ("XY table y".into(), ts(&run.states, skip, |s| s.actuators.xy_table[1].stroke), PALETTE[1]),
-        ("COG shift".into(), ts(&run.states, skip, |s| s.actuators.cog_shift.stroke), PALETTE[2]),
+        ("XY table x".into(), c.get("xy_x"), PALETTE[0]),
+        ("XY table y".into(), c.get("xy_y"), PALETTE[1]),
+        ("COG shift".into(), c.get("cog"), PALETTE[2]),
     ];
     figure(dir, "strokes", "Actuator strokes (fig. 5.8a)", "t [s]", "stroke [m]", &s, &[], None, &mut w)?;
 
     let s = vec![
-        ("XY table".into(), ts(&run.states, skip, |s| (s.actuators.xy_table[0].power.abs() + s.actuators.xy_table[1].power.abs()) / 1e3), PALETTE[0]),
-        ("COG shift".into(), ts(&run.states, skip, |s| s.actuators.cog_shift.power.abs() / 1e3), PALETTE[1]),
-        ("gyroscopes".into(), ts(&run.states, skip, |s| s.actuators.gyroscope.power.abs() / 1e3), PALETTE[2]),
-        ("total".into(), ts(&run.states, skip, |s| s.actuators.total_power / 1e3), PALETTE[4]),
+        ("XY table".into(), c.get("p_xy"), PALETTE[0]),
+        ("COG shift".into(), c.get("p_cog"), PALETTE[1]),
+        ("gyroscopes".into(), c.get("p_gyro"), PALETTE[2]),
+        ("total".into(), c.get("p_total"), PALETTE[4]),
     ];
     figure(dir, "power", "Actuator power |P| (fig. 5.8b)", "t [s]", "power [kW]", &s, &[], None, &mut w)?;
 
     let s = with_base(
-        vec![
-            ("tugger +y".into(), ts(&run.states, skip, |s| s.lines.tuggers[0] / 1e3), PALETTE[0]),
-            ("tugger −y".into(), ts(&run.states, skip, |s| s.lines.tuggers[1] / 1e3), PALETTE[1]),
-        ],
-        &|s: &PlantState| s.lines.tuggers[0].min(s.lines.tuggers[1]) / 1e3,
+        vec![("tugger +y".into(), c.get("tug0"), PALETTE[0]), ("tugger −y".into(), c.get("tug1"), PALETTE[1])],
+        "tug_min",
         "min tugger",
     );
     figure(dir, "tuggers", "Tugger-line tensions", "t [s]", "tension [kN]", &s, &[], None, &mut w)?;
 
-    let s = with_base(
-        vec![("|m_z| UQC".into(), ts(&run.states, skip, |s| s.uqc.moment[2].abs() / 1e3), PALETTE[0])],
-        &|s: &PlantState| s.uqc.moment[2].abs() / 1e3,
-        "|m_z| UQC",
-    );
+    let s = with_base(vec![("|m_z| UQC".into(), c.get("uqc"), PALETTE[0])], "uqc", "|m_z| UQC");
     let mut h = vec![("slip limit".to_string(), run.kpis.uqc_slip_limit.min / 1e3)];
     if let Some(b) = base {
         h.push((format!("slip limit ({})", b.name), b.kpis.uqc_slip_limit.min / 1e3));
     }
     figure(dir, "uqc", "UQC moment about z against the slip limit (eq. 2.4)", "t [s]", "moment [kNm]", &s, &h, None, &mut w)?;
 
-    let s = vec![("precession angle".into(), ts(&run.states, skip, |s| s.actuators.gyroscope.angle * deg), PALETTE[0])];
+    let s = vec![("precession angle".into(), c.get("gyro"), PALETTE[0])];
     figure(dir, "gyro", "Gyroscope precession angle (fig. 5.8a)", "t [s]", "angle [deg]", &s, &[], None, &mut w)?;
     Ok(w)
 }
 
 /// `hmc report`: compute, draw and write; prints the KPI table.
 pub fn report(args: ReportArgs) -> Result<ReportOutput> {
-    let run = load(&args.file, args.skip_before, args.allow_truncated)?;
+    let run = load(&args.file, args.skip_before, args.allow_truncated, !args.no_figures)?;
     let base = match &args.baseline {
-        Some(p) => Some(load(p, Some(run.kpis.skip_before), args.allow_truncated).with_context(|| format!("baseline {}", p.display()))?),
+        Some(p) => Some(load(p, Some(run.kpis.skip_before), args.allow_truncated, !args.no_figures).with_context(|| format!("baseline {}", p.display()))?),
         None => None,
     };
     let dir = args.out.clone().unwrap_or_else(|| {
@@ -336,6 +428,14 @@ pub fn report(args: ReportArgs) -> Result<ReportOutput> {
         let _ = writeln!(md, "- baseline: `{}` ({})", b.recording.path.display(), b.kpis.configuration);
     }
     let _ = writeln!(md, "- configuration: {}", run.kpis.configuration);
+    for r in std::iter::once(&run).chain(base.as_ref()) {
+        if r.skipped.skipped > 0 {
+            let _ = writeln!(md, "- undecodable messages skipped in `{}`: {}", r.recording.path.display(), r.skipped.line("plant/state"));
+        }
+        if !r.recording.complete {
+            let _ = writeln!(md, "- `{}` is incomplete: {}", r.recording.path.display(), r.recording.defect());
+        }
+    }
     let _ = writeln!(md, "\n## KPIs (MODEL.md §7, study table 5.2)\n\n{table}");
     if !figures.is_empty() {
         let _ = writeln!(md, "## Figures\n");
@@ -366,5 +466,18 @@ mod tests {
         assert!(d.len() <= 5002);
         assert!(d.iter().any(|p| p.1 == 7.0) && d.iter().any(|p| p.1 == -3.0));
         assert!(d.windows(2).all(|w| w[0].0 <= w[1].0), "time order kept");
+    }
+
+    #[test]
+    fn streaming_decimation_keeps_the_same_points_as_the_whole_series() {
+        // Ties included (a square wave): first minimum and last maximum of each bucket, like min_by/max_by.
+        for n in [10usize, 5000, 5001, 12_345, 100_000] {
+            let pts: Vec<(f64, f64)> = (0..n).map(|i| (i as f64, ((i / 7) % 3) as f64 + if i == n / 3 { 9.0 } else { 0.0 })).collect();
+            let mut d = Decimator::new(n as u64, 2500);
+            for p in &pts {
+                d.push(*p);
+            }
+            assert_eq!(d.finish(), decimate(pts, 2500), "n = {n}");
+        }
     }
 }

@@ -9,14 +9,14 @@
 //! recordings are bit-identical; a real-time recording (zero-order hold of whatever arrived in time) or a
 //! tampered one diverges, and the first divergence is reported with the field that differs most.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, VecDeque};
 use std::path::PathBuf;
 
 use anyhow::{anyhow, bail, Result};
 use hmc_messages::{Command, PlantState, WindLoads};
 use serde_json::Value;
 
-use crate::read::Recording;
+use crate::read::{Recording, Skipped};
 
 /// `hmc resim`: re-simulate a recording.
 #[derive(Debug, Clone, clap::Args)]
@@ -153,95 +153,184 @@ pub fn divergence(recorded: &[u8], recomputed: &PlantState) -> Option<Divergence
     })
 }
 
-/// Re-simulate an opened recording.
+/// Steps a recorded state waits, in file order, for the inputs of the steps before it (a real-time
+/// recording may receive the wind loads of step k after the state of step k + 1). 64 steps are 0.64 s at
+/// the study's 100 Hz, far more than any reordering on one host, and bound the memory held.
+const INPUT_LAG_STEPS: u64 = 64;
+
+/// Re-simulate an opened recording, streaming it (memory independent of the run's length). Messages
+/// that do not decode are skipped and counted per topic (warned about once); an invalid command was
+/// rejected by the server too.
 pub fn resim_recording(rec: &Recording, keep_going: bool) -> Result<ResimOutcome> {
     let scenario = rec.scenario()?;
     let model = hmc_plant::PlantModel::new(&scenario).map_err(|e| anyhow!("cannot build the plant from the recorded scenario: {e}"))?;
     let pacing = rec.meta(crate::read::meta::RUN, "pacing").unwrap_or("unknown").to_string();
-
-    // Recorded inputs by step: the first valid message of each step is the one the server used.
-    let mut wind: BTreeMap<u64, WindLoads> = BTreeMap::new();
-    for (i, m) in rec.payloads("wind/loads").iter().enumerate() {
-        let w = hmc_messages::decode::<WindLoads>(&m.data).map_err(|e| anyhow!("wind/loads message #{i} does not decode: {e}"))?;
-        wind.entry(w.step).or_insert(w);
-    }
-    let mut commands: BTreeMap<u64, Command> = BTreeMap::new();
-    for m in rec.payloads("controller/command") {
-        // An invalid command was rejected by the server too: skip it like the server did.
-        if let Ok(c) = hmc_messages::decode::<Command>(&m.data) {
-            commands.entry(c.step).or_insert(c);
-        }
-    }
-    let states = rec.payloads("plant/state");
-    if states.is_empty() {
+    let (wind_id, command_id, state_id) = (rec.channel_id("wind/loads"), rec.channel_id("controller/command"), rec.channel_id("plant/state"));
+    if state_id.is_none() {
         bail!("{} holds no plant/state messages to compare with", rec.path.display());
     }
-
     let dt = scenario.run.exchange_interval;
-    let has_controller = !commands.is_empty();
-    let mut state = model.initial_state();
-    let mut out = ResimOutcome {
-        steps_compared: 0,
-        steps_identical: 0,
-        first_divergence: None,
-        wind_missing: 0,
-        command_missing: 0,
-        pacing,
+    // Commands older than the watchdog timeout are never held: keep no more than that behind the model.
+    let hold_steps = (scenario.run.watchdog_timeout / dt).ceil().max(0.0) as u64 + 1;
+
+    let mut r = Resim {
+        model: &model,
+        scenario: &scenario,
+        state: model.initial_state(),
+        wind: BTreeMap::new(),
+        commands: BTreeMap::new(),
+        any_command: false,
+        last_wind: WindLoads::default(),
+        k_model: 0,
+        out: ResimOutcome { steps_compared: 0, steps_identical: 0, first_divergence: None, wind_missing: 0, command_missing: 0, pacing },
+        keep_going,
+        stop: false,
     };
-    let mut last_wind = WindLoads::default();
-    let mut k_model = model.observe(&state).step;
-    for (i, m) in states.iter().enumerate() {
-        let head = crate::read::PayloadHeader::parse(&m.data).unwrap_or_default();
-        let (Some(step), Some(seq)) = (head.step, head.seq) else {
-            bail!("plant/state message #{i} has no step/seq: not a PlantState");
-        };
-        if step < k_model {
+    r.k_model = model.observe(&r.state).step;
+    let (mut wind_skip, mut command_skip, mut state_skip) = (Skipped::default(), Skipped::default(), Skipped::default());
+    let note = |sk: &mut Skipped, e: String| {
+        let i = sk.seen;
+        sk.seen += 1;
+        sk.skipped += 1;
+        if sk.first.is_none() {
+            sk.first = Some(format!("#{i}: {e}"));
+        }
+    };
+    // Recorded states waiting for their inputs: (step, seq, payload).
+    let mut pending: VecDeque<(u64, u64, Vec<u8>)> = VecDeque::new();
+    let mut max_step = 0u64;
+    for m in rec.messages() {
+        if r.stop {
+            break;
+        }
+        if Some(m.channel) == wind_id {
+            // The first valid message of each step is the one the server used.
+            match hmc_messages::decode::<WindLoads>(&m.data) {
+                Ok(w) => {
+                    wind_skip.seen += 1;
+                    if w.step >= r.k_model {
+                        r.wind.entry(w.step).or_insert(w);
+                    }
+                }
+                Err(e) => note(&mut wind_skip, e.to_string()),
+            }
+        } else if Some(m.channel) == command_id {
+            match hmc_messages::decode::<Command>(&m.data) {
+                Ok(c) => {
+                    command_skip.seen += 1;
+                    r.any_command = true;
+                    r.commands.entry(c.step).or_insert(c);
+                }
+                Err(e) => note(&mut command_skip, e.to_string()),
+            }
+        } else if Some(m.channel) == state_id {
+            // A payload that is not a plant state (no step/seq, or not decodable) was not published by the
+            // server's plant: skip it.
+            let head = crate::read::PayloadHeader::parse(&m.data).unwrap_or_default();
+            match (head.step, head.seq, hmc_messages::decode::<PlantState>(&m.data)) {
+                (Some(step), Some(seq), Ok(_)) => {
+                    state_skip.seen += 1;
+                    max_step = max_step.max(step);
+                    pending.push_back((step, seq, m.data));
+                }
+                (_, _, Err(e)) => note(&mut state_skip, e.to_string()),
+                _ => note(&mut state_skip, "no step/seq: not a PlantState".into()),
+            }
+            while pending.front().is_some_and(|p| p.0.saturating_add(INPUT_LAG_STEPS) <= max_step) && !r.stop {
+                let (step, seq, data) = pending.pop_front().unwrap_or_default();
+                r.compare(step, seq, &data)?;
+                r.prune(hold_steps);
+            }
+        }
+    }
+    while let Some((step, seq, data)) = pending.pop_front() {
+        if r.stop {
+            break;
+        }
+        r.compare(step, seq, &data)?;
+    }
+    wind_skip.warn(&rec.path, "wind/loads");
+    command_skip.warn(&rec.path, "controller/command");
+    state_skip.warn(&rec.path, "plant/state");
+    if r.out.steps_compared == 0 && state_skip.seen == 0 {
+        bail!("{} holds no decodable plant/state messages to compare with ({})", rec.path.display(), state_skip.line("plant/state"));
+    }
+    Ok(r.out)
+}
+
+struct Resim<'a> {
+    model: &'a hmc_plant::PlantModel,
+    scenario: &'a hmc_messages::scenario::Scenario,
+    state: hmc_plant::PlantState,
+    wind: BTreeMap<u64, WindLoads>,
+    commands: BTreeMap<u64, Command>,
+    any_command: bool,
+    last_wind: WindLoads,
+    k_model: u64,
+    out: ResimOutcome,
+    keep_going: bool,
+    stop: bool,
+}
+
+impl Resim<'_> {
+    /// Drop inputs the model has passed (commands: beyond the watchdog hold).
+    fn prune(&mut self, hold_steps: u64) {
+        let k = self.k_model;
+        self.wind = self.wind.split_off(&k);
+        self.commands = self.commands.split_off(&k.saturating_sub(hold_steps));
+    }
+
+    /// Step the model to the recorded `step` and compare its state with the recorded payload.
+    fn compare(&mut self, step: u64, seq: u64, data: &[u8]) -> Result<()> {
+        let dt = self.scenario.run.exchange_interval;
+        if step < self.k_model {
             // A repeated state (e.g. re-published after a pause): compare only the first.
-            continue;
+            return Ok(());
         }
         // Advance to the recorded step (a real-time recording may have missed a publication).
-        while k_model < step {
-            let w = match wind.get(&k_model) {
+        while self.k_model < step {
+            let k = self.k_model;
+            let w = match self.wind.get(&k) {
                 Some(w) => {
-                    last_wind = w.clone();
+                    self.last_wind = w.clone();
                     w.clone()
                 }
                 None => {
-                    out.wind_missing += 1;
-                    last_wind.clone()
+                    self.out.wind_missing += 1;
+                    self.last_wind.clone()
                 }
             };
-            let command = match commands.get(&k_model) {
+            let command = match self.commands.get(&k) {
                 Some(c) => Some(c.clone()),
                 None => {
-                    out.command_missing += 1;
+                    self.out.command_missing += 1;
                     // Real time: the server holds the last command until the watchdog times out.
-                    commands
-                        .range(..k_model)
+                    self.commands
+                        .range(..k)
                         .next_back()
-                        .filter(|(k, _)| (k_model - **k) as f64 * dt <= scenario.run.watchdog_timeout && has_controller)
+                        .filter(|(j, _)| (k - **j) as f64 * dt <= self.scenario.run.watchdog_timeout && self.any_command)
                         .map(|(_, c)| c.clone())
                 }
             };
-            model
-                .step_exchange(&mut state, &hmc_plant::Inputs { wind: w, command })
-                .map_err(|e| anyhow!("re-simulation stopped at step {k_model}: {e}"))?;
-            k_model += 1;
+            self.model
+                .step_exchange(&mut self.state, &hmc_plant::Inputs { wind: w, command })
+                .map_err(|e| anyhow!("re-simulation stopped at step {k}: {e}"))?;
+            self.k_model += 1;
         }
-        let mut observed = model.observe(&state);
+        let mut observed = self.model.observe(&self.state);
         // Fields the server stamps (sim-server `publish_state`): transport counter, clock and watchdog flag.
-        if let Ok(recorded) = serde_json::from_slice::<PlantState>(&m.data) {
+        if let Ok(recorded) = serde_json::from_slice::<PlantState>(data) {
             observed.schema_version = recorded.schema_version;
             observed.sim_time = recorded.sim_time;
             observed.flags.safe_state = recorded.flags.safe_state;
         }
         observed.seq = seq;
         observed.step = step;
-        out.steps_compared += 1;
-        if hmc_messages::encode(&observed) == m.data {
-            out.steps_identical += 1;
-        } else if out.first_divergence.is_none() {
-            out.first_divergence = Some(divergence(&m.data, &observed).unwrap_or(Divergence {
+        self.out.steps_compared += 1;
+        if hmc_messages::encode(&observed) == data {
+            self.out.steps_identical += 1;
+        } else if self.out.first_divergence.is_none() {
+            self.out.first_divergence = Some(divergence(data, &observed).unwrap_or(Divergence {
                 step,
                 sim_time: observed.sim_time,
                 field: "(byte encoding)".into(),
@@ -250,12 +339,12 @@ pub fn resim_recording(rec: &Recording, keep_going: bool) -> Result<ResimOutcome
                 max_abs_diff: 0.0,
                 fields_differing: 0,
             }));
-            if !keep_going {
-                break;
+            if !self.keep_going {
+                self.stop = true;
             }
         }
+        Ok(())
     }
-    Ok(out)
 }
 
 /// `hmc resim`: print and return the outcome. A divergence is not an error (it is the answer); a file
