@@ -186,7 +186,7 @@ pub fn decode<T: DeserializeOwned + Validate>(bytes: &[u8]) -> Result<T, Rejecti
             format!("expected a JSON object, found {}", json_kind(&value)),
         ));
     }
-    let msg: T = serde_json::from_value(value.clone())
+    let msg: T = T::deserialize(&value)
         .map_err(|e| Rejection::new(T::NAME, RejectReason::WrongSchema, e.to_string()))?;
     // serde's derived structs also accept a JSON array (fields by position): refuse an array wherever the
     // message's own encoding has an object.

@@ -196,8 +196,8 @@ pub fn resim_recording(rec: &Recording, keep_going: bool) -> Result<ResimOutcome
             sk.first = Some(format!("#{i}: {e}"));
         }
     };
-    // Recorded states waiting for their inputs: (step, seq, payload).
-    let mut pending: VecDeque<(u64, u64, Vec<u8>)> = VecDeque::new();
+    // Recorded states waiting for their inputs: (decoded, payload).
+    let mut pending: VecDeque<(PlantState, Vec<u8>)> = VecDeque::new();
     let mut max_step = 0u64;
     for m in rec.messages() {
         if r.stop {
@@ -226,28 +226,27 @@ pub fn resim_recording(rec: &Recording, keep_going: bool) -> Result<ResimOutcome
         } else if Some(m.channel) == state_id {
             // A payload that is not a plant state (no step/seq, or not decodable) was not published by the
             // server's plant: skip it.
-            let head = crate::read::PayloadHeader::parse(&m.data).unwrap_or_default();
-            match (head.step, head.seq, hmc_messages::decode::<PlantState>(&m.data)) {
-                (Some(step), Some(seq), Ok(_)) => {
+            match hmc_messages::decode::<PlantState>(&m.data) {
+                Ok(s) => {
                     state_skip.seen += 1;
-                    max_step = max_step.max(step);
-                    pending.push_back((step, seq, m.data));
+                    max_step = max_step.max(s.step);
+                    pending.push_back((s, m.data));
                 }
-                (_, _, Err(e)) => note(&mut state_skip, e.to_string()),
-                _ => note(&mut state_skip, "no step/seq: not a PlantState".into()),
+                Err(e) => note(&mut state_skip, e.to_string()),
             }
-            while pending.front().is_some_and(|p| p.0.saturating_add(INPUT_LAG_STEPS) <= max_step) && !r.stop {
-                let (step, seq, data) = pending.pop_front().unwrap_or_default();
-                r.compare(step, seq, &data)?;
+            while pending.front().is_some_and(|p| p.0.step.saturating_add(INPUT_LAG_STEPS) <= max_step) && !r.stop {
+                if let Some((s, data)) = pending.pop_front() {
+                    r.compare(&s, &data)?;
+                }
                 r.prune(hold_steps);
             }
         }
     }
-    while let Some((step, seq, data)) = pending.pop_front() {
+    while let Some((s, data)) = pending.pop_front() {
         if r.stop {
             break;
         }
-        r.compare(step, seq, &data)?;
+        r.compare(&s, &data)?;
     }
     wind_skip.warn(&rec.path, "wind/loads");
     command_skip.warn(&rec.path, "controller/command");
@@ -281,7 +280,8 @@ impl Resim<'_> {
     }
 
     /// Step the model to the recorded `step` and compare its state with the recorded payload.
-    fn compare(&mut self, step: u64, seq: u64, data: &[u8]) -> Result<()> {
+    fn compare(&mut self, recorded: &PlantState, data: &[u8]) -> Result<()> {
+        let (step, seq) = (recorded.step, recorded.seq);
         let dt = self.scenario.run.exchange_interval;
         if step < self.k_model {
             // A repeated state (e.g. re-published after a pause): compare only the first.
@@ -319,11 +319,9 @@ impl Resim<'_> {
         }
         let mut observed = self.model.observe(&self.state);
         // Fields the server stamps (sim-server `publish_state`): transport counter, clock and watchdog flag.
-        if let Ok(recorded) = serde_json::from_slice::<PlantState>(data) {
-            observed.schema_version = recorded.schema_version;
-            observed.sim_time = recorded.sim_time;
-            observed.flags.safe_state = recorded.flags.safe_state;
-        }
+        observed.schema_version = recorded.schema_version;
+        observed.sim_time = recorded.sim_time;
+        observed.flags.safe_state = recorded.flags.safe_state;
         observed.seq = seq;
         observed.step = step;
         self.out.steps_compared += 1;

@@ -133,6 +133,21 @@ pub fn status(seq: u64, k: u64, dt: f64, state: RunState) -> Status {
 /// `corrupt_wind_at = Some(j)`, the wind message recorded for step j is altered (+1 kN on x) after the plant
 /// was stepped with the original one — a recording that no longer matches its own inputs.
 pub fn write_lockstep(path: &Path, duration: f64, corrupt_wind_at: Option<u64>) -> hmc_messages::scenario::Scenario {
+    write_lockstep_with(path, duration, corrupt_wind_at, None, &|_| Vec::new())
+}
+
+/// Extra messages written after the state of step k: (topic relative to the run prefix, payload).
+pub type Inject<'a> = &'a dyn Fn(u64) -> Vec<(&'static str, Vec<u8>)>;
+
+/// [`write_lockstep`], finishing a chunk every `chunk_every` steps when given (a file of many chunks), and
+/// writing the messages `inject(k)` returns after the state of step k (hostile messages on the bus).
+pub fn write_lockstep_with(
+    path: &Path,
+    duration: f64,
+    corrupt_wind_at: Option<u64>,
+    chunk_every: Option<u64>,
+    inject: Inject,
+) -> hmc_messages::scenario::Scenario {
     use hmc_recordings::sink::{wall_ns, McapSink, RunInfo};
     let run = "lock";
     let mut sc = hmc_messages::scenario::Scenario::default();
@@ -160,6 +175,12 @@ pub fn write_lockstep(path: &Path, duration: f64, corrupt_wind_at: Option<u64>) 
         msg.sim_time = k as f64 * dt;
         msg.flags.safe_state = false;
         sink.write(&topics.plant_state(), &encode(&msg), wall_ns()).unwrap();
+        for (rel, bytes) in inject(k) {
+            sink.write(&format!("{}/{rel}", topics.prefix()), &bytes, wall_ns()).unwrap();
+        }
+        if chunk_every.is_some_and(|c| k % c == c - 1) {
+            sink.flush().unwrap();
+        }
         if k == n {
             break;
         }
