@@ -42,20 +42,7 @@ pub struct ChannelInfo {
     pub schema_encoding: Option<String>,
 }
 
-/// One recorded message.
-#[derive(Debug, Clone)]
-pub struct RecordedMessage {
-    /// Channel id.
-    pub channel: u16,
-    /// Per-channel MCAP sequence number written by the recorder.
-    pub sequence: u32,
-    /// Receive time at the recorder, ns since the UNIX epoch.
-    pub log_time: u64,
-    /// Simulation time of the payload in ns (`sim_time`), else the receive time.
-    pub publish_time: u64,
-    /// The payload, as it crossed Zenoh (JSON bytes).
-    pub data: Vec<u8>,
-}
+pub use crate::scan::RecordedMessage;
 
 /// The publisher's header fields every payload carries (`seq`, and `step` / `sim_time` where present).
 #[derive(Debug, Clone, Copy, Default, Deserialize)]

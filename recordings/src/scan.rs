@@ -17,6 +17,9 @@
 //! goes on with the next record. A defect in the framing itself ends the scan: a record that runs past the
 //! end of the file is [`Problem::Truncated`] when the file does not end with the MCAP magic (a killed
 //! recorder), else [`Problem::Corrupt`] (a closed file whose length field was damaged).
+//!
+//! Self-contained (std, zstd, lz4, crc32fast, thiserror) so that `hmc-studies`, which stays zenoh-free,
+//! compiles the same file.
 
 use std::collections::BTreeMap;
 use std::fmt;
@@ -24,7 +27,21 @@ use std::fs::File;
 use std::io::{BufReader, Read, Seek, SeekFrom};
 use std::path::Path;
 
-use crate::read::RecordedMessage;
+
+/// One recorded message.
+#[derive(Debug, Clone)]
+pub struct RecordedMessage {
+    /// Channel id.
+    pub channel: u16,
+    /// Per-channel MCAP sequence number written by the recorder.
+    pub sequence: u32,
+    /// Receive time at the recorder, ns since the UNIX epoch.
+    pub log_time: u64,
+    /// Simulation time of the payload in ns (`sim_time`), else the receive time.
+    pub publish_time: u64,
+    /// The payload, as it crossed Zenoh (JSON bytes).
+    pub data: Vec<u8>,
+}
 
 /// MCAP magic bytes, at the start and the end of a closed file.
 pub const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";

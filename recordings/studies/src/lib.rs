@@ -26,6 +26,9 @@ pub mod engine;
 pub mod kpi;
 pub mod report;
 pub mod runners;
+/// The bounded MCAP reader of `hmc-recordings`, the same file compiled here (that crate depends on zenoh).
+#[path = "../../src/scan.rs"]
+pub mod scan;
 pub mod spec;
 
 use std::path::{Path, PathBuf};

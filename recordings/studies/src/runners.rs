@@ -108,25 +108,43 @@ impl CaseRunner for CoSim {
     }
 }
 
-/// Read every `plant/state` message of an MCAP recording, in log-time order, with the `wind/loads` of the
-/// same step when the recording has them before the state's successor.
+/// Read every `plant/state` message of an MCAP recording, in file order, with the `wind/loads` of the
+/// same step when the recording has them before the state's successor. The file is streamed through the
+/// bounded reader of `hmc-recordings` (`scan.rs`, compiled into this crate as [`crate::scan`]): a damaged
+/// chunk is an error naming its byte offset, never an abort; a message that does not decode is skipped and
+/// counted (warned about once).
 pub fn read_states(path: &Path, on_state: &mut dyn FnMut(&PlantState, Option<&WindLoads>)) -> Result<()> {
-    let bytes = std::fs::read(path).with_context(|| format!("cannot read recording {}", path.display()))?;
-    let stream = mcap::MessageStream::new(&bytes).with_context(|| format!("{} is not an MCAP file", path.display()))?;
-    let mut n = 0u64;
+    let mut scanner = crate::scan::Scanner::open(path)?;
+    let mut topics: std::collections::HashMap<u16, String> = std::collections::HashMap::new();
+    let (mut n, mut skipped, mut first_bad) = (0u64, 0u64, None::<String>);
     // A state is reported once the next state arrives (its loads are published after it).
     let mut pending: Option<PlantState> = None;
     let mut loads: Option<WindLoads> = None;
-    for m in stream {
-        let m = m.with_context(|| format!("corrupt MCAP {}", path.display()))?;
-        if m.channel.topic.ends_with("wind/loads") {
+    while let Some(e) = scanner.next_entry() {
+        let m = match e {
+            crate::scan::Entry::Channel { id, topic, .. } => {
+                topics.insert(id, topic);
+                continue;
+            }
+            crate::scan::Entry::Message(m) => m,
+            _ => continue,
+        };
+        let topic = topics.get(&m.channel).map(String::as_str).unwrap_or("");
+        if topic.ends_with("wind/loads") {
             loads = serde_json::from_slice(&m.data).ok();
             continue;
         }
-        if !m.channel.topic.ends_with("plant/state") {
+        if !topic.ends_with("plant/state") {
             continue;
         }
-        let s: PlantState = serde_json::from_slice(&m.data).with_context(|| format!("plant/state message {n} of {}", path.display()))?;
+        let s: PlantState = match serde_json::from_slice(&m.data) {
+            Ok(s) => s,
+            Err(e) => {
+                skipped += 1;
+                first_bad.get_or_insert_with(|| format!("#{}: {e}", n + skipped - 1));
+                continue;
+            }
+        };
         if let Some(p) = pending.take() {
             let l = loads.as_ref().filter(|l| l.step == p.step);
             on_state(&p, l);
@@ -134,9 +152,18 @@ pub fn read_states(path: &Path, on_state: &mut dyn FnMut(&PlantState, Option<&Wi
         pending = Some(s);
         n += 1;
     }
+    if let Some(p) = scanner.stopped.as_ref().or(scanner.skipped.first()) {
+        if !p.is_truncation() || n == 0 {
+            bail!("recording {}: {p}", path.display());
+        }
+        tracing::warn!("recording {}: {p}; using the {n} states before it", path.display());
+    }
     if let Some(p) = pending.take() {
         let l = loads.as_ref().filter(|l| l.step == p.step);
         on_state(&p, l);
+    }
+    if skipped > 0 {
+        tracing::warn!("recording {}: skipped {skipped} plant/state messages that do not decode (first {})", path.display(), first_bad.unwrap_or_default());
     }
     if n == 0 {
         bail!("recording {} holds no plant/state message", path.display());
