@@ -33,6 +33,23 @@ pub use validate::{bounds, decode, encode, Rejection, RejectReason, Validate, MA
 /// Version of the message contract. Bumped on every incompatible change of any payload type.
 pub const SCHEMA_VERSION: u32 = 1;
 
+/// Largest text file (scenario, study) read from a path a user gives [bytes]: the full reference scenario
+/// is ≈ 20 KB; 16 MiB is far beyond any real one and keeps `/dev/zero` or a wrong, huge file from
+/// exhausting memory.
+pub const MAX_TEXT_FILE_BYTES: u64 = 16 << 20;
+
+/// Read a UTF-8 text file of at most `limit` bytes: a longer (or endless, like `/dev/zero`) input is an
+/// error once `limit` + 1 bytes were read, never an unbounded read.
+pub fn read_text_bounded(path: &std::path::Path, limit: u64) -> std::io::Result<String> {
+    use std::io::Read as _;
+    let mut text = String::new();
+    std::fs::File::open(path)?.take(limit + 1).read_to_string(&mut text)?;
+    if text.len() as u64 > limit {
+        return Err(std::io::Error::new(std::io::ErrorKind::InvalidData, format!("larger than the limit of {limit} bytes")));
+    }
+    Ok(text)
+}
+
 /// Names of the payload types with their JSON Schemas, generated from the Rust types (never hand-written).
 /// Used by `hmc schemas` (writes `docs/schemas/*.json`) and by the recorder (MCAP schema records).
 pub fn schemas() -> Vec<(&'static str, schemars::schema::RootSchema)> {

@@ -302,3 +302,20 @@ fn one_bad_bus_message_does_not_spoil_the_post_processing() {
     let i = info(InfoArgs { file: f.clone(), allow_truncated: false }).expect("info");
     assert_eq!(i.messages, rec.total_messages());
 }
+
+#[test]
+fn endless_or_special_paths_are_refused_without_reading_them() {
+    // `hmc run -o /dev/full` used to make the launcher read /dev/full for KPIs until the kernel killed it.
+    for p in ["/dev/full", "/dev/zero", "/dev/null"] {
+        if !Path::new(p).exists() {
+            continue;
+        }
+        let t0 = Instant::now();
+        let e = Recording::open(Path::new(p)).err().unwrap_or_else(|| panic!("{p} opened"));
+        assert!(format!("{e:#}").contains("not a regular file"), "{p}: {e:#}");
+        assert!(kpi::kpis_from_mcap(p).is_err());
+        assert!(t0.elapsed() < Duration::from_secs(1), "{p}: {:?}", t0.elapsed());
+    }
+    let e = hmc_messages::scenario::Scenario::load(Some(Path::new("/dev/zero")), &[]).unwrap_err();
+    assert!(e.to_string().contains("limit"), "{e}");
+}

@@ -123,7 +123,7 @@ impl Scenario {
     /// Read `path` (or the embedded default when `None`), apply overrides, validate.
     pub fn load(path: Option<&std::path::Path>, overrides: &[String]) -> Result<Self, ScenarioError> {
         let text = match path {
-            Some(p) => std::fs::read_to_string(p).map_err(|source| ScenarioError::Io { path: p.display().to_string(), source })?,
+            Some(p) => crate::read_text_bounded(p, crate::MAX_TEXT_FILE_BYTES).map_err(|source| ScenarioError::Io { path: p.display().to_string(), source })?,
             None => String::new(),
         };
         Self::from_toml_with(&text, overrides)

@@ -382,7 +382,7 @@ impl StudySpec {
             String::new()
         } else {
             let p: PathBuf = base_dir.map(|d| d.join(&self.base)).unwrap_or_else(|| PathBuf::from(&self.base));
-            std::fs::read_to_string(&p).with_context(|| format!("study {}: cannot read base scenario {}", self.name, p.display()))?
+            hmc_messages::read_text_bounded(&p, hmc_messages::MAX_TEXT_FILE_BYTES).with_context(|| format!("study {}: cannot read base scenario {}", self.name, p.display()))?
         };
         // The base scenario with the study's overrides: the values `scale` multiplies.
         let base = Scenario::from_toml_with(&base_text, &self.set).with_context(|| format!("study {}: base scenario", self.name))?;
@@ -503,7 +503,7 @@ fn scaled(v: &toml::Value, factor: f64) -> Result<String> {
 
 /// Read a study file from disk.
 pub fn read_study(path: &Path) -> Result<StudySpec> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read study file {}", path.display()))?;
+    let text = hmc_messages::read_text_bounded(path, hmc_messages::MAX_TEXT_FILE_BYTES).with_context(|| format!("cannot read study file {}", path.display()))?;
     StudySpec::parse(&text).with_context(|| format!("study file {}", path.display()))
 }
 
