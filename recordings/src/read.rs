@@ -93,6 +93,8 @@ pub struct Skipped {
     pub skipped: u64,
     /// The first one skipped: "#index: reason".
     pub first: Option<String>,
+    /// Indexes (among the topic's messages) of those skipped, for a second pass ([`Recording::decoded_again`]).
+    pub indexes: Vec<u64>,
 }
 
 impl Skipped {
@@ -119,6 +121,8 @@ impl Skipped {
 pub struct Decoded<T> {
     messages: Messages,
     channel: Option<u16>,
+    /// Second pass: skip these indexes (sorted) and decode the others without re-validating them.
+    again: Option<(Vec<u64>, usize)>,
     /// What was skipped so far.
     pub skipped: Skipped,
     _t: std::marker::PhantomData<T>,
@@ -134,10 +138,22 @@ impl<T: serde::de::DeserializeOwned + hmc_messages::Validate> Iterator for Decod
             }
             let i = self.skipped.seen;
             self.skipped.seen += 1;
-            match hmc_messages::decode::<T>(&m.data) {
+            let res = match &mut self.again {
+                Some((skip, next)) => {
+                    if skip.get(*next) == Some(&i) {
+                        *next += 1;
+                        Err("skipped in the first pass".to_string())
+                    } else {
+                        serde_json::from_slice::<T>(&m.data).map_err(|e| e.to_string())
+                    }
+                }
+                None => hmc_messages::decode::<T>(&m.data).map_err(|e| e.to_string()),
+            };
+            match res {
                 Ok(v) => return Some(v),
                 Err(e) => {
                     self.skipped.skipped += 1;
+                    self.skipped.indexes.push(i);
                     if self.skipped.first.is_none() {
                         self.skipped.first = Some(format!("#{i}: {e}"));
                     }
@@ -282,7 +298,19 @@ impl Recording {
 
     /// The payloads of topic `rel` decoded as `T`, streamed; undecodable ones are skipped and counted.
     pub fn decoded<T>(&self, rel: &str) -> Decoded<T> {
-        Decoded { messages: self.messages(), channel: self.channel_id(rel), skipped: Skipped::default(), _t: std::marker::PhantomData }
+        Decoded { messages: self.messages(), channel: self.channel_id(rel), again: None, skipped: Skipped::default(), _t: std::marker::PhantomData }
+    }
+
+    /// A second pass over what [`Recording::decoded`] gave: the same messages (those it skipped, by
+    /// `first.indexes`, are skipped again), parsed without re-validating (half the cost).
+    pub fn decoded_again<T>(&self, rel: &str, first: &Skipped) -> Decoded<T> {
+        Decoded {
+            messages: self.messages(),
+            channel: self.channel_id(rel),
+            again: Some((first.indexes.clone(), 0)),
+            skipped: Skipped::default(),
+            _t: std::marker::PhantomData,
+        }
     }
 
     /// The run prefix of the recording (metadata `run.prefix`), else guessed from the `plant/state` topic.

@@ -155,13 +155,13 @@ impl Curves {
     }
 }
 
-fn curves(rec: &Recording, skip: f64, samples: u64) -> Curves {
+fn curves(rec: &Recording, skip: f64, samples: u64, first: &crate::read::Skipped) -> Curves {
     let names: Vec<&'static str> = SIGNALS.to_vec();
     let mut dec: Vec<Decimator> = names.iter().map(|_| Decimator::new(samples, 2500)).collect();
     let stride = (samples as usize).div_ceil(20_000).max(1);
     let mut xz = Vec::new();
     let mut i = 0usize;
-    for s in rec.decoded::<PlantState>("plant/state") {
+    for s in rec.decoded_again::<PlantState>("plant/state", first) {
         if s.sim_time < skip {
             continue;
         }
@@ -182,7 +182,7 @@ fn load(path: &Path, skip: Option<f64>, allow_truncated: bool, figures: bool) ->
     // Pass 1: the KPIs (and the number of states drawn); pass 2: the curves. Both stream the file.
     let (kpis, skipped) = crate::kpi::kpis_of_recording(&recording, skip)?;
     let curves = if figures {
-        curves(&recording, kpis.skip_before, kpis.samples)
+        curves(&recording, kpis.skip_before, kpis.samples, &skipped)
     } else {
         Curves { xz: Vec::new(), series: Default::default() }
     };

@@ -226,7 +226,9 @@ pub fn resim_recording(rec: &Recording, keep_going: bool) -> Result<ResimOutcome
         } else if Some(m.channel) == state_id {
             // A payload that is not a plant state (no step/seq, or not decodable) was not published by the
             // server's plant: skip it.
-            match hmc_messages::decode::<PlantState>(&m.data) {
+            // Plain serde here (the recorded bytes are compared with the re-encoding byte for byte anyway,
+            // so a non-canonical payload diverges): half the cost of the validating decode.
+            match serde_json::from_slice::<PlantState>(&m.data) {
                 Ok(s) => {
                     state_skip.seen += 1;
                     max_step = max_step.max(s.step);
