@@ -12,7 +12,7 @@
 //! - a controller whose every answer was refused is told what became of them, not "did not answer";
 //! - a run that failed at step 0 prints no KPI table of zeros.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;

@@ -4,7 +4,7 @@
 //! controller). Before the controller node waited for `wind/loads` k, it answered state k with the loads of
 //! k − 1 whenever they raced, and the co-simulation's max radial error was 110 mm against 91 mm in-process.
 
-mod common;
+use crate::common;
 
 use std::cell::RefCell;
 use std::path::Path;

@@ -106,7 +106,9 @@ fn rust_example() -> Result<PathBuf> {
                 }
             }
             let st = cargo
-                .args(["build", "--release", "--quiet", "-p", "hmc-cosim", "--example", "rust_controller"])
+                // `--workspace`, as the build that made the binaries under test: with `-p hmc-cosim` the features
+                // of the workspace's crates unify differently and cargo rebuilds some of them (≈ 1 min).
+                .args(["build", "--release", "--quiet", "--workspace", "--example", "rust_controller"])
                 .current_dir(repo())
                 .status()
                 .map_err(|e| format!("cargo build --example rust_controller: {e}"))?;

@@ -9,10 +9,8 @@
 //! reason in the status of the node that consumed it, one log line per kind (rate-limited), the run goes
 //! on, and the recording keeps every plant state (none lost, file closed properly).
 
-mod common;
-#[path = "common/faults.rs"]
-#[allow(dead_code)]
-mod faults;
+use crate::common;
+use crate::faults;
 
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};

@@ -9,10 +9,8 @@
 //! (`run.on_node_loss = "fail"`) or is waited for (`"wait"`); the recording keeps every plant state
 //! received before the fault.
 
-mod common;
-#[path = "common/faults.rs"]
-#[allow(dead_code)]
-mod faults;
+use crate::common;
+use crate::faults;
 
 use std::time::{Duration, Instant};
 

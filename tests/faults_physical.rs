@@ -10,10 +10,8 @@
 //! docs/RELIABILITY.md): sensor dropout (`flags.sensor_dropout` exists, no scenario key drives it) and a
 //! tugger "slack" fault other than the cut (slack lines are modelled — tension-only — and flagged).
 
-mod common;
-#[path = "common/faults.rs"]
-#[allow(dead_code)]
-mod faults;
+use crate::common;
+use crate::faults;
 
 use std::time::{Duration, Instant};
 

@@ -17,7 +17,7 @@
 //!    sleep): 20 ms steps at a 10 ms interval in real time are counted as `fmu_overrun` (node status, recorded)
 //!    and the run goes on; a step that does not return within `step_timeout` stops the controller-node.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

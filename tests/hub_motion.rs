@@ -3,7 +3,7 @@
 //! written as the documented CSV and replayed with `source = "file"` gives the same targets bit for bit.
 //! Real processes over real Zenoh on loopback, real MCAP files.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

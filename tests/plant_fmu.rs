@@ -13,7 +13,7 @@
 //!    states of an uninterrupted instance; fmi3Reset goes back to the equilibrium. `hmc export-fmu` without the
 //!    shared library, or with an invalid scenario, is an error that says what to do.
 
-mod common;
+use crate::common;
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};

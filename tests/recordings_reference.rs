@@ -2,7 +2,7 @@
 //! message validates against its channel's JSON Schema, the message counts equal what the nodes report they
 //! published, and `hmc resim` reproduces it bit for bit (lockstep).
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -3,7 +3,7 @@
 //! refuses and counts every other (`rejected.other_controller`), and no node stops on a "finished" that
 //! sim-server did not send (it stays on the bus): the run goes on to its end and every node exits with it.
 
-mod common;
+use crate::common;
 
 use std::time::{Duration, Instant};
 

@@ -1,6 +1,6 @@
 //! The `hmc` launcher and CLI: a whole run, clean shutdown on Ctrl-C, scenario errors, shipped files.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -1,6 +1,6 @@
 //! Lockstep runtime, end to end: sim-server, wind-node and controller-node as separate processes.
 
-mod common;
+use crate::common;
 
 use std::sync::{Arc, Mutex};
 use std::time::Duration;

@@ -1,6 +1,6 @@
 //! Real-time runtime, end to end: watchdog, controller restart, control queryable, input rejection.
 
-mod common;
+use crate::common;
 
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};

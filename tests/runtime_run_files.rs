@@ -2,7 +2,7 @@
 //! their own run id and file; an existing recording is never overwritten silently nor shared; a run whose
 //! recording does not give its KPIs exits non-zero. Real `hmc run` processes over real Zenoh on loopback.
 
-mod common;
+use crate::common;
 
 use std::path::PathBuf;
 use std::process::{Command, Stdio};

@@ -20,10 +20,8 @@ use std::time::{Duration, Instant};
 use anyhow::{anyhow, Context, Result};
 use hmc_messages::{Command, PlantState, WindLoads, SCHEMA_VERSION};
 
-mod common;
-#[path = "common/faults.rs"]
-#[allow(dead_code)]
-mod faults;
+use crate::common;
+use crate::faults;
 
 /// What a run's prefix is in this test.
 const RUN: &str = "hmc/sec";

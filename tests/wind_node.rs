@@ -1,7 +1,7 @@
 //! `hmc wind-node` as a process on a loopback Zenoh hub opened by the test: it answers a plant state with
 //! `wind/loads` for the same step and `wind/hub`, counts garbage input, and exits when the run finishes.
 
-mod common;
+use crate::common;
 
 use std::time::Duration;
 

@@ -1,7 +1,7 @@
 //! `info`, `report`, `resim` and `replay` on good, truncated and foreign files: clear errors, no panic; the
 //! report writes its table, figures and Markdown.
 
-mod support;
+use crate::support;
 
 use std::path::{Path, PathBuf};
 

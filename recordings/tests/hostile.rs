@@ -5,7 +5,7 @@
 //! process (this test binary, re-run on one file), so that an abort — the `memory allocation of … failed`
 //! the `mcap` crate's reader died of — is seen as a failed case, not as the end of the test run.
 
-mod support;
+use crate::support;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command as Proc, Stdio};

@@ -1,7 +1,7 @@
 //! A recorder killed with SIGKILL mid-run leaves a file that opens (our reader and the PyPI `mcap` reader)
 //! and holds every message but at most those of the last second.
 
-mod support;
+use crate::support;
 
 use std::process::{Command as Proc, Stdio};
 use std::time::{Duration, Instant};

@@ -1,7 +1,7 @@
 //! The recorder against a live Zenoh hub: every message written, none lost at the reference rate and at 10×
 //! it, the file readable by the PyPI `mcap` reader with every message valid against its channel's schema.
 
-mod support;
+use crate::support;
 
 use std::time::{Duration, Instant};
 

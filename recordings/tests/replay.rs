@@ -1,7 +1,7 @@
 //! Replay: `--max` delivers every message; `--speed 1` keeps the original timing (60 s ± 2 %); pause,
 //! resume and seek over the control queryable.
 
-mod support;
+use crate::support;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};

@@ -1,7 +1,7 @@
 //! Re-simulation: a lockstep recording is reproduced bit for bit; one corrupted wind message is found at
 //! the step it first affects.
 
-mod support;
+use crate::support;
 
 use hmc_recordings::resim::resim_recording;
 use hmc_recordings::Recording;

@@ -11,8 +11,7 @@ use hmc_live_bridge::{start, BridgeArgs};
 use hmc_live_bridge::scene as viz;
 use hmc_messages::foxglove::{FRAME_TRANSFORMS_SCHEMA, SCENE_UPDATE_SCHEMA};
 
-#[path = "support/foxglove_schema.rs"]
-mod foxglove_schema;
+use crate::foxglove_schema;
 use hmc_messages::{PlantState, Topics};
 
 fn parse<T: clap::Args>(argv: &[String]) -> T {

@@ -9,8 +9,7 @@ use hmc_live_bridge::{start, BridgeArgs};
 use hmc_live_bridge::scene as viz;
 use hmc_messages::foxglove::{foxglove_schema_json, FRAME_TRANSFORMS_SCHEMA, SCENE_UPDATE_SCHEMA};
 
-#[path = "support/foxglove_schema.rs"]
-mod foxglove_schema;
+use crate::foxglove_schema;
 use hmc_messages::{BodyState, PlantState, RunState, Status, Topics, SCHEMA_VERSION};
 
 fn free_port() -> u16 {

@@ -1,7 +1,7 @@
 //! Acceptance: tension-only lines and the yaw swing, gyroscope moment (eq. 4.65), hydraulic servo (5 Hz),
 //! determinism, sensors, faults, divergence, linearisation.
 
-mod common;
+use crate::common;
 use common::*;
 use hmc_messages::scenario::faults::CylinderId;
 use hmc_messages::scenario::plant::Configuration;

@@ -1,7 +1,7 @@
 //! Issue #13: each coupling, load and actuator evaluated at a known pose and load, against the study's
 //! equation evaluated independently here (items 1–7; decisions in docs/plant.md "Decisions of issue #13").
 
-mod common;
+use crate::common;
 
 use common::{command, force, scenario};
 use hmc_messages::scenario::plant::{Configuration, DeflectionFrame, GeometryReading, PlanarModel, SlipMass};

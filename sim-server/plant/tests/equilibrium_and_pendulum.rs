@@ -1,6 +1,6 @@
 //! Acceptance: static equilibrium is real; VC1 pendulum periods (appendix D); VC2 static wind balance.
 
-mod common;
+use crate::common;
 use common::*;
 use hmc_messages::scenario::plant::Configuration;
 use hmc_plant::{runner, PlantModel};

@@ -1,7 +1,7 @@
 //! The single actuation methods respond as modelled, and the signs the controller engineer needs
 //! (documented in docs/plant.md) hold.
 
-mod common;
+use crate::common;
 use common::*;
 use hmc_messages::scenario::plant::{Configuration, DriveLoop};
 use hmc_messages::{Command, VaneLoads};

@@ -1,7 +1,7 @@
 //! The moving hub (issue #20): the hub is a target, so with the HMC off a hub motion moves the root-to-hub
 //! error by exactly the hub's motion, and the relative measurement carries the sensor model's delay.
 
-mod common;
+use crate::common;
 
 use common::{command, force, scenario};
 use hmc_messages::scenario::plant::Configuration;

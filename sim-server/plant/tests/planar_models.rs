@@ -1,7 +1,7 @@
 //! The planar restriction (`plant.planar`): the study's 3-DOF models of chapter 4 (section 4.1.2) as the
 //! 6-DOF plant with the out-of-plane DOFs of every body held at rest (issue #13).
 
-mod common;
+use crate::common;
 
 use common::{force, period, scenario};
 use hmc_messages::scenario::plant::{Configuration, PlanarModel};

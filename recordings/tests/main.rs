@@ -1,0 +1,14 @@
+//! The recorder, replay, re-simulation and MCAP files.
+//!
+//! Every file of this folder is a module of this one test binary (one release link instead of one per file).
+//! Run one file's tests with its module as the filter:
+//! `cargo test --release -p hmc-recordings --test integration files::`.
+
+mod support;
+
+mod files;
+mod hostile;
+mod kill9;
+mod recorder;
+mod replay;
+mod resim;
