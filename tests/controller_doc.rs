@@ -25,9 +25,6 @@ use std::time::{Duration, Instant};
 use anyhow::{anyhow, bail, Context, Result};
 use hmc_messages::{RunState, Status};
 
-/// PyPI version of the Zenoh Python binding, matching the Rust zenoh 1.10 of the workspace.
-const ECLIPSE_ZENOH: &str = "eclipse-zenoh==1.10.2";
-
 /// Simulated seconds of the lockstep comparisons (as tests/python_controller.rs).
 const LOCKSTEP_DURATION: f64 = 60.0;
 
@@ -67,29 +64,10 @@ fn contract_script() -> Result<String> {
     Ok(blocks.join("\n\n") + "\n")
 }
 
-/// The venv with eclipse-zenoh, created once under the target directory (as tests/python_controller.rs).
+/// The venv with eclipse-zenoh (hmc-test-kit, created once under the target directory).
 fn python_with_zenoh() -> Result<PathBuf> {
-    let target = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
-    let venv = target.parent().unwrap_or(&target).join("pyenv");
-    let py = venv.join("bin/python");
-    let has = |py: &Path| {
-        Command::new(py).args(["-c", "import zenoh"]).stdout(Stdio::null()).stderr(Stdio::null()).status().is_ok_and(|s| s.success())
-    };
-    if py.exists() && has(&py) {
-        return Ok(py);
-    }
-    let st = Command::new("python3").args(["-m", "venv"]).arg(&venv).status().context("python3 -m venv")?;
-    if !st.success() {
-        bail!("python3 -m venv {} failed", venv.display());
-    }
-    let st = Command::new(venv.join("bin/pip"))
-        .args(["install", "--quiet", "--disable-pip-version-check", ECLIPSE_ZENOH])
-        .status()
-        .context("pip install eclipse-zenoh")?;
-    if !st.success() || !has(&py) {
-        bail!("pip install {ECLIPSE_ZENOH} into {} failed", venv.display());
-    }
-    Ok(py)
+    let tmp = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
+    hmc_test_kit::python::venv(tmp.parent().unwrap_or(&tmp), &hmc_test_kit::python::ZENOH).map_err(|e| anyhow!(e))
 }
 
 /// examples/rust_controller.rs, built by cargo into this target directory (once per test run).

@@ -20,9 +20,7 @@ use hmc_messages::foxglove::{FRAME_TRANSFORMS_SCHEMA, SCENE_UPDATE_SCHEMA};
 mod foxglove_schema;
 use hmc_messages::{PlantState, Topics};
 
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0").and_then(|l| l.local_addr()).map(|a| a.port()).expect("free port")
-}
+use hmc_test_kit::free_port;
 
 /// Kills the launcher if the test fails half-way (it terminates its children).
 struct Guard(std::process::Child);

@@ -9,7 +9,7 @@
 //!    `python3 -m venv target/pyenv && target/pyenv/bin/pip install eclipse-zenoh==1.10.2`, once, cached.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -18,9 +18,6 @@ use anyhow::{anyhow, bail, Context, Result};
 use hmc_controller_node::hmc_control::from_scenario;
 use hmc_messages::scenario::Scenario;
 use hmc_messages::PlantState;
-
-/// PyPI version of the Zenoh Python binding, matching the Rust zenoh 1.10 of the workspace.
-const ECLIPSE_ZENOH: &str = "eclipse-zenoh==1.10.2";
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -119,29 +116,10 @@ fn python_controller_matches_the_rust_controller_step_by_step() -> Result<()> {
 // Live: the Python controller on Zenoh against the plant
 // ------------------------------------------------------------------------------------------------
 
-/// The venv with eclipse-zenoh, created once under the target directory.
+/// The venv with eclipse-zenoh (hmc-test-kit, created once under the target directory).
 fn python_with_zenoh() -> Result<PathBuf> {
-    let target = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
-    let venv = target.parent().unwrap_or(&target).join("pyenv");
-    let py = venv.join("bin/python");
-    let has = |py: &Path| {
-        Command::new(py).args(["-c", "import zenoh"]).stdout(Stdio::null()).stderr(Stdio::null()).status().is_ok_and(|s| s.success())
-    };
-    if py.exists() && has(&py) {
-        return Ok(py);
-    }
-    let st = Command::new("python3").args(["-m", "venv"]).arg(&venv).status().context("python3 -m venv")?;
-    if !st.success() {
-        bail!("python3 -m venv {} failed", venv.display());
-    }
-    let st = Command::new(venv.join("bin/pip"))
-        .args(["install", "--quiet", "--disable-pip-version-check", ECLIPSE_ZENOH])
-        .status()
-        .context("pip install eclipse-zenoh")?;
-    if !st.success() || !has(&py) {
-        bail!("pip install {ECLIPSE_ZENOH} into {} failed", venv.display());
-    }
-    Ok(py)
+    let tmp = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
+    hmc_test_kit::python::venv(tmp.parent().unwrap_or(&tmp), &hmc_test_kit::python::ZENOH).map_err(|e| anyhow!(e))
 }
 
 struct Kill(Vec<Child>);
@@ -166,10 +144,6 @@ impl Drop for Kill {
     }
 }
 
-fn free_port() -> Result<u16> {
-    let l = std::net::TcpListener::bind("127.0.0.1:0")?;
-    Ok(l.local_addr()?.port())
-}
 
 enum Ctl {
     Rust,
@@ -180,7 +154,7 @@ enum Ctl {
 /// One live lockstep run of `duration` s; returns the max radial root error seen on `plant/state` [m].
 fn live_run(ctl: Ctl, duration: f64, run: &str) -> Result<(f64, u64)> {
     let hmc = env!("CARGO_BIN_EXE_hmc");
-    let port = free_port()?;
+    let port = hmc_test_kit::free_port();
     let endpoint = format!("tcp/127.0.0.1:{port}");
     let kind = match ctl {
         Ctl::Rust => "hmc",

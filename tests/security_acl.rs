@@ -186,7 +186,7 @@ async fn tls_peers_interoperate_and_only_the_controller_commands() -> Result<()>
     let started = Instant::now();
     let dir = faults::scratch_dir("security-acl")?;
     let pki = Pki::generate(dir.clone())?;
-    let port = faults::free_udp_port()?;
+    let port = faults::free_udp_port();
     let n = 20u64;
 
     // The hub: what sim-server opens with `--zenoh-config configs/hil-tls/sim-server.json5`.
@@ -351,7 +351,7 @@ fn hil_node(pki: &Pki, port: u16, node: &str, file: &str, run: &str, extra: &[&s
 fn the_hil_configs_run_a_lockstep_run_to_the_end() -> Result<()> {
     let dir = faults::scratch_dir("hil-lockstep")?;
     let pki = Pki::generate(dir.clone())?;
-    let port = faults::free_udp_port()?;
+    let port = faults::free_udp_port();
     let run = "hil-ls";
     let duration = 60.0;
     let summary = dir.join("status.json");
@@ -402,7 +402,7 @@ fn the_hil_configs_run_a_lockstep_run_to_the_end() -> Result<()> {
 fn hil_clients_exit_when_the_router_dies() -> Result<()> {
     let dir = faults::scratch_dir("hil-router-death")?;
     let pki = Pki::generate(dir.clone())?;
-    let port = faults::free_udp_port()?;
+    let port = faults::free_udp_port();
     let run = "hil-rd";
     let sets = ["--set", "run.pacing=\"real_time\"", "--set", "run.duration=600"];
     let mut server_args = sets.to_vec();

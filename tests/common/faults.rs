@@ -1,6 +1,6 @@
 //! Helpers of the fault-injection and security suites (`tests/faults_*.rs`, `tests/security_*.rs`).
 //!
-//! - [`scratch_dir`], [`free_port`]: per-test files and a loopback port.
+//! - [`scratch_dir`], [`free_udp_port`]: per-test files and a loopback UDP port (TCP: `common::free_port`).
 //! - [`report`]: print a test's fault/bad-input tallies and keep them in
 //!   `$CARGO_TARGET_TMPDIR/reliability/<test>.json`, from which `docs/RELIABILITY.md` is filled
 //!   (`cat target/tmp/reliability/*.json`).
@@ -18,17 +18,7 @@ pub fn scratch_dir(what: &str) -> Result<PathBuf> {
     Ok(dir)
 }
 
-/// A TCP port on 127.0.0.1 that was free a moment ago.
-pub fn free_port() -> Result<u16> {
-    let l = std::net::TcpListener::bind("127.0.0.1:0").context("bind 127.0.0.1:0")?;
-    Ok(l.local_addr()?.port())
-}
-
-/// A loopback port free for UDP, for a QUIC listener (the HIL configs, `quic/127.0.0.1:PORT`).
-pub fn free_udp_port() -> Result<u16> {
-    let s = std::net::UdpSocket::bind("127.0.0.1:0").context("bind udp 127.0.0.1:0")?;
-    Ok(s.local_addr()?.port())
-}
+pub use hmc_test_kit::free_udp_port;
 
 /// Print the tallies of one test (`name: value` lines) and keep them as JSON for docs/RELIABILITY.md.
 pub fn report(test: &str, tallies: &[(&str, u64)], wall: Duration) {

@@ -25,10 +25,7 @@ pub fn hmc() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_hmc"))
 }
 
-/// A free TCP port on 127.0.0.1.
-pub fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0").and_then(|l| l.local_addr()).map(|a| a.port()).expect("a free loopback port")
-}
+pub use hmc_test_kit::free_port;
 
 /// One test's network: a free port for the hub and a unique run name (topic prefix `hmc/<run>`).
 #[derive(Debug, Clone)]

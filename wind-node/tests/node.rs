@@ -7,9 +7,7 @@ use std::time::Duration;
 use hmc_bus::{Mode, ZenohArgs};
 use hmc_messages::{HubWind, NodeStatus, PlantState, RunState, Status, Topics, WindLoads, SCHEMA_VERSION};
 
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0").expect("bind").local_addr().expect("addr").port()
-}
+use hmc_test_kit::free_port;
 
 fn wait_exit(child: &mut std::process::Child, timeout: Duration) -> Option<std::process::ExitStatus> {
     let start = std::time::Instant::now();

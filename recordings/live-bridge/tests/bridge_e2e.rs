@@ -23,9 +23,7 @@ fn parse<T: clap::Args>(argv: &[String]) -> T {
     <P<T> as clap::Parser>::parse_from(std::iter::once("node".to_string()).chain(argv.iter().cloned())).a
 }
 
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0").and_then(|l| l.local_addr()).map(|a| a.port()).expect("free port")
-}
+use hmc_test_kit::free_port;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_viewer_during_a_real_run_gets_what_sim_server_published() {

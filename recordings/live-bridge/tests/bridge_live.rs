@@ -12,9 +12,7 @@ use hmc_messages::foxglove::{foxglove_schema_json, FRAME_TRANSFORMS_SCHEMA, SCEN
 use crate::foxglove_schema;
 use hmc_messages::{BodyState, PlantState, RunState, Status, Topics, SCHEMA_VERSION};
 
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0").and_then(|l| l.local_addr()).map(|a| a.port()).expect("free port")
-}
+use hmc_test_kit::free_port;
 
 async fn router(port: u16) -> zenoh::Session {
     let args = ZenohArgs {

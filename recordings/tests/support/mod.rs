@@ -9,10 +9,7 @@ use std::time::Duration;
 use hmc_bus::{Mode, ZenohArgs};
 use hmc_messages::*;
 
-/// A free TCP port on 127.0.0.1 (bound then released).
-pub fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0").and_then(|l| l.local_addr()).map(|a| a.port()).expect("free loopback port")
-}
+pub use hmc_test_kit::free_port;
 
 /// Zenoh arguments for endpoint `tcp/127.0.0.1:port` and run `run`.
 pub fn zargs(port: u16, run: &str, mode: Option<Mode>) -> ZenohArgs {
@@ -50,37 +47,10 @@ pub fn target_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join("target")
 }
 
-/// Python with the PyPI `mcap` and `jsonschema` packages, in a venv under target/ (created on first use).
+/// Python with the PyPI `mcap` and `jsonschema` packages, in a venv under target/ (hmc-test-kit, created on
+/// first use).
 pub fn python() -> PathBuf {
-    let venv = target_dir().join("pyenv-rec");
-    let py = venv.join("bin").join("python");
-    let ready = venv.join(".ready");
-    // Several test binaries may race to create it: a lock directory serialises them.
-    let lock = target_dir().join("pyenv-rec.lock");
-    for _ in 0..600 {
-        if ready.exists() {
-            return py;
-        }
-        if std::fs::create_dir(&lock).is_ok() {
-            if !ready.exists() {
-                let ok = Proc::new("python3").args(["-m", "venv"]).arg(&venv).status().map(|s| s.success()).unwrap_or(false);
-                assert!(ok, "python3 -m venv failed");
-                let ok = Proc::new(&py)
-                    .args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check", "mcap", "jsonschema"])
-                    .status()
-                    .map(|s| s.success())
-                    .unwrap_or(false);
-                let _ = std::fs::remove_dir(&lock);
-                assert!(ok, "pip install mcap jsonschema failed");
-                std::fs::write(&ready, "ok").expect("mark venv ready");
-            } else {
-                let _ = std::fs::remove_dir(&lock);
-            }
-            return py;
-        }
-        std::thread::sleep(Duration::from_millis(500));
-    }
-    panic!("timed out waiting for the Python venv at {}", venv.display());
+    hmc_test_kit::python::venv(&target_dir(), &hmc_test_kit::python::MCAP).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Run the Python reference reader on `file`, returning its JSON report.
