@@ -5,7 +5,7 @@
 //! `<prefix>/controller/control` queries (`{"request":"reset"}`), and exits on Ctrl-C/SIGTERM or when
 //! `sim/status` reports finished/stopped/failed. docs/controller-contract.md is the contract it follows.
 //!
-//! With `controller.kind = "fmu"` the controller is an FMI 2.0 co-simulation FMU ([`fmu`], docs/fmi.md), stepped
+//! With `controller.kind = "fmu"` the controller is an FMI 2.0 or 3.0 co-simulation FMU ([`fmu`], docs/fmi.md), stepped
 //! on a thread of its own with a time bound; its counted faults appear in the node status (`faults`).
 //!
 //! [`design::run_design`] is the `hmc design` subcommand (linear design toolkit of `hmc_control::design`).

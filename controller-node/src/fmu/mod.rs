@@ -1,19 +1,23 @@
-//! FMU controllers (`controller.kind = "fmu"`): an FMI 2.0 co-simulation FMU stepped by the controller node.
+//! FMU controllers (`controller.kind = "fmu"`): an FMI 2.0 or FMI 3.0 co-simulation FMU stepped by the
+//! controller node.
 //!
 //! [`FmuController`] unpacks the `.fmu` (a zip archive) into a temporary directory, reads its
 //! `modelDescription.xml`, checks `[controller.fmu_mapping]` against it (every name, causality and type), loads
-//! `binaries/<platform>/<modelIdentifier>.<so|dylib|dll>` and instantiates it. Timing (docs/fmi.md): for plant
-//! state k at time t_k the controller sets the mapped inputs from state k, calls `fmi2DoStep(t_k, Δ)` with
-//! Δ = (k − k_prev)·h (h the exchange interval; Δ = h for the first state and when steps follow each other) and
-//! reads the mapped outputs as command k — the zero-delay timing of the built-in controller. The FMU is set up
-//! and initialised at the first state (start time t_k0; parameters set before, inputs of state k0 during the
-//! initialisation); a state of an earlier step (the plant was reset) resets it with `fmi2Reset` and starts
-//! again; a state delivered twice gets the same command without a step.
+//! `binaries/<platform>/<modelIdentifier>.<so|dylib|dll>` and instantiates it through the binding of its FMI
+//! version (fmi2.rs, fmi3.rs; what they share, and the [`api::Fmi`] calls the controller makes, in api.rs).
+//! Timing (docs/fmi.md): for plant state k at time t_k the controller sets the mapped inputs from state k,
+//! calls `DoStep(t_k, Δ)` with Δ = (k − k_prev)·h (h the exchange interval; Δ = h for the first state and when
+//! steps follow each other) and reads the mapped outputs as command k — the zero-delay timing of the built-in
+//! controller. The FMU is initialised at the first state (start time t_k0; parameters set before, inputs of
+//! state k0 during the initialisation); a state of an earlier step (the plant was reset) resets it with
+//! `Reset` and starts again; a state delivered twice gets the same command without a step.
 //!
 //! [`FmuWorker`] runs the controller on a thread of its own and answers the async node with a time bound:
 //! an FMU that hangs in a call cannot hang the node (docs/fmi.md, "Faults").
 
+mod api;
 mod fmi2;
+mod fmi3;
 pub mod model;
 
 use std::io::Read;
@@ -24,7 +28,7 @@ use hmc_messages::scenario::controller::FmuValue;
 use hmc_messages::scenario::Scenario;
 use hmc_messages::{Command, PlantState, SCHEMA_VERSION};
 
-pub use model::{ModelDescription, VarType};
+pub use model::{FmiVersion, ModelDescription, VarType};
 
 /// Largest total size of the files unpacked from one `.fmu` [bytes] (a zip bomb stops here).
 pub const MAX_UNPACKED_BYTES: u64 = 1 << 30;
@@ -47,10 +51,11 @@ pub enum FmuError {
     /// `[controller.fmu_mapping]` does not fit the FMU.
     #[error("controller.fmu_mapping: {0}")]
     Mapping(String),
-    /// An FMI call returned `fmi2Error`/`fmi2Fatal` (or instantiation failed): the instance is unusable.
+    /// An FMI call returned `Error`/`Fatal` (or instantiation failed, or an FMI 3.0 step asked to terminate):
+    /// the instance is unusable.
     #[error("FMU call failed: {0}")]
     Call(String),
-    /// `fmi2DoStep` returned `fmi2Discard`: this step has no command (a counted fault; the next state steps again).
+    /// `DoStep` returned `Discard`: this step has no command (a counted fault; the next state steps again).
     #[error("FMU step discarded: {0}")]
     Discard(String),
     /// An output the mapping reads is not finite: this step has no command (a counted fault).
@@ -158,7 +163,9 @@ pub enum CommandField {
     GyroRate,
     /// `cog_shift` [m]
     CogShift,
-    /// `power_swivel_rate` [rad/s]
+    /// `power_swivel_angle` [rad] (the power swivel's default position loop)
+    PowerSwivelAngle,
+    /// `power_swivel_rate` [rad/s] (`plant.power_swivel.inner_loop = "speed"`)
     PowerSwivelRate,
     /// `wind_vane_angle` [rad]
     WindVaneAngle,
@@ -166,11 +173,12 @@ pub enum CommandField {
 
 impl CommandField {
     /// Every field with its name in the mapping.
-    pub const ALL: [(&'static str, CommandField); 6] = [
+    pub const ALL: [(&'static str, CommandField); 7] = [
         ("xy_table[0]", CommandField::XyTableX),
         ("xy_table[1]", CommandField::XyTableY),
         ("gyro_rate", CommandField::GyroRate),
         ("cog_shift", CommandField::CogShift),
+        ("power_swivel_angle", CommandField::PowerSwivelAngle),
         ("power_swivel_rate", CommandField::PowerSwivelRate),
         ("wind_vane_angle", CommandField::WindVaneAngle),
     ];
@@ -189,6 +197,7 @@ impl CommandField {
             CommandField::XyTableY => cmd.xy_table[1] = v,
             CommandField::GyroRate => cmd.gyro_rate = v,
             CommandField::CogShift => cmd.cog_shift = v,
+            CommandField::PowerSwivelAngle => cmd.power_swivel_angle = v,
             CommandField::PowerSwivelRate => cmd.power_swivel_rate = v,
             CommandField::WindVaneAngle => cmd.wind_vane_angle = v,
         }
@@ -203,17 +212,35 @@ enum ParamSet {
     Boolean(u32, bool),
 }
 
-/// The FMU's library file inside the archive for this platform.
-fn platform_binary(identifier: &str) -> Result<(String, &'static str), FmuError> {
-    let (dir, ext) = match (std::env::consts::OS, std::env::consts::ARCH) {
-        ("linux", "x86_64") => ("linux64", "so"),
-        ("linux", "x86") => ("linux32", "so"),
-        ("macos", _) => ("darwin64", "dylib"),
-        ("windows", "x86_64") => ("win64", "dll"),
-        ("windows", "x86") => ("win32", "dll"),
-        (os, arch) => return Err(FmuError::Unsupported(format!("no FMI 2.0 platform name for {os}/{arch}"))),
+/// The FMU's library file inside the archive for this platform: FMI 2.0 `binaries/linux64/…`, FMI 3.0 platform
+/// tuples `binaries/x86_64-linux/…`.
+fn platform_binary(version: FmiVersion, identifier: &str) -> Result<(String, &'static str), FmuError> {
+    let (os, arch) = (std::env::consts::OS, std::env::consts::ARCH);
+    let (dir, ext) = match (version, os, arch) {
+        (FmiVersion::V2, "linux", "x86_64") => ("linux64", "so"),
+        (FmiVersion::V2, "linux", "x86") => ("linux32", "so"),
+        (FmiVersion::V2, "macos", _) => ("darwin64", "dylib"),
+        (FmiVersion::V2, "windows", "x86_64") => ("win64", "dll"),
+        (FmiVersion::V2, "windows", "x86") => ("win32", "dll"),
+        (FmiVersion::V3, "linux", "x86_64") => ("x86_64-linux", "so"),
+        (FmiVersion::V3, "linux", "aarch64") => ("aarch64-linux", "so"),
+        (FmiVersion::V3, "linux", "x86") => ("x86-linux", "so"),
+        (FmiVersion::V3, "macos", "x86_64") => ("x86_64-darwin", "dylib"),
+        (FmiVersion::V3, "macos", "aarch64") => ("aarch64-darwin", "dylib"),
+        (FmiVersion::V3, "windows", "x86_64") => ("x86_64-windows", "dll"),
+        (FmiVersion::V3, "windows", "x86") => ("x86-windows", "dll"),
+        (v, os, arch) => return Err(FmuError::Unsupported(format!("no {} platform name for {os}/{arch}", v.prefix()))),
     };
     Ok((format!("binaries/{dir}/{identifier}.{ext}"), dir))
+}
+
+/// The resource location an FMU is instantiated with: FMI 2.0 a `file://` URI of `resources/`, FMI 3.0 its
+/// absolute path with a trailing separator.
+fn resource_location(version: FmiVersion, resources: &Path) -> String {
+    match version {
+        FmiVersion::V2 => file_uri(resources),
+        FmiVersion::V3 => format!("{}{}", resources.display(), std::path::MAIN_SEPARATOR),
+    }
 }
 
 /// `file:///…` URI of a directory (FMI 2.0 `fmuResourceLocation`), with the characters that need it escaped.
@@ -281,7 +308,7 @@ pub struct FmuController {
     id: String,
     h: f64,
     md: ModelDescription,
-    inst: fmi2::Instance,
+    inst: Box<dyn api::Fmi>,
     inputs: Vec<(u32, StatePath)>,
     input_vrs: Vec<u32>,
     input_values: Vec<f64>,
@@ -318,7 +345,7 @@ impl FmuController {
             ))
         })?;
         let md = ModelDescription::parse(&xml)?;
-        let (bin_rel, platform) = platform_binary(&md.model_identifier)?;
+        let (bin_rel, platform) = platform_binary(md.version, &md.model_identifier)?;
         let bin = dir.path().join(&bin_rel);
         if !bin.is_file() {
             let have: Vec<String> = std::fs::read_dir(dir.path().join("binaries"))
@@ -360,23 +387,39 @@ impl FmuController {
                 (VarType::Real, FmuValue::Integer(i)) => ParamSet::Real(vr, *i as f64),
                 (VarType::Integer, FmuValue::Integer(i)) => ParamSet::Integer(
                     vr,
-                    i32::try_from(*i)
-                        .map_err(|_| FmuError::Mapping(format!("{key}: {i} does not fit an fmi2Integer")))?,
+                    i32::try_from(*i).map_err(|_| {
+                        FmuError::Mapping(format!(
+                            "{key}: {i} does not fit an {}",
+                            md.version.type_name(VarType::Integer)
+                        ))
+                    })?,
                 ),
                 (VarType::Boolean, FmuValue::Boolean(b)) => ParamSet::Boolean(vr, *b),
-                (t, v) => {
+                (_, given) => {
                     return Err(FmuError::Mapping(format!(
-                        "{key}: the FMU parameter is {t:?}, the value given is {v:?}"
+                        "{key}: the FMU parameter is {}, the value given is {given:?} (the controller node sets \
+                         {}, {} and Boolean parameters)",
+                        v.type_name,
+                        md.version.type_name(VarType::Real),
+                        md.version.type_name(VarType::Integer),
                     )))
                 }
             };
             params.push(set);
         }
-        let lib = fmi2::Library::load(&bin)?;
-        let inst = fmi2::Instance::new(lib, &c.id, &md.guid, &file_uri(&dir.path().join("resources")))?;
+        let resources = resource_location(md.version, &dir.path().join("resources"));
+        let inst: Box<dyn api::Fmi> = match md.version {
+            FmiVersion::V2 => {
+                Box::new(fmi2::Instance::new(fmi2::Library::load(&bin)?, &c.id, &md.instantiation_token, &resources)?)
+            }
+            FmiVersion::V3 => {
+                Box::new(fmi3::Instance::new(fmi3::Library::load(&bin)?, &c.id, &md.instantiation_token, &resources)?)
+            }
+        };
         tracing::info!(
             fmu = %path.display(),
             model = md.model_name,
+            fmi_version = md.fmi_version,
             inputs = inputs.len(),
             outputs = outputs.len(),
             parameters = params.len(),
@@ -416,7 +459,7 @@ impl FmuController {
         &self.id
     }
 
-    /// Reset the FMU (`fmi2Reset`); the next state sets it up and initialises it again.
+    /// Reset the FMU (`Reset`); the next state initialises it again.
     pub fn reset(&mut self) -> Result<(), FmuError> {
         self.last_step = None;
         self.last_command = None;
@@ -435,7 +478,6 @@ impl FmuController {
     }
 
     fn initialise(&mut self, state: &PlantState) -> Result<(), FmuError> {
-        self.inst.setup(state.sim_time)?;
         for p in &self.params {
             match *p {
                 ParamSet::Real(vr, v) => self.inst.set_real(&[vr], &[v])?,
@@ -443,7 +485,7 @@ impl FmuController {
                 ParamSet::Boolean(vr, v) => self.inst.set_boolean(vr, v)?,
             }
         }
-        self.inst.enter_initialization()?;
+        self.inst.enter_initialization(state.sim_time)?;
         self.inst.set_real(&self.input_vrs, &self.input_values)?;
         self.inst.exit_initialization()?;
         self.start = Some((state.sim_time, state.step));
@@ -505,6 +547,7 @@ enum Request {
 pub struct FmuWorker {
     tx: std::sync::mpsc::Sender<Request>,
     id: String,
+    version: FmiVersion,
     timeout: Duration,
 }
 
@@ -534,7 +577,7 @@ impl FmuWorker {
             .spawn(move || {
                 let mut c = match FmuController::load(&scenario) {
                     Ok(c) => {
-                        let _ = ready_tx.send(Ok(()));
+                        let _ = ready_tx.send(Ok(c.model_description().version));
                         c
                     }
                     Err(e) => {
@@ -556,7 +599,7 @@ impl FmuWorker {
             .map_err(|e| FmuError::Call(format!("cannot start the FMU thread: {e}")))?;
         // A fast timeout for loading would refuse slow-to-load FMUs: loading gets 10× the step bound.
         match tokio::time::timeout(timeout * 10, ready_rx).await {
-            Ok(Ok(Ok(()))) => Ok(Self { tx, id: s.controller.id.clone(), timeout }),
+            Ok(Ok(Ok(version))) => Ok(Self { tx, id: s.controller.id.clone(), version, timeout }),
             Ok(Ok(Err(e))) => Err(e),
             Ok(Err(_)) => Err(FmuError::Call("the FMU thread ended while loading (did the FMU crash?)".into())),
             Err(_) => Err(FmuError::Timeout(format!(
@@ -571,6 +614,11 @@ impl FmuWorker {
         &self.id
     }
 
+    /// The FMU's FMI version.
+    pub fn version(&self) -> FmiVersion {
+        self.version
+    }
+
     /// Step the FMU for `state`, within the time bound.
     pub async fn update(&self, state: &PlantState) -> Result<Answer, FmuError> {
         let t = Instant::now();
@@ -578,15 +626,15 @@ impl FmuWorker {
         self.tx
             .send(Request::Update(state.clone(), reply))
             .map_err(|_| FmuError::Call("the FMU thread has ended".into()))?;
-        let command = self.wait(rx, "fmi2DoStep").await??;
+        let command = self.wait(rx, &format!("{}DoStep", self.version.prefix())).await??;
         Ok(Answer { command, elapsed: t.elapsed() })
     }
 
-    /// Reset the FMU (`fmi2Reset`), within the time bound.
+    /// Reset the FMU (`Reset`), within the time bound.
     pub async fn reset(&self) -> Result<(), FmuError> {
         let (reply, rx) = tokio::sync::oneshot::channel();
         self.tx.send(Request::Reset(reply)).map_err(|_| FmuError::Call("the FMU thread has ended".into()))?;
-        self.wait(rx, "fmi2Reset").await?
+        self.wait(rx, &format!("{}Reset", self.version.prefix())).await?
     }
 
     async fn wait<T>(&self, rx: tokio::sync::oneshot::Receiver<T>, what: &str) -> Result<T, FmuError> {
@@ -623,6 +671,60 @@ mod tests {
         let e = CommandField::parse("xy_table.y").unwrap_err().to_string();
         assert!(e.contains("gyro_rate"), "{e}");
         assert_eq!(file_uri(Path::new("/tmp/a b/r")), "file:///tmp/a%20b/r");
+    }
+
+    /// Every command field writes the `Command` member of its name, and only that one: the value lands at the
+    /// field's path in the `controller/command` payload (docs/messages.md), every other number stays 0.
+    #[test]
+    fn each_command_field_sets_its_command_member_only() {
+        let zero = Command {
+            schema_version: SCHEMA_VERSION,
+            seq: 0,
+            step: 0,
+            controller_id: String::new(),
+            xy_table: [0.0, 0.0],
+            gyro_rate: 0.0,
+            cog_shift: 0.0,
+            power_swivel_rate: 0.0,
+            wind_vane_angle: 0.0,
+            power_swivel_angle: 0.0,
+        };
+        let numbers = |c: &Command| -> Vec<(String, f64)> {
+            let json = serde_json::to_value(c).unwrap();
+            let mut out = Vec::new();
+            for (k, v) in json.as_object().unwrap() {
+                match v {
+                    serde_json::Value::Array(a) => {
+                        out.extend(a.iter().enumerate().map(|(i, x)| (format!("{k}[{i}]"), x.as_f64().unwrap())))
+                    }
+                    serde_json::Value::Number(n) if !["schema_version", "seq", "step"].contains(&k.as_str()) => {
+                        out.push((k.clone(), n.as_f64().unwrap()))
+                    }
+                    _ => {}
+                }
+            }
+            out
+        };
+        // Every actuator reference of Command has a field, each named as in the payload.
+        let mut names: Vec<&str> = CommandField::ALL.iter().map(|(n, _)| *n).collect();
+        let mut payload: Vec<String> = numbers(&zero).into_iter().map(|(k, _)| k).collect();
+        names.sort_unstable();
+        payload.sort_unstable();
+        assert_eq!(names, payload, "command fields vs the numbers of the Command payload");
+        for (i, (name, field)) in CommandField::ALL.iter().enumerate() {
+            assert_eq!(CommandField::parse(name).unwrap(), *field);
+            let v = 0.125 * (i as f64 + 1.0);
+            let mut cmd = zero.clone();
+            field.set(&mut cmd, v);
+            for (k, x) in numbers(&cmd) {
+                assert_eq!(x, if k == *name { v } else { 0.0 }, "{name} sets {k}");
+            }
+        }
+        let mut cmd = zero.clone();
+        CommandField::parse("power_swivel_angle").unwrap().set(&mut cmd, -0.3);
+        assert_eq!((cmd.power_swivel_angle, cmd.power_swivel_rate), (-0.3, 0.0));
+        let e = CommandField::parse("power_swivel").unwrap_err().to_string();
+        assert!(e.contains("power_swivel_angle") && e.contains("power_swivel_rate"), "{e}");
     }
 
     #[test]

@@ -34,7 +34,7 @@ pub enum ControllerKind {
     /// An external controller (yours, e.g. `examples/python/`) publishes `controller/command`; the built-in
     /// controller-node must not run. See docs/controller-contract.md.
     External,
-    /// A Functional Mock-up Unit (FMI 2.0 co-simulation, `controller.fmu`) run by the controller-node, its
+    /// A Functional Mock-up Unit (FMI 2.0 or 3.0 co-simulation, `controller.fmu`) run by the controller-node, its
     /// signals connected by `[controller.fmu_mapping]`. See docs/fmi.md.
     Fmu,
     /// The study's single-loop power-swivel controller (AM2, table 3.8, `[controller.power_swivel]`) for
@@ -237,8 +237,8 @@ pub struct ControllerParams {
     /// With `enabled = true` and `kind = "hmc"` the controller is `hmc_control::ScheduledHmcController`
     /// (takes precedence over `feedforward`).
     pub scheduling: SchedulingParams,
-    /// The FMU the controller-node runs with `kind = "fmu"`: path of an FMI 2.0 co-simulation `.fmu` file,
-    /// relative to the working directory (empty: none). See docs/fmi.md.
+    /// The FMU the controller-node runs with `kind = "fmu"`: path of an FMI 2.0 or 3.0 co-simulation `.fmu`
+    /// file, relative to the working directory (empty: none). See docs/fmi.md.
     pub fmu: String,
     /// `[controller.fmu_mapping]`: which plant-state fields feed the FMU's inputs, which FMU outputs become
     /// which command fields, the FMU parameters to set, and the step timeout (`kind = "fmu"`).
@@ -248,15 +248,16 @@ pub struct ControllerParams {
 }
 
 /// A value given to an FMU parameter (`[controller.fmu_mapping.parameters]`): a TOML float or integer for an
-/// FMI `Real`, an integer for an `Integer` (or `Enumeration`), true/false for a `Boolean`.
+/// FMI `Real` (FMI 3.0 `Float64`), an integer for an `Integer` or FMI 2.0 `Enumeration` (FMI 3.0 `Int32`),
+/// true/false for a `Boolean`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(untagged)]
 pub enum FmuValue {
     /// true / false, for a `Boolean` variable.
     Boolean(bool),
-    /// An integer, for an `Integer`/`Enumeration` variable (or a `Real` one).
+    /// An integer, for an `Integer`/`Enumeration` (FMI 3.0 `Int32`) variable (or a `Real`/`Float64` one).
     Integer(i64),
-    /// A float, for a `Real` variable.
+    /// A float, for a `Real` (FMI 3.0 `Float64`) variable.
     Real(f64),
 }
 
@@ -265,18 +266,19 @@ pub enum FmuValue {
 /// Every key of `inputs`, `outputs` and `parameters` is an FMU variable name exactly as in the FMU's
 /// `modelDescription.xml`. Plant-state fields are paths into the `plant/state` payload (docs/messages.md),
 /// array elements by index: `measurement.root_position[0]`. Command fields are `xy_table[0]`, `xy_table[1]`,
-/// `gyro_rate`, `cog_shift`, `power_swivel_rate`, `wind_vane_angle`; a field no output feeds is 0. Units are
+/// `gyro_rate`, `cog_shift`, `power_swivel_angle`, `power_swivel_rate`, `wind_vane_angle`; a field no output
+/// feeds is 0. Units are
 /// the contract's (SI: m, rad, rad/s, s); the FMU must use the same.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct FmuMapping {
-    /// FMU input (causality `input`, type `Real`) → the plant-state field that feeds it at every step.
+    /// FMU input (causality `input`, type `Real`, FMI 3.0 `Float64`) → the plant-state field that feeds it at every step.
     pub inputs: std::collections::BTreeMap<String, String>,
-    /// FMU output (causality `output`, type `Real`) → the command field it becomes.
+    /// FMU output (causality `output`, type `Real`, FMI 3.0 `Float64`) → the command field it becomes.
     pub outputs: std::collections::BTreeMap<String, String>,
     /// FMU parameter (causality `parameter`) → the value set before initialisation (after every reset too).
     pub parameters: std::collections::BTreeMap<String, FmuValue>,
-    /// Longest time one FMU call (a `fmi2DoStep`, the instantiation, the initialisation) may take before the
+    /// Longest time one FMU call (a `DoStep`, the instantiation, the initialisation) may take before the
     /// controller-node gives up on the FMU and stops with an error [s]; 0 ⇒ `run.lockstep_timeout`.
     /// In real time a step longer than `run.exchange_interval` but shorter than this is a counted overrun.
     pub step_timeout: f64,
@@ -384,7 +386,7 @@ impl ControllerParams {
                 return Err(ScenarioError::Range {
                     key: "controller.fmu".into(),
                     value: "\"\"".into(),
-                    message: "kind = \"fmu\" needs the path of an FMI 2.0 co-simulation .fmu file (docs/fmi.md)".into(),
+                    message: "kind = \"fmu\" needs the path of an FMI 2.0 or 3.0 co-simulation .fmu file (docs/fmi.md)".into(),
                 });
             }
             if self.fmu_mapping.outputs.is_empty() {
