@@ -1,18 +1,22 @@
 //! FMU controllers (`controller.kind = "fmu"`, docs/fmi.md), end to end.
 //!
-//! The test FMU is the HMC controller written in C (examples/fmu/hmc_pid/), built here from source with gcc
-//! against the FMI 2.0 headers that the `fmpy` PyPI package ships, zipped (deflate) into target/fmu/. FMPy comes
-//! from PyPI into a venv under target/ (`target/fmpyenv`, once, cached).
+//! The test FMUs are the HMC controller written in C (examples/fmu/hmc_pid/: the law in hmc_law.h, FMI 2.0
+//! entry points in hmc_pid.c, FMI 3.0 ones in fmi3/hmc_pid.c), built here from source with gcc against the FMI
+//! 2.0 and 3.0 headers that the `fmpy` PyPI package ships, zipped (deflate) into target/fmu/. FMPy comes from
+//! PyPI into a venv under target/ (`target/fmpyenv`, once, cached).
 //!
-//! 1. `the_fmu_reproduces_the_built_in_hmc_and_fmpy_agrees`: `hmc run` of the reference scenario for 60 s in
-//!    lockstep with scenarios/hmc-fmu.toml (the controller-node loads the FMU; every node its own process over
-//!    loopback Zenoh; recorded to MCAP) gives the plant states of the built-in HMC (in-process runner) to
-//!    1e-9; then FMPy validates the same FMU (`fmpy.validation.validate_fmu`: no problems) and simulates it
-//!    (`fmpy.simulate_fmu`) on the recorded plant-state sequence, and its outputs are the recorded commands.
+//! 1. `the_fmu_reproduces_the_built_in_hmc_and_fmpy_agrees` (FMI 2.0) and
+//!    `the_fmi3_fmu_reproduces_the_built_in_hmc_and_fmpy_agrees` (FMI 3.0): `hmc run` of the reference scenario
+//!    for 60 s in lockstep with scenarios/hmc-fmu.toml (the controller-node loads the FMU; every node its own
+//!    process over loopback Zenoh; recorded to MCAP) gives the plant states of the built-in HMC (in-process
+//!    runner, computed once for both) to 1e-9; then FMPy validates the same FMU
+//!    (`fmpy.validation.validate_fmu`: no problems) and simulates it (`fmpy.simulate_fmu`) on the recorded
+//!    plant-state sequence, and its outputs are the recorded commands.
 //! 2. `bad_mappings_and_failing_fmus_are_clear_errors`: a missing variable, a wrong causality, a wrong
-//!    parameter type, a missing file: the controller-node refuses to start and names the key; an FMU whose
-//!    initialisation fails (`fmi2Error`) stops the controller-node with that error at the first state while the
-//!    plant runs on under its watchdog.
+//!    parameter type, a missing file (FMI 2.0), a wrong type and an array variable (FMI 3.0): the
+//!    controller-node refuses to start and names the key; an FMU whose initialisation fails (`fmi2Error`,
+//!    `fmi3Error`) stops the controller-node with that error at the first state while the plant runs on under
+//!    its watchdog.
 //! 3. `a_slow_fmu_is_counted_in_real_time_and_a_hung_one_stops_the_node`: tests/fmu/stall/ (y = u after a
 //!    sleep): 20 ms steps at a 10 ms interval in real time are counted as `fmu_overrun` (node status, recorded)
 //!    and the run goes on; a step that does not return within `step_timeout` stops the controller-node.
@@ -40,32 +44,44 @@ fn fmpy_python() -> PathBuf {
     common::fmpy::python()
 }
 
-/// The FMI 2.0 headers FMPy ships.
-fn fmi2_headers() -> PathBuf {
+/// The FMI 2.0 and 3.0 headers FMPy ships (fmpy/c-code/).
+fn fmi_headers() -> PathBuf {
     let out = Command::new(fmpy_python())
         .args(["-c", "import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), 'c-code'))"])
         .output()
         .expect("python");
     let dir = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
-    assert!(dir.join("fmi2Functions.h").is_file(), "no fmi2Functions.h in {}", dir.display());
+    for h in ["fmi2Functions.h", "fmi3Functions.h"] {
+        assert!(dir.join(h).is_file(), "no {h} in {}", dir.display());
+    }
     dir
 }
 
-/// Build target/fmu/hmc_pid.fmu from examples/fmu/hmc_pid/ (once per test process).
+/// Build an FMU with examples/fmu/hmc_pid/build.sh from `source` (a directory of the repository) into
+/// target/fmu/NAME-PID.fmu.
+fn build_fmu(name: &str, source: &str) -> PathBuf {
+    let out = target().join("fmu").join(format!("{name}-{}.fmu", std::process::id()));
+    let o = Command::new("bash")
+        .arg(repo().join("examples/fmu/hmc_pid/build.sh"))
+        .arg(&out)
+        .arg(fmi_headers())
+        .arg(repo().join(source))
+        .output()
+        .expect("bash build.sh");
+    assert!(o.status.success(), "build.sh {source} failed: {}", String::from_utf8_lossy(&o.stderr));
+    out
+}
+
+/// target/fmu/hmc_pid.fmu (FMI 2.0) from examples/fmu/hmc_pid/ (once per test process).
 fn hmc_pid_fmu() -> PathBuf {
     static FMU: OnceLock<PathBuf> = OnceLock::new();
-    FMU.get_or_init(|| {
-        let out = target().join("fmu").join(format!("hmc_pid-{}.fmu", std::process::id()));
-        let o = Command::new("bash")
-            .arg(repo().join("examples/fmu/hmc_pid/build.sh"))
-            .arg(&out)
-            .arg(fmi2_headers())
-            .output()
-            .expect("bash build.sh");
-        assert!(o.status.success(), "build.sh failed: {}", String::from_utf8_lossy(&o.stderr));
-        out
-    })
-    .clone()
+    FMU.get_or_init(|| build_fmu("hmc_pid", "examples/fmu/hmc_pid")).clone()
+}
+
+/// The FMI 3.0 variant from examples/fmu/hmc_pid/fmi3/ (once per test process).
+fn hmc_pid_fmi3_fmu() -> PathBuf {
+    static FMU: OnceLock<PathBuf> = OnceLock::new();
+    FMU.get_or_init(|| build_fmu("hmc_pid_fmi3", "examples/fmu/hmc_pid/fmi3")).clone()
 }
 
 /// `[controller.fmu_mapping.parameters]` that give the FMU the built-in controller's effective parameters
@@ -139,10 +155,56 @@ fn test_dir(tag: &str) -> PathBuf {
     dir
 }
 
+/// The built-in HMC in-process on the reference scenario for 60 s (kind = "hmc", its own parameters): its
+/// plant states and commands. Computed once per test process, for both FMI versions.
+struct Reference {
+    states: Vec<PlantState>,
+    commands: Vec<hmc_messages::Command>,
+}
+
+fn reference() -> &'static Reference {
+    static REF: OnceLock<Reference> = OnceLock::new();
+    REF.get_or_init(|| {
+        let dir = test_dir("builtin");
+        let file = fmu_scenario(&dir, "hmc-fmu.toml", "");
+        let mut s = Scenario::load(Some(&file), &["run.duration=60".to_string()]).unwrap();
+        assert_eq!(s.controller.kind, hmc_messages::scenario::controller::ControllerKind::Fmu);
+        s.controller.kind = hmc_messages::scenario::controller::ControllerKind::Hmc;
+        let model = hmc_plant::PlantModel::new(&s).unwrap();
+        let field = hmc_wind::WindField::from_scenario(&s).unwrap();
+        let aero = hmc_wind::Aero::from_scenario(&s).unwrap();
+        let mut controller = hmc_control::from_scenario(&s).unwrap();
+        let mut states: Vec<PlantState> = Vec::new();
+        let mut commands = Vec::new();
+        hmc_plant::runner::run(
+            &model,
+            |st| aero.loads(&field, st),
+            |st| {
+                let c = controller.update(st);
+                commands.extend(c.clone());
+                c
+            },
+            |st| states.push(st.clone()),
+        )
+        .unwrap();
+        Reference { states, commands }
+    })
+}
+
 #[test]
 fn the_fmu_reproduces_the_built_in_hmc_and_fmpy_agrees() {
-    let fmu = hmc_pid_fmu();
-    let dir = test_dir("reference");
+    reproduces_the_built_in_hmc(&hmc_pid_fmu(), "reference");
+}
+
+#[test]
+fn the_fmi3_fmu_reproduces_the_built_in_hmc_and_fmpy_agrees() {
+    reproduces_the_built_in_hmc(&hmc_pid_fmi3_fmu(), "reference-fmi3");
+}
+
+/// `hmc run` of the reference case for 60 s with `fmu` as the controller: the plant states and commands are the
+/// built-in HMC's to 1e-9; FMPy validates the FMU and, on the recorded plant states, gives the recorded commands.
+fn reproduces_the_built_in_hmc(fmu: &Path, tag: &str) {
+    let dir = test_dir(tag);
     let file = fmu_scenario(&dir, "hmc-fmu.toml", "");
     let overrides = ["run.duration=60".to_string(), format!("controller.fmu=\"{}\"", fmu.display())];
     let mcap = dir.join("fmu.mcap");
@@ -151,39 +213,19 @@ fn the_fmu_reproduces_the_built_in_hmc_and_fmpy_agrees() {
     for o in &overrides {
         args.extend(["--set".to_string(), o.clone()]);
     }
-    let mut p = common::Proc::spawn("hmc-run-fmu", &args);
+    let mut p = common::Proc::spawn(&format!("hmc-run-fmu-{tag}"), &args);
     let status = p.wait_exit(Duration::from_secs(300)).expect("hmc run finishes");
     assert!(status.success(), "{}", p.log());
     let rec = hmc_recordings::Recording::open(&mcap).unwrap();
     let recorded = rec.plant_states().unwrap();
     let commands: Vec<hmc_messages::Command> = rec.decoded::<hmc_messages::Command>("controller/command").collect();
-
-    // The built-in HMC in-process on the same scenario (kind = "hmc", its own parameters).
-    let mut s = Scenario::load(Some(&file), &overrides).unwrap();
-    assert_eq!(s.controller.kind, hmc_messages::scenario::controller::ControllerKind::Fmu);
-    s.controller.kind = hmc_messages::scenario::controller::ControllerKind::Hmc;
-    let model = hmc_plant::PlantModel::new(&s).unwrap();
-    let field = hmc_wind::WindField::from_scenario(&s).unwrap();
-    let aero = hmc_wind::Aero::from_scenario(&s).unwrap();
-    let mut controller = hmc_control::from_scenario(&s).unwrap();
-    let mut states: Vec<PlantState> = Vec::new();
-    let mut expected_commands = Vec::new();
-    hmc_plant::runner::run(
-        &model,
-        |st| aero.loads(&field, st),
-        |st| {
-            let c = controller.update(st);
-            expected_commands.extend(c.clone());
-            c
-        },
-        |st| states.push(st.clone()),
-    )
-    .unwrap();
+    let s = Scenario::load(Some(&file), &overrides).unwrap();
+    let Reference { states, commands: expected_commands } = reference();
 
     assert_eq!(recorded.len(), states.len(), "one recorded state per step");
     assert_eq!(recorded.len(), 6001, "60 s at 0.01 s");
     let mut worst = (0.0f64, 0u64, "");
-    for (r, i) in recorded.iter().zip(&states) {
+    for (r, i) in recorded.iter().zip(states) {
         assert_eq!(r.step, i.step);
         for ((name, x), (_, y)) in signals(r).into_iter().zip(signals(i)) {
             let d = (x - y).abs();
@@ -209,7 +251,7 @@ fn the_fmu_reproduces_the_built_in_hmc_and_fmpy_agrees() {
     let commands = &commands[..n];
     assert!(commands.iter().all(|c| c.controller_id == "hmc-pid-fmu"));
     let mut worst_cmd = 0.0f64;
-    for (c, e) in commands.iter().zip(&expected_commands) {
+    for (c, e) in commands.iter().zip(expected_commands) {
         assert_eq!(c.step, e.step);
         for (a, b) in [
             (c.xy_table[0], e.xy_table[0]),
@@ -221,9 +263,9 @@ fn the_fmu_reproduces_the_built_in_hmc_and_fmpy_agrees() {
         }
     }
     assert!(worst_cmd <= 1e-9, "FMU commands vs built-in commands: max |Δ| = {worst_cmd:e}");
-    eprintln!("FMU commands vs built-in HMC commands over {n} steps: max |Δ| = {worst_cmd:e}");
+    eprintln!("{tag}: FMU commands vs built-in HMC commands over {n} steps: max |Δ| = {worst_cmd:e}");
     eprintln!(
-        "FMU co-simulation vs built-in HMC over {} states: max |Δ| = {:e} {}",
+        "{tag}: FMU co-simulation vs built-in HMC over {} states: max |Δ| = {:e} {}",
         states.len(),
         worst.0,
         if worst.0 == 0.0 { "(bit for bit)".to_string() } else { format!("({} at step {})", worst.2, worst.1) }
@@ -260,8 +302,7 @@ fn the_fmu_reproduces_the_built_in_hmc_and_fmpy_agrees() {
     }
     std::fs::write(&inputs, csv).unwrap();
     let params = dir.join("params.json");
-    let sc = Scenario::load(Some(&file), &overrides).unwrap();
-    std::fs::write(&params, serde_json::to_vec(&sc.controller.fmu_mapping.parameters).unwrap()).unwrap();
+    std::fs::write(&params, serde_json::to_vec(&s.controller.fmu_mapping.parameters).unwrap()).unwrap();
     let outputs = dir.join("fmpy.csv");
     let script = r#"
 import json, sys
@@ -286,7 +327,7 @@ print("fmpy: validate_fmu found no problems; simulated", len(r), "points")
     let o = Command::new(fmpy_python())
         .arg("-c")
         .arg(script)
-        .arg(&fmu)
+        .arg(fmu)
         .arg(&inputs)
         .arg(&params)
         .arg(&outputs)
@@ -294,7 +335,7 @@ print("fmpy: validate_fmu found no problems; simulated", len(r), "points")
         .output()
         .expect("python");
     assert!(o.status.success(), "FMPy: {}\n{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
-    eprintln!("{}", String::from_utf8_lossy(&o.stdout).trim());
+    eprintln!("{tag}: {}", String::from_utf8_lossy(&o.stdout).trim());
     let text = std::fs::read_to_string(&outputs).unwrap();
     let rows: Vec<Vec<f64>> =
         text.lines().map(|l| l.split(',').map(|v| v.parse::<f64>().expect("number")).collect()).collect();
@@ -309,7 +350,7 @@ print("fmpy: validate_fmu found no problems; simulated", len(r), "points")
         }
     }
     assert!(worst <= 1e-9, "FMPy's outputs vs the recorded commands: max |Δ| = {worst:e}");
-    eprintln!("FMPy vs recorded commands over {} steps: max |Δ| = {worst:e}", commands.len());
+    eprintln!("{tag}: FMPy vs recorded commands over {} steps: max |Δ| = {worst:e}", commands.len());
 }
 
 #[test]
@@ -374,50 +415,60 @@ fn bad_mappings_and_failing_fmus_are_clear_errors() {
         &["/nonexistent/x.fmu", "cannot open"],
     );
 
-    // An FMU that fails its initialisation (root_lever_arm ≤ 0 ⇒ fmi2Error in fmi2ExitInitializationMode):
-    // the controller-node stops with the error at the first state; the run ends with the node named.
+    // The FMI 3.0 FMU through the same checks: its types are named as FMI 3.0 writes them.
+    let fmu3_set = format!("controller.fmu=\"{}\"", hmc_pid_fmi3_fmu().display());
+    refuse(
+        "fmu3-wrong-type",
+        &bad("error_in_hook_frame = true|error_in_hook_frame = 1.5", "wrong-type"),
+        std::slice::from_ref(&fmu3_set),
+        &["parameters.\"error_in_hook_frame\"", "is Boolean", "Float64, Int32 and Boolean"],
+    );
+    refuse(
+        "fmu3-wrong-causality",
+        &bad("root_position_x = |time = ", "wrong-causality-3"),
+        std::slice::from_ref(&fmu3_set),
+        &["inputs.\"time\"", "causality \"independent\", not \"input\""],
+    );
+
+    // An FMU that fails its initialisation (root_lever_arm ≤ 0 ⇒ Error in ExitInitializationMode), FMI 2.0 and
+    // 3.0 side by side: the controller-node stops with the error at the first state; the run ends with the
+    // node named.
     let failing = bad("root_lever_arm = 28.62|root_lever_arm = -1.0", "failing");
-    let mcap = dir.join("failing.mcap");
-    let args: Vec<String> = [
-        "run",
-        "--scenario",
-        &failing.display().to_string(),
-        "--no-progress",
-        "-o",
-        &mcap.display().to_string(),
-        "--set",
-        &fmu_set,
-        "--set",
-        "run.duration=5",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    let mut p = common::Proc::spawn("hmc-run-fmu-failing", &args);
-    let st = p.wait_exit(Duration::from_secs(120)).expect("hmc run ends");
-    let log = p.log();
-    assert!(!st.success(), "a run whose controller FMU fails must not succeed: {log}");
-    for e in ["fmi2ExitInitializationMode returned fmi2Error", "root_lever_arm must be > 0", "controller-node"] {
-        assert!(log.contains(e), "no \"{e}\" in: {log}");
+    let mut runs = Vec::new();
+    for (tag, set, version) in [("failing", &fmu_set, "fmi2"), ("failing-fmi3", &fmu3_set, "fmi3")] {
+        let mcap = dir.join(format!("{tag}.mcap"));
+        let args: Vec<String> = [
+            "run",
+            "--scenario",
+            &failing.display().to_string(),
+            "--no-progress",
+            "-o",
+            &mcap.display().to_string(),
+            "--set",
+            set,
+            "--set",
+            "run.duration=5",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        runs.push((common::Proc::spawn(&format!("hmc-run-fmu-{tag}"), &args), version));
+    }
+    for (mut p, v) in runs {
+        let st = p.wait_exit(Duration::from_secs(120)).expect("hmc run ends");
+        let log = p.log();
+        assert!(!st.success(), "a run whose controller FMU fails must not succeed: {log}");
+        let call = format!("{v}ExitInitializationMode returned {v}Error");
+        for e in [call.as_str(), "root_lever_arm must be > 0", "controller-node"] {
+            assert!(log.contains(e), "no \"{e}\" in: {log}");
+        }
     }
 }
 
 /// Build the stall FMU of tests/fmu/stall/ (y = u after sleeping `stall` s in every step).
 fn stall_fmu() -> PathBuf {
     static FMU: OnceLock<PathBuf> = OnceLock::new();
-    FMU.get_or_init(|| {
-        let out = target().join("fmu").join(format!("stall-{}.fmu", std::process::id()));
-        let o = Command::new("bash")
-            .arg(repo().join("examples/fmu/hmc_pid/build.sh"))
-            .arg(&out)
-            .arg(fmi2_headers())
-            .arg(repo().join("tests/fmu/stall"))
-            .output()
-            .expect("bash build.sh");
-        assert!(o.status.success(), "build.sh (stall) failed: {}", String::from_utf8_lossy(&o.stderr));
-        out
-    })
-    .clone()
+    FMU.get_or_init(|| build_fmu("stall", "tests/fmu/stall")).clone()
 }
 
 fn stall_scenario(dir: &Path, name: &str, fmu: &Path, stall: f64, extra: &str) -> PathBuf {

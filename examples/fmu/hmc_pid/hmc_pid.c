@@ -1,198 +1,27 @@
 /*
- * hmc_pid — the study's HMC controller as an FMI 2.0 co-simulation FMU (docs/fmi.md).
+ * hmc_pid — the study's HMC controller as an FMI 2.0 co-simulation FMU (docs/fmi.md). The FMI 3.0 variant is
+ * fmi3/hmc_pid.c; both run the law of hmc_law.h (the built-in controller's, operation for operation).
  *
- * The same four loops, discretisation, limits, guard and bumpless start as the built-in controller
- * (controller-node/control/src/hmc.rs and pid.rs), operation for operation, so that run through the
- * controller node it gives the built-in controller's commands to rounding (compile with -ffp-contract=off:
- * Rust never fuses a multiply and an add, and neither may this file).
- *
- * Timing: every fmi2DoStep(t, h) reads the inputs set before it (the plant state) and leaves the command
- * answering that state in the outputs, with h the time since the state answered before (the PIDs' dt).
- * The first step after initialisation starts the PIDs bumpless from the measured actuator positions and
- * takes its h as the nominal interval (the anti-windup tracking time is at least that).
- *
- * Variables: modelDescription.xml beside this file (value references below). Units SI: m, rad, rad/s.
- * Build: gcc -shared -fPIC -O2 -ffp-contract=off -I<FMI 2.0 headers> hmc_pid.c -lm -o hmc_pid.so,
- * then zip modelDescription.xml and binaries/linux64/hmc_pid.so into hmc_pid.fmu (tests/fmu_controller.rs).
+ * Variables: modelDescription.xml beside this file (value references in hmc_law.h). Units SI: m, rad, rad/s.
+ * Build: build.sh OUT.fmu FMI2_HEADER_DIR (gcc -shared -fPIC -O2 -ffp-contract=off -I<FMI 2.0 headers>
+ * hmc_pid.c -lm, zipped with modelDescription.xml as binaries/linux64/hmc_pid.so).
  */
-#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "fmi2Functions.h"
+#include "hmc_law.h"
 
 #define GUID "{5b1f0f3e-8c59-4b7a-9a39-2d6c1e0f4a71}"
-
-/* Value references. Parameters: loop L (0 xy_table, 1 xy_table_y, 2 gyroscope, 3 cog_shift), field F
- * (0 kp, 1 ti, 2 td, 3 derivative_filter, 4 output_limit, 5 rate_limit, 6 tracking_time) at 7 L + F. */
-enum { N_LOOPS = 4, N_PID = 7 };
-enum {
-    VR_ROOT_LEVER_ARM = 28,
-    VR_GYRO_ANGLE_GUARD = 29,
-    VR_X_YAW_CORNER = 30,
-    VR_COG_SHIFT_INPUT = 31, /* Integer: 0 gyro angle, 1 root height */
-    VR_HOOK_FRAME = 32,      /* Boolean */
-    VR_IN0 = 40,             /* inputs 40..51 */
-    VR_OUT0 = 60,            /* outputs 60..63 */
-};
-enum {
-    IN_ROOT_X, IN_ROOT_Y, IN_ROOT_Z, IN_TARGET_X, IN_TARGET_Y, IN_TARGET_Z, IN_BLADE_YAW, IN_GYRO_ANGLE,
-    IN_GYRO_RATE, IN_XY_STROKE_X, IN_XY_STROKE_Y, IN_COG_STROKE, N_IN
-};
-enum { OUT_XY_X, OUT_XY_Y, OUT_GYRO_RATE, OUT_COG_SHIFT, N_OUT };
-
-/* Start values: the built-in defaults (messages/src/scenario/controller.rs) with the output limits clipped to
- * the plant's actuator limits; the controller node sets every one of them from the scenario
- * ([controller.fmu_mapping.parameters]). */
-static const double DEFAULT_PID[N_LOOPS][N_PID] = {
-    {3.0, 1.0, 0.1, 10.0, 0.5, 0.5, 0.0},
-    {1.0, 0.05, 0.15, 10.0, 0.5, 0.5, 0.0},
-    {9.5, 0.465, 0.8, 10.0, 1.0, 2.0, 0.0},
-    {1.0, 15.0, 0.0, 10.0, 4.0, 0.15, 0.0},
-};
-static const double DEFAULT_LEVER_ARM = 28.62;
-static const double DEFAULT_GUARD = 0.3490658503988659; /* 20° */
-
-typedef struct {
-    double kp, ti, td, n, limit, rate_limit, tracking_param;
-    double tt, h;
-    double integral, derivative, e_prev, v_prev;
-    int started;
-} Pid;
-
-typedef struct {
-    double tau, lever_arm, low;
-    int has_low;
-} Yaw;
 
 typedef struct {
     fmi2CallbackFunctions cb;
     char *name;
-    double par[N_LOOPS][N_PID];
-    double lever_arm, guard, yaw_corner;
-    int cog_input, hook_frame;
-    double in[N_IN], out[N_OUT];
-    Pid pid[N_LOOPS];
-    Yaw yaw;
-    int running; /* a doStep has configured the loops (first step done) */
-    double time;
-} Hmc;
+    Hmc hmc;
+} Fmu;
 
-static double clampd(double x, double lo, double hi) { /* Rust f64::clamp */
-    if (x < lo) x = lo;
-    if (x > hi) x = hi;
-    return x;
-}
-
-static void pid_configure(Pid *p, const double *par, double h) { /* Pid::new */
-    p->kp = par[0]; p->ti = par[1]; p->td = par[2]; p->n = par[3];
-    p->limit = par[4]; p->rate_limit = par[5]; p->tracking_param = par[6];
-    double tt;
-    if (p->tracking_param > 0.0) tt = p->tracking_param;
-    else if (p->td > 0.0 && p->ti > 0.0) tt = sqrt(p->ti * p->td);
-    else if (p->ti > 0.0) tt = p->ti;
-    else tt = 1.0;
-    p->tt = fmax(tt, h);
-    p->h = h;
-    p->integral = 0.0; p->derivative = 0.0; p->e_prev = 0.0; p->v_prev = 0.0; p->started = 0;
-}
-
-static void pid_initialise(Pid *p, double e, double u_now) { /* Pid::initialise */
-    double u = clampd(u_now, -p->limit, p->limit);
-    p->integral = p->ti > 0.0 ? u - p->kp * e : 0.0;
-    p->derivative = 0.0;
-    p->e_prev = e;
-    p->v_prev = u;
-    p->started = 1;
-}
-
-static double pid_update(Pid *p, double e, double dt, double lo, double hi) { /* Pid::update_bounded */
-    dt = (isfinite(dt) && dt > 0.0) ? dt : p->h;
-    if (!p->started) { p->e_prev = e; p->started = 1; }
-    double pp = p->kp * e;
-    double d = 0.0;
-    if (p->td > 0.0) {
-        double tau = p->td / p->n;
-        d = tau / (tau + dt) * p->derivative + p->kp * p->td / (tau + dt) * (e - p->e_prev);
-    }
-    double i = p->integral;
-    double u = pp + i + d;
-    double v = clampd(u, -p->limit, p->limit);
-    double step = p->rate_limit * dt;
-    v = clampd(v, p->v_prev - step, p->v_prev + step);
-    double lo2 = fmax(lo, -p->limit), hi2 = fmin(hi, p->limit);
-    if (lo2 <= hi2) v = clampd(v, lo2, hi2);
-    if (p->ti > 0.0) p->integral += p->kp * dt / p->ti * e + dt / p->tt * (v - u);
-    p->derivative = d;
-    p->e_prev = e;
-    p->v_prev = v;
-    return v;
-}
-
-static double yaw_update(Yaw *y, double yaw, double dt) { /* YawDecoupling::update */
-    if (y->tau <= 0.0) return 0.0;
-    double u = sin(yaw);
-    double low = y->has_low ? y->low + dt / (y->tau + dt) * (u - y->low) : u;
-    y->low = low;
-    y->has_low = 1;
-    return y->lever_arm * (u - low);
-}
-
-static void log_msg(Hmc *c, fmi2Status s, const char *msg) {
-    if (c->cb.logger) c->cb.logger(c->cb.componentEnvironment, c->name, s, s == fmi2OK ? "log" : "logStatusError", msg);
-}
-
-static void set_defaults(Hmc *c) {
-    memcpy(c->par, DEFAULT_PID, sizeof c->par);
-    c->lever_arm = DEFAULT_LEVER_ARM;
-    c->guard = DEFAULT_GUARD;
-    c->yaw_corner = 0.0;
-    c->cog_input = 0;
-    c->hook_frame = 1;
-    memset(c->in, 0, sizeof c->in);
-    memset(c->out, 0, sizeof c->out);
-    c->running = 0;
-    c->time = 0.0;
-}
-
-/* One update of HmcController::update for the inputs, after dt. */
-static void hmc_step(Hmc *c, double dt) {
-    const double *m = c->in;
-    if (!c->running) {
-        for (int l = 0; l < N_LOOPS; l++) pid_configure(&c->pid[l], c->par[l], dt);
-        c->yaw.tau = c->yaw_corner > 0.0 ? 1.0 / (2.0 * M_PI * c->yaw_corner) : 0.0;
-        c->yaw.lever_arm = c->lever_arm;
-        c->yaw.has_low = 0;
-        c->yaw.low = 0.0;
-    }
-    double e[3] = {m[IN_TARGET_X] - m[IN_ROOT_X], m[IN_TARGET_Y] - m[IN_ROOT_Y], m[IN_TARGET_Z] - m[IN_ROOT_Z]};
-    double exy[2];
-    if (c->hook_frame) {
-        double s = sin(m[IN_BLADE_YAW]), co = cos(m[IN_BLADE_YAW]);
-        exy[0] = co * e[0] + s * e[1];
-        exy[1] = -s * e[0] + co * e[1];
-    } else {
-        exy[0] = e[0];
-        exy[1] = e[1];
-    }
-    double e2 = c->cog_input == 0 ? -m[IN_GYRO_ANGLE] : e[2] / c->lever_arm;
-    double ephi = -e[2] / c->lever_arm;
-    exy[0] += yaw_update(&c->yaw, m[IN_BLADE_YAW], dt);
-    if (!c->running) {
-        pid_initialise(&c->pid[0], exy[0], m[IN_XY_STROKE_X]);
-        pid_initialise(&c->pid[1], exy[1], m[IN_XY_STROKE_Y]);
-        pid_initialise(&c->pid[2], ephi, m[IN_GYRO_RATE]);
-        pid_initialise(&c->pid[3], e2, m[IN_COG_STROKE]);
-        c->running = 1;
-    }
-    double inf = INFINITY;
-    c->out[OUT_XY_X] = pid_update(&c->pid[0], exy[0], dt, -inf, inf);
-    c->out[OUT_XY_Y] = pid_update(&c->pid[1], exy[1], dt, -inf, inf);
-    double lo = -inf, hi = inf;
-    if (m[IN_GYRO_ANGLE] >= c->guard) hi = 0.0;
-    else if (m[IN_GYRO_ANGLE] <= -c->guard) lo = 0.0;
-    c->out[OUT_GYRO_RATE] = pid_update(&c->pid[2], ephi, dt, lo, hi);
-    c->out[OUT_COG_SHIFT] = pid_update(&c->pid[3], e2, dt, -inf, inf);
+static void log_msg(Fmu *f, fmi2Status s, const char *msg) {
+    if (f->cb.logger) f->cb.logger(f->cb.componentEnvironment, f->name, s, s == fmi2OK ? "log" : "logStatusError", msg);
 }
 
 /* ---- FMI 2.0 API ---------------------------------------------------------------------------------- */
@@ -212,67 +41,50 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
                                          "hmc_pid: co-simulation only, and the GUID must match modelDescription.xml");
         return NULL;
     }
-    Hmc *c = calloc(1, sizeof(Hmc));
-    if (!c) return NULL;
-    c->cb = *cb;
-    c->name = strdup(name ? name : "hmc_pid");
-    set_defaults(c);
-    return c;
+    Fmu *f = calloc(1, sizeof(Fmu));
+    if (!f) return NULL;
+    f->cb = *cb;
+    f->name = strdup(name ? name : "hmc_pid");
+    set_defaults(&f->hmc);
+    return f;
 }
 
 void fmi2FreeInstance(fmi2Component comp) {
-    Hmc *c = comp;
-    if (!c) return;
-    free(c->name);
-    free(c);
+    Fmu *f = comp;
+    if (!f) return;
+    free(f->name);
+    free(f);
 }
 
 fmi2Status fmi2SetupExperiment(fmi2Component comp, fmi2Boolean tolDef, fmi2Real tol, fmi2Real start,
                                fmi2Boolean stopDef, fmi2Real stop) {
     (void)tolDef; (void)tol; (void)stopDef; (void)stop;
-    ((Hmc *)comp)->time = start;
+    ((Fmu *)comp)->hmc.time = start;
     return fmi2OK;
 }
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component comp) { (void)comp; return fmi2OK; }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component comp) {
-    Hmc *c = comp;
-    for (int l = 0; l < N_LOOPS; l++) {
-        const double *p = c->par[l];
-        if (!(p[1] >= 0.0 && p[2] >= 0.0 && p[3] >= 1.0 && p[4] >= 0.0 && p[5] >= 0.0 && p[6] >= 0.0)) {
-            log_msg(c, fmi2Error, "hmc_pid: a PID parameter is out of range (ti, td, limits >= 0, derivative_filter >= 1)");
-            return fmi2Error;
-        }
-    }
-    if (!(c->lever_arm > 0.0)) {
-        log_msg(c, fmi2Error, "hmc_pid: root_lever_arm must be > 0");
+    Fmu *f = comp;
+    const char *bad = hmc_initialise(&f->hmc);
+    if (bad) {
+        log_msg(f, fmi2Error, bad);
         return fmi2Error;
     }
-    c->running = 0;
     return fmi2OK;
 }
 
 fmi2Status fmi2Terminate(fmi2Component comp) { (void)comp; return fmi2OK; }
 
 fmi2Status fmi2Reset(fmi2Component comp) {
-    set_defaults((Hmc *)comp);
+    set_defaults(&((Fmu *)comp)->hmc);
     return fmi2OK;
-}
-
-static double *real_ref(Hmc *c, fmi2ValueReference vr) {
-    if (vr < N_LOOPS * N_PID) return &c->par[vr / N_PID][vr % N_PID];
-    if (vr == VR_ROOT_LEVER_ARM) return &c->lever_arm;
-    if (vr == VR_GYRO_ANGLE_GUARD) return &c->guard;
-    if (vr == VR_X_YAW_CORNER) return &c->yaw_corner;
-    if (vr >= VR_IN0 && vr < VR_IN0 + N_IN) return &c->in[vr - VR_IN0];
-    if (vr >= VR_OUT0 && vr < VR_OUT0 + N_OUT) return &c->out[vr - VR_OUT0];
-    return NULL;
 }
 
 fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t n, fmi2Real v[]) {
     for (size_t k = 0; k < n; k++) {
-        double *r = real_ref(comp, vr[k]);
+        double *r = real_ref(&((Fmu *)comp)->hmc, vr[k]);
         if (!r) return fmi2Error;
         v[k] = *r;
     }
@@ -280,11 +92,11 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
 }
 
 fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]) {
-    Hmc *c = comp;
+    Fmu *f = comp;
     for (size_t k = 0; k < n; k++) {
-        double *r = real_ref(c, vr[k]);
-        if (!r || (vr[k] >= VR_OUT0 && vr[k] < VR_OUT0 + N_OUT)) {
-            log_msg(c, fmi2Error, "hmc_pid: fmi2SetReal on a value reference that is not a parameter or input");
+        double *r = real_ref(&f->hmc, vr[k]);
+        if (!r || is_output(vr[k])) {
+            log_msg(f, fmi2Error, "hmc_pid: fmi2SetReal on a value reference that is not a parameter or input");
             return fmi2Error;
         }
         *r = v[k];
@@ -295,7 +107,7 @@ fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
 fmi2Status fmi2GetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]) {
     for (size_t k = 0; k < n; k++) {
         if (vr[k] != VR_COG_SHIFT_INPUT) return fmi2Error;
-        v[k] = ((Hmc *)comp)->cog_input;
+        v[k] = ((Fmu *)comp)->hmc.cog_input;
     }
     return fmi2OK;
 }
@@ -303,7 +115,7 @@ fmi2Status fmi2GetInteger(fmi2Component comp, const fmi2ValueReference vr[], siz
 fmi2Status fmi2SetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]) {
     for (size_t k = 0; k < n; k++) {
         if (vr[k] != VR_COG_SHIFT_INPUT || v[k] < 0 || v[k] > 1) return fmi2Error;
-        ((Hmc *)comp)->cog_input = v[k];
+        ((Fmu *)comp)->hmc.cog_input = v[k];
     }
     return fmi2OK;
 }
@@ -311,7 +123,7 @@ fmi2Status fmi2SetInteger(fmi2Component comp, const fmi2ValueReference vr[], siz
 fmi2Status fmi2GetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]) {
     for (size_t k = 0; k < n; k++) {
         if (vr[k] != VR_HOOK_FRAME) return fmi2Error;
-        v[k] = ((Hmc *)comp)->hook_frame;
+        v[k] = ((Fmu *)comp)->hmc.hook_frame;
     }
     return fmi2OK;
 }
@@ -319,7 +131,7 @@ fmi2Status fmi2GetBoolean(fmi2Component comp, const fmi2ValueReference vr[], siz
 fmi2Status fmi2SetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[]) {
     for (size_t k = 0; k < n; k++) {
         if (vr[k] != VR_HOOK_FRAME) return fmi2Error;
-        ((Hmc *)comp)->hook_frame = v[k] ? 1 : 0;
+        ((Fmu *)comp)->hmc.hook_frame = v[k] ? 1 : 0;
     }
     return fmi2OK;
 }
@@ -334,14 +146,14 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 }
 
 fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
-    Hmc *c = comp;
+    Fmu *f = comp;
     (void)noSetPrior;
     if (!(h > 0.0)) {
-        log_msg(c, fmi2Error, "hmc_pid: communicationStepSize must be > 0");
+        log_msg(f, fmi2Error, "hmc_pid: communicationStepSize must be > 0");
         return fmi2Error;
     }
-    hmc_step(c, h);
-    c->time = t + h;
+    hmc_step(&f->hmc, h);
+    f->hmc.time = t + h;
     return fmi2OK;
 }
 
@@ -371,7 +183,7 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
 fmi2Status fmi2CancelStep(fmi2Component c) { (void)c; return fmi2Error; }
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind k, fmi2Status *v) { (void)c; (void)k; (void)v; return fmi2Error; }
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind k, fmi2Real *v) {
-    if (k == fmi2LastSuccessfulTime) { *v = ((Hmc *)c)->time; return fmi2OK; }
+    if (k == fmi2LastSuccessfulTime) { *v = ((Fmu *)c)->hmc.time; return fmi2OK; }
     return fmi2Error;
 }
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind k, fmi2Integer *v) { (void)c; (void)k; (void)v; return fmi2Error; }
