@@ -20,6 +20,9 @@
 //! 3. `a_slow_fmu_is_counted_in_real_time_and_a_hung_one_stops_the_node`: tests/fmu/stall/ (y = u after a
 //!    sleep): 20 ms steps at a 10 ms interval in real time are counted as `fmu_overrun` (node status, recorded)
 //!    and the run goes on; a step that does not return within `step_timeout` stops the controller-node.
+//! 4. `fmi3_step_faults_are_counted_or_stop_the_node`: tests/fmu/stall3/ (the same as FMI 3.0, with a `mode`):
+//!    `fmi3Discard` in real time is counted as `fmu_step_discarded` and the run goes on; `terminateSimulation`
+//!    and a hung `fmi3DoStep` stop the controller-node with that error (three runs side by side).
 
 use crate::common;
 
@@ -530,6 +533,63 @@ fn a_slow_fmu_is_counted_in_real_time_and_a_hung_one_stops_the_node() {
     assert!(
         t.elapsed() < Duration::from_secs(25),
         "the run ended {:?} after start, not at the 30 s stall",
+        t.elapsed()
+    );
+}
+
+fn stall3_fmu() -> PathBuf {
+    static FMU: OnceLock<PathBuf> = OnceLock::new();
+    FMU.get_or_init(|| build_fmu("stall3", "tests/fmu/stall3")).clone()
+}
+
+#[test]
+fn fmi3_step_faults_are_counted_or_stop_the_node() {
+    let fmu = stall3_fmu();
+    let dir = test_dir("stall3");
+    let run = |tag: &str, stall: f64, mode: i32, extra: &str| {
+        let file = stall_scenario(&dir, &format!("{tag}.toml"), &fmu, stall, extra);
+        let mut text = std::fs::read_to_string(&file).unwrap();
+        text.push_str(&format!("mode = {mode}\n"));
+        std::fs::write(&file, text).unwrap();
+        let mcap = dir.join(format!("{tag}.mcap"));
+        let args: Vec<String> =
+            ["run", "--scenario", &file.display().to_string(), "--no-progress", "-o", &mcap.display().to_string()]
+                .iter()
+                .map(|s| s.to_string())
+                .collect();
+        (common::Proc::spawn(&format!("hmc-run-fmu3-{tag}"), &args), mcap)
+    };
+    let t = std::time::Instant::now();
+    // Real time, every second step fmi3Discard: counted, the plant holds the last command, the run goes on.
+    let (mut discard, discard_mcap) = run("discard", 0.0, 1, "pacing = \"real_time\"\nduration = 2.0\n");
+    // Lockstep, terminateSimulation in the first step; and a step that sleeps 30 s with step_timeout = 0.5 s.
+    let (mut terminate, _) = run("terminate", 0.0, 2, "duration = 2.0\n");
+    let (mut hung, _) = run("hung", 30.0, 0, "duration = 2.0\n");
+
+    let st = discard.wait_exit(Duration::from_secs(60)).expect("hmc run ends");
+    let log = discard.log();
+    assert!(st.success(), "fmi3Discard in real time: the run goes on: {log}");
+    assert!(log.contains("fmi3DoStep(") && log.contains("returned fmi3Discard (lastSuccessfulTime ="), "{log}");
+    let rec = hmc_recordings::Recording::open(&discard_mcap).unwrap();
+    let statuses: Vec<hmc_messages::NodeStatus> =
+        rec.decoded::<hmc_messages::NodeStatus>("node/controller-node/status").collect();
+    let discarded = statuses.iter().filter_map(|s| s.faults.get("fmu_step_discarded")).max().copied().unwrap_or(0);
+    assert!(discarded >= 10, "fmu_step_discarded in node/controller-node/status: {discarded}");
+    let commands = rec.decoded::<hmc_messages::Command>("controller/command").count();
+    assert!(commands >= 10, "the answered steps still command ({commands})");
+
+    for (p, expect) in [
+        (&mut terminate, "returned fmi3OK with terminateSimulation = true"),
+        (&mut hung, "fmi3DoStep did not return within 0.500 s"),
+    ] {
+        let st = p.wait_exit(Duration::from_secs(60)).expect("hmc run ends (no hang)");
+        let log = p.log();
+        assert!(!st.success(), "the run must fail: {log}");
+        assert!(log.contains(expect) && log.contains("controller-node"), "no \"{expect}\" in: {log}");
+    }
+    assert!(
+        t.elapsed() < Duration::from_secs(25),
+        "the runs ended {:?} after start, not at the 30 s stall",
         t.elapsed()
     );
 }
