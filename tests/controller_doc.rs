@@ -79,7 +79,7 @@ fn rust_example() -> Result<PathBuf> {
             // Without the variables `cargo test` sets for a test process: with them the inner build sees
             // another environment than a build from the shell, and recompiles a good part of the graph.
             for (k, _) in std::env::vars() {
-                if (k.starts_with("CARGO_") && k != "CARGO_HOME") || ["LD_LIBRARY_PATH", "RUSTUP_TOOLCHAIN_SOURCE", "RUST_RECURSION_COUNT"].contains(&k.as_str()) {
+                if (k.starts_with("CARGO_") && k != "CARGO_HOME" && k != "CARGO_TARGET_DIR") || ["LD_LIBRARY_PATH", "RUSTUP_TOOLCHAIN_SOURCE", "RUST_RECURSION_COUNT"].contains(&k.as_str()) {
                     cargo.env_remove(k);
                 }
             }

@@ -2,7 +2,7 @@
 //!
 //! One test binary for all of them (one link instead of one per file, see `Cargo.toml`); each module is one
 //! capability and keeps its file. Run one with its module path as the filter:
-//! `cargo test --release --test e2e faults_nodes::`. `tests/controller_doc.rs` is a binary of its own.
+//! `cargo test --release --workspace --test e2e faults_nodes::`. `tests/controller_doc.rs` is a binary of its own.
 //!
 //! The test harness runs two tests at a time (as many as the machine's cores), now also from different modules:
 //! each test uses its own free port and run prefix, and tests of one module that must not overlap take that

@@ -13,7 +13,7 @@
 //! Which fields are required is read from the JSON Schema generated from the same types (the one exported
 //! to `docs/schemas/`), so this also checks that the published schema and the decoder agree.
 //!
-//! Run: `cargo test --release -p hmc-messages --test decode_props` (256 cases per property, ~seconds).
+//! Run: `cargo test --release --workspace --test decode_props` (256 cases per property, ~seconds).
 
 use hmc_messages::{
     decode, encode, schemas, Clock, Command, ControlReply, ControlRequest, Heartbeat, HubWind, NodeStatus,

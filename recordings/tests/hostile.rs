@@ -79,8 +79,13 @@ struct Case {
 
 fn run_child(file: &Path) -> Result<Case, String> {
     let t0 = Instant::now();
+    // This module's `child_reader` test, by its path inside the test binary (`hostile::child_reader`).
+    let child_test = match module_path!().split_once("::") {
+        Some((_crate, module)) => format!("{module}::child_reader"),
+        None => "child_reader".to_string(),
+    };
     let mut child = Proc::new(std::env::current_exe().expect("test binary"))
-        .args(["--exact", "child_reader", "--nocapture", "--test-threads", "1"])
+        .args(["--exact", &child_test, "--nocapture", "--test-threads", "1"])
         .env(CHILD_FILE, file)
         .env("RUST_BACKTRACE", "0")
         .stdout(Stdio::piped())

@@ -2,7 +2,7 @@
 //!
 //! Every file of this folder is a module of this one test binary (one release link instead of one per file).
 //! Run one file's tests with its module as the filter:
-//! `cargo test --release -p hmc-wind --test integration aero::`.
+//! `cargo test --release --workspace --test integration aero::`.
 
 mod aero;
 mod bts;
