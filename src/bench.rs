@@ -89,7 +89,13 @@ pub async fn bare_round_trip(payload: usize, duration: Duration) -> Result<BareR
     let port = free_port()?;
     let endpoint = format!("tcp/127.0.0.1:{port}");
     let prefix = format!("hmc/bench-bare-{}", std::process::id());
-    let zargs = ZenohArgs { endpoint: endpoint.clone(), mode: Some(Mode::Router), zenoh_config: None, run: None, prefix: Some(prefix.clone()) };
+    let zargs = ZenohArgs {
+        endpoint: endpoint.clone(),
+        mode: Some(Mode::Router),
+        zenoh_config: None,
+        run: None,
+        prefix: Some(prefix.clone()),
+    };
     let session = hmc_bus::open_session(&zargs, Mode::Router).await?;
     let (ping_key, pong_key) = crate::null_node::bare_keys(&prefix);
     let sub = session.declare_subscriber(pong_key).await.map_err(hmc_bus::zerr("subscribe bare/pong"))?;
@@ -188,7 +194,11 @@ pub async fn run(args: BenchArgs) -> Result<()> {
     }
     let mut overrides = vec![format!("run.duration={}", args.duration)];
     if args.kind == BenchKind::Realtime {
-        overrides.extend(["run.pacing=\"real_time\"".into(), "run.plant_step=0.001".into(), "run.exchange_interval=0.01".into()]);
+        overrides.extend([
+            "run.pacing=\"real_time\"".into(),
+            "run.plant_step=0.001".into(),
+            "run.exchange_interval=0.01".into(),
+        ]);
     }
     overrides.extend(args.overrides.iter().cloned());
     let dir = std::env::temp_dir().join(format!("hmc-bench-{}", std::process::id()));
@@ -222,9 +232,18 @@ pub async fn run(args: BenchArgs) -> Result<()> {
 
 fn print_figures(kind: BenchKind, nodes: NodeImpl, s: &Status, bare: Option<&BareRoundTrip>) {
     let t = &s.timing;
-    let ratio = |x: f64, limit: Option<f64>| limit.map(|l| format!("   ({:.2}× the bare round trip)", x / l)).unwrap_or_default();
-    println!("bench {kind:?} ({nodes:?} nodes): {:?} after {} exchanges, {:.1} s simulated", s.state, s.step, s.sim_time);
-    println!("  exchanges per second        {:>10.0}{}", t.exchanges_per_s, ratio(t.exchanges_per_s, bare.map(|b| b.per_s)));
+    let ratio = |x: f64, limit: Option<f64>| {
+        limit.map(|l| format!("   ({:.2}× the bare round trip)", x / l)).unwrap_or_default()
+    };
+    println!(
+        "bench {kind:?} ({nodes:?} nodes): {:?} after {} exchanges, {:.1} s simulated",
+        s.state, s.step, s.sim_time
+    );
+    println!(
+        "  exchanges per second        {:>10.0}{}",
+        t.exchanges_per_s,
+        ratio(t.exchanges_per_s, bare.map(|b| b.per_s))
+    );
     println!("  plant step per exchange     {:>10.1} µs", t.plant_step_us);
     if kind == BenchKind::Realtime {
         println!("  step-start jitter p50       {:>10.0} µs", t.jitter_p50_us);
@@ -233,8 +252,16 @@ fn print_figures(kind: BenchKind, nodes: NodeImpl, s: &Status, bare: Option<&Bar
         println!("  overruns                    {:>10}", t.overruns);
         println!("  real-time lag max           {:>10.6} s", t.lag_max_s);
     }
-    println!("  state→command round trip p50 {:>9.0} µs{}", t.command_latency_p50_us, ratio(t.command_latency_p50_us, bare.map(|b| b.p50_us)));
-    println!("  state→command round trip p99 {:>9.0} µs{}", t.command_latency_p99_us, ratio(t.command_latency_p99_us, bare.map(|b| b.p99_us)));
+    println!(
+        "  state→command round trip p50 {:>9.0} µs{}",
+        t.command_latency_p50_us,
+        ratio(t.command_latency_p50_us, bare.map(|b| b.p50_us))
+    );
+    println!(
+        "  state→command round trip p99 {:>9.0} µs{}",
+        t.command_latency_p99_us,
+        ratio(t.command_latency_p99_us, bare.map(|b| b.p99_us))
+    );
     println!("  state→command round trip max {:>9.0} µs", t.command_latency_max_us);
     for i in &s.inputs {
         println!(

@@ -101,7 +101,9 @@ pub struct LaunchOutcome {
 impl LaunchOutcome {
     /// True when the run finished and no node failed.
     pub fn success(&self) -> bool {
-        self.failed.is_empty() && !self.interrupted && self.status.as_ref().is_some_and(|s| s.state == RunState::Finished)
+        self.failed.is_empty()
+            && !self.interrupted
+            && self.status.as_ref().is_some_and(|s| s.state == RunState::Finished)
     }
 }
 
@@ -160,7 +162,8 @@ impl Children {
                 });
             }
         }
-        let child = cmd.spawn().with_context(|| format!("cannot start {name} ({} {})", exe.display(), args.join(" ")))?;
+        let child =
+            cmd.spawn().with_context(|| format!("cannot start {name} ({} {})", exe.display(), args.join(" ")))?;
         tracing::debug!("started {name} (pid {})", child.id());
         self.list.push((name.to_string(), child, None));
         Ok(())
@@ -252,7 +255,8 @@ pub async fn launch(args: &RunArgs) -> Result<LaunchOutcome> {
     }
     let summary = std::env::temp_dir().join(format!("hmc-{run_id}-{}-status.json", std::process::id()));
     let _ = std::fs::remove_file(&summary);
-    let recording = (!args.no_recorder).then(|| args.output.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("{run_id}.mcap"))));
+    let recording = (!args.no_recorder)
+        .then(|| args.output.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("{run_id}.mcap"))));
     if let Some(r) = &recording {
         if let Some(dir) = r.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
@@ -272,7 +276,9 @@ pub async fn launch(args: &RunArgs) -> Result<LaunchOutcome> {
         let p = if args.live_port == 0 { free_port()? } else { args.live_port };
         // Fail here, with a clear message, rather than in the recorder once the run is starting.
         std::net::TcpListener::bind(("127.0.0.1", p)).with_context(|| {
-            format!("the live-view port 127.0.0.1:{p} is in use (another `hmc run --live`?); choose one with --live-port")
+            format!(
+                "the live-view port 127.0.0.1:{p} is in use (another `hmc run --live`?); choose one with --live-port"
+            )
         })?;
         Some(p)
     } else {
@@ -517,8 +523,14 @@ mod tests {
     fn default_run_ids_name_the_process_and_a_stop_says_why() {
         let id = default_run_id("reference");
         assert!(id.starts_with("reference-") && id.ends_with(&format!("-{}", std::process::id())), "{id}");
-        let st = |state, error: Option<&str>| Status { state, step: 7, error: error.map(String::from), ..Default::default() };
-        assert!(end_text(&st(RunState::Stopped, None)).ends_with("stopped on request (a `stop` on sim/control, Ctrl-C or SIGTERM)"));
+        let st = |state, error: Option<&str>| Status {
+            state,
+            step: 7,
+            error: error.map(String::from),
+            ..Default::default()
+        };
+        assert!(end_text(&st(RunState::Stopped, None))
+            .ends_with("stopped on request (a `stop` on sim/control, Ctrl-C or SIGTERM)"));
         assert!(end_text(&st(RunState::Stopped, Some(""))).contains("stopped on request"));
         assert_eq!(end_text(&st(RunState::Failed, Some("plant failed"))), "run Failed at step 7: plant failed");
     }

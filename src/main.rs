@@ -126,7 +126,8 @@ async fn dispatch(cmd: Cmd) -> Result<()> {
         }
         Cmd::Schemas { dir } => write_schemas(&dir),
         Cmd::Scenario { scenario, overrides } => {
-            let s = hmc_messages::scenario::Scenario::load(scenario.as_deref(), &overrides).map_err(|e| anyhow::anyhow!("{e}"))?;
+            let s = hmc_messages::scenario::Scenario::load(scenario.as_deref(), &overrides)
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
             print!("{}", s.to_toml());
             Ok(())
         }

@@ -114,12 +114,16 @@ impl Drop for Launcher {
 
 /// A Zenoh client of `endpoint` (loopback, multicast scouting off).
 async fn client(endpoint: &str) -> zenoh::Session {
-    let args = hmc_bus::ZenohArgs { endpoint: endpoint.into(), mode: None, zenoh_config: None, run: None, prefix: None };
+    let args =
+        hmc_bus::ZenohArgs { endpoint: endpoint.into(), mode: None, zenoh_config: None, run: None, prefix: None };
     hmc_bus::open_session(&args, hmc_bus::Mode::Client).await.expect("zenoh client")
 }
 
 /// Every `sim/status` seen, in order (keep the subscriber alive).
-async fn keep_statuses(session: &zenoh::Session, topics: &Topics) -> (Arc<Mutex<Vec<Status>>>, zenoh::pubsub::Subscriber<()>) {
+async fn keep_statuses(
+    session: &zenoh::Session,
+    topics: &Topics,
+) -> (Arc<Mutex<Vec<Status>>>, zenoh::pubsub::Subscriber<()>) {
     let seen: Arc<Mutex<Vec<Status>>> = Arc::default();
     let sink = seen.clone();
     let sub = session
@@ -136,7 +140,10 @@ async fn keep_statuses(session: &zenoh::Session, topics: &Topics) -> (Arc<Mutex<
 
 /// `k=v k=v …` of the recorder's gap report, as numbers.
 fn gap_fields(text: &str) -> BTreeMap<String, u64> {
-    text.split_whitespace().filter_map(|kv| kv.split_once('=')).filter_map(|(k, v)| Some((k.to_string(), v.parse().ok()?))).collect()
+    text.split_whitespace()
+        .filter_map(|kv| kv.split_once('='))
+        .filter_map(|(k, v)| Some((k.to_string(), v.parse().ok()?)))
+        .collect()
 }
 
 fn last_status(seen: &Arc<Mutex<Vec<Status>>>) -> Option<Status> {
@@ -208,8 +215,19 @@ async fn hmc_run_in_real_time_waits_for_the_required_external_controller() {
     let _serial = serial();
     let mut run = Launcher::start(
         "rt-require",
-        &["--external-controller", "--require", "late-controller", "--wind", "null", "--no-recorder", "--no-progress",
-          "--set", "run.pacing=\"real_time\"", "--set", "run.duration=3"],
+        &[
+            "--external-controller",
+            "--require",
+            "late-controller",
+            "--wind",
+            "null",
+            "--no-recorder",
+            "--no-progress",
+            "--set",
+            "run.pacing=\"real_time\"",
+            "--set",
+            "run.duration=3",
+        ],
     );
     let vars = run.vars();
     let (endpoint, run_id) = (vars["HMC_ENDPOINT"].clone(), vars["HMC_RUN"].clone());
@@ -225,7 +243,12 @@ async fn hmc_run_in_real_time_waits_for_the_required_external_controller() {
     assert!(st.success(), "{}", run.logs());
     let fin = ended(&statuses).expect("final status");
     assert_eq!(fin.state, RunState::Finished, "{fin:?}");
-    assert_eq!(seen.first().map(|s| s.0), Some(0), "the late controller gets state 0 first: {:?}", &seen[..seen.len().min(5)]);
+    assert_eq!(
+        seen.first().map(|s| s.0),
+        Some(0),
+        "the late controller gets state 0 first: {:?}",
+        &seen[..seen.len().min(5)]
+    );
     let safe = seen.iter().filter(|s| s.1).count();
     assert_eq!(safe, 0, "no safe state: the plant waited for the controller\n{}", run.logs());
     assert!(run.stderr().contains("alive/late-controller"), "the launcher says whom it waits for\n{}", run.logs());
@@ -251,7 +274,12 @@ async fn real_time_waits_for_the_first_command_of_an_external_controller() {
     let (seen, _) = answer_until_end(&session, &net.topics(), &statuses, None, Instant::now(), None).await;
     let exit = server.wait_exit(Duration::from_secs(30)).expect("sim-server exits");
     assert!(exit.success(), "{}", server.log());
-    assert_eq!(seen.first().map(|s| s.0), Some(0), "state 0 waited for the controller: {:?}", &seen[..seen.len().min(5)]);
+    assert_eq!(
+        seen.first().map(|s| s.0),
+        Some(0),
+        "state 0 waited for the controller: {:?}",
+        &seen[..seen.len().min(5)]
+    );
     assert_eq!(seen.iter().filter(|s| s.1).count(), 0, "never in the safe state\n{}", server.log());
     let fin = ended(&statuses).expect("final status");
     assert_eq!((fin.state, fin.step), (RunState::Finished, 300), "{fin:?}");
@@ -287,7 +315,9 @@ async fn input_counters_partition_what_was_received() {
     let mut answered = std::collections::BTreeSet::new();
     while server.running() {
         assert!(Instant::now() < deadline, "run did not end\n{}", server.log());
-        let Ok(Ok(sample)) = tokio::time::timeout(Duration::from_millis(100), states.recv_async()).await else { continue };
+        let Ok(Ok(sample)) = tokio::time::timeout(Duration::from_millis(100), states.recv_async()).await else {
+            continue;
+        };
         let Ok(st) = hmc_messages::decode::<PlantState>(&sample.payload().to_bytes()) else { continue };
         let k = st.step;
         if !answered.insert(k) {
@@ -342,7 +372,16 @@ async fn a_late_first_command_is_not_in_the_exchange_rate_and_re_sends_are_not_g
     let mcap_arg = mcap.display().to_string();
     let mut run = Launcher::start(
         "late-first",
-        &["--external-controller", "--wind", "null", "--no-progress", "-o", mcap_arg.as_str(), "--set", "run.duration=5"],
+        &[
+            "--external-controller",
+            "--wind",
+            "null",
+            "--no-progress",
+            "-o",
+            mcap_arg.as_str(),
+            "--set",
+            "run.duration=5",
+        ],
     );
     let vars = run.vars();
     let session = client(&vars["HMC_ENDPOINT"]).await;
@@ -388,7 +427,8 @@ async fn status_is_idle_until_state_0_is_answered_and_names_the_run() {
     let session = net.session().await;
     let topics = net.topics();
     let states = session.declare_subscriber(topics.plant_state()).await.expect("states");
-    let first = tokio::time::timeout(Duration::from_secs(30), states.recv_async()).await.expect("state 0").expect("sample");
+    let first =
+        tokio::time::timeout(Duration::from_secs(30), states.recv_async()).await.expect("state 0").expect("sample");
     let st0: PlantState = hmc_messages::decode(&first.payload().to_bytes()).expect("state");
     assert_eq!(st0.step, 0);
     tokio::time::sleep(Duration::from_millis(500)).await;
@@ -400,7 +440,8 @@ async fn status_is_idle_until_state_0_is_answered_and_names_the_run() {
     // Answer a few states, then look again.
     let mut k = 0;
     while k < 10 {
-        let s = tokio::time::timeout(Duration::from_secs(10), states.recv_async()).await.expect("state").expect("sample");
+        let s =
+            tokio::time::timeout(Duration::from_secs(10), states.recv_async()).await.expect("state").expect("sample");
         let st: PlantState = hmc_messages::decode(&s.payload().to_bytes()).expect("state");
         if st.step > k {
             k = st.step;
@@ -421,7 +462,8 @@ async fn a_controller_whose_every_answer_is_refused_is_told_why() {
     let dir = scratch("refused");
     let summary = dir.join("status.json");
     let summary_arg = summary.display().to_string();
-    let set = ["--set", "controller.kind=\"external\"", "--set", "run.startup_timeout=2", "--set", "run.lockstep_timeout=2"];
+    let set =
+        ["--set", "controller.kind=\"external\"", "--set", "run.startup_timeout=2", "--set", "run.lockstep_timeout=2"];
     let mut args = vec!["sim-server", "--summary-json", summary_arg.as_str()];
     args.extend(set);
     let mut server = net.spawn("sim-server", &args);
@@ -459,8 +501,18 @@ fn a_run_that_fails_at_step_0_prints_no_kpi_table() {
     // Nobody answers: the run fails at step 0 after the (short) startup timeout.
     let mut run = Launcher::start(
         "no-kpis",
-        &["--external-controller", "--wind", "null", "--no-progress", "-o", mcap_arg.as_str(),
-          "--set", "run.startup_timeout=1", "--set", "run.lockstep_timeout=1"],
+        &[
+            "--external-controller",
+            "--wind",
+            "null",
+            "--no-progress",
+            "-o",
+            mcap_arg.as_str(),
+            "--set",
+            "run.startup_timeout=1",
+            "--set",
+            "run.lockstep_timeout=1",
+        ],
     );
     let st = run.wait(Duration::from_secs(60));
     assert!(!st.success(), "{}", run.logs());

@@ -34,7 +34,10 @@ fn the_feed_forward_controller_gives_the_same_states_over_zenoh_as_in_process() 
 
     // The same scenario in-process.
     let s = Scenario::load(Some(&file), &overrides).unwrap();
-    assert!(s.controller.scheduling.enabled && s.controller.scheduling.feedforward, "the file selects the feed-forward");
+    assert!(
+        s.controller.scheduling.enabled && s.controller.scheduling.feedforward,
+        "the file selects the feed-forward"
+    );
     let model = hmc_plant::PlantModel::new(&s).unwrap();
     let field = hmc_wind::WindField::from_scenario(&s).unwrap();
     let aero = hmc_wind::Aero::from_scenario(&s).unwrap();

@@ -53,7 +53,9 @@ fn contract_script() -> Result<String> {
     for line in text.lines() {
         match (&mut current, line.trim_start()) {
             (None, l) if l.starts_with("```python") => current = Some(Vec::new()),
-            (Some(_), l) if l.starts_with("```") => blocks.push(current.take().map(|b| b.join("\n")).unwrap_or_default()),
+            (Some(_), l) if l.starts_with("```") => {
+                blocks.push(current.take().map(|b| b.join("\n")).unwrap_or_default())
+            }
             (Some(b), _) => b.push(line),
             (None, _) => {}
         }
@@ -79,7 +81,9 @@ fn rust_example() -> Result<PathBuf> {
             // Without the variables `cargo test` sets for a test process: with them the inner build sees
             // another environment than a build from the shell, and recompiles a good part of the graph.
             for (k, _) in std::env::vars() {
-                if (k.starts_with("CARGO_") && k != "CARGO_HOME" && k != "CARGO_TARGET_DIR") || ["LD_LIBRARY_PATH", "RUSTUP_TOOLCHAIN_SOURCE", "RUST_RECURSION_COUNT"].contains(&k.as_str()) {
+                if (k.starts_with("CARGO_") && k != "CARGO_HOME" && k != "CARGO_TARGET_DIR")
+                    || ["LD_LIBRARY_PATH", "RUSTUP_TOOLCHAIN_SOURCE", "RUST_RECURSION_COUNT"].contains(&k.as_str())
+                {
                     cargo.env_remove(k);
                 }
             }
@@ -120,7 +124,8 @@ impl Proc {
             Some(p) => std::fs::File::create(p)?,
             None => err.try_clone()?,
         };
-        let child = cmd.stdin(Stdio::null()).stdout(out).stderr(err).spawn().with_context(|| format!("start {cmd:?}"))?;
+        let child =
+            cmd.stdin(Stdio::null()).stdout(out).stderr(err).spawn().with_context(|| format!("start {cmd:?}"))?;
         Ok(Self { child, log, out: stdout })
     }
     fn text(&self) -> String {
@@ -210,7 +215,12 @@ fn run(tag: &str, ctl: &Ctl, sets: &[String], delay: Duration) -> Result<Outcome
         let vars: BTreeMap<String, String> = loop {
             let text = std::fs::read_to_string(&stdout).unwrap_or_default();
             if text.contains("HMC_PREFIX=") {
-                break text.lines().filter_map(|l| l.split_once('=')).filter(|(k, _)| k.starts_with("HMC_")).map(|(k, v)| (k.into(), v.into())).collect();
+                break text
+                    .lines()
+                    .filter_map(|l| l.split_once('='))
+                    .filter(|(k, _)| k.starts_with("HMC_"))
+                    .map(|(k, v)| (k.into(), v.into()))
+                    .collect();
             }
             if t0.elapsed() > Duration::from_secs(30) {
                 bail!("no HMC_ lines on the launcher's stdout:\n{}", launcher.text());
@@ -300,14 +310,23 @@ fn the_contracts_python_and_the_rust_example_hold_the_blade_in_lockstep() -> Res
     for (name, o) in [("contract's Python", &doc), ("Rust example", &rust)] {
         assert_eq!(o.final_status.step, exchanges, "{name}: whole run");
         let c = command_counters(o);
-        assert_eq!((c.accepted, c.rejected.values().sum::<u64>()), (exchanges + 1, 0), "{name}: every state answered once, nothing rejected: {c:?}");
+        assert_eq!(
+            (c.accepted, c.rejected.values().sum::<u64>()),
+            (exchanges + 1, 0),
+            "{name}: every state answered once, nothing rejected: {c:?}"
+        );
         assert!(o.max_radial <= 2.0 * builtin, "{name}: {:.4} m vs built-in {builtin:.4} m", o.max_radial);
         assert!(o.max_radial < 0.5 * baseline, "{name}: {:.4} m vs baseline {baseline:.4} m", o.max_radial);
         assert_eq!(o.first_step_seen, Some(0), "{name}");
     }
     // Same law, same states: the two runs agree (to the last bit when both use the same libm).
     let d = (doc.max_radial - rust.max_radial).abs();
-    assert!(d <= 1e-9 * baseline.max(1.0), "Python {} m vs Rust {} m: not the same law", doc.max_radial, rust.max_radial);
+    assert!(
+        d <= 1e-9 * baseline.max(1.0),
+        "Python {} m vs Rust {} m: not the same law",
+        doc.max_radial,
+        rust.max_radial
+    );
     Ok(())
 }
 
@@ -331,7 +350,11 @@ fn the_contracts_python_controls_in_real_time_started_late() -> Result<()> {
         rt.final_status.timing.command_latency_p99_us
     );
     assert_eq!(rt.first_step_seen, Some(0), "the recording starts at state 0");
-    assert_eq!(rt.safe_states, 0, "the plant never went to the safe state: the run waited for the controller\n{}", rt.log);
+    assert_eq!(
+        rt.safe_states, 0,
+        "the plant never went to the safe state: the run waited for the controller\n{}",
+        rt.log
+    );
     assert_eq!(rt.final_status.step, exchanges);
     assert_eq!(c.rejected.values().sum::<u64>(), 0, "{c:?}");
     // Every exchange answered in time, but for a few on a loaded 2-core machine.
@@ -343,14 +366,17 @@ fn the_contracts_python_controls_in_real_time_started_late() -> Result<()> {
 #[test]
 fn the_contract_page_has_the_whole_controller_and_no_other_python() -> Result<()> {
     let script = contract_script()?;
-    for needle in ["import zenoh", "class Pid", "def control(st)", "declare_token", "express=True", "math.radians(80.0)"] {
+    for needle in
+        ["import zenoh", "class Pid", "def control(st)", "declare_token", "express=True", "math.radians(80.0)"]
+    {
         assert!(script.contains(needle), "the contract's Python lacks `{needle}`");
     }
     // Python parses it (no Zenoh needed for that).
     let dir = scratch("syntax");
     let path = dir.join("my_controller.py");
     std::fs::write(&path, &script)?;
-    let out = Command::new("python3").args(["-m", "py_compile"]).arg(&path).output().context("python3 -m py_compile")?;
+    let out =
+        Command::new("python3").args(["-m", "py_compile"]).arg(&path).output().context("python3 -m py_compile")?;
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     Ok(())
 }
@@ -359,41 +385,10 @@ fn the_contract_page_has_the_whole_controller_and_no_other_python() -> Result<()
 // The HIL rehearsal of the contract page (section 14), on loopback
 // ------------------------------------------------------------------------------------------------
 
-fn ca(cn: &str) -> Result<(rcgen::Certificate, rcgen::KeyPair)> {
-    let mut p = rcgen::CertificateParams::new(Vec::<String>::new())?;
-    p.distinguished_name = rcgen::DistinguishedName::new();
-    p.distinguished_name.push(rcgen::DnType::CommonName, cn);
-    p.is_ca = rcgen::IsCa::Ca(rcgen::BasicConstraints::Unconstrained);
-    p.key_usages = vec![rcgen::KeyUsagePurpose::KeyCertSign, rcgen::KeyUsagePurpose::CrlSign];
-    let key = rcgen::KeyPair::generate()?;
-    let cert = p.self_signed(&key)?;
-    Ok((cert, key))
-}
-
 /// The rig's certificates, named as configs/hil-tls/gen-certs.sh names them (ECDSA P-256, made with rcgen
-/// like tests/security_acl.rs, so the test needs no openssl).
+/// in hmc-test-kit, as tests/security_acl.rs makes them, so the test needs no openssl).
 fn rig_certificates(dir: &Path) -> Result<()> {
-    std::fs::create_dir_all(dir)?;
-    let rig = ca("hmc-cosim rig CA")?;
-    std::fs::write(dir.join("ca.pem"), rig.0.pem())?;
-    for (name, cn, sans) in [
-        ("sim-server", "hmc-sim-server", vec!["127.0.0.1", "localhost"]),
-        ("controller", "hmc-controller", vec!["hmc-controller"]),
-        ("wind", "hmc-wind", vec!["hmc-wind"]),
-        ("recorder", "hmc-recorder", vec!["hmc-recorder"]),
-    ] {
-        let mut p = rcgen::CertificateParams::new(sans.iter().map(|s| s.to_string()).collect::<Vec<_>>())?;
-        p.distinguished_name = rcgen::DistinguishedName::new();
-        p.distinguished_name.push(rcgen::DnType::CommonName, cn);
-        p.is_ca = rcgen::IsCa::ExplicitNoCa;
-        p.key_usages = vec![rcgen::KeyUsagePurpose::DigitalSignature];
-        p.extended_key_usages = vec![rcgen::ExtendedKeyUsagePurpose::ServerAuth, rcgen::ExtendedKeyUsagePurpose::ClientAuth];
-        let key = rcgen::KeyPair::generate()?;
-        let cert = p.signed_by(&key, &rig.0, &rig.1)?;
-        std::fs::write(dir.join(format!("{name}.pem")), cert.pem())?;
-        std::fs::write(dir.join(format!("{name}.key")), key.serialize_pem())?;
-    }
-    Ok(())
+    hmc_test_kit::tls::rig(dir).map(|_| ()).map_err(|e| anyhow!(e))
 }
 
 /// The shipped configs/hil-tls/<file> with only the certificate directory and the port replaced (what
@@ -401,7 +396,9 @@ fn rig_certificates(dir: &Path) -> Result<()> {
 fn rig_config(file: &str, certs: &Path, port: u16, out: &Path) -> Result<PathBuf> {
     let text = std::fs::read_to_string(repo().join("configs/hil-tls").join(file))?;
     anyhow::ensure!(text.contains("/etc/hmc-cosim/certs/") && text.contains("127.0.0.1:7447"), "{file} layout changed");
-    let text = text.replace("/etc/hmc-cosim/certs", &certs.display().to_string()).replace("127.0.0.1:7447", &format!("127.0.0.1:{port}"));
+    let text = text
+        .replace("/etc/hmc-cosim/certs", &certs.display().to_string())
+        .replace("127.0.0.1:7447", &format!("127.0.0.1:{port}"));
     let path = out.join(file);
     std::fs::write(&path, text)?;
     Ok(path)
@@ -424,8 +421,18 @@ fn the_hil_rehearsal_runs_the_contracts_python_over_mutual_tls() -> Result<()> {
     let summary = dir.join("status.json");
     let mcap = dir.join("rig1.mcap");
     let duration = 10.0;
-    let sets = ["--run".to_string(), "rig1".into(), "--set".into(), "controller.kind=\"external\"".into(), "--set".into(),
-        "run.pacing=\"real_time\"".into(), "--set".into(), format!("run.duration={duration}"), "--log".into(), "info".into()];
+    let sets = [
+        "--run".to_string(),
+        "rig1".into(),
+        "--set".into(),
+        "controller.kind=\"external\"".into(),
+        "--set".into(),
+        "run.pacing=\"real_time\"".into(),
+        "--set".into(),
+        format!("run.duration={duration}"),
+        "--log".into(),
+        "info".into(),
+    ];
     let hmc = |sub: &str, config: PathBuf| {
         let mut c = Command::new(env!("CARGO_BIN_EXE_hmc"));
         c.arg(sub).arg("--zenoh-config").arg(config).args(&sets).env("NO_COLOR", "1");
@@ -453,7 +460,10 @@ fn the_hil_rehearsal_runs_the_contracts_python_over_mutual_tls() -> Result<()> {
     let fin: Status = serde_json::from_slice(&std::fs::read(&summary)?)?;
     let c = fin.inputs.iter().find(|c| c.topic == "controller/command").cloned().unwrap_or_default();
     let exchanges = (duration / 0.01_f64).round() as u64;
-    println!("HIL rehearsal over mutual TLS, real time {duration} s: {c:?}, round trip p99 {:.0} µs", fin.timing.command_latency_p99_us);
+    println!(
+        "HIL rehearsal over mutual TLS, real time {duration} s: {c:?}, round trip p99 {:.0} µs",
+        fin.timing.command_latency_p99_us
+    );
     assert_eq!((fin.state, fin.step), (RunState::Finished, exchanges), "{}", logs());
     assert!(fin.nodes_alive.iter().any(|n| n == "controller-node"), "{:?}", fin.nodes_alive);
     assert_eq!(c.rejected.values().sum::<u64>(), 0, "{c:?}");

@@ -84,7 +84,11 @@ async fn every_consumed_topic_survives_bad_input_and_a_flood() {
         for (key, inputs) in &plan {
             for (kind, bytes) in inputs {
                 // Block: the test's own queue must not drop the 10 MB payloads before they reach the bus.
-                session.put(key.as_str(), bytes.clone()).congestion_control(zenoh::qos::CongestionControl::Block).await.expect("put");
+                session
+                    .put(key.as_str(), bytes.clone())
+                    .congestion_control(zenoh::qos::CongestionControl::Block)
+                    .await
+                    .expect("put");
                 *tried.entry(format!("{} {kind}", topics.relative(key).unwrap_or(key))).or_default() += 1;
             }
         }
@@ -92,10 +96,21 @@ async fn every_consumed_topic_survives_bad_input_and_a_flood() {
     }
     // Garbage control requests: answered with ok = false, never acted upon.
     // An extra field next to a valid verb is refused too (it would otherwise stop the run).
-    for bad in [&b"\xff\xfe"[..], br#"{"request":"explode"}"#, br#"{"request":7}"#, br#"[1,2,3]"#, br#"{"request":"stop","now":true}"#] {
-        let replies = session.get(topics.control()).payload(bad.to_vec()).timeout(Duration::from_secs(3)).await.expect("query");
-        let reply = tokio::time::timeout(Duration::from_secs(4), replies.recv_async()).await.expect("a reply").expect("a reply");
-        let r: hmc_messages::ControlReply = hmc_messages::decode(&reply.result().expect("ok").payload().to_bytes()).expect("ControlReply");
+    for bad in [
+        &b"\xff\xfe"[..],
+        br#"{"request":"explode"}"#,
+        br#"{"request":7}"#,
+        br#"[1,2,3]"#,
+        br#"{"request":"stop","now":true}"#,
+    ] {
+        let replies =
+            session.get(topics.control()).payload(bad.to_vec()).timeout(Duration::from_secs(3)).await.expect("query");
+        let reply = tokio::time::timeout(Duration::from_secs(4), replies.recv_async())
+            .await
+            .expect("a reply")
+            .expect("a reply");
+        let r: hmc_messages::ControlReply =
+            hmc_messages::decode(&reply.result().expect("ok").payload().to_bytes()).expect("ControlReply");
         assert!(!r.ok, "a bad control request is refused: {}", r.message);
         *tried.entry("sim/control bad request".into()).or_default() += 1;
     }
@@ -127,8 +142,14 @@ async fn every_consumed_topic_survives_bad_input_and_a_flood() {
     // The run goes on.
     assert!(advances(&w, 300, Duration::from_secs(30)), "still stepping after the bad input\n{}", run.logs());
     // Counters: wait until the status shows the flood (bounded), then check per topic and reason.
-    let flood_seen = || w.input("controller/command").map(|i| i.rejected.get("wrong_step").copied().unwrap_or(0)).unwrap_or(0);
-    assert!(poll(Duration::from_secs(20), || flood_seen() >= flood), "flood counted: {:?}\n{}", w.input("controller/command"), run.logs());
+    let flood_seen =
+        || w.input("controller/command").map(|i| i.rejected.get("wrong_step").copied().unwrap_or(0)).unwrap_or(0);
+    assert!(
+        poll(Duration::from_secs(20), || flood_seen() >= flood),
+        "flood counted: {:?}\n{}",
+        w.input("controller/command"),
+        run.logs()
+    );
     let cmd = w.input("controller/command").expect("command counters");
     let wind = w.input("wind/loads").expect("wind counters");
     let r = |c: &hmc_messages::InputCounters, k: &str| c.rejected.get(k).copied().unwrap_or(0);
@@ -158,19 +179,27 @@ async fn every_consumed_topic_survives_bad_input_and_a_flood() {
     let log = run.server.log();
     let flood_lines = log.matches("rejected input").count();
     assert!(flood_lines < 40, "rejections are rate-limited in the log ({flood_lines} lines)\n{}", faults::tail(&log));
-    assert!(log.matches("(wrong_step)").count() <= 4, "wrong_step logged once per topic (+ at most one rate-limited repeat)");
+    assert!(
+        log.matches("(wrong_step)").count() <= 4,
+        "wrong_step logged once per topic (+ at most one rate-limited repeat)"
+    );
 
     assert!(common::control(&session, &topics, "stop").await.ok);
     let exit = run.server.wait_exit(Duration::from_secs(15)).unwrap_or_else(|| panic!("no exit\n{}", run.logs()));
     assert!(exit.success(), "{}", run.logs());
-    for (name, p) in [("wind-node", &mut run.wind), ("controller-node", &mut run.controller), ("recorder", &mut run.recorder)] {
+    for (name, p) in
+        [("wind-node", &mut run.wind), ("controller-node", &mut run.controller), ("recorder", &mut run.recorder)]
+    {
         let e = p.wait_exit(Duration::from_secs(15)).unwrap_or_else(|| panic!("{name} did not exit with the run"));
         assert!(e.success(), "{name} survived the bad input and exited cleanly: {e:?}\n{}", faults::tail(&p.log()));
     }
     // The only invalid plant states seen are this test's own garbage (delivered to its own subscriber).
     let garbage_states = plan[2].1.len() as u64 * rounds;
     let invalid = w.invalid.load(std::sync::atomic::Ordering::Relaxed);
-    assert!(invalid <= garbage_states, "{invalid} invalid plant states, {garbage_states} of them ours: the server published bad ones");
+    assert!(
+        invalid <= garbage_states,
+        "{invalid} invalid plant states, {garbage_states} of them ours: the server published bad ones"
+    );
     let (states, complete) = recorded_states(&run.mcap, &topics).expect("recording");
     assert!(complete, "recording closed properly");
     let lost = seq_lost(&states);

@@ -41,26 +41,50 @@ async fn lockstep_a_killed_node_fails_the_run_cleanly_naming_node_and_step() {
         assert!(!exit.success(), "a lost node in lockstep is a failed run\n{log}");
         assert!(exit.code().is_some(), "sim-server exited by a signal (crashed?): {exit:?}\n{log}");
         let needle = format!("lockstep: {victim} did not answer plant state step ");
-        let line = log.lines().find(|l| l.contains(&needle)).unwrap_or_else(|| panic!("no error naming {victim}:\n{log}"));
-        let step: u64 = line.split(&needle).nth(1).and_then(|r| r.split_whitespace().next()).and_then(|s| s.parse().ok()).expect("a step number");
+        let line =
+            log.lines().find(|l| l.contains(&needle)).unwrap_or_else(|| panic!("no error naming {victim}:\n{log}"));
+        let step: u64 = line
+            .split(&needle)
+            .nth(1)
+            .and_then(|r| r.split_whitespace().next())
+            .and_then(|s| s.parse().ok())
+            .expect("a step number");
         assert!(step >= killed_at_step, "the step named ({step}) is after the kill ({killed_at_step})");
         let st = w.status().expect("a final status");
         assert_eq!(st.state, hmc_messages::RunState::Failed, "{st:?}");
-        assert!(st.error.as_deref().is_some_and(|e| e.contains(victim) && e.contains(&format!("step {step}"))), "{:?}", st.error);
+        assert!(
+            st.error.as_deref().is_some_and(|e| e.contains(victim) && e.contains(&format!("step {step}"))),
+            "{:?}",
+            st.error
+        );
         // The recorder sees the failed status, drains and closes the file: every state up to the failure.
-        assert!(run.recorder.wait_exit(Duration::from_secs(10)).is_some(), "recorder exits with the run\n{}", run.logs());
+        assert!(
+            run.recorder.wait_exit(Duration::from_secs(10)).is_some(),
+            "recorder exits with the run\n{}",
+            run.logs()
+        );
         let (states, complete) = recorded_states(&run.mcap, &run.net.topics()).expect("the recording opens");
         assert!(complete, "the recording was closed properly");
         let lost = seq_lost(&states);
         assert_eq!(lost, 0, "plant states lost in the recording");
         assert_eq!(states.first().map(|s| s.1), Some(0), "the recording starts at step 0");
-        assert_eq!(states.iter().map(|s| s.1).max(), Some(step), "the recording holds every state up to the failed step");
+        assert_eq!(
+            states.iter().map(|s| s.1).max(),
+            Some(step),
+            "the recording holds every state up to the failed step"
+        );
         assert_eq!(w.invalid.load(std::sync::atomic::Ordering::Relaxed), 0, "every published state valid");
         lost_total += lost;
     }
     faults::report(
         "faults_nodes_lockstep_kill",
-        &[("faults injected", 2), ("server crashes", 0), ("runs failed cleanly naming node and step", 2), ("recorded plant states lost", lost_total), ("nan states", 0)],
+        &[
+            ("faults injected", 2),
+            ("server crashes", 0),
+            ("runs failed cleanly naming node and step", 2),
+            ("recorded plant states lost", lost_total),
+            ("nan states", 0),
+        ],
         started.elapsed(),
     );
 }
@@ -70,7 +94,8 @@ async fn lockstep_a_killed_node_fails_the_run_cleanly_naming_node_and_step() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn lockstep_with_wait_survives_hung_and_restarted_nodes() {
     let started = Instant::now();
-    let mut run = Run::start("ls-wait", sets("lockstep", 40.0, &["run.lockstep_timeout=0.5", "run.on_node_loss=\"wait\""]));
+    let mut run =
+        Run::start("ls-wait", sets("lockstep", 40.0, &["run.lockstep_timeout=0.5", "run.on_node_loss=\"wait\""]));
     let session = run.net.session().await;
     let w = Watch::new(&session, &run.net.topics()).await;
     assert!(poll(Duration::from_secs(40), || w.count() > 200), "lockstep stepping\n{}", run.logs());
@@ -104,9 +129,14 @@ async fn lockstep_with_wait_survives_hung_and_restarted_nodes() {
         assert!(run.server.running(), "sim-server waits for a killed {victim}\n{}", run.logs());
         let frozen = w.last().map(|s| s.step);
         replacements.push(run.respawn(victim));
-        assert!(advances(&w, 100, Duration::from_secs(30)), "a restarted {victim} resumes the run (frozen at {frozen:?})\n{}", run.logs());
+        assert!(
+            advances(&w, 100, Duration::from_secs(30)),
+            "a restarted {victim} resumes the run (frozen at {frozen:?})\n{}",
+            run.logs()
+        );
     }
-    let exit = run.server.wait_exit(Duration::from_secs(90)).unwrap_or_else(|| panic!("run did not finish\n{}", run.logs()));
+    let exit =
+        run.server.wait_exit(Duration::from_secs(90)).unwrap_or_else(|| panic!("run did not finish\n{}", run.logs()));
     assert!(exit.success(), "the run completes after every fault\n{}", run.logs());
     let log = run.server.log();
     assert!(log.contains("waiting (run.on_node_loss = wait)"), "the wait is logged\n{log}");
@@ -121,7 +151,13 @@ async fn lockstep_with_wait_survives_hung_and_restarted_nodes() {
     drop(replacements);
     faults::report(
         "faults_nodes_lockstep_wait",
-        &[("faults injected", faults_injected), ("server crashes", 0), ("runs completed", 1), ("recorded plant states lost", lost), ("nan states", 0)],
+        &[
+            ("faults injected", faults_injected),
+            ("server crashes", 0),
+            ("runs completed", 1),
+            ("recorded plant states lost", lost),
+            ("nan states", 0),
+        ],
         started.elapsed(),
     );
 }
@@ -145,9 +181,11 @@ async fn lockstep_recorder_loss_never_stops_the_run() {
     run.recorder.kill();
     assert!(advances(&w, 200, Duration::from_secs(20)), "stepping after the recorder's SIGKILL\n{}", run.logs());
     let mut second = run.respawn("recorder");
-    let exit = run.server.wait_exit(Duration::from_secs(90)).unwrap_or_else(|| panic!("run did not finish\n{}", run.logs()));
+    let exit =
+        run.server.wait_exit(Duration::from_secs(90)).unwrap_or_else(|| panic!("run did not finish\n{}", run.logs()));
     assert!(exit.success(), "the run completes without its recorder\n{}", run.logs());
-    let (states, complete) = recorded_states(&run.mcap, &run.net.topics()).expect("a killed recorder's file still opens");
+    let (states, complete) =
+        recorded_states(&run.mcap, &run.net.topics()).expect("a killed recorder's file still opens");
     assert!(!complete, "a SIGKILLed recorder cannot write the footer");
     let lost_before = seq_lost(&states);
     let kept = states.iter().map(|s| s.1).max().unwrap_or(0);
@@ -155,13 +193,20 @@ async fn lockstep_recorder_loss_never_stops_the_run() {
     // cost the states the router could not deliver while the recorder was stopped: none in practice.)
     assert!(kept + 1500 >= before_kill, "kept up to step {kept}, killed at step ≥ {before_kill}");
     assert!(second.wait_exit(Duration::from_secs(10)).is_some(), "the second recorder exits with the run");
-    let (states2, complete2) = recorded_states(&run.dir.join("run-2.mcap"), &run.net.topics()).expect("second recording");
+    let (states2, complete2) =
+        recorded_states(&run.dir.join("run-2.mcap"), &run.net.topics()).expect("second recording");
     assert!(complete2 && !states2.is_empty(), "the restarted recorder closes its file properly");
     assert_eq!(seq_lost(&states2), 0, "no plant state lost by the restarted recorder");
     assert_eq!(w.invalid.load(std::sync::atomic::Ordering::Relaxed), 0, "every published state valid");
     faults::report(
         "faults_nodes_lockstep_recorder",
-        &[("faults injected", 3), ("server crashes", 0), ("runs completed", 1), ("recorded plant states lost before the kill", lost_before), ("nan states", 0)],
+        &[
+            ("faults injected", 3),
+            ("server crashes", 0),
+            ("runs completed", 1),
+            ("recorded plant states lost before the kill", lost_before),
+            ("nan states", 0),
+        ],
         started.elapsed(),
     );
 }
@@ -178,12 +223,20 @@ async fn realtime_hung_or_killed_controller_trips_the_safe_state_within_200ms_an
     let mut run = Run::start("rt-ctrl", sets("real_time", 600.0, &[]));
     let session = run.net.session().await;
     let w = Watch::new(&session, &run.net.topics()).await;
-    assert!(poll(Duration::from_secs(40), || w.count() > 100 && w.last().is_some_and(|s| !s.safe)), "normal control\n{}", run.logs());
+    assert!(
+        poll(Duration::from_secs(40), || w.count() > 100 && w.last().is_some_and(|s| !s.safe)),
+        "normal control\n{}",
+        run.logs()
+    );
     let mut worst = Duration::ZERO;
     // Hung.
     let t = Instant::now();
     stop(&run.controller);
-    assert!(poll(Duration::from_secs(2), || w.first_after(t, true).is_some()), "safe state after SIGSTOP\n{}", run.logs());
+    assert!(
+        poll(Duration::from_secs(2), || w.first_after(t, true).is_some()),
+        "safe state after SIGSTOP\n{}",
+        run.logs()
+    );
     let d = w.first_after(t, true).map(|s| s.at - t).unwrap_or_default();
     worst = worst.max(d);
     // Watchdog 100 ms (run.watchdog_timeout) + one 10 ms exchange + delivery to this test: goal 200 ms.
@@ -191,18 +244,30 @@ async fn realtime_hung_or_killed_controller_trips_the_safe_state_within_200ms_an
     tokio::time::sleep(Duration::from_millis(800)).await;
     let t = Instant::now();
     cont(&run.controller);
-    assert!(poll(Duration::from_secs(5), || w.first_after(t, false).is_some()), "control back after SIGCONT\n{}", run.logs());
+    assert!(
+        poll(Duration::from_secs(5), || w.first_after(t, false).is_some()),
+        "control back after SIGCONT\n{}",
+        run.logs()
+    );
     // Killed, then restarted.
     assert!(poll(Duration::from_secs(5), || w.last().is_some_and(|s| !s.safe)), "steady control");
     let t = Instant::now();
     run.controller.kill();
-    assert!(poll(Duration::from_secs(2), || w.first_after(t, true).is_some()), "safe state after SIGKILL\n{}", run.logs());
+    assert!(
+        poll(Duration::from_secs(2), || w.first_after(t, true).is_some()),
+        "safe state after SIGKILL\n{}",
+        run.logs()
+    );
     let d = w.first_after(t, true).map(|s| s.at - t).unwrap_or_default();
     worst = worst.max(d);
     assert!(d <= Duration::from_millis(200), "safe state {d:?} after SIGKILL");
     let t = Instant::now();
     let _second = run.respawn("controller-node");
-    assert!(poll(Duration::from_secs(20), || w.first_after(t, false).is_some()), "control back with a new controller\n{}", run.logs());
+    assert!(
+        poll(Duration::from_secs(20), || w.first_after(t, false).is_some()),
+        "control back with a new controller\n{}",
+        run.logs()
+    );
     assert!(run.server.running(), "sim-server never exits on a controller loss\n{}", run.logs());
     assert!(common::control(&session, &run.net.topics(), "stop").await.ok);
     let exit = run.server.wait_exit(Duration::from_secs(10)).expect("stopped");
@@ -214,7 +279,14 @@ async fn realtime_hung_or_killed_controller_trips_the_safe_state_within_200ms_an
     assert_eq!(w.invalid.load(std::sync::atomic::Ordering::Relaxed), 0, "every published state valid");
     faults::report(
         "faults_nodes_realtime_controller",
-        &[("faults injected", 2), ("server crashes", 0), ("safe state entered", 2), ("worst safe-state delay ms", worst.as_millis() as u64), ("recorded plant states lost", lost), ("nan states", 0)],
+        &[
+            ("faults injected", 2),
+            ("server crashes", 0),
+            ("safe state entered", 2),
+            ("worst safe-state delay ms", worst.as_millis() as u64),
+            ("recorded plant states lost", lost),
+            ("nan states", 0),
+        ],
         started.elapsed(),
     );
 }
@@ -228,7 +300,11 @@ async fn realtime_wind_and_recorder_losses_never_stop_the_schedule() {
     let mut run = Run::start("rt-wind", sets("real_time", 600.0, &[]));
     let session = run.net.session().await;
     let w = Watch::new(&session, &run.net.topics()).await;
-    assert!(poll(Duration::from_secs(40), || w.count() > 100 && w.last().is_some_and(|s| !s.safe)), "normal control\n{}", run.logs());
+    assert!(
+        poll(Duration::from_secs(40), || w.count() > 100 && w.last().is_some_and(|s| !s.safe)),
+        "normal control\n{}",
+        run.logs()
+    );
     let accepted = |w: &Watch| w.input("wind/loads").map(|i| i.accepted).unwrap_or(0);
     let missing = |w: &Watch| w.input("wind/loads").map(|i| i.missing).unwrap_or(0);
 
@@ -246,7 +322,11 @@ async fn realtime_wind_and_recorder_losses_never_stop_the_schedule() {
     assert!(advances(&w, 80, Duration::from_millis(1500)), "schedule kept without wind-node\n{}", run.logs());
     let _wind2 = run.respawn("wind-node");
     let a0 = accepted(&w);
-    assert!(poll(Duration::from_secs(20), || accepted(&w) >= a0 + 100), "wind loads back with a new wind-node\n{}", run.logs());
+    assert!(
+        poll(Duration::from_secs(20), || accepted(&w) >= a0 + 100),
+        "wind loads back with a new wind-node\n{}",
+        run.logs()
+    );
     // Hung, then killed recorder.
     stop(&run.recorder);
     assert!(advances(&w, 80, Duration::from_millis(1500)), "schedule kept with a hung recorder\n{}", run.logs());
@@ -269,7 +349,13 @@ async fn realtime_wind_and_recorder_losses_never_stop_the_schedule() {
     let lost = seq_lost(&states);
     faults::report(
         "faults_nodes_realtime_wind_recorder",
-        &[("faults injected", 4), ("server crashes", 0), ("safe states from wind/recorder loss", 0), ("plant states missed by the hung recorder (real time, Drop)", lost), ("nan states", 0)],
+        &[
+            ("faults injected", 4),
+            ("server crashes", 0),
+            ("safe states from wind/recorder loss", 0),
+            ("plant states missed by the hung recorder (real time, Drop)", lost),
+            ("nan states", 0),
+        ],
         started.elapsed(),
     );
 }

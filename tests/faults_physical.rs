@@ -29,11 +29,22 @@ fn still_air(s: &PlantState) -> WindLoads {
 }
 
 fn command(xy: [f64; 2], gyro_rate: f64) -> Command {
-    Command { schema_version: SCHEMA_VERSION, controller_id: "fault-test".into(), xy_table: xy, gyro_rate, ..Default::default() }
+    Command {
+        schema_version: SCHEMA_VERSION,
+        controller_id: "fault-test".into(),
+        xy_table: xy,
+        gyro_rate,
+        ..Default::default()
+    }
 }
 
 /// Step `seconds` of sim time (exchange 0.01 s) with still air and `cmd(t)`; returns every observed state.
-fn simulate(sc: &Scenario, seconds: f64, mut cmd: impl FnMut(f64) -> Option<Command>, mut wind: impl FnMut(&PlantState) -> WindLoads) -> Vec<PlantState> {
+fn simulate(
+    sc: &Scenario,
+    seconds: f64,
+    mut cmd: impl FnMut(f64) -> Option<Command>,
+    mut wind: impl FnMut(&PlantState) -> WindLoads,
+) -> Vec<PlantState> {
     let mut sim = PlantSimulator::new(sc).expect("plant");
     let dt = sc.run.exchange_interval;
     let n = (seconds / dt).round() as u64;
@@ -75,7 +86,12 @@ fn a_cut_tugger_line_carries_no_tension_and_raises_the_fault_flag() {
     // Qualitative outcome: the blade, no longer held on one side, yaws away from its equilibrium more than
     // without the fault over the same second.
     let ref_run = simulate(&scenario(&[]), 1.5, |_| Some(command([0.0, 0.0], 0.0)), still_air);
-    let yaw_dev = |v: &[PlantState]| v.iter().filter(|x| x.sim_time >= 0.5).map(|x| (x.bodies.blade.euler[2] - v[0].bodies.blade.euler[2]).abs()).fold(0.0, f64::max);
+    let yaw_dev = |v: &[PlantState]| {
+        v.iter()
+            .filter(|x| x.sim_time >= 0.5)
+            .map(|x| (x.bodies.blade.euler[2] - v[0].bodies.blade.euler[2]).abs())
+            .fold(0.0, f64::max)
+    };
     let (with_cut, without) = (yaw_dev(&s[..]), yaw_dev(&ref_run[..]));
     assert!(with_cut > without, "yaw excursion with the cut {with_cut} vs without {without}");
 }
@@ -123,7 +139,8 @@ fn with_the_slip_model_a_large_yaw_moment_makes_the_uqc_slip() {
     assert!(m_slip > 0.0, "slip limit known");
     let push = move |s: &PlantState| WindLoads { moment: [0.0, 0.0, 3.0 * m_slip], ..still_air(s) };
     let locked = simulate(&scenario(&["plant.configuration=\"baseline\""]), 1.0, |_| None, push);
-    let slipping = simulate(&scenario(&["plant.configuration=\"baseline\"", "faults.uqc_slip=true"]), 1.0, |_| None, push);
+    let slipping =
+        simulate(&scenario(&["plant.configuration=\"baseline\"", "faults.uqc_slip=true"]), 1.0, |_| None, push);
     let end_l = locked.last().expect("states");
     let end_s = slipping.last().expect("states");
     assert!(locked.iter().any(|s| s.flags.uqc_slip_exceeded), "the moment exceeds the slip limit (flagged)");
@@ -139,7 +156,11 @@ fn sensor_noise_has_the_configured_spread_and_delay_shifts_the_measurement() {
     // for the truth moving slightly under a zero command).
     let sc = scenario(&["sensors.enabled=true", "sensors.root_position_noise=0.005"]);
     let s = simulate(&sc, 6.0, |_| Some(command([0.0, 0.0], 0.0)), still_air);
-    let diffs: Vec<f64> = s.iter().skip(1).flat_map(|x| (0..3).map(move |i| x.measurement.root_position[i] - x.blade_root.position[i])).collect();
+    let diffs: Vec<f64> = s
+        .iter()
+        .skip(1)
+        .flat_map(|x| (0..3).map(move |i| x.measurement.root_position[i] - x.blade_root.position[i]))
+        .collect();
     let mean = diffs.iter().sum::<f64>() / diffs.len() as f64;
     let std = (diffs.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / diffs.len() as f64).sqrt();
     assert!((std - 0.005).abs() < 0.001, "measured root-position noise std {std} m");
@@ -180,7 +201,10 @@ fn a_divergence_fails_in_process_with_the_step_and_the_last_good_state() {
         match sim.advance(&w, None) {
             Ok(()) => {
                 last_good = sim.observe();
-                assert!(hmc_messages::decode::<PlantState>(&hmc_messages::encode(&last_good)).is_ok(), "a state the server would publish is finite (step {k})");
+                assert!(
+                    hmc_messages::decode::<PlantState>(&hmc_messages::encode(&last_good)).is_ok(),
+                    "a state the server would publish is finite (step {k})"
+                );
             }
             Err(e) => {
                 failure = Some((k, e));
@@ -219,14 +243,25 @@ async fn a_divergence_stops_the_run_cleanly_and_the_recording_is_closed() {
     while Instant::now() < deadline && server.running() {
         let Ok(Ok(s)) = tokio::time::timeout(Duration::from_millis(200), states.recv_async()).await else { continue };
         let Ok(p) = hmc_messages::decode::<PlantState>(&s.payload().to_bytes()) else { continue };
-        let loads = WindLoads { step: p.step, sim_time: p.sim_time, force: [9.9e7, 9.9e7, 0.0], moment: [9.9e9, 0.0, 9.9e9], ..still_air(&p) };
+        let loads = WindLoads {
+            step: p.step,
+            sim_time: p.sim_time,
+            force: [9.9e7, 9.9e7, 0.0],
+            moment: [9.9e9, 0.0, 9.9e9],
+            ..still_air(&p)
+        };
         let _ = publisher.put(hmc_messages::encode(&loads)).await;
         answered += 1;
     }
-    let exit = server.wait_exit(Duration::from_secs(10)).unwrap_or_else(|| panic!("the server did not stop on a divergence\n{}", faults::tail(&server.log())));
+    let exit = server
+        .wait_exit(Duration::from_secs(10))
+        .unwrap_or_else(|| panic!("the server did not stop on a divergence\n{}", faults::tail(&server.log())));
     let log = server.log();
     assert!(!exit.success() && exit.code().is_some(), "a divergence is a failed run, not a crash: {exit:?}\n{log}");
-    let line = log.lines().find(|l| l.contains("plant failed advancing step")).unwrap_or_else(|| panic!("clear error:\n{log}"));
+    let line = log
+        .lines()
+        .find(|l| l.contains("plant failed advancing step"))
+        .unwrap_or_else(|| panic!("clear error:\n{log}"));
     assert!(line.contains("diverged") && line.contains("the last good state was published"), "{line}");
     let st = w.status().expect("final status");
     assert_eq!(st.state, hmc_messages::RunState::Failed);
@@ -234,11 +269,23 @@ async fn a_divergence_stops_the_run_cleanly_and_the_recording_is_closed() {
     let (rec, complete) = faults::recorded_states(&mcap, &topics).expect("recording");
     assert!(complete, "recording closed properly after the divergence");
     assert_eq!(faults::seq_lost(&rec), 0, "every state up to the failure recorded");
-    assert_eq!(rec.iter().map(|s| s.1).max(), Some(st.step), "the last recorded state is the last good one (step {})", st.step);
+    assert_eq!(
+        rec.iter().map(|s| s.1).max(),
+        Some(st.step),
+        "the last recorded state is the last good one (step {})",
+        st.step
+    );
     assert_eq!(w.invalid.load(std::sync::atomic::Ordering::Relaxed), 0, "no NaN state ever published");
     faults::report(
         "faults_physical_divergence",
-        &[("divergences injected", 1), ("server crashes", 0), ("runs failed cleanly", 1), ("nan states", 0), ("recorded plant states lost", 0), ("exchanges before the guard", answered)],
+        &[
+            ("divergences injected", 1),
+            ("server crashes", 0),
+            ("runs failed cleanly", 1),
+            ("nan states", 0),
+            ("recorded plant states lost", 0),
+            ("exchanges before the guard", answered),
+        ],
         started.elapsed(),
     );
 }

@@ -37,7 +37,11 @@ fn run(dir: &Path, out: &str, sets: &[&str]) -> (BTreeMap<u64, PlantState>, BTre
             let s: PlantState = hmc_messages::decode(&m.data).expect("recorded state");
             states.insert(s.step, s);
         } else if m.channel.topic.ends_with("/hub/motion") {
-            assert_eq!(m.channel.schema.as_ref().map(|s| s.name.as_str()), Some("HubMotion"), "the recorder names the schema");
+            assert_eq!(
+                m.channel.schema.as_ref().map(|s| s.name.as_str()),
+                Some("HubMotion"),
+                "the recorder names the schema"
+            );
             let h: HubMotion = hmc_messages::decode(&m.data).expect("recorded hub motion");
             hubs.insert(h.step, h);
         }
@@ -48,19 +52,33 @@ fn run(dir: &Path, out: &str, sets: &[&str]) -> (BTreeMap<u64, PlantState>, BTre
 #[test]
 fn the_tower_hub_is_published_recorded_applied_and_replays_from_its_csv() {
     let dir = scratch("tower");
-    let tower = ["run.duration=4", "hub.source=\"tower\"", "hub.significant_wave_height=1.5", "hub.peak_period=5.6", "hub.ramp_time=0"];
+    let tower = [
+        "run.duration=4",
+        "hub.source=\"tower\"",
+        "hub.significant_wave_height=1.5",
+        "hub.peak_period=5.6",
+        "hub.ramp_time=0",
+    ];
     let (states, hubs) = run(&dir, "tower.mcap", &tower);
     let n = states.keys().max().copied().expect("states");
     assert_eq!(n, 400, "4 s at 100 Hz");
     // One sample for every state after the first (state 0: the tower at rest at the nominal hub); the answer to
     // the last state carries step N + 1, which no state uses.
-    assert!((1..=n).all(|k| hubs.contains_key(&k)) && hubs.keys().all(|&k| (1..=n + 1).contains(&k)), "hub/motion samples for steps 1..=N(+1): {}", hubs.len());
+    assert!(
+        (1..=n).all(|k| hubs.contains_key(&k)) && hubs.keys().all(|&k| (1..=n + 1).contains(&k)),
+        "hub/motion samples for steps 1..=N(+1): {}",
+        hubs.len()
+    );
     assert_eq!(states[&0].blade_root.target_displacement, Some([0.0; 3]));
     let mut moved = 0.0f64;
     for k in 1..=n {
         let (s, h) = (&states[&k], &hubs[&k]);
         assert_eq!(h.source, "tower");
-        assert_eq!(s.blade_root.target_displacement, Some(h.displacement), "step {k}: the plant's hub is the published one");
+        assert_eq!(
+            s.blade_root.target_displacement,
+            Some(h.displacement),
+            "step {k}: the plant's hub is the published one"
+        );
         assert_eq!(s.blade_root.target, h.position, "step {k}");
         assert_eq!(s.blade_root.target_velocity, Some(h.velocity));
         assert!(s.measurement.hub_error.is_some());
@@ -69,9 +87,14 @@ fn the_tower_hub_is_published_recorded_applied_and_replays_from_its_csv() {
     assert!(moved > 1e-4, "the waves move the hub fore-aft: {moved} m");
 
     // The recorded trajectory as the documented CSV, replayed as a file source: the same targets.
-    let samples: Vec<hmc_hub::trajectory::Sample> = std::iter::once(hmc_hub::trajectory::Sample { time: 0.0, displacement: [0.0; 3], velocity: Some([0.0; 3]) })
-        .chain(hubs.values().map(|h| hmc_hub::trajectory::Sample { time: h.sim_time, displacement: h.displacement, velocity: Some(h.velocity) }))
-        .collect();
+    let samples: Vec<hmc_hub::trajectory::Sample> =
+        std::iter::once(hmc_hub::trajectory::Sample { time: 0.0, displacement: [0.0; 3], velocity: Some([0.0; 3]) })
+            .chain(hubs.values().map(|h| hmc_hub::trajectory::Sample {
+                time: h.sim_time,
+                displacement: h.displacement,
+                velocity: Some(h.velocity),
+            }))
+            .collect();
     std::fs::write(dir.join("hub.csv"), hmc_hub::Trajectory::to_csv(&samples)).expect("write csv");
     let (replayed, rhubs) = run(&dir, "file.mcap", &["run.duration=4", "hub.source=\"file\"", "hub.file=\"hub.csv\""]);
     assert_eq!(rhubs.len(), hubs.len());
@@ -90,7 +113,10 @@ fn a_bad_hub_file_or_sea_state_stops_the_run_with_the_reason() {
     for (sets, want) in [
         (vec!["run.duration=1", "hub.source=\"file\"", "hub.file=\"bad.csv\""], "line 3"),
         (vec!["run.duration=1", "hub.source=\"file\"", "hub.file=\"missing.csv\""], "missing.csv"),
-        (vec!["run.duration=1", "hub.source=\"tower\"", "hub.significant_wave_height=3", "hub.peak_period=4"], "DNV-RP-C205"),
+        (
+            vec!["run.duration=1", "hub.source=\"tower\"", "hub.significant_wave_height=3", "hub.peak_period=4"],
+            "DNV-RP-C205",
+        ),
     ] {
         let mut c = Command::new(common::hmc());
         c.current_dir(&dir).args(["run", "--no-progress", "-o", "x.mcap", "--overwrite"]);

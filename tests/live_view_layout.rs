@@ -30,12 +30,14 @@ fn every_plot_path_is_a_number_of_the_plant_state() {
     let mut plots = 0;
     for (id, cfg) in configs.iter().filter(|(id, _)| id.starts_with("Plot!")) {
         plots += 1;
-        let mut paths: Vec<&str> = cfg["paths"].as_array().expect("paths").iter().filter_map(|p| p["value"].as_str()).collect();
+        let mut paths: Vec<&str> =
+            cfg["paths"].as_array().expect("paths").iter().filter_map(|p| p["value"].as_str()).collect();
         paths.extend(cfg["xAxisPath"]["value"].as_str());
         assert!(!paths.is_empty(), "{id} has no series");
         for p in paths {
             let rest = p.strip_prefix(PREFIX).unwrap_or_else(|| panic!("{id}: {p} is not under {PREFIX}"));
-            let field = rest.strip_prefix("plant/state.").unwrap_or_else(|| panic!("{id}: {p} is not a plant-state path"));
+            let field =
+                rest.strip_prefix("plant/state.").unwrap_or_else(|| panic!("{id}: {p} is not a plant-state path"));
             let v = resolve(&state, field).unwrap_or_else(|| panic!("{id}: {field} is not a PlantState field"));
             assert!(v.is_number(), "{id}: {field} is {v}, not a number");
         }

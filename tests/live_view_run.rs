@@ -78,13 +78,18 @@ async fn hmc_run_live_serves_the_run_to_a_foxglove_client() {
             Ok(c) => break c,
             Err(e) => {
                 assert!(tokio::time::Instant::now() < deadline, "no live view on port {live_port}: {e:#}");
-                assert!(matches!(guard.0.try_wait(), Ok(None)), "hmc run exited early: {}", stderr.lock().map(|s| s.clone()).unwrap_or_default());
+                assert!(
+                    matches!(guard.0.try_wait(), Ok(None)),
+                    "hmc run exited early: {}",
+                    stderr.lock().map(|s| s.clone()).unwrap_or_default()
+                );
                 tokio::time::sleep(Duration::from_millis(50)).await;
             }
         }
     };
     assert_eq!(viewer.subprotocol.as_deref(), Some("foxglove.sdk.v1"));
-    let state_ch = viewer.wait_for_channel(&topics.plant_state(), Duration::from_secs(10)).await.expect("state channel");
+    let state_ch =
+        viewer.wait_for_channel(&topics.plant_state(), Duration::from_secs(10)).await.expect("state channel");
     assert_eq!(state_ch.schema_name, "PlantState");
     assert_eq!(state_ch.schema_encoding, "jsonschema");
     assert_eq!(Some(state_ch.schema.clone()), hmc_messages::schema_json("PlantState"), "same schema as the recording");

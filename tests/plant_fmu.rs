@@ -33,7 +33,8 @@ fn test_dir(tag: &str) -> PathBuf {
 /// `hmc export-fmu OUT --fmi-version V --set ...`: the FMU path (panics with the log on failure).
 fn export(dir: &Path, version: u8, sets: &[&str]) -> PathBuf {
     let fmu = dir.join(format!("plant-fmi{version}.fmu"));
-    let mut args = vec!["export-fmu".to_string(), fmu.display().to_string(), "--fmi-version".into(), version.to_string()];
+    let mut args =
+        vec!["export-fmu".to_string(), fmu.display().to_string(), "--fmi-version".into(), version.to_string()];
     for s in sets {
         args.extend(["--set".to_string(), s.to_string()]);
     }
@@ -231,7 +232,8 @@ a.terminate(); a.freeInstance(); b.terminate(); b.freeInstance()
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "FMPy: {stdout}\n{}", String::from_utf8_lossy(&o.stderr));
     eprintln!("{}", stdout.trim());
-    let line = |tag: &str| stdout.lines().find(|l| l.starts_with(tag)).unwrap_or_else(|| panic!("no {tag} in {stdout}"));
+    let line =
+        |tag: &str| stdout.lines().find(|l| l.starts_with(tag)).unwrap_or_else(|| panic!("no {tag} in {stdout}"));
     let off = line("off-grid step");
     assert!(off.contains("not a whole multiple") && off.contains("h = 0.01 s"), "{off}");
     let nan = line("NaN input");
@@ -258,6 +260,10 @@ a.terminate(); a.freeInstance(); b.terminate(); b.freeInstance()
         &["export-fmu", &out, "--library", "/nonexistent/libhmc_plant_fmu.so"],
         &["/nonexistent/libhmc_plant_fmu.so does not exist", "cargo build --release --workspace"],
     );
-    bad("export-fmu-bad-scenario", &["export-fmu", &out, "--set", "run.exchange_interval=-1"], &["run.exchange_interval"]);
+    bad(
+        "export-fmu-bad-scenario",
+        &["export-fmu", &out, "--set", "run.exchange_interval=-1"],
+        &["run.exchange_interval"],
+    );
     assert!(!Path::new(&out).exists(), "no FMU written on error");
 }

@@ -144,7 +144,6 @@ impl Drop for Kill {
     }
 }
 
-
 enum Ctl {
     Rust,
     Python(PathBuf),
@@ -161,11 +160,8 @@ fn live_run(ctl: Ctl, duration: f64, run: &str) -> Result<(f64, u64)> {
         Ctl::Python(_) => "external",
         Ctl::Off => "off",
     };
-    let mut sets = vec![
-        format!("run.duration={duration}"),
-        format!("controller.kind=\"{kind}\""),
-        format!("run.name=\"{run}\""),
-    ];
+    let mut sets =
+        vec![format!("run.duration={duration}"), format!("controller.kind=\"{kind}\""), format!("run.name=\"{run}\"")];
     if let Ctl::Off = ctl {
         sets.push("plant.configuration=\"baseline\"".into());
     }
@@ -234,7 +230,11 @@ fn live_run(ctl: Ctl, duration: f64, run: &str) -> Result<(f64, u64)> {
             .await
             .map_err(|e| anyhow!("{e}"))?;
         let status = session.declare_subscriber(format!("hmc/{run}/sim/status")).await.map_err(|e| anyhow!("{e}"))?;
-        let _token = session.liveliness().declare_token(format!("hmc/{run}/alive/kpi-probe")).await.map_err(|e| anyhow!("{e}"))?;
+        let _token = session
+            .liveliness()
+            .declare_token(format!("hmc/{run}/alive/kpi-probe"))
+            .await
+            .map_err(|e| anyhow!("{e}"))?;
         let deadline = Instant::now() + Duration::from_secs(240);
         loop {
             let remaining = deadline.saturating_duration_since(Instant::now());

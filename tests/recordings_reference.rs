@@ -8,7 +8,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn target_dir() -> PathBuf {
-    std::env::var("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|_| Path::new(env!("CARGO_MANIFEST_DIR")).join("target"))
+    std::env::var("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|_| Path::new(env!("CARGO_MANIFEST_DIR")).join("target"))
 }
 
 /// Python with `mcap` and `jsonschema` from PyPI, in a venv under target/ (shared with hmc-recordings' tests).
@@ -17,7 +19,11 @@ fn python() -> PathBuf {
     let py = venv.join("bin").join("python");
     if !venv.join(".ready").exists() {
         assert!(Command::new("python3").args(["-m", "venv"]).arg(&venv).status().unwrap().success());
-        assert!(Command::new(&py).args(["-m", "pip", "install", "--quiet", "mcap", "jsonschema"]).status().unwrap().success());
+        assert!(Command::new(&py)
+            .args(["-m", "pip", "install", "--quiet", "mcap", "jsonschema"])
+            .status()
+            .unwrap()
+            .success());
         std::fs::write(venv.join(".ready"), "ok").unwrap();
     }
     py
@@ -44,11 +50,11 @@ fn the_reference_run_recording_validates_and_counts_match_the_nodes() {
     let prefix = py["metadata"]["run"]["prefix"].as_str().expect("run metadata").to_string();
     let count = |rel: &str| py["per_topic"][format!("{prefix}/{rel}")].as_u64().unwrap_or(0);
     // Published counts as the nodes report them in their final node/<name>/status.
-    let published = |node: &str, rel: &str| {
-        py["last_by_topic"][format!("{prefix}/node/{node}/status")]["published"][rel].as_u64()
-    };
+    let published =
+        |node: &str, rel: &str| py["last_by_topic"][format!("{prefix}/node/{node}/status")]["published"][rel].as_u64();
     for (node, rel) in [("wind-node", "wind/loads"), ("controller-node", "controller/command")] {
-        let n = published(node, rel).unwrap_or_else(|| panic!("{node} reports no count for {rel}: {}", py["last_by_topic"]));
+        let n = published(node, rel)
+            .unwrap_or_else(|| panic!("{node} reports no count for {rel}: {}", py["last_by_topic"]));
         assert_eq!(count(rel), n, "{rel}: recorded vs published by {node}");
     }
     // sim-server: one state per step 0..=N, N = duration / exchange interval = 500.
@@ -58,5 +64,9 @@ fn the_reference_run_recording_validates_and_counts_match_the_nodes() {
 
     let resim = Command::new(common::hmc()).arg("resim").arg(&mcap).output().unwrap();
     let text = String::from_utf8_lossy(&resim.stdout);
-    assert!(resim.status.success() && text.contains("zero difference"), "{text}\n{}", String::from_utf8_lossy(&resim.stderr));
+    assert!(
+        resim.status.success() && text.contains("zero difference"),
+        "{text}\n{}",
+        String::from_utf8_lossy(&resim.stderr)
+    );
 }

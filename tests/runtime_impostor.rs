@@ -57,7 +57,9 @@ async fn an_impostor_controller_is_refused_and_a_forged_finished_stops_nobody() 
     let forged = Status { state: RunState::Finished, step: 10, sim_time: 0.1, seq: real.seq + 1, ..real };
     session.put(topics.status(), encode(&forged)).await.expect("publish the forged status");
     let forged_at = Instant::now();
-    let status = server.wait_exit(Duration::from_secs(30)).unwrap_or_else(|| panic!("sim-server did not finish:\n{}", server.log()));
+    let status = server
+        .wait_exit(Duration::from_secs(30))
+        .unwrap_or_else(|| panic!("sim-server did not finish:\n{}", server.log()));
     assert!(
         forged_at.elapsed() > Duration::from_millis(500),
         "the run went on after the forged status (it ended {:?} after it)",
@@ -65,7 +67,8 @@ async fn an_impostor_controller_is_refused_and_a_forged_finished_stops_nobody() 
     );
     let log = server.log();
     assert!(status.success(), "the run must finish despite the impostor ({status}):\n{log}");
-    let st: Status = serde_json::from_slice(&std::fs::read(&summary).expect("summary written")).expect("summary is a Status");
+    let st: Status =
+        serde_json::from_slice(&std::fs::read(&summary).expect("summary written")).expect("summary is a Status");
     assert_eq!(st.state, RunState::Finished, "{log}");
     assert_eq!(st.step, 400, "every step of the run: {log}");
     let cmd = st.inputs.iter().find(|c| c.topic == "controller/command").expect("command counters");
@@ -80,7 +83,9 @@ async fn an_impostor_controller_is_refused_and_a_forged_finished_stops_nobody() 
     assert_eq!(log.matches("controller_id `null-node` at step").count(), 1, "named once, then counted:\n{log}");
     // The nodes stayed until the real end (they answered to the last step) and exit with the run.
     for p in [&mut ctrl, &mut wind, &mut impostor] {
-        let s = p.wait_exit(Duration::from_secs(10)).unwrap_or_else(|| panic!("{} still running after the run:\n{}", p.name, p.log()));
+        let s = p
+            .wait_exit(Duration::from_secs(10))
+            .unwrap_or_else(|| panic!("{} still running after the run:\n{}", p.name, p.log()));
         assert!(s.success(), "{} exit status {s}:\n{}", p.name, p.log());
     }
     let clog = ctrl.log();

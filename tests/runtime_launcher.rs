@@ -61,7 +61,8 @@ fn ctrl_c_stops_every_node_and_leaves_no_orphan() {
     let mcap = dir.join("interrupted.mcap");
     let mut p = Proc::spawn(
         "hmc-run-sigint",
-        &["run", "--wind", "null", "--controller", "null", "--no-progress", "-o", mcap.to_str().unwrap()].map(String::from),
+        &["run", "--wind", "null", "--controller", "null", "--no-progress", "-o", mcap.to_str().unwrap()]
+            .map(String::from),
     );
     // sim-server, recorder, wind and controller stand-ins.
     wait_until(Duration::from_secs(20), "four child processes", || children_of(p.pid()).len() == 4);
@@ -125,7 +126,8 @@ fn every_shipped_zenoh_config_has_multicast_scouting_off() {
     assert!(files.len() >= 4, "{files:?}");
     for f in &files {
         let text = std::fs::read_to_string(f).unwrap();
-        let compact: String = text.lines().filter(|l| !l.trim_start().starts_with("//")).collect::<String>().split_whitespace().collect();
+        let compact: String =
+            text.lines().filter(|l| !l.trim_start().starts_with("//")).collect::<String>().split_whitespace().collect();
         assert!(compact.contains("multicast:{enabled:false"), "{} must disable multicast scouting", f.display());
     }
     for name in ["loopback-router", "loopback-client", "zenohd-router", "multihost-client"] {

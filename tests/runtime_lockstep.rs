@@ -74,7 +74,9 @@ async fn lockstep_states_paused(
         let reply = common::control(&session, &net.topics(), "resume").await;
         assert!(reply.ok, "resume refused: {}", reply.message);
     }
-    let status = server.wait_exit(Duration::from_secs(90)).unwrap_or_else(|| panic!("sim-server did not finish:\n{}", server.log()));
+    let status = server
+        .wait_exit(Duration::from_secs(90))
+        .unwrap_or_else(|| panic!("sim-server did not finish:\n{}", server.log()));
     assert!(status.success(), "sim-server failed ({status}):\n{}", server.log());
     // The final states may still be in flight to this subscriber.
     let n = (duration / 0.01).round() as usize + 1;
@@ -141,7 +143,8 @@ async fn a_node_that_stops_answering_fails_the_run_naming_it_and_the_step() {
     .await
     .unwrap_or_else(|_| panic!("never stepping:\n{}", server.log()));
     ctrl.kill();
-    let status = server.wait_exit(Duration::from_secs(10)).unwrap_or_else(|| panic!("server still running:\n{}", server.log()));
+    let status =
+        server.wait_exit(Duration::from_secs(10)).unwrap_or_else(|| panic!("server still running:\n{}", server.log()));
     assert!(!status.success(), "a lost node must give a non-zero exit");
     let log = server.log();
     assert!(log.contains("controller-node did not answer plant state step"), "{log}");
@@ -153,7 +156,8 @@ async fn a_missing_node_at_startup_is_named() {
     let net = Net::new("startup");
     let mut server = net.spawn("sim-server", &["sim-server", "--set", "run.startup_timeout=1"]);
     let _wind = net.spawn("wind", &["null-node", "--role", "wind"]);
-    let status = server.wait_exit(Duration::from_secs(20)).unwrap_or_else(|| panic!("server still running:\n{}", server.log()));
+    let status =
+        server.wait_exit(Duration::from_secs(20)).unwrap_or_else(|| panic!("server still running:\n{}", server.log()));
     assert!(!status.success());
     let log = server.log();
     assert!(log.contains("startup: controller-node not alive"), "{log}");

@@ -59,7 +59,9 @@ async fn killing_the_controller_trips_the_watchdog_and_a_new_one_resumes_control
     });
     let killed = Instant::now();
     ctrl.kill();
-    wait_until(Duration::from_secs(2), "the safe-state flag after killing the controller", || last_safe(&seen) == Some(true));
+    wait_until(Duration::from_secs(2), "the safe-state flag after killing the controller", || {
+        last_safe(&seen) == Some(true)
+    });
     let tripped = seen.lock().unwrap().states.iter().find(|s| s.0 > killed && s.2).map(|s| s.0).expect("a safe state");
     let delay = tripped - killed;
     // Watchdog 100 ms (run.watchdog_timeout) + at most one 10 ms exchange + delivery: the goal is 200 ms.
@@ -100,7 +102,8 @@ async fn killing_the_controller_trips_the_watchdog_and_a_new_one_resumes_control
 async fn malformed_wrong_schema_and_nan_commands_are_rejected_counted_and_logged_once() {
     let net = Net::new("reject");
     // The test is the (external) controller.
-    let set = ["--set", "run.pacing=\"real_time\"", "--set", "run.duration=600", "--set", "controller.kind=\"external\""];
+    let set =
+        ["--set", "run.pacing=\"real_time\"", "--set", "run.duration=600", "--set", "controller.kind=\"external\""];
     let mut args = vec!["sim-server"];
     args.extend(set);
     let mut server = net.spawn("sim-server", &args);
@@ -108,7 +111,11 @@ async fn malformed_wrong_schema_and_nan_commands_are_rejected_counted_and_logged
     let session = net.session().await;
     let (_sub, seen) = watch_states(&session, &net).await;
     let key = net.topics().command();
-    let valid = hmc_messages::Command { schema_version: hmc_messages::SCHEMA_VERSION, controller_id: "test".into(), ..Default::default() };
+    let valid = hmc_messages::Command {
+        schema_version: hmc_messages::SCHEMA_VERSION,
+        controller_id: "test".into(),
+        ..Default::default()
+    };
     let valid_text = String::from_utf8(hmc_messages::encode(&valid)).unwrap();
     // The run starts once state 0 is answered (real time too): answer it once, then go silent (the
     // watchdog holds the plant in the safe state from then on).
@@ -121,7 +128,12 @@ async fn malformed_wrong_schema_and_nan_commands_are_rejected_counted_and_logged
     let null_number = valid_text.replace("\"gyro_rate\":0.0", "\"gyro_rate\":null");
     assert_ne!(nan, valid_text);
     for _ in 0..5 {
-        for bad in [b"{not json".to_vec(), br#"{"hello":"world"}"#.to_vec(), nan.clone().into_bytes(), null_number.clone().into_bytes()] {
+        for bad in [
+            b"{not json".to_vec(),
+            br#"{"hello":"world"}"#.to_vec(),
+            nan.clone().into_bytes(),
+            null_number.clone().into_bytes(),
+        ] {
             session.put(key.as_str(), bad).await.expect("put");
         }
         tokio::time::sleep(Duration::from_millis(20)).await;

@@ -76,7 +76,8 @@ fn an_existing_recording_is_refused_unless_overwrite_and_never_shared() {
         assert!(t0.elapsed() < Duration::from_secs(60), "the first run never started recording");
         std::thread::sleep(Duration::from_millis(20));
     }
-    let second = hmc_run(&dir, &["--set", "run.duration=1", "--overwrite", "-o", "shared.mcap"]).output().expect("second run");
+    let second =
+        hmc_run(&dir, &["--set", "run.duration=1", "--overwrite", "-o", "shared.mcap"]).output().expect("second run");
     let t2 = text(&second);
     assert!(!second.status.success(), "a second recorder on a file in use must fail:\n{t2}");
     assert!(t2.contains("being written by another process"), "the error names the cause:\n{t2}");

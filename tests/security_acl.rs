@@ -14,7 +14,7 @@
 //!   connect at all.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, Context, Result};
@@ -34,62 +34,16 @@ struct Pki {
     dir: PathBuf,
 }
 
-fn write_pair(dir: &Path, name: &str, cert: &rcgen::Certificate, key: &rcgen::KeyPair) -> Result<()> {
-    std::fs::write(dir.join(format!("{name}.pem")), cert.pem())?;
-    std::fs::write(dir.join(format!("{name}.key")), key.serialize_pem())?;
-    Ok(())
-}
-
-fn ca(cn: &str) -> Result<(rcgen::Certificate, rcgen::KeyPair)> {
-    let mut p = rcgen::CertificateParams::new(Vec::<String>::new())?;
-    p.distinguished_name = rcgen::DistinguishedName::new();
-    p.distinguished_name.push(rcgen::DnType::CommonName, cn);
-    p.is_ca = rcgen::IsCa::Ca(rcgen::BasicConstraints::Unconstrained);
-    p.key_usages = vec![rcgen::KeyUsagePurpose::KeyCertSign, rcgen::KeyUsagePurpose::CrlSign];
-    let key = rcgen::KeyPair::generate()?;
-    let cert = p.self_signed(&key)?;
-    Ok((cert, key))
-}
-
-fn leaf(
-    cn: &str,
-    sans: &[&str],
-    issuer: &(rcgen::Certificate, rcgen::KeyPair),
-) -> Result<(rcgen::Certificate, rcgen::KeyPair)> {
-    let mut p = rcgen::CertificateParams::new(sans.iter().map(|s| s.to_string()).collect::<Vec<_>>())?;
-    p.distinguished_name = rcgen::DistinguishedName::new();
-    p.distinguished_name.push(rcgen::DnType::CommonName, cn);
-    p.is_ca = rcgen::IsCa::ExplicitNoCa;
-    p.key_usages = vec![rcgen::KeyUsagePurpose::DigitalSignature];
-    p.extended_key_usages =
-        vec![rcgen::ExtendedKeyUsagePurpose::ServerAuth, rcgen::ExtendedKeyUsagePurpose::ClientAuth];
-    let key = rcgen::KeyPair::generate()?;
-    let cert = p.signed_by(&key, &issuer.0, &issuer.1)?;
-    Ok((cert, key))
-}
-
 impl Pki {
     /// The rig's certificates in a fresh directory, named as `configs/hil-tls/gen-certs.sh` names them,
     /// plus `intruder` (same CA, unknown CN) and `rogue` (CN hmc-controller, another CA).
     fn generate(dir: PathBuf) -> Result<Self> {
-        std::fs::create_dir_all(&dir)?;
-        let rig = ca("hmc-cosim rig CA")?;
-        std::fs::write(dir.join("ca.pem"), rig.0.pem())?;
-        let server = leaf("hmc-sim-server", &["127.0.0.1", "localhost"], &rig)?;
-        write_pair(&dir, "sim-server", &server.0, &server.1)?;
-        for (name, cn) in [
-            ("controller", "hmc-controller"),
-            ("wind", "hmc-wind"),
-            ("recorder", "hmc-recorder"),
-            ("operator", "hmc-operator"),
-            ("intruder", "hmc-intruder"),
-        ] {
-            let (c, k) = leaf(cn, &[cn], &rig)?;
-            write_pair(&dir, name, &c, &k)?;
+        let rig = hmc_test_kit::tls::rig(&dir).map_err(|e| anyhow!(e))?;
+        for (name, cn) in [("operator", "hmc-operator"), ("intruder", "hmc-intruder")] {
+            rig.write_leaf(&dir, name, cn, &[cn]).map_err(|e| anyhow!(e))?;
         }
-        let other = ca("someone else's CA")?;
-        let (c, k) = leaf("hmc-controller", &["hmc-controller"], &other)?;
-        write_pair(&dir, "rogue", &c, &k)?;
+        let other = hmc_test_kit::tls::Ca::new("someone else's CA").map_err(|e| anyhow!(e))?;
+        other.write_leaf(&dir, "rogue", "hmc-controller", &["hmc-controller"]).map_err(|e| anyhow!(e))?;
         Ok(Self { dir })
     }
 }
@@ -191,7 +145,8 @@ async fn tls_peers_interoperate_and_only_the_controller_commands() -> Result<()>
 
     // The hub: what sim-server opens with `--zenoh-config configs/hil-tls/sim-server.json5`.
     let router = open(shipped_config(&pki, "sim-server.json5", port, None)?, "router").await?;
-    let plant_commands = router.declare_subscriber(format!("{RUN}/controller/command")).await.map_err(|e| anyhow!("{e}"))?;
+    let plant_commands =
+        router.declare_subscriber(format!("{RUN}/controller/command")).await.map_err(|e| anyhow!("{e}"))?;
     let plant_wind = router.declare_subscriber(format!("{RUN}/wind/loads")).await.map_err(|e| anyhow!("{e}"))?;
     let control = router.declare_queryable(format!("{RUN}/sim/control")).await.map_err(|e| anyhow!("{e}"))?;
     let control_task = tokio::spawn(async move {
@@ -230,33 +185,67 @@ async fn tls_peers_interoperate_and_only_the_controller_commands() -> Result<()>
     // Forbidden publications first, then the allowed ones: when the allowed ones have all arrived, the
     // forbidden ones had every chance to.
     for k in 0..n {
-        intruder.put(format!("{RUN}/controller/command"), hmc_messages::encode(&command("intruder", k))).await.map_err(|e| anyhow!("{e}"))?;
-        wind.put(format!("{RUN}/controller/command"), hmc_messages::encode(&command("wind-node", k))).await.map_err(|e| anyhow!("{e}"))?;
-        let fake = PlantState { schema_version: SCHEMA_VERSION, seq: k, step: 1_000_000 + k, configuration: "fake".into(), ..Default::default() };
+        intruder
+            .put(format!("{RUN}/controller/command"), hmc_messages::encode(&command("intruder", k)))
+            .await
+            .map_err(|e| anyhow!("{e}"))?;
+        wind.put(format!("{RUN}/controller/command"), hmc_messages::encode(&command("wind-node", k)))
+            .await
+            .map_err(|e| anyhow!("{e}"))?;
+        let fake = PlantState {
+            schema_version: SCHEMA_VERSION,
+            seq: k,
+            step: 1_000_000 + k,
+            configuration: "fake".into(),
+            ..Default::default()
+        };
         intruder.put(format!("{RUN}/plant/state"), hmc_messages::encode(&fake)).await.map_err(|e| anyhow!("{e}"))?;
         wind.put(format!("{RUN}/plant/state"), hmc_messages::encode(&fake)).await.map_err(|e| anyhow!("{e}"))?;
         controller.put(format!("{RUN}/plant/state"), hmc_messages::encode(&fake)).await.map_err(|e| anyhow!("{e}"))?;
     }
     tokio::time::sleep(Duration::from_millis(300)).await;
     for k in 0..n {
-        controller.put(format!("{RUN}/controller/command"), hmc_messages::encode(&command("hmc-pid", k))).await.map_err(|e| anyhow!("{e}"))?;
+        controller
+            .put(format!("{RUN}/controller/command"), hmc_messages::encode(&command("hmc-pid", k)))
+            .await
+            .map_err(|e| anyhow!("{e}"))?;
         let loads = WindLoads { schema_version: SCHEMA_VERSION, seq: k, step: k, ..Default::default() };
         wind.put(format!("{RUN}/wind/loads"), hmc_messages::encode(&loads)).await.map_err(|e| anyhow!("{e}"))?;
-        let state = PlantState { schema_version: SCHEMA_VERSION, seq: k, step: k, configuration: "hmc".into(), ..Default::default() };
+        let state = PlantState {
+            schema_version: SCHEMA_VERSION,
+            seq: k,
+            step: k,
+            configuration: "hmc".into(),
+            ..Default::default()
+        };
         router.put(format!("{RUN}/plant/state"), hmc_messages::encode(&state)).await.map_err(|e| anyhow!("{e}"))?;
     }
 
     let limit = Duration::from_secs(5);
-    let commands: Vec<Command> = collect(&plant_commands, limit, |g: &[Command]| g.iter().filter(|c| c.controller_id == "hmc-pid").count() as u64 >= n).await;
+    let commands: Vec<Command> = collect(&plant_commands, limit, |g: &[Command]| {
+        g.iter().filter(|c| c.controller_id == "hmc-pid").count() as u64 >= n
+    })
+    .await;
     let server_wind: Vec<WindLoads> = collect(&plant_wind, limit, |g: &[WindLoads]| g.len() as u64 >= n).await;
-    let states: Vec<PlantState> = collect(&ctrl_state, limit, |g: &[PlantState]| g.iter().filter(|s| s.configuration == "hmc").count() as u64 >= n).await;
+    let states: Vec<PlantState> = collect(&ctrl_state, limit, |g: &[PlantState]| {
+        g.iter().filter(|s| s.configuration == "hmc").count() as u64 >= n
+    })
+    .await;
     let peer_wind: Vec<WindLoads> = collect(&ctrl_wind, limit, |g: &[WindLoads]| g.len() as u64 >= n).await;
     // Anything late from the forbidden publishers would show up now.
     tokio::time::sleep(Duration::from_millis(500)).await;
-    let commands: Vec<Command> = commands.into_iter().chain(collect(&plant_commands, Duration::from_millis(200), |_: &[Command]| false).await).collect();
-    let states: Vec<PlantState> = states.into_iter().chain(collect(&ctrl_state, Duration::from_millis(200), |_: &[PlantState]| false).await).collect();
-    let server_states: Vec<PlantState> = collect(&server_state, Duration::from_millis(200), |_: &[PlantState]| false).await;
-    let intruder_saw: Vec<PlantState> = collect(&intruder_state, Duration::from_millis(200), |_: &[PlantState]| false).await;
+    let commands: Vec<Command> = commands
+        .into_iter()
+        .chain(collect(&plant_commands, Duration::from_millis(200), |_: &[Command]| false).await)
+        .collect();
+    let states: Vec<PlantState> = states
+        .into_iter()
+        .chain(collect(&ctrl_state, Duration::from_millis(200), |_: &[PlantState]| false).await)
+        .collect();
+    let server_states: Vec<PlantState> =
+        collect(&server_state, Duration::from_millis(200), |_: &[PlantState]| false).await;
+    let intruder_saw: Vec<PlantState> =
+        collect(&intruder_state, Duration::from_millis(200), |_: &[PlantState]| false).await;
 
     let mut by_sender: BTreeMap<String, u64> = BTreeMap::new();
     for c in &commands {
@@ -266,7 +255,11 @@ async fn tls_peers_interoperate_and_only_the_controller_commands() -> Result<()>
     assert_eq!(by_sender.get("hmc-pid"), Some(&n), "controller commands reaching the plant: {by_sender:?}");
     assert_eq!(server_wind.len() as u64, n, "wind loads reaching the server");
     assert_eq!(peer_wind.len() as u64, n, "wind loads reaching the controller (client to client)");
-    assert_eq!(states.iter().filter(|s| s.configuration == "hmc").count() as u64, n, "server plant state reaching a client");
+    assert_eq!(
+        states.iter().filter(|s| s.configuration == "hmc").count() as u64,
+        n,
+        "server plant state reaching a client"
+    );
     // The ACL: nobody but the controller commands; nobody but the server puts plant state.
     assert_eq!(by_sender.get("intruder"), None, "intruder commands reached the plant");
     assert_eq!(by_sender.get("wind-node"), None, "wind-node commands reached the plant");
@@ -283,7 +276,11 @@ async fn tls_peers_interoperate_and_only_the_controller_commands() -> Result<()>
 
     // sim/control: the operator is answered, the controller, the wind node and the intruder are not.
     let ask = |s: zenoh::Session| async move {
-        let replies = s.get(format!("{RUN}/sim/control")).timeout(Duration::from_millis(1500)).await.map_err(|e| anyhow!("{e}"))?;
+        let replies = s
+            .get(format!("{RUN}/sim/control"))
+            .timeout(Duration::from_millis(1500))
+            .await
+            .map_err(|e| anyhow!("{e}"))?;
         let mut ok = 0;
         while let Ok(r) = replies.recv_async().await {
             if r.result().is_ok() {
@@ -298,10 +295,20 @@ async fn tls_peers_interoperate_and_only_the_controller_commands() -> Result<()>
     assert_eq!(ask(controller.clone()).await?, 0, "the controller reached sim/control");
 
     // Liveliness: the controller's token is seen, an intruder's spoofed token is not.
-    let _ctrl_token = controller.liveliness().declare_token(format!("{RUN}/alive/controller-node")).await.map_err(|e| anyhow!("{e}"))?;
-    let _spoof = intruder.liveliness().declare_token(format!("{RUN}/alive/wind-node")).await.map_err(|e| anyhow!("{e}"))?;
+    let _ctrl_token = controller
+        .liveliness()
+        .declare_token(format!("{RUN}/alive/controller-node"))
+        .await
+        .map_err(|e| anyhow!("{e}"))?;
+    let _spoof =
+        intruder.liveliness().declare_token(format!("{RUN}/alive/wind-node")).await.map_err(|e| anyhow!("{e}"))?;
     tokio::time::sleep(Duration::from_millis(300)).await;
-    let tokens = router.liveliness().get(format!("{RUN}/alive/*")).timeout(Duration::from_millis(1000)).await.map_err(|e| anyhow!("{e}"))?;
+    let tokens = router
+        .liveliness()
+        .get(format!("{RUN}/alive/*"))
+        .timeout(Duration::from_millis(1000))
+        .await
+        .map_err(|e| anyhow!("{e}"))?;
     let mut alive = Vec::new();
     while let Ok(r) = tokens.recv_async().await {
         if let Ok(s) = r.result() {
@@ -338,7 +345,8 @@ async fn tls_peers_interoperate_and_only_the_controller_commands() -> Result<()>
 /// `hmc <node> --zenoh-config <shipped config> --run <run> <extra>` as a child process.
 fn hil_node(pki: &Pki, port: u16, node: &str, file: &str, run: &str, extra: &[&str]) -> Result<common::Proc> {
     let cfg = shipped_config_file(pki, file, port, None)?;
-    let mut args = vec![node.to_string(), "--zenoh-config".into(), cfg.display().to_string(), "--run".into(), run.into()];
+    let mut args =
+        vec![node.to_string(), "--zenoh-config".into(), cfg.display().to_string(), "--run".into(), run.into()];
     args.extend(extra.iter().map(|s| s.to_string()));
     Ok(common::Proc::spawn(&format!("{run}-{node}"), &args))
 }
@@ -356,11 +364,21 @@ fn the_hil_configs_run_a_lockstep_run_to_the_end() -> Result<()> {
     let duration = 60.0;
     let summary = dir.join("status.json");
     let mcap = dir.join("hil-ls.mcap");
-    let sets = ["--set".to_string(), "run.pacing=\"lockstep\"".into(), "--set".into(), format!("run.duration={duration}")];
+    let sets =
+        ["--set".to_string(), "run.pacing=\"lockstep\"".into(), "--set".into(), format!("run.duration={duration}")];
     let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
     let summary_s = summary.display().to_string();
     let mut server_args = sets.clone();
-    server_args.extend(["--require", "controller-node", "--require", "wind-node", "--require", "recorder", "--summary-json", &summary_s]);
+    server_args.extend([
+        "--require",
+        "controller-node",
+        "--require",
+        "wind-node",
+        "--require",
+        "recorder",
+        "--summary-json",
+        &summary_s,
+    ]);
     let mut server = hil_node(&pki, port, "sim-server", "sim-server.json5", run, &server_args)?;
     let mut wind = hil_node(&pki, port, "wind-node", "wind-node.json5", run, &sets)?;
     let mut controller = hil_node(&pki, port, "controller-node", "controller-node.json5", run, &sets)?;
@@ -368,7 +386,8 @@ fn the_hil_configs_run_a_lockstep_run_to_the_end() -> Result<()> {
     let mut rec_args = sets.clone();
     rec_args.extend(["--output", &mcap_s]);
     let mut recorder = hil_node(&pki, port, "recorder", "recorder.json5", run, &rec_args)?;
-    let logs = |procs: &[&common::Proc]| procs.iter().map(|p| format!("--- {}\n{}", p.name, p.log())).collect::<String>();
+    let logs =
+        |procs: &[&common::Proc]| procs.iter().map(|p| format!("--- {}\n{}", p.name, p.log())).collect::<String>();
     let st = server.wait_exit(Duration::from_secs(300));
     let wst = wind.wait_exit(Duration::from_secs(20));
     let cst = controller.wait_exit(Duration::from_secs(20));
@@ -389,7 +408,10 @@ fn the_hil_configs_run_a_lockstep_run_to_the_end() -> Result<()> {
     let rec = hmc_recordings::read::Recording::open(&mcap)?;
     let steps: Vec<u64> = rec.plant_states()?.iter().map(|s| s.step).collect();
     assert_eq!(steps, (0..=exchanges).collect::<Vec<_>>(), "every plant state recorded once, in order");
-    println!("HIL configs over QUIC + mTLS + ACL: lockstep {exchanges} exchanges, round trip p99 {:.0} µs", fin.timing.command_latency_p99_us);
+    println!(
+        "HIL configs over QUIC + mTLS + ACL: lockstep {exchanges} exchanges, round trip p99 {:.0} µs",
+        fin.timing.command_latency_p99_us
+    );
     let _ = std::fs::remove_dir_all(&dir);
     Ok(())
 }

@@ -27,7 +27,15 @@ async fn hmc_wind_node_answers_plant_states_with_loads_for_the_same_step() {
     let a = |s: &str| s.to_string();
     let mut node = common::Proc::spawn(
         "wind-node",
-        &[a("wind-node"), a("--endpoint"), net.endpoint.clone(), a("--run"), net.run.clone(), a("--set"), a("wind.model=\"steady\"")],
+        &[
+            a("wind-node"),
+            a("--endpoint"),
+            net.endpoint.clone(),
+            a("--run"),
+            net.run.clone(),
+            a("--set"),
+            a("wind.model=\"steady\""),
+        ],
     );
     tokio::time::timeout(Duration::from_secs(30), alive.recv_async())
         .await
@@ -35,7 +43,14 @@ async fn hmc_wind_node_answers_plant_states_with_loads_for_the_same_step() {
         .expect("token");
     tokio::time::sleep(Duration::from_millis(300)).await;
 
-    let mut state = PlantState { schema_version: SCHEMA_VERSION, step: 7, seq: 7, sim_time: 0.07, configuration: "hmc".into(), ..Default::default() };
+    let mut state = PlantState {
+        schema_version: SCHEMA_VERSION,
+        step: 7,
+        seq: 7,
+        sim_time: 0.07,
+        configuration: "hmc".into(),
+        ..Default::default()
+    };
     state.bodies.blade.position = [41.87, 0.0, 150.0];
     for b in [
         &mut state.bodies.crane_tip,
@@ -56,7 +71,10 @@ async fn hmc_wind_node_answers_plant_states_with_loads_for_the_same_step() {
     let loads: WindLoads = hmc_messages::decode(&sample.payload().to_bytes()).expect("valid WindLoads");
     assert_eq!((loads.step, loads.seq, loads.hub_wind), (7, 0, [15.0, 0.0, 0.0]));
     assert!(loads.force[0] > 0.0, "downwind drag: {:?}", loads.force);
-    let h = tokio::time::timeout(Duration::from_secs(10), hub_sub.recv_async()).await.expect("wind/hub in 10 s").expect("sample");
+    let h = tokio::time::timeout(Duration::from_secs(10), hub_sub.recv_async())
+        .await
+        .expect("wind/hub in 10 s")
+        .expect("sample");
     let h: HubWind = hmc_messages::decode(&h.payload().to_bytes()).expect("valid HubWind");
     assert_eq!((h.step, h.speed), (7, 15.0));
 

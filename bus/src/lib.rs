@@ -99,9 +99,10 @@ impl ZenohArgs {
 
 /// Set up `tracing` with the given filter, logging to stderr.
 pub fn init_tracing(filter: &str) {
-    let filter = tracing_subscriber::EnvFilter::try_new(filter)
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
-    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).with_target(false).try_init();
+    let filter =
+        tracing_subscriber::EnvFilter::try_new(filter).unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    let _ =
+        tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).with_target(false).try_init();
 }
 
 /// True when `endpoint` stays on this machine (loopback TCP/TLS or a unix socket).
@@ -117,8 +118,9 @@ pub fn is_local_endpoint(endpoint: &str) -> bool {
 /// Build the Zenoh config of a node. `default_mode` applies when `--mode` is not given.
 pub fn zenoh_config(args: &ZenohArgs, default_mode: Mode) -> Result<zenoh::Config> {
     let mut config = match &args.zenoh_config {
-        Some(path) => zenoh::Config::from_file(path)
-            .map_err(|e| anyhow!("cannot load Zenoh config {}: {e}", path.display()))?,
+        Some(path) => {
+            zenoh::Config::from_file(path).map_err(|e| anyhow!("cannot load Zenoh config {}: {e}", path.display()))?
+        }
         None => {
             if !is_local_endpoint(&args.endpoint) {
                 return Err(anyhow!(
@@ -158,9 +160,7 @@ pub fn zenoh_config(args: &ZenohArgs, default_mode: Mode) -> Result<zenoh::Confi
         }
     };
     // Never scout by multicast: it sends packets off this machine.
-    config
-        .insert_json5("scouting/multicast/enabled", "false")
-        .map_err(|e| anyhow!("zenoh config: {e}"))?;
+    config.insert_json5("scouting/multicast/enabled", "false").map_err(|e| anyhow!("zenoh config: {e}"))?;
     Ok(config)
 }
 
@@ -537,9 +537,8 @@ pub const RUN_END_CONFIRM_MS: u64 = 3000;
 /// Why a terminal status contradicts itself: a "finished" before the run's duration.
 pub fn contradiction(st: &hmc_messages::Status) -> Option<String> {
     let tolerance = 1e-6 * st.duration.abs().max(1.0);
-    (st.state == hmc_messages::RunState::Finished && !(st.sim_time >= st.duration - tolerance)).then(|| {
-        format!("\"finished\" at t = {:.3} s (step {}) of a {:.3} s run", st.sim_time, st.step, st.duration)
-    })
+    (st.state == hmc_messages::RunState::Finished && !(st.sim_time >= st.duration - tolerance))
+        .then(|| format!("\"finished\" at t = {:.3} s (step {}) of a {:.3} s run", st.sim_time, st.step, st.duration))
 }
 
 /// Wait until the run ends, or until `shutdown_signal`. Nodes use it to exit with the run.
@@ -554,10 +553,8 @@ pub fn contradiction(st: &hmc_messages::Status) -> Option<String> {
 /// was ever seen (a node on a hub without one), a terminal status is taken as it is.
 pub async fn wait_for_run_end(session: &zenoh::Session, topics: &Topics) -> Result<()> {
     use zenoh::sample::SampleKind;
-    let sub = session
-        .declare_subscriber(topics.status())
-        .await
-        .map_err(|e| anyhow!("subscribe {}: {e}", topics.status()))?;
+    let sub =
+        session.declare_subscriber(topics.status()).await.map_err(|e| anyhow!("subscribe {}: {e}", topics.status()))?;
     let server_key = topics.alive(SIM_SERVER_NODE);
     let server = session
         .liveliness()
@@ -681,7 +678,8 @@ mod tests {
 
     #[test]
     fn generated_configs_disable_multicast_and_refuse_remote_endpoints() {
-        let args = ZenohArgs { endpoint: DEFAULT_ENDPOINT.into(), mode: None, zenoh_config: None, run: None, prefix: None };
+        let args =
+            ZenohArgs { endpoint: DEFAULT_ENDPOINT.into(), mode: None, zenoh_config: None, run: None, prefix: None };
         for mode in [Mode::Router, Mode::Peer, Mode::Client] {
             let c = zenoh_config(&args, mode).expect("config");
             let text = format!("{c}");

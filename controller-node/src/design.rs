@@ -138,11 +138,7 @@ pub fn analyse(args: &DesignArgs) -> Result<Vec<ModelReport>> {
         ModelKind::ALL.to_vec()
     } else {
         vec![ModelKind::from_name(&args.model).ok_or_else(|| {
-            anyhow!(
-                "unknown model {:?}: use one of all, {}",
-                args.model,
-                ModelKind::ALL.map(|m| m.name()).join(", ")
-            )
+            anyhow!("unknown model {:?}: use one of all, {}", args.model, ModelKind::ALL.map(|m| m.name()).join(", "))
         })?]
     };
     let scenario = if args.scenario.is_some() || !args.overrides.is_empty() {
@@ -200,7 +196,8 @@ fn report(m: ModelKind, params: &LinearParams, pid: PidGains, args: &DesignArgs)
         .map_err(|e| anyhow!("{}: {e}", m.name()))?;
     let mut t = String::new();
     let _ = writeln!(t, "== {} ({} states; input {}, output {}) ==", m.name(), ss.order(), ss.inputs[0], ss.outputs[0]);
-    let _ = writeln!(t, "poles (upper half plane)            zeta     f [Hz]   | study: pole              zeta    f [Hz]");
+    let _ =
+        writeln!(t, "poles (upper half plane)            zeta     f [Hz]   | study: pole              zeta    f [Hz]");
     let poles: Vec<_> = ss.poles().into_iter().filter(|p| p.value.im >= 0.0).collect();
     let study = m.study_poles();
     for i in 0..poles.len().max(study.len()) {
@@ -357,7 +354,9 @@ fn plot_bode(path: &Path, r: &ModelReport) -> Result<()> {
         .draw_series(LineSeries::new(bode.iter().map(|p| (p.frequency_hz, p.loop_deg)), &RED))
         .map_err(|e| anyhow!("{e}"))?;
     for k in [-3.0, -1.0, 1.0] {
-        chart.draw_series(LineSeries::new([(f0, 180.0 * k), (f1, 180.0 * k)], &BLACK.mix(0.3))).map_err(|e| anyhow!("{e}"))?;
+        chart
+            .draw_series(LineSeries::new([(f0, 180.0 * k), (f1, 180.0 * k)], &BLACK.mix(0.3)))
+            .map_err(|e| anyhow!("{e}"))?;
     }
     root.present().map_err(|e| anyhow!("{e}"))?;
     Ok(())

@@ -80,7 +80,8 @@ pub async fn run(args: ControllerNodeArgs) -> Result<()> {
     tokio::pin!(run_end);
     let mut seq = 0u64;
     let mut result = Ok(());
-    let timing = StepTiming { real_time: scenario.run.pacing != Pacing::Lockstep, interval: scenario.run.exchange_interval };
+    let timing =
+        StepTiming { real_time: scenario.run.pacing != Pacing::Lockstep, interval: scenario.run.exchange_interval };
     // Lockstep with a controller that reads the wind loads: state k waits here until `wind/loads` k has
     // arrived (the wind node answers state k in parallel), so the co-simulation is as deterministic as the
     // in-process runners. After `load_wait` without them the state is answered anyway, once reported.

@@ -21,4 +21,3 @@ pub fn foxglove_schema_json(name: &str) -> Option<&'static str> {
         _ => None,
     }
 }
-

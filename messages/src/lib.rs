@@ -20,15 +20,15 @@
 //! versions and non-finite or out-of-range numbers with a [`Rejection`] whose [`Rejection::reason`] is a
 //! short stable tag, counted per topic in the server's status.
 
+pub mod foxglove;
 pub mod scenario;
 pub mod topics;
 mod types;
 mod validate;
-pub mod foxglove;
 
 pub use topics::Topics;
 pub use types::*;
-pub use validate::{bounds, decode, encode, Rejection, RejectReason, Validate, MAX_PAYLOAD_BYTES};
+pub use validate::{bounds, decode, encode, RejectReason, Rejection, Validate, MAX_PAYLOAD_BYTES};
 
 /// Version of the message contract. Bumped on every incompatible change of any payload type.
 pub const SCHEMA_VERSION: u32 = 1;
@@ -45,7 +45,10 @@ pub fn read_text_bounded(path: &std::path::Path, limit: u64) -> std::io::Result<
     let mut text = String::new();
     std::fs::File::open(path)?.take(limit + 1).read_to_string(&mut text)?;
     if text.len() as u64 > limit {
-        return Err(std::io::Error::new(std::io::ErrorKind::InvalidData, format!("larger than the limit of {limit} bytes")));
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("larger than the limit of {limit} bytes"),
+        ));
     }
     Ok(text)
 }
@@ -76,8 +79,5 @@ pub fn schema_json(name: &str) -> Option<String> {
     if let Some(s) = foxglove::foxglove_schema_json(name) {
         return Some(s.to_string());
     }
-    schemas()
-        .into_iter()
-        .find(|(n, _)| *n == name)
-        .and_then(|(_, s)| serde_json::to_string_pretty(&s).ok())
+    schemas().into_iter().find(|(n, _)| *n == name).and_then(|(_, s)| serde_json::to_string_pretty(&s).ok())
 }

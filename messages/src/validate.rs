@@ -162,7 +162,9 @@ fn array_for_object(input: &serde_json::Value, canonical: &serde_json::Value, pa
             let p = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
             a.get(k).and_then(|va| array_for_object(va, vb, &p))
         }),
-        (Array(a), Array(b)) => a.iter().zip(b).enumerate().find_map(|(i, (va, vb))| array_for_object(va, vb, &format!("{path}[{i}]"))),
+        (Array(a), Array(b)) => {
+            a.iter().zip(b).enumerate().find_map(|(i, (va, vb))| array_for_object(va, vb, &format!("{path}[{i}]")))
+        }
         _ => None,
     }
 }
@@ -190,8 +192,8 @@ pub fn decode<T: DeserializeOwned + Validate>(bytes: &[u8]) -> Result<T, Rejecti
             format!("expected a JSON object, found {}", json_kind(&value)),
         ));
     }
-    let msg: T = T::deserialize(&value)
-        .map_err(|e| Rejection::new(T::NAME, RejectReason::WrongSchema, e.to_string()))?;
+    let msg: T =
+        T::deserialize(&value).map_err(|e| Rejection::new(T::NAME, RejectReason::WrongSchema, e.to_string()))?;
     // serde's derived structs also accept a JSON array (fields by position): refuse an array wherever the
     // message's own encoding has an object.
     let canonical = serde_json::to_value(&msg)
@@ -222,11 +224,7 @@ pub fn encode<T: Serialize>(msg: &T) -> Vec<u8> {
 
 fn finite(name: &'static str, field: &str, values: &[f64]) -> Result<(), Rejection> {
     match values.iter().position(|v| !v.is_finite()) {
-        Some(i) => Err(Rejection::new(
-            name,
-            RejectReason::NonFinite,
-            format!("{field}[{i}] = {}", values[i]),
-        )),
+        Some(i) => Err(Rejection::new(name, RejectReason::NonFinite, format!("{field}[{i}] = {}", values[i]))),
         None => Ok(()),
     }
 }
@@ -234,11 +232,9 @@ fn finite(name: &'static str, field: &str, values: &[f64]) -> Result<(), Rejecti
 fn bounded(name: &'static str, field: &str, values: &[f64], limit: f64) -> Result<(), Rejection> {
     finite(name, field, values)?;
     match values.iter().position(|v| v.abs() > limit) {
-        Some(i) => Err(Rejection::new(
-            name,
-            RejectReason::OutOfRange,
-            format!("{field}[{i}] = {} beyond ±{limit}", values[i]),
-        )),
+        Some(i) => {
+            Err(Rejection::new(name, RejectReason::OutOfRange, format!("{field}[{i}] = {} beyond ±{limit}", values[i])))
+        }
         None => Ok(()),
     }
 }
@@ -382,11 +378,7 @@ mod tests {
     use super::*;
 
     fn command() -> Command {
-        Command {
-            schema_version: SCHEMA_VERSION,
-            controller_id: "test".into(),
-            ..Default::default()
-        }
+        Command { schema_version: SCHEMA_VERSION, controller_id: "test".into(), ..Default::default() }
     }
 
     #[test]
@@ -423,7 +415,11 @@ mod tests {
     #[test]
     fn a_repeated_key_is_malformed_not_last_wins() {
         // Two `controller_id` keys: serde_json alone would keep the second one.
-        let text = serde_json::to_string(&command()).unwrap().replacen("\"controller_id\":\"test\"", "\"controller_id\":\"test\",\"controller_id\":\"impostor\"", 1);
+        let text = serde_json::to_string(&command()).unwrap().replacen(
+            "\"controller_id\":\"test\"",
+            "\"controller_id\":\"test\",\"controller_id\":\"impostor\"",
+            1,
+        );
         assert!(text.contains("impostor"), "{text}");
         let r = decode::<Command>(text.as_bytes()).unwrap_err();
         assert_eq!(r.reason, RejectReason::Malformed, "{r}");

@@ -16,9 +16,8 @@
 //! Run: `cargo test --release --workspace --test decode_props` (256 cases per property, ~seconds).
 
 use hmc_messages::{
-    decode, encode, schemas, Clock, Command, ControlReply, ControlRequest, Heartbeat, HubWind, NodeStatus,
-    PlantState, RejectReason, Rejection, Status, Validate, VaneLoads, WindLoads, MAX_PAYLOAD_BYTES,
-    SCHEMA_VERSION,
+    decode, encode, schemas, Clock, Command, ControlReply, ControlRequest, Heartbeat, HubWind, NodeStatus, PlantState,
+    RejectReason, Rejection, Status, Validate, VaneLoads, WindLoads, MAX_PAYLOAD_BYTES, SCHEMA_VERSION,
 };
 use proptest::prelude::*;
 use schemars::schema::{RootSchema, Schema, SchemaObject, SingleOrVec};
@@ -256,8 +255,13 @@ fn is_struct(root: &RootSchema, path: &[Seg]) -> bool {
 /// `ControlReply.scenario`)? No value there can be "mistyped".
 fn accepts_anything(root: &RootSchema, path: &[Seg]) -> bool {
     fn any(s: &SchemaObject) -> bool {
-        s.instance_type.is_none() && s.reference.is_none() && s.subschemas.is_none() && s.object.is_none()
-            && s.array.is_none() && s.enum_values.is_none() && s.const_value.is_none()
+        s.instance_type.is_none()
+            && s.reference.is_none()
+            && s.subschemas.is_none()
+            && s.object.is_none()
+            && s.array.is_none()
+            && s.enum_values.is_none()
+            && s.const_value.is_none()
     }
     // Walk with the raw (unresolved) schemas too: `Option<Value>` resolves to its non-null branch.
     match schema_at(root, path) {
@@ -282,8 +286,12 @@ fn struct_key_paths(root: &RootSchema, v: &Value) -> Vec<Vec<Seg>> {
 /// A value of a different JSON type than `v` (so it can never deserialise in `v`'s place).
 fn mistyped(v: &Value, pick: u8) -> Value {
     match v {
-        Value::Number(_) => [Value::String("7".into()), Value::Bool(true), Value::Array(vec![]), Value::Null][pick as usize % 4].clone(),
-        Value::String(_) => [serde_json::json!(1), Value::Bool(false), serde_json::json!({})][pick as usize % 3].clone(),
+        Value::Number(_) => {
+            [Value::String("7".into()), Value::Bool(true), Value::Array(vec![]), Value::Null][pick as usize % 4].clone()
+        }
+        Value::String(_) => {
+            [serde_json::json!(1), Value::Bool(false), serde_json::json!({})][pick as usize % 3].clone()
+        }
         Value::Bool(_) => [serde_json::json!(0), Value::String("true".into())][pick as usize % 2].clone(),
         Value::Array(_) => [Value::String("[]".into()), serde_json::json!(3.5)][pick as usize % 2].clone(),
         Value::Object(_) => [Value::String("{}".into()), serde_json::json!([1, 2])][pick as usize % 2].clone(),

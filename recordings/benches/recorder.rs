@@ -45,7 +45,14 @@ fn main() -> anyhow::Result<()> {
             hub_wind: [15.0 * gust, 0.0, 0.0],
         };
         payloads.push((topics.wind_loads(), encode(&w)));
-        let h = HubWind { schema_version: SCHEMA_VERSION, seq: k, step: k, sim_time: t, velocity: w.hub_wind, speed: w.hub_wind[0] };
+        let h = HubWind {
+            schema_version: SCHEMA_VERSION,
+            seq: k,
+            step: k,
+            sim_time: t,
+            velocity: w.hub_wind,
+            speed: w.hub_wind[0],
+        };
         payloads.push((topics.hub_wind(), encode(&h)));
         let c = Command {
             schema_version: SCHEMA_VERSION,
@@ -61,9 +68,25 @@ fn main() -> anyhow::Result<()> {
         };
         payloads.push((topics.command(), encode(&c)));
         if k % 10 == 0 {
-            let st = Status { schema_version: SCHEMA_VERSION, seq: k / 10, run_id: "bench".into(), step: k, sim_time: t, duration: scenario.run.duration, state: RunState::Running, ..Default::default() };
+            let st = Status {
+                schema_version: SCHEMA_VERSION,
+                seq: k / 10,
+                run_id: "bench".into(),
+                step: k,
+                sim_time: t,
+                duration: scenario.run.duration,
+                state: RunState::Running,
+                ..Default::default()
+            };
             payloads.push((topics.status(), encode(&st)));
-            let cl = Clock { schema_version: SCHEMA_VERSION, seq: k / 10, step: k, sim_time: t, wall_time: t / 20.0, real_time_factor: 20.0 };
+            let cl = Clock {
+                schema_version: SCHEMA_VERSION,
+                seq: k / 10,
+                step: k,
+                sim_time: t,
+                wall_time: t / 20.0,
+                real_time_factor: 20.0,
+            };
             payloads.push((topics.clock(), encode(&cl)));
             for n in ["wind-node", "controller-node", "recorder"] {
                 let hb = Heartbeat { schema_version: SCHEMA_VERSION, seq: k / 10, node: n.into(), uptime: t / 20.0 };
@@ -72,7 +95,13 @@ fn main() -> anyhow::Result<()> {
         }
         if k % 100 == 0 {
             for n in ["wind-node", "controller-node", "recorder"] {
-                let ns = NodeStatus { schema_version: SCHEMA_VERSION, seq: k / 100, node: n.into(), state: "running".into(), ..Default::default() };
+                let ns = NodeStatus {
+                    schema_version: SCHEMA_VERSION,
+                    seq: k / 100,
+                    node: n.into(),
+                    state: "running".into(),
+                    ..Default::default()
+                };
                 payloads.push((topics.node_status(n), encode(&ns)));
             }
         }
@@ -108,7 +137,15 @@ fn main() -> anyhow::Result<()> {
     println!("recorder bench: {} simulated minute(s), {} messages, {:.1} MB payload (plant states computed in {plant_s:.1} s, not timed)", minutes, payloads.len(), bytes as f64 / 1e6);
     println!("  write time (best of 3): {best:.3} s");
     println!("  throughput: {:.0} messages/s, {:.1} MB/s of JSON payload", n / best, bytes as f64 / 1e6 / best);
-    println!("  reference-rate need: {:.0} messages/s; margin {:.0}x", n / (minutes * 60.0), (n / best) / (n / (minutes * 60.0)));
-    println!("  file size: {:.2} MB per simulated minute (compression ratio {:.1})", file as f64 / 1e6 / minutes, bytes as f64 / file as f64);
+    println!(
+        "  reference-rate need: {:.0} messages/s; margin {:.0}x",
+        n / (minutes * 60.0),
+        (n / best) / (n / (minutes * 60.0))
+    );
+    println!(
+        "  file size: {:.2} MB per simulated minute (compression ratio {:.1})",
+        file as f64 / 1e6 / minutes,
+        bytes as f64 / file as f64
+    );
     Ok(())
 }

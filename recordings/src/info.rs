@@ -143,7 +143,11 @@ pub fn format_info(path: &std::path::Path, info: &RecordingInfo) -> String {
         let _ = writeln!(out, "sim time:  {t:.3} s (last plant state)");
     }
     let _ = writeln!(out, "lost:      {} (sequence-number gaps)", info.lost());
-    let _ = writeln!(out, "\n{:<32} {:<12} {:>9} {:>10} {:>6} {:>6} {:>8}", "topic", "schema", "count", "rate [Hz]", "lost", "repeat", "restarts");
+    let _ = writeln!(
+        out,
+        "\n{:<32} {:<12} {:>9} {:>10} {:>6} {:>6} {:>8}",
+        "topic", "schema", "count", "rate [Hz]", "lost", "repeat", "restarts"
+    );
     for t in &info.topics {
         let _ = writeln!(
             out,

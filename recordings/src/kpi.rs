@@ -327,7 +327,13 @@ impl Kpis {
         };
         match baseline {
             None => {
-                let _ = writeln!(out, "KPIs over {} ({}; first {} s skipped)\n", window(self), self.configuration, self.skip_before);
+                let _ = writeln!(
+                    out,
+                    "KPIs over {} ({}; first {} s skipped)\n",
+                    window(self),
+                    self.configuration,
+                    self.skip_before
+                );
                 let _ = writeln!(out, "| KPI | {} | unit |", label(&self.configuration));
                 let _ = writeln!(out, "|---|---:|---|");
                 for (name, unit, v) in self.rows() {
@@ -344,10 +350,21 @@ impl Kpis {
                     b.configuration,
                     self.skip_before
                 );
-                let _ = writeln!(out, "| KPI | baseline ({}) | {} | reduction [%] | unit |", label(&b.configuration), label(&self.configuration));
+                let _ = writeln!(
+                    out,
+                    "| KPI | baseline ({}) | {} | reduction [%] | unit |",
+                    label(&b.configuration),
+                    label(&self.configuration)
+                );
                 let _ = writeln!(out, "|---|---:|---:|---:|---|");
                 for ((name, unit, v), (_, _, bv)) in self.rows().into_iter().zip(b.rows()) {
-                    let _ = writeln!(out, "| {name} | {} | {} | {} | [{unit}] |", fmt(bv), fmt(v), fmt_pct(reduction(bv, v)));
+                    let _ = writeln!(
+                        out,
+                        "| {name} | {} | {} | {} | [{unit}] |",
+                        fmt(bv),
+                        fmt(v),
+                        fmt_pct(reduction(bv, v))
+                    );
                 }
             }
         }
@@ -427,7 +444,11 @@ pub fn kpis_from_mcap(path: impl AsRef<std::path::Path>) -> anyhow::Result<Kpis>
 /// KPIs of the plant states recorded in an MCAP file, skipping `skip_before` seconds (default: the study's
 /// rule, [`default_skip`] of the recorded duration). `allow_truncated` accepts a file without its footer
 /// (e.g. from a killed recorder) and uses the messages recovered.
-pub fn kpis_from_mcap_with(path: impl AsRef<std::path::Path>, skip_before: Option<f64>, allow_truncated: bool) -> anyhow::Result<Kpis> {
+pub fn kpis_from_mcap_with(
+    path: impl AsRef<std::path::Path>,
+    skip_before: Option<f64>,
+    allow_truncated: bool,
+) -> anyhow::Result<Kpis> {
     let rec = crate::read::Recording::open(path.as_ref())?;
     rec.require_complete(allow_truncated)?;
     Ok(kpis_of_recording(&rec, skip_before)?.0)
@@ -437,7 +458,10 @@ pub fn kpis_from_mcap_with(path: impl AsRef<std::path::Path>, skip_before: Optio
 /// was skipped as undecodable on `plant/state` (warned about once). Without `skip_before` the study's rule
 /// [`default_skip`] of the last state's time applies: it is either 0 or [`STUDY_TRANSIENT_SKIP`], so both
 /// are accumulated and the right one kept at the end.
-pub fn kpis_of_recording(rec: &crate::read::Recording, skip_before: Option<f64>) -> anyhow::Result<(Kpis, crate::read::Skipped)> {
+pub fn kpis_of_recording(
+    rec: &crate::read::Recording,
+    skip_before: Option<f64>,
+) -> anyhow::Result<(Kpis, crate::read::Skipped)> {
     let mut states = rec.decoded::<PlantState>("plant/state");
     let skips: Vec<f64> = match skip_before {
         Some(s) => vec![s],
@@ -453,10 +477,17 @@ pub fn kpis_of_recording(rec: &crate::read::Recording, skip_before: Option<f64>)
     }
     states.skipped.warn(&rec.path, "plant/state");
     let Some(duration) = last else {
-        anyhow::bail!("{} holds no decodable plant/state messages ({})", rec.path.display(), states.skipped.line("plant/state"));
+        anyhow::bail!(
+            "{} holds no decodable plant/state messages ({})",
+            rec.path.display(),
+            states.skipped.line("plant/state")
+        );
     };
     let skip = skip_before.unwrap_or_else(|| default_skip(duration));
-    let k = acc.into_iter().find(|k| k.skip_before == skip).ok_or_else(|| anyhow::anyhow!("default_skip gave {skip} s, not 0 or {STUDY_TRANSIENT_SKIP} s"))?;
+    let k = acc
+        .into_iter()
+        .find(|k| k.skip_before == skip)
+        .ok_or_else(|| anyhow::anyhow!("default_skip gave {skip} s, not 0 or {STUDY_TRANSIENT_SKIP} s"))?;
     Ok((k.finish(), states.skipped))
 }
 

@@ -254,7 +254,12 @@ impl Recording {
     pub fn require_complete(&self, allow_truncated: bool) -> Result<()> {
         if self.complete || allow_truncated {
             if !self.complete {
-                tracing::warn!("{} is {}; using the {} messages recovered", self.path.display(), self.defect(), self.total_messages());
+                tracing::warn!(
+                    "{} is {}; using the {} messages recovered",
+                    self.path.display(),
+                    self.defect(),
+                    self.total_messages()
+                );
             }
             return Ok(());
         }
@@ -298,7 +303,13 @@ impl Recording {
 
     /// The payloads of topic `rel` decoded as `T`, streamed; undecodable ones are skipped and counted.
     pub fn decoded<T>(&self, rel: &str) -> Decoded<T> {
-        Decoded { messages: self.messages(), channel: self.channel_id(rel), again: None, skipped: Skipped::default(), _t: std::marker::PhantomData }
+        Decoded {
+            messages: self.messages(),
+            channel: self.channel_id(rel),
+            again: None,
+            skipped: Skipped::default(),
+            _t: std::marker::PhantomData,
+        }
     }
 
     /// A second pass over what [`Recording::decoded`] gave: the same messages (those it skipped, by
@@ -318,9 +329,7 @@ impl Recording {
         if let Some(p) = self.metadata.get(meta::RUN).and_then(|m| m.get("prefix")) {
             return Some(p.clone());
         }
-        self.channels
-            .values()
-            .find_map(|c| c.topic.strip_suffix("/plant/state").map(str::to_string))
+        self.channels.values().find_map(|c| c.topic.strip_suffix("/plant/state").map(str::to_string))
     }
 
     /// Topic relative to the run prefix (`plant/state`), or the full topic if it is outside the prefix.
@@ -360,18 +369,20 @@ impl Recording {
         let states: Vec<PlantState> = it.by_ref().collect();
         it.skipped.warn(&self.path, "plant/state");
         if states.is_empty() {
-            bail!("{} holds no decodable plant/state messages ({})", self.path.display(), it.skipped.line("plant/state"));
+            bail!(
+                "{} holds no decodable plant/state messages ({})",
+                self.path.display(),
+                it.skipped.line("plant/state")
+            );
         }
         Ok(states)
     }
 
     /// The scenario recorded in the metadata.
     pub fn scenario(&self) -> Result<Scenario> {
-        let text = self
-            .metadata
-            .get(meta::SCENARIO)
-            .and_then(|m| m.get("toml"))
-            .ok_or_else(|| anyhow!("{} has no `scenario` metadata record (not written by hmc recorder?)", self.path.display()))?;
+        let text = self.metadata.get(meta::SCENARIO).and_then(|m| m.get("toml")).ok_or_else(|| {
+            anyhow!("{} has no `scenario` metadata record (not written by hmc recorder?)", self.path.display())
+        })?;
         Scenario::from_toml(text).map_err(|e| anyhow!("{}: the recorded scenario is invalid: {e}", self.path.display()))
     }
 

@@ -169,7 +169,10 @@ pub async fn record_run_with(args: RecordArgs, tap: Option<Box<dyn RecordTap>>) 
         match scenario_from_server(&session, &topics, Duration::from_secs_f64(args.scenario_timeout.max(0.0))).await {
             Some(s) => (s, "sim-server"),
             None => {
-                tracing::info!("no scenario from sim-server within {} s; recording the recorder's own scenario arguments", args.scenario_timeout);
+                tracing::info!(
+                    "no scenario from sim-server within {} s; recording the recorder's own scenario arguments",
+                    args.scenario_timeout
+                );
                 (own_scenario, "args")
             }
         };
@@ -183,7 +186,10 @@ pub async fn record_run_with(args: RecordArgs, tap: Option<Box<dyn RecordTap>>) 
         run_id: id,
         prefix: topics.prefix().to_string(),
         seed: scenario.run.seed,
-        pacing: serde_json::to_value(scenario.run.pacing).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default(),
+        pacing: serde_json::to_value(scenario.run.pacing)
+            .ok()
+            .and_then(|v| v.as_str().map(String::from))
+            .unwrap_or_default(),
         scenario_toml: scenario.to_toml(),
         scenario_source: source.to_string(),
     };
@@ -384,7 +390,8 @@ pub async fn record_run_with(args: RecordArgs, tap: Option<Box<dyn RecordTap>>) 
         _ = finished => {},
     }
     stop.store(true, Ordering::Relaxed);
-    let handle = writer.lock().map_err(|_| anyhow!("writer lock poisoned"))?.take().ok_or_else(|| anyhow!("writer gone"))?;
+    let handle =
+        writer.lock().map_err(|_| anyhow!("writer lock poisoned"))?.take().ok_or_else(|| anyhow!("writer gone"))?;
     let joined = tokio::task::spawn_blocking(move || handle.join()).await.map_err(|e| anyhow!("join writer: {e}"))?;
     let result = joined.map_err(|_| anyhow!("the MCAP writer thread panicked"))?;
     match result {
@@ -398,7 +405,12 @@ pub async fn record_run_with(args: RecordArgs, tap: Option<Box<dyn RecordTap>>) 
                 }
                 // Neither is a loss: a documented re-send (state 0 until answered), a restarted publisher.
                 if g.repeated > 0 || g.restarts > 0 {
-                    tracing::info!(topic, repeated = g.repeated, restarts = g.restarts, "repeated messages / publisher restarts");
+                    tracing::info!(
+                        topic,
+                        repeated = g.repeated,
+                        restarts = g.restarts,
+                        "repeated messages / publisher restarts"
+                    );
                 }
             }
             node.set_state("finished", None);

@@ -147,13 +147,17 @@ pub fn replay_prefix(args: &ZenohArgs, orig_prefix: &str) -> Topics {
 pub async fn replay(args: ReplayArgs) -> Result<()> {
     hmc_bus::init_tracing(&args.log);
     let s = replay_run(args).await?;
-    println!("replayed {} messages under {} in {:.3} s (timeline span {:.3} s)", s.published, s.prefix, s.wall_time, s.timeline_span);
+    println!(
+        "replayed {} messages under {} in {:.3} s (timeline span {:.3} s)",
+        s.published, s.prefix, s.wall_time, s.timeline_span
+    );
     Ok(())
 }
 
 /// Load the messages to replay: (items sorted by time, relative keys).
 fn load(rec: &Recording, args: &ReplayArgs) -> Result<(Vec<Item>, Vec<String>)> {
-    let filter: BTreeSet<&str> = args.topics.iter().map(|s| s.trim().trim_matches('/')).filter(|s| !s.is_empty()).collect();
+    let filter: BTreeSet<&str> =
+        args.topics.iter().map(|s| s.trim().trim_matches('/')).filter(|s| !s.is_empty()).collect();
     let mut keys: Vec<String> = Vec::new();
     let mut key_index: HashMap<u16, Option<usize>> = HashMap::new();
     for (id, c) in &rec.channels {
@@ -161,10 +165,13 @@ fn load(rec: &Recording, args: &ReplayArgs) -> Result<(Vec<Item>, Vec<String>)> 
         let wanted = filter.is_empty() || filter.contains(rel.as_str());
         // The recorder's and the original nodes' presence is not replayed as if it were theirs: keep it, it
         // is data of the run, but only when asked for all topics.
-        key_index.insert(*id, wanted.then(|| {
-            keys.push(rel);
-            keys.len() - 1
-        }));
+        key_index.insert(
+            *id,
+            wanted.then(|| {
+                keys.push(rel);
+                keys.len() - 1
+            }),
+        );
     }
     if let Some(unknown) = filter.iter().find(|f| !keys.iter().any(|k| k == *f)) {
         let known: Vec<String> = rec.channels.values().map(|c| rec.relative_topic(&c.topic).to_string()).collect();
@@ -212,10 +219,14 @@ pub async fn replay_run(args: ReplayArgs) -> Result<ReplaySummary> {
     }
     let rec = Recording::open(&args.file)?;
     rec.require_complete(args.allow_truncated)?;
-    let orig_prefix = rec.prefix().ok_or_else(|| anyhow!("{}: no run prefix found (not an hmc recording?)", rec.path.display()))?;
+    let orig_prefix =
+        rec.prefix().ok_or_else(|| anyhow!("{}: no run prefix found (not an hmc recording?)", rec.path.display()))?;
     let topics = replay_prefix(&args.zenoh, &orig_prefix);
     if topics.prefix() == orig_prefix {
-        bail!("the replay prefix {} equals the recorded run's: choose another --run/--prefix so it cannot collide", orig_prefix);
+        bail!(
+            "the replay prefix {} equals the recorded run's: choose another --run/--prefix so it cannot collide",
+            orig_prefix
+        );
     }
     let (items, keys) = load(&rec, &args)?;
     drop(rec);
@@ -225,7 +236,10 @@ pub async fn replay_run(args: ReplayArgs) -> Result<ReplaySummary> {
         None => match hmc_bus::open_session(&args.zenoh, Mode::Router).await {
             Ok(s) => s,
             Err(e) => {
-                tracing::info!("cannot listen on {} ({e}); joining the running router as a client", args.zenoh.endpoint);
+                tracing::info!(
+                    "cannot listen on {} ({e}); joining the running router as a client",
+                    args.zenoh.endpoint
+                );
                 hmc_bus::open_session(&args.zenoh, Mode::Client).await?
             }
         },
@@ -240,18 +254,23 @@ pub async fn replay_run(args: ReplayArgs) -> Result<ReplaySummary> {
             .map_err(|e| anyhow!("declare publisher {key}: {e}"))?;
         publishers.push(p);
     }
-    let control = Arc::new(Mutex::new(Control { paused: args.paused, seek: None, time: items[0].t, published: 0, finished: false }));
+    let control = Arc::new(Mutex::new(Control {
+        paused: args.paused,
+        seek: None,
+        time: items[0].t,
+        published: 0,
+        finished: false,
+    }));
     let span = items.last().map(|i| i.t).unwrap_or(0.0) - items[0].t;
     let queryable = {
         let control = control.clone();
         session
             .declare_queryable(format!("{}/replay/control", topics.prefix()))
             .callback(move |query| {
-                let req = query
-                    .payload()
-                    .map(|p| p.to_bytes().to_vec())
-                    .ok_or_else(|| "empty request".to_string())
-                    .and_then(|b| serde_json::from_slice::<ReplayRequest>(&b).map_err(|e| format!("bad request: {e}")));
+                let req =
+                    query.payload().map(|p| p.to_bytes().to_vec()).ok_or_else(|| "empty request".to_string()).and_then(
+                        |b| serde_json::from_slice::<ReplayRequest>(&b).map_err(|e| format!("bad request: {e}")),
+                    );
                 let reply = {
                     let mut c = control.lock().unwrap_or_else(|p| p.into_inner());
                     let ok_msg = match req {
@@ -274,7 +293,14 @@ pub async fn replay_run(args: ReplayArgs) -> Result<ReplaySummary> {
                     };
                     ReplayReply {
                         ok: ok_msg.is_ok(),
-                        state: if c.finished { "finished" } else if c.paused { "paused" } else { "playing" }.into(),
+                        state: if c.finished {
+                            "finished"
+                        } else if c.paused {
+                            "paused"
+                        } else {
+                            "playing"
+                        }
+                        .into(),
                         time: c.time,
                         published: c.published,
                         message: ok_msg.err().unwrap_or_default(),

@@ -117,8 +117,10 @@ impl Decimator {
 }
 
 /// Signals drawn, by name; each as (t, value) after the skipped transient.
-const SIGNALS: [&str; 14] =
-    ["radial", "axial", "xy_x", "xy_y", "cog", "p_xy", "p_cog", "p_gyro", "p_total", "tug0", "tug1", "tug_min", "uqc", "gyro"];
+const SIGNALS: [&str; 14] = [
+    "radial", "axial", "xy_x", "xy_y", "cog", "p_xy", "p_cog", "p_gyro", "p_total", "tug0", "tug1", "tug_min", "uqc",
+    "gyro",
+];
 
 fn signal(name: &str, s: &PlantState) -> f64 {
     let deg = 180.0 / std::f64::consts::PI;
@@ -166,7 +168,10 @@ fn curves(rec: &Recording, skip: f64, samples: u64, first: &crate::read::Skipped
             continue;
         }
         if i % stride == 0 {
-            xz.push(((s.blade_root.position[0] - s.blade_root.target[0]) * 1e3, (s.blade_root.position[2] - s.blade_root.target[2]) * 1e3));
+            xz.push((
+                (s.blade_root.position[0] - s.blade_root.target[0]) * 1e3,
+                (s.blade_root.position[2] - s.blade_root.target[2]) * 1e3,
+            ));
         }
         i += 1;
         for (d, n) in dec.iter_mut().zip(&names) {
@@ -294,10 +299,12 @@ where
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
     }
     if let Some(r) = equal_axes_circle {
-        let circle: Vec<(f64, f64)> = (0..=360).map(|d| {
-            let a = (d as f64).to_radians();
-            (r * a.cos(), r * a.sin())
-        }).collect();
+        let circle: Vec<(f64, f64)> = (0..=360)
+            .map(|d| {
+                let a = (d as f64).to_radians();
+                (r * a.cos(), r * a.sin())
+            })
+            .collect();
         chart
             .draw_series(LineSeries::new(circle, BLACK.stroke_width(2)))
             .map_err(e)?
@@ -358,14 +365,34 @@ fn draw_all(dir: &Path, run: &Run, base: Option<&Run>) -> Result<Vec<PathBuf>> {
     if let Some(b) = base {
         s.insert(0, (b.name.clone(), b.curves.xz.clone(), GREY));
     }
-    figure(dir, "root_xz", "Blade-root motion in the XZ plane (fig. 5.6)", "x − x_hub [mm]", "z − z_hub [mm]", &s, &[], Some(PIN_ACCURACY * 1e3), &mut w)?;
+    figure(
+        dir,
+        "root_xz",
+        "Blade-root motion in the XZ plane (fig. 5.6)",
+        "x − x_hub [mm]",
+        "z − z_hub [mm]",
+        &s,
+        &[],
+        Some(PIN_ACCURACY * 1e3),
+        &mut w,
+    )?;
 
     let s = with_base(
         vec![("radial error".into(), c.get("radial"), PALETTE[0]), ("axial error".into(), c.get("axial"), PALETTE[1])],
         "radial",
         "radial error",
     );
-    figure(dir, "root_error", "Blade-root error", "t [s]", "error [mm]", &s, &[("pin accuracy 60 mm".into(), PIN_ACCURACY * 1e3)], None, &mut w)?;
+    figure(
+        dir,
+        "root_error",
+        "Blade-root error",
+        "t [s]",
+        "error [mm]",
+        &s,
+        &[("pin accuracy 60 mm".into(), PIN_ACCURACY * 1e3)],
+        None,
+        &mut w,
+    )?;
 
     let s = vec![
         ("XY table x".into(), c.get("xy_x"), PALETTE[0]),
@@ -394,7 +421,17 @@ fn draw_all(dir: &Path, run: &Run, base: Option<&Run>) -> Result<Vec<PathBuf>> {
     if let Some(b) = base {
         h.push((format!("slip limit ({})", b.name), b.kpis.uqc_slip_limit.min / 1e3));
     }
-    figure(dir, "uqc", "UQC moment about z against the slip limit (eq. 2.4)", "t [s]", "moment [kNm]", &s, &h, None, &mut w)?;
+    figure(
+        dir,
+        "uqc",
+        "UQC moment about z against the slip limit (eq. 2.4)",
+        "t [s]",
+        "moment [kNm]",
+        &s,
+        &h,
+        None,
+        &mut w,
+    )?;
 
     let s = vec![("precession angle".into(), c.get("gyro"), PALETTE[0])];
     figure(dir, "gyro", "Gyroscope precession angle (fig. 5.8a)", "t [s]", "angle [deg]", &s, &[], None, &mut w)?;
@@ -405,7 +442,10 @@ fn draw_all(dir: &Path, run: &Run, base: Option<&Run>) -> Result<Vec<PathBuf>> {
 pub fn report(args: ReportArgs) -> Result<ReportOutput> {
     let run = load(&args.file, args.skip_before, args.allow_truncated, !args.no_figures)?;
     let base = match &args.baseline {
-        Some(p) => Some(load(p, Some(run.kpis.skip_before), args.allow_truncated, !args.no_figures).with_context(|| format!("baseline {}", p.display()))?),
+        Some(p) => Some(
+            load(p, Some(run.kpis.skip_before), args.allow_truncated, !args.no_figures)
+                .with_context(|| format!("baseline {}", p.display()))?,
+        ),
         None => None,
     };
     let dir = args.out.clone().unwrap_or_else(|| {
@@ -430,7 +470,12 @@ pub fn report(args: ReportArgs) -> Result<ReportOutput> {
     let _ = writeln!(md, "- configuration: {}", run.kpis.configuration);
     for r in std::iter::once(&run).chain(base.as_ref()) {
         if r.skipped.skipped > 0 {
-            let _ = writeln!(md, "- undecodable messages skipped in `{}`: {}", r.recording.path.display(), r.skipped.line("plant/state"));
+            let _ = writeln!(
+                md,
+                "- undecodable messages skipped in `{}`: {}",
+                r.recording.path.display(),
+                r.skipped.line("plant/state")
+            );
         }
         if !r.recording.complete {
             let _ = writeln!(md, "- `{}` is incomplete: {}", r.recording.path.display(), r.recording.defect());
@@ -472,7 +517,8 @@ mod tests {
     fn streaming_decimation_keeps_the_same_points_as_the_whole_series() {
         // Ties included (a square wave): first minimum and last maximum of each bucket, like min_by/max_by.
         for n in [10usize, 5000, 5001, 12_345, 100_000] {
-            let pts: Vec<(f64, f64)> = (0..n).map(|i| (i as f64, ((i / 7) % 3) as f64 + if i == n / 3 { 9.0 } else { 0.0 })).collect();
+            let pts: Vec<(f64, f64)> =
+                (0..n).map(|i| (i as f64, ((i / 7) % 3) as f64 + if i == n / 3 { 9.0 } else { 0.0 })).collect();
             let mut d = Decimator::new(n as u64, 2500);
             for p in &pts {
                 d.push(*p);

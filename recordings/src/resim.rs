@@ -163,9 +163,11 @@ const INPUT_LAG_STEPS: u64 = 64;
 /// rejected by the server too.
 pub fn resim_recording(rec: &Recording, keep_going: bool) -> Result<ResimOutcome> {
     let scenario = rec.scenario()?;
-    let model = hmc_plant::PlantModel::new(&scenario).map_err(|e| anyhow!("cannot build the plant from the recorded scenario: {e}"))?;
+    let model = hmc_plant::PlantModel::new(&scenario)
+        .map_err(|e| anyhow!("cannot build the plant from the recorded scenario: {e}"))?;
     let pacing = rec.meta(crate::read::meta::RUN, "pacing").unwrap_or("unknown").to_string();
-    let (wind_id, command_id, state_id) = (rec.channel_id("wind/loads"), rec.channel_id("controller/command"), rec.channel_id("plant/state"));
+    let (wind_id, command_id, state_id) =
+        (rec.channel_id("wind/loads"), rec.channel_id("controller/command"), rec.channel_id("plant/state"));
     if state_id.is_none() {
         bail!("{} holds no plant/state messages to compare with", rec.path.display());
     }
@@ -182,12 +184,20 @@ pub fn resim_recording(rec: &Recording, keep_going: bool) -> Result<ResimOutcome
         any_command: false,
         last_wind: WindLoads::default(),
         k_model: 0,
-        out: ResimOutcome { steps_compared: 0, steps_identical: 0, first_divergence: None, wind_missing: 0, command_missing: 0, pacing },
+        out: ResimOutcome {
+            steps_compared: 0,
+            steps_identical: 0,
+            first_divergence: None,
+            wind_missing: 0,
+            command_missing: 0,
+            pacing,
+        },
         keep_going,
         stop: false,
     };
     r.k_model = model.observe(&r.state).step;
-    let (mut wind_skip, mut command_skip, mut state_skip) = (Skipped::default(), Skipped::default(), Skipped::default());
+    let (mut wind_skip, mut command_skip, mut state_skip) =
+        (Skipped::default(), Skipped::default(), Skipped::default());
     let note = |sk: &mut Skipped, e: String| {
         let i = sk.seen;
         sk.seen += 1;
@@ -254,7 +264,11 @@ pub fn resim_recording(rec: &Recording, keep_going: bool) -> Result<ResimOutcome
     command_skip.warn(&rec.path, "controller/command");
     state_skip.warn(&rec.path, "plant/state");
     if r.out.steps_compared == 0 && state_skip.seen == 0 {
-        bail!("{} holds no decodable plant/state messages to compare with ({})", rec.path.display(), state_skip.line("plant/state"));
+        bail!(
+            "{} holds no decodable plant/state messages to compare with ({})",
+            rec.path.display(),
+            state_skip.line("plant/state")
+        );
     }
     Ok(r.out)
 }
@@ -310,7 +324,9 @@ impl Resim<'_> {
                     self.commands
                         .range(..k)
                         .next_back()
-                        .filter(|(j, _)| (k - **j) as f64 * dt <= self.scenario.run.watchdog_timeout && self.any_command)
+                        .filter(|(j, _)| {
+                            (k - **j) as f64 * dt <= self.scenario.run.watchdog_timeout && self.any_command
+                        })
                         .map(|(_, c)| c.clone())
                 }
             };

@@ -27,7 +27,6 @@ use std::fs::File;
 use std::io::{BufReader, Read, Seek, SeekFrom};
 use std::path::Path;
 
-
 /// One recorded message.
 #[derive(Debug, Clone)]
 pub struct RecordedMessage {
@@ -94,8 +93,12 @@ impl Problem {
 impl fmt::Display for Problem {
     fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
         match self {
-            Problem::Truncated { offset, detail } if detail.starts_with("the file ends") => write!(f, "{detail} (offset {offset})"),
-            Problem::Truncated { offset, detail } => write!(f, "the file ends inside the record at offset {offset} ({detail})"),
+            Problem::Truncated { offset, detail } if detail.starts_with("the file ends") => {
+                write!(f, "{detail} (offset {offset})")
+            }
+            Problem::Truncated { offset, detail } => {
+                write!(f, "the file ends inside the record at offset {offset} ({detail})")
+            }
             // Every corrupt detail names its offset: "chunk at offset N: …", "record at offset N: …".
             Problem::Corrupt { detail, .. } => write!(f, "corrupt {detail}"),
         }
@@ -253,7 +256,10 @@ fn decompress_chunk(body: &[u8], limits: &Limits, partial: bool) -> Result<Vec<u
     }
     let compressed = data.len() as u64;
     if size > limits.max_chunk_uncompressed {
-        return Err(format!("uncompressed size {size} bytes exceeds the limit of {} bytes", limits.max_chunk_uncompressed));
+        return Err(format!(
+            "uncompressed size {size} bytes exceeds the limit of {} bytes",
+            limits.max_chunk_uncompressed
+        ));
     }
     let mut out = Vec::new();
     match compression.as_str() {
@@ -273,8 +279,7 @@ fn decompress_chunk(body: &[u8], limits: &Limits, partial: bool) -> Result<Vec<u
             // buffer grows only with bytes the decompressor really produces, never to the header's value.
             out.reserve(size.min(compressed.saturating_mul(16)).min(64 << 20) as usize);
             let read = if compression == "zstd" {
-                zstd::stream::read::Decoder::with_buffer(data)
-                    .and_then(|d| d.take(size + 1).read_to_end(&mut out))
+                zstd::stream::read::Decoder::with_buffer(data).and_then(|d| d.take(size + 1).read_to_end(&mut out))
             } else {
                 lz4::Decoder::new(data).and_then(|d| d.take(size + 1).read_to_end(&mut out))
             };
@@ -369,7 +374,18 @@ impl Scanner {
             closed = read_up_to(&mut reader, &mut tail).map_err(io)? == 8 && &tail == MAGIC;
             reader.seek(SeekFrom::Start(8)).map_err(io)?;
         }
-        Ok(Self { reader, pos: 8, len, closed, limits, chunk: None, done: false, skipped: Vec::new(), stopped: None, footer: false })
+        Ok(Self {
+            reader,
+            pos: 8,
+            len,
+            closed,
+            limits,
+            chunk: None,
+            done: false,
+            skipped: Vec::new(),
+            stopped: None,
+            footer: false,
+        })
     }
 
     /// File size [bytes].
@@ -445,7 +461,10 @@ impl Scanner {
             let left = self.len.saturating_sub(offset);
             if left == 0 {
                 if self.closed {
-                    return self.stop(Problem::Corrupt { offset, detail: format!("file: no footer before the end at offset {offset}") });
+                    return self.stop(Problem::Corrupt {
+                        offset,
+                        detail: format!("file: no footer before the end at offset {offset}"),
+                    });
                 }
                 return self.stop(Problem::Truncated { offset, detail: "the file ends before the MCAP footer".into() });
             }
@@ -456,7 +475,10 @@ impl Scanner {
                     let p = self.framing(offset, format!("only {n} of the 9 bytes of a record header"));
                     return self.stop(p);
                 }
-                Err(e) => return self.stop(Problem::Corrupt { offset, detail: format!("file: read error at offset {offset}: {e}") }),
+                Err(e) => {
+                    return self
+                        .stop(Problem::Corrupt { offset, detail: format!("file: read error at offset {offset}: {e}") })
+                }
             }
             let opcode = head[0];
             let mut l = [0u8; 8];
@@ -464,7 +486,8 @@ impl Scanner {
             let n = u64::from_le_bytes(l);
             let room = left - 9;
             if n > room {
-                let p = self.framing(offset, format!("opcode {opcode:#04x}, length {n} bytes, but only {room} bytes follow"));
+                let p = self
+                    .framing(offset, format!("opcode {opcode:#04x}, length {n} bytes, but only {room} bytes follow"));
                 if opcode == op::CHUNK && p.is_truncation() && room <= self.limits.max_record {
                     // A killed recorder's last chunk: recover the records that decompress from its start.
                     let mut body = Vec::new();
@@ -481,18 +504,25 @@ impl Scanner {
                 return self.stop(p);
             }
             self.pos = offset + 9 + n;
-            let wanted = matches!(opcode, op::SCHEMA | op::CHANNEL | op::MESSAGE | op::CHUNK | op::METADATA | op::FOOTER | 0x00);
+            let wanted =
+                matches!(opcode, op::SCHEMA | op::CHANNEL | op::MESSAGE | op::CHUNK | op::METADATA | op::FOOTER | 0x00);
             if !wanted {
                 // Indexes, statistics, attachments, summary records: not needed, not read.
                 if let Err(e) = self.reader.seek_relative(n as i64) {
-                    return self.stop(Problem::Corrupt { offset, detail: format!("file: seek error at offset {offset}: {e}") });
+                    return self.stop(Problem::Corrupt {
+                        offset,
+                        detail: format!("file: seek error at offset {offset}: {e}"),
+                    });
                 }
                 continue;
             }
             if n > self.limits.max_record {
                 return self.stop(Problem::Corrupt {
                     offset,
-                    detail: format!("record at offset {offset}: length {n} bytes exceeds the limit of {} bytes", self.limits.max_record),
+                    detail: format!(
+                        "record at offset {offset}: length {n} bytes exceeds the limit of {} bytes",
+                        self.limits.max_record
+                    ),
                 });
             }
             let mut body = Vec::new();
@@ -502,12 +532,17 @@ impl Scanner {
                     let p = self.framing(offset, format!("{k} of {n} bytes readable"));
                     return self.stop(p);
                 }
-                Err(e) => return self.stop(Problem::Corrupt { offset, detail: format!("file: read error at offset {offset}: {e}") }),
+                Err(e) => {
+                    return self
+                        .stop(Problem::Corrupt { offset, detail: format!("file: read error at offset {offset}: {e}") })
+                }
             }
             if opcode == op::CHUNK {
                 match decompress_chunk(&body, &self.limits, false) {
                     Ok(data) => self.chunk = Some(OpenChunk { offset, data, pos: 0, partial: false }),
-                    Err(detail) => self.skipped.push(Problem::Corrupt { offset, detail: format!("chunk at offset {offset}: {detail}") }),
+                    Err(detail) => self
+                        .skipped
+                        .push(Problem::Corrupt { offset, detail: format!("chunk at offset {offset}: {detail}") }),
                 }
                 continue;
             }
@@ -520,7 +555,8 @@ impl Scanner {
                 Ok(Some(e)) => return Some(e),
                 Ok(None) => continue,
                 Err(detail) => {
-                    self.skipped.push(Problem::Corrupt { offset, detail: format!("record at offset {offset}: {detail}") });
+                    self.skipped
+                        .push(Problem::Corrupt { offset, detail: format!("record at offset {offset}: {detail}") });
                     if opcode == 0x00 {
                         // Not a record boundary at all: the framing is lost.
                         self.done = true;

@@ -172,7 +172,13 @@ impl McapSink {
 
     /// [`McapSink::create`], with the choice of what to do when `path` exists. Either way the file is locked
     /// (`flock`, exclusive) while it is written, so two recorders never share one file.
-    pub fn open(path: &Path, topics: &Topics, run: &RunInfo, flush_interval: Duration, existing: Existing) -> Result<Self> {
+    pub fn open(
+        path: &Path,
+        topics: &Topics,
+        run: &RunInfo,
+        flush_interval: Duration,
+        existing: Existing,
+    ) -> Result<Self> {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).with_context(|| format!("cannot create folder {}", dir.display()))?;
         }
@@ -340,7 +346,15 @@ impl McapSink {
         let gaps: BTreeMap<String, String> = self
             .gaps
             .iter()
-            .map(|(t, g)| (t.clone(), format!("received={} lost={} gaps={} repeated={} restarts={}", g.received, g.lost, g.gaps, g.repeated, g.restarts)))
+            .map(|(t, g)| {
+                (
+                    t.clone(),
+                    format!(
+                        "received={} lost={} gaps={} repeated={} restarts={}",
+                        g.received, g.lost, g.gaps, g.repeated, g.restarts
+                    ),
+                )
+            })
             .collect();
         self.writer
             .write_metadata(&Metadata { name: crate::read::meta::GAPS.into(), metadata: gaps })

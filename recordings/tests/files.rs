@@ -15,7 +15,14 @@ fn resim_of(file: &Path) -> anyhow::Result<ResimOutcome> {
     resim(ResimArgs { file: file.into(), allow_truncated: false, keep_going: false })
 }
 fn report_of(file: &Path, out: &Path) -> anyhow::Result<ReportOutput> {
-    report(ReportArgs { file: file.into(), baseline: None, out: Some(out.into()), skip_before: None, allow_truncated: false, no_figures: true })
+    report(ReportArgs {
+        file: file.into(),
+        baseline: None,
+        out: Some(out.into()),
+        skip_before: None,
+        allow_truncated: false,
+        no_figures: true,
+    })
 }
 fn replay_of(file: &Path) -> anyhow::Result<ReplaySummary> {
     let rt = tokio::runtime::Runtime::new().unwrap();

@@ -45,18 +45,33 @@ fn read_all(file: &Path) -> Vec<String> {
         Err(e) => format!("{what}: err {e:#}"),
     };
     let rec = Recording::open(file);
-    out.push(line("open", rec.as_ref().map(|r| format!("{} messages, {}", r.total_messages(), r.defect())).map_err(|e| anyhow::anyhow!("{e:#}"))));
+    out.push(line(
+        "open",
+        rec.as_ref()
+            .map(|r| format!("{} messages, {}", r.total_messages(), r.defect()))
+            .map_err(|e| anyhow::anyhow!("{e:#}")),
+    ));
     if let Ok(rec) = rec {
         let i = hmc_recordings::info::describe(&rec);
         out.push(format!("info: ok {} messages", i.messages));
-        out.push(line("kpis", kpi::kpis_of_recording(&rec, None).map(|(k, s)| format!("{} samples, {} skipped", k.samples, s.skipped))));
+        out.push(line(
+            "kpis",
+            kpi::kpis_of_recording(&rec, None).map(|(k, s)| format!("{} samples, {} skipped", k.samples, s.skipped)),
+        ));
         out.push(line("resim", resim::resim_recording(&rec, true).map(|o| o.summary())));
     }
     let dir = file.with_extension("rep");
     out.push(line(
         "report",
-        report(ReportArgs { file: file.into(), baseline: None, out: Some(dir), skip_before: None, allow_truncated: true, no_figures: true })
-            .map(|o| format!("{} samples", o.kpis.samples)),
+        report(ReportArgs {
+            file: file.into(),
+            baseline: None,
+            out: Some(dir),
+            skip_before: None,
+            allow_truncated: true,
+            no_figures: true,
+        })
+        .map(|o| format!("{} samples", o.kpis.samples)),
     ));
     out
 }
@@ -111,7 +126,12 @@ fn run_child(file: &Path) -> Result<Case, String> {
         return Err(format!(
             "ABORT/PANIC ({}): {}",
             out.status,
-            String::from_utf8_lossy(&out.stderr).lines().filter(|l| !l.is_empty()).take(6).collect::<Vec<_>>().join(" | ")
+            String::from_utf8_lossy(&out.stderr)
+                .lines()
+                .filter(|l| !l.is_empty())
+                .take(6)
+                .collect::<Vec<_>>()
+                .join(" | ")
         ));
     }
     Ok(Case { lines, elapsed: t0.elapsed() })
@@ -299,8 +319,15 @@ fn one_bad_bus_message_does_not_spoil_the_post_processing() {
     assert!(out.identical(), "{}", out.summary());
     assert_eq!(out.steps_compared, n);
 
-    let rep = report(ReportArgs { file: f.clone(), baseline: None, out: Some(dir.join("rep")), skip_before: None, allow_truncated: false, no_figures: true })
-        .expect("report from the rest");
+    let rep = report(ReportArgs {
+        file: f.clone(),
+        baseline: None,
+        out: Some(dir.join("rep")),
+        skip_before: None,
+        allow_truncated: false,
+        no_figures: true,
+    })
+    .expect("report from the rest");
     assert_eq!(rep.kpis.samples, n);
     let md = std::fs::read_to_string(&rep.markdown).unwrap();
     assert!(md.contains("undecodable messages skipped") && md.contains("plant/state: 2 of"), "{md}");

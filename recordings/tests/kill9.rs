@@ -19,7 +19,17 @@ async fn a_killed_recorder_loses_at_most_the_last_second() {
     let topics = Topics::for_run(run);
     let file = scratch("kill9").join("k9.mcap");
     let mut child = Proc::new(env!("CARGO_BIN_EXE_hmc-recordings"))
-        .args(["record", "--endpoint", &format!("tcp/127.0.0.1:{port}"), "--run", run, "--scenario-timeout", "0.2", "--log", "warn"])
+        .args([
+            "record",
+            "--endpoint",
+            &format!("tcp/127.0.0.1:{port}"),
+            "--run",
+            run,
+            "--scenario-timeout",
+            "0.2",
+            "--log",
+            "warn",
+        ])
         .arg("--output")
         .arg(&file)
         .stdout(Stdio::null())
@@ -34,7 +44,8 @@ async fn a_killed_recorder_loses_at_most_the_last_second() {
         }
         assert!(Instant::now() < deadline, "recorder never came up");
     }
-    let states = hub.declare_publisher(topics.plant_state()).congestion_control(CongestionControl::Block).await.unwrap();
+    let states =
+        hub.declare_publisher(topics.plant_state()).congestion_control(CongestionControl::Block).await.unwrap();
     let mut sent_at = Vec::new();
     let mut tick = tokio::time::interval(Duration::from_millis(10));
     let start = Instant::now();
@@ -63,7 +74,11 @@ async fn a_killed_recorder_loses_at_most_the_last_second() {
     let m = recovered.len();
     if m < sent_at.len() {
         let lost_span = killed_at.duration_since(sent_at[m]);
-        assert!(lost_span <= Duration::from_secs(1), "lost the last {lost_span:?} (> 1 s): {m} of {} recovered", sent_at.len());
+        assert!(
+            lost_span <= Duration::from_secs(1),
+            "lost the last {lost_span:?} (> 1 s): {m} of {} recovered",
+            sent_at.len()
+        );
     }
     let py = python_check(&file, true);
     assert_eq!(py["per_topic"][format!("hmc/{run}/plant/state")].as_u64().unwrap(), m as u64, "{py}");
@@ -82,7 +97,11 @@ async fn a_killed_recorder_loses_at_most_the_last_second() {
         .output()
         .expect("python");
     let n: u64 = String::from_utf8_lossy(&sorted.stdout).trim().parse().unwrap_or_else(|_| {
-        panic!("python printed {:?} / {:?}", String::from_utf8_lossy(&sorted.stdout), String::from_utf8_lossy(&sorted.stderr))
+        panic!(
+            "python printed {:?} / {:?}",
+            String::from_utf8_lossy(&sorted.stdout),
+            String::from_utf8_lossy(&sorted.stderr)
+        )
     });
     assert_eq!(n, 0, "the default (sorted) NonSeekingReader: docs/recordings.md says 0 messages, got {n} of {m}");
 }

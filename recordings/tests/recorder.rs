@@ -43,7 +43,8 @@ async fn record_at(rate_hz: f64, n: u64, run: &str) -> (std::path::PathBuf, hmc_
     };
     let recorder = tokio::spawn(record_run(args));
     wait_alive(&hub, &topics.alive("recorder")).await;
-    let states = hub.declare_publisher(topics.plant_state()).congestion_control(CongestionControl::Block).await.unwrap();
+    let states =
+        hub.declare_publisher(topics.plant_state()).congestion_control(CongestionControl::Block).await.unwrap();
     let winds = hub.declare_publisher(topics.wind_loads()).congestion_control(CongestionControl::Block).await.unwrap();
     let status = hub.declare_publisher(topics.status()).congestion_control(CongestionControl::Block).await.unwrap();
     let dt = 0.01;
@@ -55,7 +56,11 @@ async fn record_at(rate_hz: f64, n: u64, run: &str) -> (std::path::PathBuf, hmc_
         winds.put(encode(&wind(k, dt))).await.unwrap();
     }
     status.put(encode(&support::status(0, n, dt, RunState::Finished))).await.unwrap();
-    let summary = tokio::time::timeout(Duration::from_secs(30), recorder).await.expect("recorder stops at the end of the run").unwrap().unwrap();
+    let summary = tokio::time::timeout(Duration::from_secs(30), recorder)
+        .await
+        .expect("recorder stops at the end of the run")
+        .unwrap()
+        .unwrap();
     (file, summary)
 }
 
@@ -91,6 +96,9 @@ async fn nothing_is_lost_at_the_reference_rate_and_at_ten_times_it() {
         assert_eq!(py["per_topic"][format!("hmc/{run}/wind/loads")], n);
         assert_eq!(py["messages"].as_u64().unwrap(), rec.total_messages());
         assert!(py["metadata"]["scenario"]["toml"].as_str().unwrap().contains("[run]"));
-        assert!(py["per_topic"][format!("hmc/{run}/heartbeat/recorder")].as_u64().unwrap() > 0, "the recorder records its own heartbeat");
+        assert!(
+            py["per_topic"][format!("hmc/{run}/heartbeat/recorder")].as_u64().unwrap() > 0,
+            "the recorder records its own heartbeat"
+        );
     }
 }

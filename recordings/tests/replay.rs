@@ -139,7 +139,8 @@ async fn replay_at_speed_one_of_a_60_s_recording_takes_60_s() {
 }
 
 async fn control(session: &zenoh::Session, req: &str) -> ReplayReply {
-    let replies = session.get("hmc/ctl/replay/control").payload(req.to_string()).timeout(Duration::from_secs(2)).await.unwrap();
+    let replies =
+        session.get("hmc/ctl/replay/control").payload(req.to_string()).timeout(Duration::from_secs(2)).await.unwrap();
     let r = replies.recv_async().await.expect("reply");
     serde_json::from_slice(&r.result().expect("ok reply").payload().to_bytes()).unwrap()
 }

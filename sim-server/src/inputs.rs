@@ -187,7 +187,11 @@ mod tests {
                         }
                     }
                     let (mut a, mut b) = (h.clone(), h.clone());
-                    assert_eq!(h.would_use_lockstep(s, k), a.offer_lockstep(cmd(s), k) == Verdict::Fresh, "lockstep {held:?} {updated} {s}");
+                    assert_eq!(
+                        h.would_use_lockstep(s, k),
+                        a.offer_lockstep(cmd(s), k) == Verdict::Fresh,
+                        "lockstep {held:?} {updated} {s}"
+                    );
                     assert_eq!(
                         h.would_use_realtime(s, k),
                         matches!(b.offer_realtime(cmd(s), k), Verdict::Fresh | Verdict::Late),

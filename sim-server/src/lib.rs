@@ -35,7 +35,9 @@ use std::time::Duration;
 use anyhow::{anyhow, Context, Result};
 use hmc_bus::{decode_unclassified, CommonArgs, InputStats, Mode, NodeHandle};
 use hmc_messages::scenario::Scenario;
-use hmc_messages::{decode, encode, Command, ControlReply, ControlRequest, HubMotion, RunState, Status, WindLoads, SCHEMA_VERSION};
+use hmc_messages::{
+    decode, encode, Command, ControlReply, ControlRequest, HubMotion, RunState, Status, WindLoads, SCHEMA_VERSION,
+};
 use zenoh::sample::SampleKind;
 use zenoh::Wait;
 
@@ -86,7 +88,11 @@ pub struct SimServerArgs {
 /// `--prefix`), else the scenario's `run.name`.
 pub fn run_id(args: &SimServerArgs, scenario: &Scenario) -> String {
     let z = &args.common.zenoh;
-    args.run_id.clone().or_else(|| z.run.clone()).or_else(|| z.prefix.clone()).unwrap_or_else(|| scenario.run.name.clone())
+    args.run_id
+        .clone()
+        .or_else(|| z.run.clone())
+        .or_else(|| z.prefix.clone())
+        .unwrap_or_else(|| scenario.run.name.clone())
 }
 
 /// Run the server with the plant of `hmc-plant` until the run ends. Errors when the run failed.
@@ -157,7 +163,8 @@ pub async fn serve(args: &SimServerArgs, scenario: Scenario, sim: Box<dyn Simula
             session
                 .declare_subscriber(topics.hub_motion())
                 .callback(move |sample| {
-                    if let Some(msg) = decode_unclassified::<HubMotion>(&stats, HUB_TOPIC, &sample.payload().to_bytes()) {
+                    if let Some(msg) = decode_unclassified::<HubMotion>(&stats, HUB_TOPIC, &sample.payload().to_bytes())
+                    {
                         let _ = hub_tx.send(msg);
                     }
                 })
@@ -209,13 +216,17 @@ pub async fn serve(args: &SimServerArgs, scenario: Scenario, sim: Box<dyn Simula
             let mut tick = tokio::time::interval(Duration::from_millis(ALIVE_REFRESH_MS));
             loop {
                 tick.tick().await;
-                let Ok(replies) = session.liveliness().get(topics.alive_all()).timeout(Duration::from_millis(500)).await else {
+                let Ok(replies) =
+                    session.liveliness().get(topics.alive_all()).timeout(Duration::from_millis(500)).await
+                else {
                     continue;
                 };
                 let mut now = BTreeSet::new();
                 while let Ok(r) = replies.recv_async().await {
                     if let Ok(sample) = r.result() {
-                        if let Some(name) = topics.relative(sample.key_expr().as_str()).and_then(|r| r.strip_prefix("alive/")) {
+                        if let Some(name) =
+                            topics.relative(sample.key_expr().as_str()).and_then(|r| r.strip_prefix("alive/"))
+                        {
                             now.insert(name.to_string());
                         }
                     }
@@ -273,18 +284,8 @@ pub async fn serve(args: &SimServerArgs, scenario: Scenario, sim: Box<dyn Simula
     // The stepping thread.
     let pubs = stepper::publishers(&session, &topics, scenario.run.pacing)?;
     let expect = Expectations::from_scenario(&scenario, &args.require);
-    let stepper = Stepper::new(
-        scenario,
-        run_id,
-        sim,
-        pubs,
-        rx,
-        stats.clone(),
-        alive,
-        control.clone(),
-        expect,
-        args.progress,
-    );
+    let stepper =
+        Stepper::new(scenario, run_id, sim, pubs, rx, stats.clone(), alive, control.clone(), expect, args.progress);
     let stepper = if _hub_sub.is_some() { stepper.with_hub_input(hub_rx) } else { stepper };
     let (done_tx, done_rx) = tokio::sync::oneshot::channel();
     std::thread::Builder::new()
@@ -315,7 +316,8 @@ pub async fn serve(args: &SimServerArgs, scenario: Scenario, sim: Box<dyn Simula
     }
     // Let every node see the final status, then leave the bus.
     tokio::time::sleep(Duration::from_millis(LINGER_MS)).await;
-    let _ = session.put(topics.status(), encode(&status)).congestion_control(zenoh::qos::CongestionControl::Block).wait();
+    let _ =
+        session.put(topics.status(), encode(&status)).congestion_control(zenoh::qos::CongestionControl::Block).wait();
     node.close().await;
     control_task.abort();
     refresh_task.abort();
@@ -330,7 +332,8 @@ pub async fn serve(args: &SimServerArgs, scenario: Scenario, sim: Box<dyn Simula
 async fn wait_for_nodes_to_leave(session: &zenoh::Session, topics: &hmc_messages::Topics) {
     let end = tokio::time::Instant::now() + Duration::from_millis(HUB_LINGER_MAX_MS);
     while tokio::time::Instant::now() < end {
-        let Ok(replies) = session.liveliness().get(topics.alive("*")).timeout(Duration::from_millis(HUB_POLL_MS)).await else {
+        let Ok(replies) = session.liveliness().get(topics.alive("*")).timeout(Duration::from_millis(HUB_POLL_MS)).await
+        else {
             return;
         };
         let mut others = 0;
@@ -348,7 +351,10 @@ async fn wait_for_nodes_to_leave(session: &zenoh::Session, topics: &hmc_messages
 /// Print the end-of-run summary (stdout).
 pub fn print_summary(s: &Status) {
     let t = &s.timing;
-    println!("sim-server: run {} {:?} at step {} (t = {:.2} s of {:.2} s), {:?}", s.run_id, s.state, s.step, s.sim_time, s.duration, s.pacing);
+    println!(
+        "sim-server: run {} {:?} at step {} (t = {:.2} s of {:.2} s), {:?}",
+        s.run_id, s.state, s.step, s.sim_time, s.duration, s.pacing
+    );
     if let Some(e) = &s.error {
         println!("  error: {e}");
     }

@@ -15,8 +15,8 @@ use hmc_messages::scenario::controller::ControllerKind;
 use hmc_messages::scenario::run::OnNodeLoss;
 use hmc_messages::scenario::Scenario;
 use hmc_messages::{
-    encode, Clock, Command, HubMotion, Pacing, PlantState, RejectReason, Rejection, RunState, Status, Timing, WindLoads,
-    SCHEMA_VERSION,
+    encode, Clock, Command, HubMotion, Pacing, PlantState, RejectReason, Rejection, RunState, Status, Timing,
+    WindLoads, SCHEMA_VERSION,
 };
 use zenoh::Wait;
 
@@ -59,7 +59,11 @@ pub struct Publishers {
 /// Build the publishers: plant state express (no batching) and, in lockstep, blocking under congestion so
 /// that a slow subscriber (the recorder) never loses a state; in real time dropping, so the server never
 /// blocks on a peer.
-pub fn publishers(session: &zenoh::Session, topics: &hmc_messages::Topics, pacing: Pacing) -> anyhow::Result<Publishers> {
+pub fn publishers(
+    session: &zenoh::Session,
+    topics: &hmc_messages::Topics,
+    pacing: Pacing,
+) -> anyhow::Result<Publishers> {
     let cc = hmc_bus::data_congestion(pacing);
     let declare = |key: String, express: bool| {
         session
@@ -724,7 +728,11 @@ impl Stepper {
     fn wait_for_answers(&mut self, first: bool, consume: bool) -> Result<(), Halt> {
         let k = self.step;
         let run = &self.scenario.run;
-        let timeout = Duration::from_secs_f64(if first { run.startup_timeout.max(run.lockstep_timeout) } else { run.lockstep_timeout });
+        let timeout = Duration::from_secs_f64(if first {
+            run.startup_timeout.max(run.lockstep_timeout)
+        } else {
+            run.lockstep_timeout
+        });
         let on_loss = run.on_node_loss;
         let shown = if first { RunState::Idle } else { RunState::Running };
         let before = self.stats.snapshot();
@@ -793,12 +801,22 @@ impl Stepper {
     /// Why the answers to the current state did not come, naming the nodes: "did not answer" for a node
     /// that sent nothing since the wait began, what became of its messages for one whose every message
     /// was refused (rejected, or valid but answering another step).
-    fn no_answer_text(&self, have_wind: bool, have_cmd: bool, before: &[hmc_messages::InputCounters], timeout: Duration) -> String {
+    fn no_answer_text(
+        &self,
+        have_wind: bool,
+        have_cmd: bool,
+        before: &[hmc_messages::InputCounters],
+        timeout: Duration,
+    ) -> String {
         let now = self.stats.snapshot();
-        let find = |list: &[hmc_messages::InputCounters], topic: &str| list.iter().find(|c| c.topic == topic).cloned().unwrap_or_default();
+        let find = |list: &[hmc_messages::InputCounters], topic: &str| {
+            list.iter().find(|c| c.topic == topic).cloned().unwrap_or_default()
+        };
         let mut silent: Vec<&str> = Vec::new();
         let mut refused: Vec<String> = Vec::new();
-        for (have, topic, name) in [(have_wind, WIND_TOPIC, "wind-node"), (have_cmd, COMMAND_TOPIC, self.expect.controller_name.as_str())] {
+        for (have, topic, name) in
+            [(have_wind, WIND_TOPIC, "wind-node"), (have_cmd, COMMAND_TOPIC, self.expect.controller_name.as_str())]
+        {
             if have {
                 continue;
             }
@@ -829,7 +847,12 @@ impl Stepper {
             Pacing::Lockstep => "lockstep",
             Pacing::RealTime => "real time, first exchange",
         };
-        let what = format!("plant state step {} (t = {:.3} s) within {:.3} s", self.step, self.sim_time(), timeout.as_secs_f64());
+        let what = format!(
+            "plant state step {} (t = {:.3} s) within {:.3} s",
+            self.step,
+            self.sim_time(),
+            timeout.as_secs_f64()
+        );
         let mut text = if silent.is_empty() {
             format!("{pacing}: no valid answer to {what}: {}", refused.join("; "))
         } else {
@@ -853,7 +876,9 @@ impl Stepper {
         set_timer_slack();
         match set_realtime_priority() {
             Ok(()) => tracing::info!("stepping thread: SCHED_FIFO priority {RT_PRIORITY}"),
-            Err(e) => tracing::info!("stepping thread: no real-time priority ({e}); jitter depends on the machine's load"),
+            Err(e) => {
+                tracing::info!("stepping thread: no real-time priority ({e}); jitter depends on the machine's load")
+            }
         }
         let n = self.scenario.run.exchanges();
         let period = Duration::from_secs_f64(self.dt() / self.scenario.run.real_time_factor);

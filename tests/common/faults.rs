@@ -267,7 +267,13 @@ impl Run {
     }
     pub fn respawn(&self, name: &str) -> Proc {
         match name {
-            "recorder" => spawn(&self.net, "recorder-2", "recorder", &self.sets, &["-o".into(), self.dir.join("run-2.mcap").display().to_string()]),
+            "recorder" => spawn(
+                &self.net,
+                "recorder-2",
+                "recorder",
+                &self.sets,
+                &["-o".into(), self.dir.join("run-2.mcap").display().to_string()],
+            ),
             n => spawn(&self.net, &format!("{n}-2"), n, &self.sets, &[]),
         }
     }
@@ -299,4 +305,3 @@ pub fn advances(w: &Watch, n: usize, timeout: Duration) -> bool {
     let c0 = w.count();
     poll(timeout, || w.count() >= c0 + n)
 }
-

@@ -168,7 +168,11 @@ pub fn wait_until(timeout: Duration, what: &str, mut f: impl FnMut() -> bool) {
 }
 
 /// Send a control request to sim-server's `sim/control` and decode the reply (bounded by 5 s).
-pub async fn control(session: &zenoh::Session, topics: &hmc_messages::Topics, request: &str) -> hmc_messages::ControlReply {
+pub async fn control(
+    session: &zenoh::Session,
+    topics: &hmc_messages::Topics,
+    request: &str,
+) -> hmc_messages::ControlReply {
     let replies = session
         .get(topics.control())
         .payload(format!("{{\"request\":\"{request}\"}}"))

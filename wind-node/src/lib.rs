@@ -45,14 +45,14 @@ pub fn hub_source(scenario: &hmc_messages::scenario::Scenario) -> Result<Option<
     let text = match scenario.hub.source {
         hmc_messages::scenario::HubSource::File => {
             let path = std::path::Path::new(&scenario.hub.file);
-            Some(
-                hmc_messages::read_text_bounded(path, hmc_messages::MAX_TEXT_FILE_BYTES)
-                    .with_context(|| format!("cannot read the hub trajectory `{}` (scenario key hub.file)", path.display()))?,
-            )
+            Some(hmc_messages::read_text_bounded(path, hmc_messages::MAX_TEXT_FILE_BYTES).with_context(|| {
+                format!("cannot read the hub trajectory `{}` (scenario key hub.file)", path.display())
+            })?)
         }
         _ => None,
     };
-    hmc_hub::HubMotionSource::from_scenario(scenario, text.as_deref()).map_err(|e| anyhow!("{e} (scenario section [hub], docs/scenario.md)"))
+    hmc_hub::HubMotionSource::from_scenario(scenario, text.as_deref())
+        .map_err(|e| anyhow!("{e} (scenario section [hub], docs/scenario.md)"))
 }
 
 /// The moving hub while the node runs: the source, the step its state is at, and the payload sequence.
@@ -82,7 +82,11 @@ impl HubRunner {
         let t = k as f64 * dt;
         if !self.warned_end && self.source.ended(t) {
             self.warned_end = true;
-            tracing::warn!(t, file = self.scenario.hub.file, "the hub trajectory ended: the hub holds its last sample from here");
+            tracing::warn!(
+                t,
+                file = self.scenario.hub.file,
+                "the hub trajectory ended: the hub holds its last sample from here"
+            );
         }
         let msg = hmc_hub::message(self.seq, k, t, self.source.name(), self.nominal, &kin);
         self.seq += 1;
@@ -117,7 +121,14 @@ pub async fn run(args: WindNodeArgs) -> Result<()> {
                     "hub tower model ready"
                 );
             }
-            Some(HubRunner { nominal: hmc_hub::nominal_hub(&scenario), source, scenario: scenario.clone(), at_step: 0, seq: 0, warned_end: false })
+            Some(HubRunner {
+                nominal: hmc_hub::nominal_hub(&scenario),
+                source,
+                scenario: scenario.clone(),
+                at_step: 0,
+                seq: 0,
+                warned_end: false,
+            })
         }
         None => None,
     };
@@ -131,11 +142,18 @@ pub async fn run(args: WindNodeArgs) -> Result<()> {
         .congestion_control(cc)
         .await
         .map_err(hmc_bus::zerr("declare wind/loads"))?;
-    let hub_pub =
-        session.declare_publisher(topics.hub_wind()).congestion_control(cc).await.map_err(hmc_bus::zerr("declare wind/hub"))?;
+    let hub_pub = session
+        .declare_publisher(topics.hub_wind())
+        .congestion_control(cc)
+        .await
+        .map_err(hmc_bus::zerr("declare wind/hub"))?;
     let hub_motion_pub = match &hub {
         Some(_) => Some(
-            session.declare_publisher(topics.hub_motion()).congestion_control(cc).await.map_err(hmc_bus::zerr("declare hub/motion"))?,
+            session
+                .declare_publisher(topics.hub_motion())
+                .congestion_control(cc)
+                .await
+                .map_err(hmc_bus::zerr("declare hub/motion"))?,
         ),
         None => None,
     };

@@ -23,7 +23,8 @@ fn wait_exit(child: &mut std::process::Child, timeout: Duration) -> Option<std::
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn answers_a_plant_state_with_loads_for_the_same_step_and_exits_with_the_run() {
     let endpoint = format!("tcp/127.0.0.1:{}", free_port());
-    let args = ZenohArgs { endpoint: endpoint.clone(), mode: Some(Mode::Router), zenoh_config: None, run: None, prefix: None };
+    let args =
+        ZenohArgs { endpoint: endpoint.clone(), mode: Some(Mode::Router), zenoh_config: None, run: None, prefix: None };
     let router = zenoh::open(hmc_bus::zenoh_config(&args, Mode::Router).expect("config")).await.expect("router");
     let topics = Topics::for_run("windtest");
     let loads_sub = router.declare_subscriber(topics.wind_loads()).await.expect("sub");
@@ -39,11 +40,21 @@ async fn answers_a_plant_state_with_loads_for_the_same_step_and_exits_with_the_r
         .expect("spawn wind-node");
 
     // Ready when its liveliness token appears (the field is built before it is declared).
-    tokio::time::timeout(Duration::from_secs(30), alive.recv_async()).await.expect("wind-node alive in 30 s").expect("token");
+    tokio::time::timeout(Duration::from_secs(30), alive.recv_async())
+        .await
+        .expect("wind-node alive in 30 s")
+        .expect("token");
     // Let the node's subscription on plant/state propagate to the router.
     tokio::time::sleep(Duration::from_millis(300)).await;
 
-    let mut state = PlantState { schema_version: SCHEMA_VERSION, step: 42, seq: 42, sim_time: 0.42, configuration: "hmc".into(), ..Default::default() };
+    let mut state = PlantState {
+        schema_version: SCHEMA_VERSION,
+        step: 42,
+        seq: 42,
+        sim_time: 0.42,
+        configuration: "hmc".into(),
+        ..Default::default()
+    };
     state.bodies.blade.position = [41.87, 0.0, 150.0];
     state.bodies.blade.quaternion = [1.0, 0.0, 0.0, 0.0];
     state.bodies.lower_block.quaternion = [1.0, 0.0, 0.0, 0.0];
@@ -57,7 +68,10 @@ async fn answers_a_plant_state_with_loads_for_the_same_step_and_exits_with_the_r
     router.put(topics.plant_state(), b"garbage".to_vec()).await.expect("put garbage");
     router.put(topics.plant_state(), hmc_messages::encode(&state)).await.expect("put state");
 
-    let sample = tokio::time::timeout(Duration::from_secs(10), loads_sub.recv_async()).await.expect("loads in 10 s").expect("sample");
+    let sample = tokio::time::timeout(Duration::from_secs(10), loads_sub.recv_async())
+        .await
+        .expect("loads in 10 s")
+        .expect("sample");
     let loads: WindLoads = hmc_messages::decode(&sample.payload().to_bytes()).expect("valid WindLoads");
     assert_eq!(loads.step, 42);
     assert_eq!(loads.seq, 0, "the node's own sequence starts at 0");
@@ -65,7 +79,10 @@ async fn answers_a_plant_state_with_loads_for_the_same_step_and_exits_with_the_r
     // Steady 15 m/s on the blade at β₀ = 7°: downwind drag and upward lift (see the hmc-wind aero tests).
     assert!(loads.force[0] > 0.0 && loads.force[2] > 0.0, "{:?}", loads.force);
     assert!(loads.vanes.is_none());
-    let hub = tokio::time::timeout(Duration::from_secs(10), hub_sub.recv_async()).await.expect("hub in 10 s").expect("sample");
+    let hub = tokio::time::timeout(Duration::from_secs(10), hub_sub.recv_async())
+        .await
+        .expect("hub in 10 s")
+        .expect("sample");
     let hub: HubWind = hmc_messages::decode(&hub.payload().to_bytes()).expect("valid HubWind");
     assert_eq!((hub.step, hub.speed), (42, 15.0));
 
@@ -101,7 +118,14 @@ async fn answers_a_plant_state_with_loads_for_the_same_step_and_exits_with_the_r
 #[test]
 fn a_missing_bts_file_is_a_clear_error_and_a_non_zero_exit() {
     let out = Command::new(env!("CARGO_BIN_EXE_wind-node"))
-        .args(["--endpoint", "tcp/127.0.0.1:9", "--set", "wind.model=\"bts\"", "--set", "wind.bts_file=\"/nonexistent/box.bts\""])
+        .args([
+            "--endpoint",
+            "tcp/127.0.0.1:9",
+            "--set",
+            "wind.model=\"bts\"",
+            "--set",
+            "wind.bts_file=\"/nonexistent/box.bts\"",
+        ])
         .output()
         .expect("run wind-node");
     assert!(!out.status.success());

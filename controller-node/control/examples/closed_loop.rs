@@ -35,7 +35,9 @@ struct Kpi {
 
 impl Kpi {
     fn add(&mut self, s: &PlantState, skip: f64) {
-        if std::env::var_os("HMC_TRACE").is_some() && s.step % std::env::var("HMC_TRACE_EVERY").ok().and_then(|v| v.parse().ok()).unwrap_or(100u64) == 0 {
+        if std::env::var_os("HMC_TRACE").is_some()
+            && s.step % std::env::var("HMC_TRACE_EVERY").ok().and_then(|v| v.parse().ok()).unwrap_or(100u64) == 0
+        {
             let a = &s.actuators;
             eprintln!(
                 "t {:6.1} yaw {:+.2}° err [{:+.3} {:+.3} {:+.3}] xy [{:+.3} {:+.3}] gyro θ {:+6.1}° θ̇ {:+.3} cog {:+.3} F_cog {:+.0} flags {}{}{}",
@@ -95,7 +97,10 @@ fn run(s: &Scenario, skip: f64) -> anyhow::Result<Kpi> {
         let l = aero.loads(&field, st);
         *last_loads.borrow_mut() = Some(l.clone());
         if trace && st.step % 100 == 0 {
-            eprintln!("wind t {:6.1} F [{:+.0} {:+.0} {:+.0}] M [{:+.0} {:+.0} {:+.0}]", st.sim_time, l.force[0], l.force[1], l.force[2], l.moment[0], l.moment[1], l.moment[2]);
+            eprintln!(
+                "wind t {:6.1} F [{:+.0} {:+.0} {:+.0}] M [{:+.0} {:+.0} {:+.0}]",
+                st.sim_time, l.force[0], l.force[1], l.force[2], l.moment[0], l.moment[1], l.moment[2]
+            );
         }
         l
     };
@@ -106,8 +111,7 @@ fn run(s: &Scenario, skip: f64) -> anyhow::Result<Kpi> {
         }
         controller.update(st)
     };
-    hmc_plant::runner::run(&model, wind, control, |st| kpi.add(st, skip))
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    hmc_plant::runner::run(&model, wind, control, |st| kpi.add(st, skip)).map_err(|e| anyhow::anyhow!("{e}"))?;
     kpi.wall_s = t0.elapsed().as_secs_f64();
     if kpi.samples > 0 {
         kpi.mean_power /= kpi.samples as f64;
@@ -150,7 +154,9 @@ fn main() -> anyhow::Result<()> {
         let kb = run(&b, skip)?;
         let mut h = base.clone();
         h.run.seed = *seed;
-        if std::env::var_os("KEEP_CFG").is_none() { h.plant.configuration = Configuration::Hmc; }
+        if std::env::var_os("KEEP_CFG").is_none() {
+            h.plant.configuration = Configuration::Hmc;
+        }
         h.controller.kind = ControllerKind::Hmc;
         let kh = run(&h, skip)?;
         let red_rad = 100.0 * (1.0 - kh.max_radial / kb.max_radial);

@@ -8,12 +8,21 @@ use hmc_control::design::PidGains;
 
 fn main() {
     let p = LinearParams::default();
-    println!("phi_t = {:.4}, valve tau = {:.4} s, K_v = {:.4e} N m/rad, K_gy = {:.4e} N m s/rad", p.phi_t(), p.valve_tau(), p.vane_gain(), p.gyro_gain());
+    println!(
+        "phi_t = {:.4}, valve tau = {:.4} s, K_v = {:.4e} N m/rad, K_gy = {:.4e} N m s/rad",
+        p.phi_t(),
+        p.valve_tau(),
+        p.vane_gain(),
+        p.gyro_gain()
+    );
     for m in ModelKind::ALL {
         let ss = m.build(&p);
         println!("== {} ==", m.name());
         for pole in ss.poles().iter().filter(|p| p.value.im >= 0.0) {
-            println!("  pole {:>9.3} {:>+9.3}i  zeta {:.3}  f {:.3} Hz", pole.value.re, pole.value.im, pole.damping, pole.frequency_hz);
+            println!(
+                "  pole {:>9.3} {:>+9.3}i  zeta {:.3}  f {:.3} Hz",
+                pole.value.re, pole.value.im, pole.damping, pole.frequency_hz
+            );
         }
         if let Ok(modes) = ss.eigenmodes(m.coordinates()) {
             for mode in modes {
@@ -28,7 +37,14 @@ fn main() {
             match ss.analyse_loop(0, 0, &pid, 1e-4, 50.0, 500) {
                 Ok(a) => println!(
                     "  PID {:?}: stable {} marginal {} GM {:?} dB @ {:?} Hz, PM {:?} deg @ {:?} Hz, BW {:?} Hz",
-                    pid, a.stable, a.marginal, a.gain_margin_db, a.phase_crossover_hz, a.phase_margin_deg, a.gain_crossover_hz, a.bandwidth_hz
+                    pid,
+                    a.stable,
+                    a.marginal,
+                    a.gain_margin_db,
+                    a.phase_crossover_hz,
+                    a.phase_margin_deg,
+                    a.gain_crossover_hz,
+                    a.bandwidth_hz
                 ),
                 Err(e) => println!("  PID {pid:?}: {e}"),
             }

@@ -176,7 +176,9 @@ fn main() -> anyhow::Result<()> {
     let mut notches: Vec<(f64, f64, f64)> = Vec::new();
     let mut overrides = vec!["wind.model=\"steady\"".to_string()];
     let mut args = std::env::args().skip(1);
-    let list = |v: String| -> anyhow::Result<Vec<f64>> { Ok(v.split(',').map(|x| x.trim().parse()).collect::<Result<_, _>>()?) };
+    let list = |v: String| -> anyhow::Result<Vec<f64>> {
+        Ok(v.split(',').map(|x| x.trim().parse()).collect::<Result<_, _>>()?)
+    };
     while let Some(a) = args.next() {
         let mut val = || args.next().ok_or_else(|| anyhow::anyhow!("{a} needs a value"));
         match a.as_str() {
@@ -236,20 +238,73 @@ fn main() -> anyhow::Result<()> {
         st.act.gyro.angle += d;
         st.act.gyro.motor_angle += d;
         let lin = hmc_plant::linearise::linearise(&model, &st);
-        let find = |names: &[String], key: &str| names.iter().position(|n| n.starts_with(key)).ok_or_else(|| anyhow::anyhow!("no {key} in {names:?}"));
-        let out = |key: &str| -> anyhow::Result<DVector<f64>> { Ok(lin.c.row(find(&lin.output_names, key)?).transpose()) };
+        let find = |names: &[String], key: &str| {
+            names.iter().position(|n| n.starts_with(key)).ok_or_else(|| anyhow::anyhow!("no {key} in {names:?}"))
+        };
+        let out =
+            |key: &str| -> anyhow::Result<DVector<f64>> { Ok(lin.c.row(find(&lin.output_names, key)?).transpose()) };
         let (sg, cg) = obs.measurement.blade_yaw.sin_cos();
         let (rx, ry, rz, ga) = (out("root x")?, out("root y")?, out("root z")?, out("gyro.angle")?);
         let all = [
-            Loop { name: "x", row: -(&rx * cg + &ry * sg), input: find(&lin.input_names, "xy_table[0]")?, pid: c.xy_table.clone(), notches: notches.clone(), hp: None },
-            Loop { name: "y", row: -(&ry * cg - &rx * sg), input: find(&lin.input_names, "xy_table[1]")?, pid: c.xy_table_y.clone(), notches: vec![], hp: None },
-            Loop { name: "gyro", row: &rz / c.root_lever_arm, input: find(&lin.input_names, "gyro_rate")?, pid: c.gyroscope.clone(), notches: vec![], hp: None },
-            Loop { name: "cog", row: -ga, input: find(&lin.input_names, "cog_shift")?, pid: c.cog_shift.clone(), notches: vec![], hp: None },
+            Loop {
+                name: "x",
+                row: -(&rx * cg + &ry * sg),
+                input: find(&lin.input_names, "xy_table[0]")?,
+                pid: c.xy_table.clone(),
+                notches: notches.clone(),
+                hp: None,
+            },
+            Loop {
+                name: "y",
+                row: -(&ry * cg - &rx * sg),
+                input: find(&lin.input_names, "xy_table[1]")?,
+                pid: c.xy_table_y.clone(),
+                notches: vec![],
+                hp: None,
+            },
+            Loop {
+                name: "gyro",
+                row: &rz / c.root_lever_arm,
+                input: find(&lin.input_names, "gyro_rate")?,
+                pid: c.gyroscope.clone(),
+                notches: vec![],
+                hp: None,
+            },
+            Loop {
+                name: "cog",
+                row: -ga,
+                input: find(&lin.input_names, "cog_shift")?,
+                pid: c.cog_shift.clone(),
+                notches: vec![],
+                hp: None,
+            },
         ];
-        let pure = |kp: f64| PidParams { kp, ti: 0.0, td: 0.0, derivative_filter: 10.0, output_limit: 1.0, rate_limit: 1.0, tracking_time: 0.0 };
+        let pure = |kp: f64| PidParams {
+            kp,
+            ti: 0.0,
+            td: 0.0,
+            derivative_filter: 10.0,
+            output_limit: 1.0,
+            rate_limit: 1.0,
+            tracking_time: 0.0,
+        };
         let extra = [
-            Loop { name: "yawrate", row: out("blade yaw rate")?, input: find(&lin.input_names, "xy_table[0]")?, pid: pure(yawrate_gain), notches: vec![], hp: None },
-            Loop { name: "yaw", row: out("blade yaw [")?, input: find(&lin.input_names, "xy_table[0]")?, pid: pure(yaw_gain), notches: vec![], hp: None },
+            Loop {
+                name: "yawrate",
+                row: out("blade yaw rate")?,
+                input: find(&lin.input_names, "xy_table[0]")?,
+                pid: pure(yawrate_gain),
+                notches: vec![],
+                hp: None,
+            },
+            Loop {
+                name: "yaw",
+                row: out("blade yaw [")?,
+                input: find(&lin.input_names, "xy_table[0]")?,
+                pid: pure(yaw_gain),
+                notches: vec![],
+                hp: None,
+            },
         ];
         let mut chosen: Vec<&Loop> = all.iter().filter(|l| loop_names.iter().any(|n| n == l.name)).collect();
         let mut sl = Vec::new();
@@ -257,7 +312,14 @@ fn main() -> anyhow::Result<()> {
             let i = find(&lin.state_names, name)?;
             let mut row = DVector::zeros(lin.a.nrows());
             row[i] = 1.0;
-            sl.push(Loop { name: "state", row, input: find(&lin.input_names, input)?, pid: pure(*gain), notches: vec![], hp: None });
+            sl.push(Loop {
+                name: "state",
+                row,
+                input: find(&lin.input_names, input)?,
+                pid: pure(*gain),
+                notches: vec![],
+                hp: None,
+            });
         }
         chosen.extend(sl.iter());
         if yawrate_gain != 0.0 {
@@ -267,13 +329,34 @@ fn main() -> anyhow::Result<()> {
             chosen.push(&extra[1]);
         }
         // The yaw part of the x error, high-passed: the x PID sees ℓ·HP(γ) added back (e_x + ℓγ_HP).
-        let yawhp = Loop { name: "yawhp", row: out("blade yaw [")?, input: find(&lin.input_names, "xy_table[0]")?, pid: c.xy_table.clone(), notches: notches.clone(), hp: Some((yaw_hp.0, yaw_hp.1)) };
+        let yawhp = Loop {
+            name: "yawhp",
+            row: out("blade yaw [")?,
+            input: find(&lin.input_names, "xy_table[0]")?,
+            pid: c.xy_table.clone(),
+            notches: notches.clone(),
+            hp: Some((yaw_hp.0, yaw_hp.1)),
+        };
         if yaw_hp.1 != 0.0 {
             chosen.push(&yawhp);
         }
         // With `--yawnotch`: the yaw part reaches the x PID through the notch only: e_x + ℓγ − ℓ N(s) γ.
-        let yawn = Loop { name: "yawnotch", row: out("blade yaw [")?, input: find(&lin.input_names, "xy_table[0]")?, pid: c.xy_table.clone(), notches: yaw_notch.clone(), hp: Some((1e-6, -c.root_lever_arm)) };
-        let yawall = Loop { name: "yawall", row: out("blade yaw [")?, input: find(&lin.input_names, "xy_table[0]")?, pid: c.xy_table.clone(), notches: vec![], hp: Some((1e-6, c.root_lever_arm)) };
+        let yawn = Loop {
+            name: "yawnotch",
+            row: out("blade yaw [")?,
+            input: find(&lin.input_names, "xy_table[0]")?,
+            pid: c.xy_table.clone(),
+            notches: yaw_notch.clone(),
+            hp: Some((1e-6, -c.root_lever_arm)),
+        };
+        let yawall = Loop {
+            name: "yawall",
+            row: out("blade yaw [")?,
+            input: find(&lin.input_names, "xy_table[0]")?,
+            pid: c.xy_table.clone(),
+            notches: vec![],
+            hp: Some((1e-6, c.root_lever_arm)),
+        };
         if !yaw_notch.is_empty() {
             chosen.push(&yawn);
             chosen.push(&yawall);
@@ -285,12 +368,19 @@ fn main() -> anyhow::Result<()> {
         let unstable = ev.iter().filter(|e| e.re > 1e-6).count();
         println!("θ₀ = {th:5.1}°  loops {loop_names:?}: {unstable} unstable eigenvalue(s); least damped:");
         for e in ev.iter().filter(|e| e.norm() > 1e-4).take(5) {
-            println!("    σ = {:+.4} 1/s, f = {:.4} Hz, ζ = {:+.4}", e.re, e.im / (2.0 * std::f64::consts::PI), zeta(e));
+            println!(
+                "    σ = {:+.4} 1/s, f = {:.4} Hz, ζ = {:+.4}",
+                e.re,
+                e.im / (2.0 * std::f64::consts::PI),
+                zeta(e)
+            );
             if shapes && e.re > 1e-6 {
                 // Mode shape by inverse iteration, displacements only, normalised to the largest.
                 let n = acl.nrows();
                 let shift = *e + Complex::new(1e-9, 0.0);
-                let m = DMatrix::from_fn(n, n, |i, j| Complex::new(acl[(i, j)], 0.0) - if i == j { shift } else { Complex::new(0.0, 0.0) });
+                let m = DMatrix::from_fn(n, n, |i, j| {
+                    Complex::new(acl[(i, j)], 0.0) - if i == j { shift } else { Complex::new(0.0, 0.0) }
+                });
                 let lu = m.lu();
                 let mut v = DVector::from_element(n, Complex::new(1.0, 0.0));
                 for _ in 0..3 {
@@ -302,10 +392,17 @@ fn main() -> anyhow::Result<()> {
                 let big = (0..nd).map(|i| v[i].norm()).fold(0.0, f64::max);
                 let mut idx: Vec<usize> = (0..nd).collect();
                 idx.sort_by(|a, b| v[*b].norm().total_cmp(&v[*a].norm()));
-                let line: Vec<String> = idx.iter().take(14).map(|&i| format!("{} {:.2}∠{:.0}°", lin.state_names[i], v[i].norm() / big, v[i].arg().to_degrees())).collect();
+                let line: Vec<String> = idx
+                    .iter()
+                    .take(14)
+                    .map(|&i| {
+                        format!("{} {:.2}∠{:.0}°", lin.state_names[i], v[i].norm() / big, v[i].arg().to_degrees())
+                    })
+                    .collect();
                 println!("      shape: {}", line.join(", "));
                 let na = lin.state_names.len();
-                let acts: Vec<String> = (2 * nd..na).map(|i| format!("{} {:.2e}", lin.state_names[i], v[i].norm() / big)).collect();
+                let acts: Vec<String> =
+                    (2 * nd..na).map(|i| format!("{} {:.2e}", lin.state_names[i], v[i].norm() / big)).collect();
                 println!("      actuators (per unit of the largest displacement): {}", acts.join(", "));
             }
         }
@@ -319,7 +416,10 @@ fn main() -> anyhow::Result<()> {
             let mut eo = DVector::zeros(n);
             eo.rows_mut(0, l.row.len()).copy_from(&l.row);
             let g = |w: f64| -> Complex<f64> {
-                let m = DMatrix::from_fn(n, n, |i, j| Complex::new(if i == j { 0.0 } else { 0.0 }, if i == j { w } else { 0.0 }) - Complex::new(ao[(i, j)], 0.0));
+                let m = DMatrix::from_fn(n, n, |i, j| {
+                    Complex::new(if i == j { 0.0 } else { 0.0 }, if i == j { w } else { 0.0 })
+                        - Complex::new(ao[(i, j)], 0.0)
+                });
                 let rhs = DVector::from_fn(n, |i, _| Complex::new(bo[i], 0.0));
                 let x = m.lu().solve(&rhs).unwrap_or_else(|| DVector::zeros(n));
                 (0..n).map(|i| x[i] * eo[i]).sum::<Complex<f64>>()
@@ -339,7 +439,10 @@ fn main() -> anyhow::Result<()> {
                 if let Some((_, pm)) = prev {
                     if (pm - 1.0) * (v.norm() - 1.0) < 0.0 {
                         let pmarg = 180.0 + v.arg().to_degrees();
-                        println!("    |L| = 1 at {f:.4} Hz: phase margin {:.0}°", if pmarg > 180.0 { pmarg - 360.0 } else { pmarg });
+                        println!(
+                            "    |L| = 1 at {f:.4} Hz: phase margin {:.0}°",
+                            if pmarg > 180.0 { pmarg - 360.0 } else { pmarg }
+                        );
                     }
                 }
                 prev = Some((f, v.norm()));

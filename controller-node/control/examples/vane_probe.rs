@@ -69,7 +69,9 @@ fn main() -> anyhow::Result<()> {
     .map(String::from)
     .to_vec();
     let mut args = std::env::args().skip(1);
-    let list = |v: String| -> anyhow::Result<Vec<f64>> { Ok(v.split(',').map(|x| x.trim().parse()).collect::<Result<_, _>>()?) };
+    let list = |v: String| -> anyhow::Result<Vec<f64>> {
+        Ok(v.split(',').map(|x| x.trim().parse()).collect::<Result<_, _>>()?)
+    };
     while let Some(a) = args.next() {
         let mut val = || args.next().ok_or_else(|| anyhow::anyhow!("{a} needs a value"));
         match a.as_str() {
@@ -114,11 +116,18 @@ fn main() -> anyhow::Result<()> {
             w
         };
         let lin = hmc_plant::linearise::linearise_with_loads(&model, &op, &loads);
-        let find = |names: &[String], key: &str| names.iter().position(|n| n.starts_with(key)).ok_or_else(|| anyhow::anyhow!("no {key} in {names:?}"));
-        let row = |key: &str| -> anyhow::Result<DVector<f64>> { Ok(lin.c.row(find(&lin.output_names, key)?).transpose()) };
+        let find = |names: &[String], key: &str| {
+            names.iter().position(|n| n.starts_with(key)).ok_or_else(|| anyhow::anyhow!("no {key} in {names:?}"))
+        };
+        let row =
+            |key: &str| -> anyhow::Result<DVector<f64>> { Ok(lin.c.row(find(&lin.output_names, key)?).transpose()) };
         let (sg, cg) = obs.measurement.blade_yaw.sin_cos();
         // y such that the PID's input is e = −y: σ·(root − hub)_x^h/ℓ, or σ·γ.
-        let y = if measure == "root" { (&row("root x")? * cg + &row("root y")? * sg) * (sigma / ell) } else { row("blade yaw [")? * sigma };
+        let y = if measure == "root" {
+            (&row("root x")? * cg + &row("root y")? * sg) * (sigma / ell)
+        } else {
+            row("blade yaw [")? * sigma
+        };
         let input = find(&lin.input_names, "wind_vane_angle")?;
         let n = lin.a.nrows();
         let ss = StateSpace {
@@ -153,12 +162,30 @@ fn main() -> anyhow::Result<()> {
         }
         println!("{line}");
         let an = ss.analyse_loop(0, 0, &pid, 0.001, 20.0, 200)?;
-        let gms: Vec<String> = an.gain_margins.iter().map(|c| format!("{:.1} dB @ {:.3} Hz", c.margin, c.frequency_hz)).collect();
-        let pms: Vec<String> = an.phase_margins.iter().map(|c| format!("{:.1}° @ {:.3} Hz", c.margin, c.frequency_hz)).collect();
-        println!("    closed loop {}: GMs [{}], PMs [{}]", if an.stable { "stable" } else if an.marginal { "marginal" } else { "UNSTABLE" }, gms.join(", "), pms.join(", "));
-        let mut poles: Vec<_> = an.closed_loop_poles.iter().filter(|p| p.value.im >= 0.0 && p.value.norm() > 1e-4).collect();
+        let gms: Vec<String> =
+            an.gain_margins.iter().map(|c| format!("{:.1} dB @ {:.3} Hz", c.margin, c.frequency_hz)).collect();
+        let pms: Vec<String> =
+            an.phase_margins.iter().map(|c| format!("{:.1}° @ {:.3} Hz", c.margin, c.frequency_hz)).collect();
+        println!(
+            "    closed loop {}: GMs [{}], PMs [{}]",
+            if an.stable {
+                "stable"
+            } else if an.marginal {
+                "marginal"
+            } else {
+                "UNSTABLE"
+            },
+            gms.join(", "),
+            pms.join(", ")
+        );
+        let mut poles: Vec<_> =
+            an.closed_loop_poles.iter().filter(|p| p.value.im >= 0.0 && p.value.norm() > 1e-4).collect();
         poles.sort_by(|a, b| a.damping.total_cmp(&b.damping));
-        let least: Vec<String> = poles.iter().take(4).map(|p| format!("σ {:+.4} 1/s f {:.3} Hz ζ {:+.3}", p.value.re, p.frequency_hz, p.damping)).collect();
+        let least: Vec<String> = poles
+            .iter()
+            .take(4)
+            .map(|p| format!("σ {:+.4} 1/s f {:.3} Hz ζ {:+.3}", p.value.re, p.frequency_hz, p.damping))
+            .collect();
         println!("    least damped: {}", least.join("; "));
     }
     Ok(())

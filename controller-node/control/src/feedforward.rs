@@ -203,7 +203,8 @@ impl Controller for FeedForwardController {
                 None => (m.gyro_rate, m.cog_shift_stroke),
             };
             let (dr, ds) = (self.gyro_rate_limit * self.h, self.cog_rate_limit * self.h);
-            cmd.cog_shift = (cmd.cog_shift + s_ff).clamp(-self.cog_limit, self.cog_limit).clamp(prev_shift - ds, prev_shift + ds);
+            cmd.cog_shift =
+                (cmd.cog_shift + s_ff).clamp(-self.cog_limit, self.cog_limit).clamp(prev_shift - ds, prev_shift + ds);
             let mut rate = (cmd.gyro_rate + rate_ff)
                 .clamp(-self.gyro_limit, self.gyro_limit)
                 .clamp(prev_rate - dr, prev_rate + dr);
@@ -322,7 +323,11 @@ mod tests {
                 let a = (-h / tau).exp();
                 rate = a * rate + (1.0 - a) * cmd.gyro_rate;
             }
-            assert!((worst / amp - expected).abs() < 0.005 + 0.5 * w * h, "lead {lead}: residual {} M, expected {expected} M", worst / amp);
+            assert!(
+                (worst / amp - expected).abs() < 0.005 + 0.5 * w * h,
+                "lead {lead}: residual {} M, expected {expected} M",
+                worst / amp
+            );
         }
     }
 

@@ -49,7 +49,8 @@ impl HmcController {
         if !(p.root_lever_arm.is_finite() && p.root_lever_arm > 0.0) {
             return Err(ControlError::Parameter(format!("controller.root_lever_arm = {}", p.root_lever_arm)));
         }
-        let ctx = |name: &'static str| move |e: ControlError| ControlError::Parameter(format!("controller.{name}: {e}"));
+        let ctx =
+            |name: &'static str| move |e: ControlError| ControlError::Parameter(format!("controller.{name}: {e}"));
         Ok(Self {
             id: p.id.clone(),
             h: exchange_interval,
@@ -216,7 +217,14 @@ impl YawDecoupling {
 }
 
 /// The command of the HMC's actuators (XY table, gyroscopes, COG shift; power swivel and wind vanes held).
-pub(crate) fn hmc_command(id: &str, seq: u64, step: u64, xy_table: [f64; 2], gyro_rate: f64, cog_shift: f64) -> Command {
+pub(crate) fn hmc_command(
+    id: &str,
+    seq: u64,
+    step: u64,
+    xy_table: [f64; 2],
+    gyro_rate: f64,
+    cog_shift: f64,
+) -> Command {
     Command {
         schema_version: SCHEMA_VERSION,
         seq,

@@ -43,7 +43,8 @@ impl HubTracking {
     /// The XY feed-forward in G `[x, y]` [m] (0 when off or without a moving hub).
     pub fn feedforward(&self, state: &PlantState) -> [f64; 2] {
         let m = &state.measurement;
-        let (true, Some(e), Some(v), Some(d)) = (self.enabled && self.gain != 0.0, m.hub_error, m.hub_velocity, state.blade_root.target_displacement)
+        let (true, Some(e), Some(v), Some(d)) =
+            (self.enabled && self.gain != 0.0, m.hub_error, m.hub_velocity, state.blade_root.target_displacement)
         else {
             return [0.0; 2];
         };
@@ -69,7 +70,11 @@ mod tests {
         s.blade_root.target_displacement = Some(hub_d);
         s.blade_root.target_velocity = Some([0.1, 0.0, 0.0]);
         s.measurement.root_position = root;
-        let e = [s.blade_root.target[0] - root[0] + noise, s.blade_root.target[1] - root[1], s.blade_root.target[2] - root[2]];
+        let e = [
+            s.blade_root.target[0] - root[0] + noise,
+            s.blade_root.target[1] - root[1],
+            s.blade_root.target[2] - root[2],
+        ];
         s.measurement.hub_error = Some(e);
         s.measurement.hub_velocity = Some([0.1, 0.0, 0.0]);
         s

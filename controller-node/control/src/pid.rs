@@ -243,15 +243,7 @@ mod tests {
     use std::f64::consts::PI;
 
     fn params(kp: f64, ti: f64, td: f64) -> PidParams {
-        PidParams {
-            kp,
-            ti,
-            td,
-            derivative_filter: 10.0,
-            output_limit: 1e9,
-            rate_limit: 1e12,
-            tracking_time: 0.0,
-        }
+        PidParams { kp, ti, td, derivative_filter: 10.0, output_limit: 1e9, rate_limit: 1e12, tracking_time: 0.0 }
     }
 
     /// Steady-state response to e = sin(ω t): complex amplitude from a DFT over whole periods after the
@@ -317,10 +309,7 @@ mod tests {
                 let measured = measured_response(&mut pid, omega_bin, h, 200, 4);
                 let exact = pid.discrete_response(omega_bin);
                 // Exact discrete transfer function: agreement to rounding, 1e-6 relative.
-                assert!(
-                    (measured - exact).norm() < 1e-6 * exact.norm(),
-                    "kp={kp} f={f}: {measured} vs {exact}"
-                );
+                assert!((measured - exact).norm() < 1e-6 * exact.norm(), "kp={kp} f={f}: {measured} vs {exact}");
                 // Continuous C(jω): forward-Euler integral and backward-Euler derivative each err by a
                 // relative ≈ ωh/2 on their own term, so |C_d − C| ≤ ωh/2 · (|P| + |I| + |D|) to first order;
                 // the bound below takes ωh · Σ|term| (a factor 2 for the second-order remainder), checked

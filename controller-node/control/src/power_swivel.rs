@@ -36,8 +36,16 @@ impl PowerSwivelController {
         }
         let mut p = s.controller.power_swivel.clone();
         p.output_limit = p.output_limit.min(s.plant.power_swivel.reference_limit);
-        let lp = YawLoop::new(&s.controller.id, &p, s.run.exchange_interval, s.controller.root_lever_arm, (f64::NEG_INFINITY, f64::INFINITY), 1.0, YawMeasure::RootX)
-            .map_err(|e| ControlError::Parameter(format!("controller.power_swivel: {e}")))?;
+        let lp = YawLoop::new(
+            &s.controller.id,
+            &p,
+            s.run.exchange_interval,
+            s.controller.root_lever_arm,
+            (f64::NEG_INFINITY, f64::INFINITY),
+            1.0,
+            YawMeasure::RootX,
+        )
+        .map_err(|e| ControlError::Parameter(format!("controller.power_swivel: {e}")))?;
         Ok(Self { lp })
     }
 

@@ -131,14 +131,21 @@ impl ScheduledHmcController {
             let gy = &s.plant.gyroscope;
             let nh = gy.count as f64 * gy.spin_inertia * gy.spin_speed;
             if !(nh > 0.0) {
-                return Err(ControlError::Parameter(format!("controller.scheduling.feedforward needs gyroscopes (n H_s = {nh} N m s)")));
+                return Err(ControlError::Parameter(format!(
+                    "controller.scheduling.feedforward needs gyroscopes (n H_s = {nh} N m s)"
+                )));
             }
-            let lead = if f.gyro_lead > 0.0 { Tustin::new(f.gyro_lead, f.gyro_lead / f.gyro_lead_ratio, h) } else { Tustin::new(0.0, 0.0, h) };
+            let lead = if f.gyro_lead > 0.0 {
+                Tustin::new(f.gyro_lead, f.gyro_lead / f.gyro_lead_ratio, h)
+            } else {
+                Tustin::new(0.0, 0.0, h)
+            };
             Some(GyroFeedForward { gain: f.gyro_gain / nh, low_pass: Tustin::new(0.0, f.cog_time_constant, h), lead })
         } else {
             None
         };
-        let ctx = |name: &'static str| move |e: ControlError| ControlError::Parameter(format!("controller.{name}: {e}"));
+        let ctx =
+            |name: &'static str| move |e: ControlError| ControlError::Parameter(format!("controller.{name}: {e}"));
         Ok(Self {
             id: c.id.clone(),
             h,
@@ -297,7 +304,14 @@ impl Controller for ScheduledHmcController {
             }
         }
         let shift = self.cog.update_bounded(e2, dt, -inf, inf);
-        let cmd = crate::hmc::hmc_command(&self.id, self.seq, state.step, [dx.clamp(-l[0], l[0]), dy.clamp(-l[1], l[1])], rate, shift);
+        let cmd = crate::hmc::hmc_command(
+            &self.id,
+            self.seq,
+            state.step,
+            [dx.clamp(-l[0], l[0]), dy.clamp(-l[1], l[1])],
+            rate,
+            shift,
+        );
         self.seq += 1;
         self.last_step = Some(state.step);
         self.last_command = Some(cmd.clone());
@@ -324,7 +338,8 @@ mod tests {
         let t = k as f64 * 0.01;
         let mut s = PlantState { step: k, sim_time: t, ..Default::default() };
         s.blade_root.target = HUB;
-        s.measurement.root_position = [HUB[0] - 0.05 * (0.3 * t).sin(), HUB[1] + 0.02 * t.cos(), HUB[2] - 0.03 * (0.2 * t).sin()];
+        s.measurement.root_position =
+            [HUB[0] - 0.05 * (0.3 * t).sin(), HUB[1] + 0.02 * t.cos(), HUB[2] - 0.03 * (0.2 * t).sin()];
         s.measurement.blade_yaw = 0.01 * (0.1 * t).sin();
         s.measurement.blade_yaw_rate = 0.001 * (0.1 * t).cos();
         s.measurement.gyro_angle = 0.8 * (0.05 * t).sin();

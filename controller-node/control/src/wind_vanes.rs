@@ -47,8 +47,16 @@ impl WindVanesController {
         let mut p = s.controller.wind_vanes.clone();
         let hi = p.output_limit.min(s.plant.wind_vanes.reference_limit).min(std::f64::consts::FRAC_PI_2);
         p.output_limit = hi;
-        let lp = YawLoop::new(&s.controller.id, &p, s.run.exchange_interval, s.controller.root_lever_arm, (0.0, hi), sign, YawMeasure::BladeYaw)
-            .map_err(|e| ControlError::Parameter(format!("controller.wind_vanes: {e}")))?;
+        let lp = YawLoop::new(
+            &s.controller.id,
+            &p,
+            s.run.exchange_interval,
+            s.controller.root_lever_arm,
+            (0.0, hi),
+            sign,
+            YawMeasure::BladeYaw,
+        )
+        .map_err(|e| ControlError::Parameter(format!("controller.wind_vanes: {e}")))?;
         Ok(Self { lp, sign })
     }
 

@@ -96,7 +96,12 @@ impl YawLoop {
 
     /// One exchange: `actuator_now` is the actuator's present angle (bumpless start), `command` makes the
     /// command from the PID's output.
-    pub(crate) fn update(&mut self, state: &PlantState, actuator_now: f64, command: impl Fn(f64) -> Command) -> Option<Command> {
+    pub(crate) fn update(
+        &mut self,
+        state: &PlantState,
+        actuator_now: f64,
+        command: impl Fn(f64) -> Command,
+    ) -> Option<Command> {
         let dt = match self.last_step {
             Some(k) if k == state.step => return self.last_command.clone(),
             Some(k) if state.step < k => {

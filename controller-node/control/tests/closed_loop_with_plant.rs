@@ -22,7 +22,15 @@ fn run(s: &Scenario, skip: f64) -> Run {
     let field = hmc_wind::WindField::from_scenario(s).expect("wind field");
     let aero = hmc_wind::Aero::from_scenario(s).expect("aero");
     let mut controller = hmc_control::from_scenario(s).expect("controller");
-    let mut r = Run { max_radial: 0.0, max_axial: 0.0, max_gyro: 0.0, max_xy_stroke: 0.0, max_cog_stroke: 0.0, max_xy_force: 0.0, clamped: 0 };
+    let mut r = Run {
+        max_radial: 0.0,
+        max_axial: 0.0,
+        max_gyro: 0.0,
+        max_xy_stroke: 0.0,
+        max_cog_stroke: 0.0,
+        max_xy_force: 0.0,
+        clamped: 0,
+    };
     let mut on_state = |st: &PlantState| {
         if st.sim_time >= skip {
             r.max_radial = r.max_radial.max(st.blade_root.radial_error);
@@ -36,7 +44,8 @@ fn run(s: &Scenario, skip: f64) -> Run {
             }
         }
     };
-    hmc_plant::runner::run(&model, |st| aero.loads(&field, st), |st| controller.update(st), &mut on_state).expect("run");
+    hmc_plant::runner::run(&model, |st| aero.loads(&field, st), |st| controller.update(st), &mut on_state)
+        .expect("run");
     r
 }
 
@@ -120,8 +129,16 @@ fn hmc_meets_the_reference_acceptance_on_five_seeds() {
         );
         assert!(radial >= 0.65, "seed {seed}: radial reduction {:.1} %", radial * 100.0);
         assert!(axial >= 0.96, "seed {seed}: axial reduction {:.1} %", axial * 100.0);
-        assert!(hmc.max_gyro < s.controller.gyro_angle_guard + 5f64.to_radians(), "seed {seed}: gyro {:.1}°", hmc.max_gyro.to_degrees());
-        assert!(hmc.max_xy_force < 2.0 * s.plant.xy_table.force_limit, "seed {seed}: x force {:.0} kN (end stops)", hmc.max_xy_force / 1e3);
+        assert!(
+            hmc.max_gyro < s.controller.gyro_angle_guard + 5f64.to_radians(),
+            "seed {seed}: gyro {:.1}°",
+            hmc.max_gyro.to_degrees()
+        );
+        assert!(
+            hmc.max_xy_force < 2.0 * s.plant.xy_table.force_limit,
+            "seed {seed}: x force {:.0} kN (end stops)",
+            hmc.max_xy_force / 1e3
+        );
         assert!(hmc.max_xy_stroke <= s.plant.xy_table.stroke_limit + 1e-9);
         assert!(hmc.max_cog_stroke <= s.plant.cog_shift.stroke_limit + 1e-9);
         assert_eq!(hmc.clamped, 0, "seed {seed}: commands beyond the actuator limits");

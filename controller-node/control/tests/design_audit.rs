@@ -104,7 +104,11 @@ fn cog_shifting_transfer_function_equals_the_hand_eliminated_equations_of_motion
 fn nearest(model: ModelKind, re: f64, im: f64) -> C64 {
     let ss = model.build(&LinearParams::default());
     let target = C64::new(re, im);
-    ss.poles().into_iter().map(|p| p.value).min_by(|a, b| (a - target).norm().partial_cmp(&(b - target).norm()).unwrap()).unwrap()
+    ss.poles()
+        .into_iter()
+        .map(|p| p.value)
+        .min_by(|a, b| (a - target).norm().partial_cmp(&(b - target).norm()).unwrap())
+        .unwrap()
 }
 
 #[test]
@@ -211,8 +215,12 @@ fn table_3_5_xy_matches_only_with_the_cylinder_damper_on_the_piston_rate() {
     pin(get(&e, "3.5 g"), None, Some(79.2), Some(3.751));
     pin(get(&e, "3.5 h"), None, Some(59.6), Some(3.839));
     pin(get(&e, "3.5 i"), None, Some(65.8), Some(3.843));
-    let (a, g) = (ModelKind::XyTable.build(&get(&e, "3.5 a").reading.params), (get(&e, "3.5 g").reading.modify.unwrap())(&get(&e, "3.5 g").reading.params));
-    let (mut pa, mut pg): (Vec<f64>, Vec<f64>) = (a.poles().iter().map(|p| p.value.im).collect(), g.poles().iter().map(|p| p.value.im).collect());
+    let (a, g) = (
+        ModelKind::XyTable.build(&get(&e, "3.5 a").reading.params),
+        (get(&e, "3.5 g").reading.modify.unwrap())(&get(&e, "3.5 g").reading.params),
+    );
+    let (mut pa, mut pg): (Vec<f64>, Vec<f64>) =
+        (a.poles().iter().map(|p| p.value.im).collect(), g.poles().iter().map(|p| p.value.im).collect());
     pa.sort_by(f64::total_cmp);
     pg.sort_by(f64::total_cmp);
     assert!(pa.iter().zip(&pg).all(|(x, y)| (x - y).abs() < 1e-9), "{pa:?} vs {pg:?}");

@@ -33,13 +33,17 @@ fn run(s: &Scenario, window: f64) -> (PlantState, f64) {
     let from = s.run.duration - window;
     let mut on_state = |st: &PlantState| {
         if st.sim_time >= from {
-            let e = [st.blade_root.target[0] - st.blade_root.position[0], st.blade_root.target[1] - st.blade_root.position[1]];
+            let e = [
+                st.blade_root.target[0] - st.blade_root.position[0],
+                st.blade_root.target[1] - st.blade_root.position[1],
+            ];
             let (sn, c) = st.measurement.blade_yaw.sin_cos();
             worst = worst.max((c * e[0] + sn * e[1]).abs());
         }
         last = st.clone();
     };
-    hmc_plant::runner::run(&model, |st| aero.loads(&field, st), |st| controller.update(st), &mut on_state).expect("run");
+    hmc_plant::runner::run(&model, |st| aero.loads(&field, st), |st| controller.update(st), &mut on_state)
+        .expect("run");
     (last, worst)
 }
 
@@ -87,7 +91,12 @@ fn power_swivel_turns_the_yoke_against_the_steady_yaw_moment() {
     let (_, off_err) = run(&scenario(Configuration::PowerSwivel, ControllerKind::Off, t), 100.0);
     let (on, on_err) = run(&scenario(Configuration::PowerSwivel, ControllerKind::PowerSwivel, t), 100.0);
     let angle = on.actuators.power_swivel.angle;
-    println!("x^h offset: off {:.1} mm, swivel {:.1} mm; swivel angle {:.2}°", off_err * 1e3, on_err * 1e3, angle.to_degrees());
+    println!(
+        "x^h offset: off {:.1} mm, swivel {:.1} mm; swivel angle {:.2}°",
+        off_err * 1e3,
+        on_err * 1e3,
+        angle.to_degrees()
+    );
     assert!(off_err > 0.05, "{off_err}");
     assert!(on_err < 0.2 * off_err, "swivel {on_err} vs off {off_err}");
     assert!(angle < 0.0, "{angle}");
@@ -170,7 +179,10 @@ fn wind_vanes_are_stable_in_6_dof() {
     let mut on_state = |st: &PlantState| {
         min_tugger = min_tugger.min(st.lines.tuggers.iter().copied().fold(f64::INFINITY, f64::min));
         if st.sim_time >= t - 100.0 {
-            let e = [st.blade_root.target[0] - st.blade_root.position[0], st.blade_root.target[1] - st.blade_root.position[1]];
+            let e = [
+                st.blade_root.target[0] - st.blade_root.position[0],
+                st.blade_root.target[1] - st.blade_root.position[1],
+            ];
             let (sn, c) = st.measurement.blade_yaw.sin_cos();
             let ex = c * e[0] + sn * e[1];
             worst = worst.max(ex.abs());
@@ -179,7 +191,8 @@ fn wind_vanes_are_stable_in_6_dof() {
             worst_yaw = worst_yaw.max(st.measurement.blade_yaw.abs());
         }
     };
-    let last = hmc_plant::runner::run(&model, |st| aero.loads(&field, st), |st| controller.update(st), &mut on_state).expect("run");
+    let last = hmc_plant::runner::run(&model, |st| aero.loads(&field, st), |st| controller.update(st), &mut on_state)
+        .expect("run");
     let obs = model.observe(&last);
     println!(
         "6 DOF: x^h offset off {:.1} mm, vanes {:.2} mm (peak to peak {:.2} mm); |yaw| ≤ {:.4}°; vane {:.2}°; min tugger {:.1} kN",
@@ -210,7 +223,12 @@ fn opening_the_vanes_yaws_the_blade_the_way_the_controller_assumes() {
         let field = hmc_wind::WindField::from_scenario(&s).expect("wind field");
         let aero = hmc_wind::Aero::from_scenario(&s).expect("aero");
         let mut yaw = Vec::new();
-        let cmd = hmc_messages::Command { schema_version: hmc_messages::SCHEMA_VERSION, wind_vane_angle: deg.to_radians(), controller_id: "held".into(), ..Default::default() };
+        let cmd = hmc_messages::Command {
+            schema_version: hmc_messages::SCHEMA_VERSION,
+            wind_vane_angle: deg.to_radians(),
+            controller_id: "held".into(),
+            ..Default::default()
+        };
         hmc_plant::runner::run(
             &model,
             |st| aero.loads(&field, st),
@@ -228,7 +246,12 @@ fn opening_the_vanes_yaws_the_blade_the_way_the_controller_assumes() {
     let sigma = hmc_control::WindVanesController::moment_sign(&s).expect("σ");
     let (closed, open) = (held(0.0), held(30.0));
     let dgamma = open - closed;
-    println!("mean yaw: vanes edge-on {:.4}°, at 30° {:.4}° (Δγ {:+.4}°), σ = {sigma}", closed.to_degrees(), open.to_degrees(), dgamma.to_degrees());
+    println!(
+        "mean yaw: vanes edge-on {:.4}°, at 30° {:.4}° (Δγ {:+.4}°), σ = {sigma}",
+        closed.to_degrees(),
+        open.to_degrees(),
+        dgamma.to_degrees()
+    );
     assert_eq!(sigma, -1.0);
     assert!(dgamma * sigma > 0.0, "Δγ = {dgamma} rad has the wrong sign for σ = {sigma}");
     assert!(dgamma.abs() > 1e-3, "30° of vane must yaw the load measurably: {dgamma}");

@@ -386,7 +386,8 @@ impl ControllerParams {
                 return Err(ScenarioError::Range {
                     key: "controller.fmu".into(),
                     value: "\"\"".into(),
-                    message: "kind = \"fmu\" needs the path of an FMI 2.0 or 3.0 co-simulation .fmu file (docs/fmi.md)".into(),
+                    message: "kind = \"fmu\" needs the path of an FMI 2.0 or 3.0 co-simulation .fmu file (docs/fmi.md)"
+                        .into(),
                 });
             }
             if self.fmu_mapping.outputs.is_empty() {

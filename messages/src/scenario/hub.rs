@@ -117,7 +117,12 @@ impl HubParams {
         check_range("hub.significant_wave_height", self.significant_wave_height, 0.0, 30.0)?;
         check_range("hub.peak_period", self.peak_period, 1.0, 30.0)?;
         check_range("hub.peak_enhancement", self.peak_enhancement, 1.0, 10.0)?;
-        check_range("hub.wave_direction", self.wave_direction, -2.0 * std::f64::consts::PI, 2.0 * std::f64::consts::PI)?;
+        check_range(
+            "hub.wave_direction",
+            self.wave_direction,
+            -2.0 * std::f64::consts::PI,
+            2.0 * std::f64::consts::PI,
+        )?;
         check_range("hub.wave_components", f64::from(self.wave_components), 1.0, 10_000.0)?;
         check_range("hub.wave_cutoff_factor", self.wave_cutoff_factor, 1.5, 20.0)?;
         check_range("hub.ramp_time", self.ramp_time, 0.0, 3_600.0)?;
@@ -197,16 +202,26 @@ mod tests {
     #[test]
     fn a_breaking_sea_state_is_refused_with_what_to_do() {
         // T_p = 4 s: limit 1/15 ⇒ H_s ≤ 1.66 m; 3 m is beyond it.
-        let e = Scenario::from_toml_with("", &["hub.source=\"tower\"".into(), "hub.significant_wave_height=3.0".into(), "hub.peak_period=4.0".into()])
-            .unwrap_err()
-            .to_string();
+        let e = Scenario::from_toml_with(
+            "",
+            &["hub.source=\"tower\"".into(), "hub.significant_wave_height=3.0".into(), "hub.peak_period=4.0".into()],
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("hub.significant_wave_height") && e.contains("DNV") && e.contains("1.66"), "{e}");
         // The same sea state is fine with a fixed hub (not used), and H_s = 1.5 m, T_p = 6 s is physical.
-        Scenario::from_toml_with("", &["hub.significant_wave_height=3.0".into(), "hub.peak_period=4.0".into()]).unwrap();
-        Scenario::from_toml_with("", &["hub.source=\"tower\"".into(), "hub.significant_wave_height=1.5".into()]).unwrap();
-        let e = Scenario::from_toml_with("", &["hub.source=\"tower\"".into(), "hub.peak_period=-3".into()]).unwrap_err().to_string();
+        Scenario::from_toml_with("", &["hub.significant_wave_height=3.0".into(), "hub.peak_period=4.0".into()])
+            .unwrap();
+        Scenario::from_toml_with("", &["hub.source=\"tower\"".into(), "hub.significant_wave_height=1.5".into()])
+            .unwrap();
+        let e = Scenario::from_toml_with("", &["hub.source=\"tower\"".into(), "hub.peak_period=-3".into()])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("hub.peak_period"), "{e}");
-        let e = Scenario::from_toml_with("", &["hub.source=\"tower\"".into(), "hub.significant_wave_height=nan".into()]).unwrap_err().to_string();
+        let e =
+            Scenario::from_toml_with("", &["hub.source=\"tower\"".into(), "hub.significant_wave_height=nan".into()])
+                .unwrap_err()
+                .to_string();
         assert!(e.contains("hub.significant_wave_height"), "{e}");
     }
 

@@ -106,7 +106,8 @@ impl Scenario {
     /// Parse a TOML document (keys absent from it keep their defaults), then apply `overrides`
     /// (`key=value` strings), then validate.
     pub fn from_toml_with(text: &str, overrides: &[String]) -> Result<Self, ScenarioError> {
-        let doc: toml::Value = text.parse::<toml::Table>().map(toml::Value::Table).map_err(|e| ScenarioError::Syntax(e.to_string()))?;
+        let doc: toml::Value =
+            text.parse::<toml::Table>().map(toml::Value::Table).map_err(|e| ScenarioError::Syntax(e.to_string()))?;
         // Start from the embedded default and lay the document over it, key by key, so a file or a
         // `--set` that names one key of a section (`plant.cog_shift.stroke_limit=5`) keeps the section's
         // other keys at their defaults.
@@ -115,10 +116,8 @@ impl Scenario {
         for o in overrides {
             apply_override(&mut value, o)?;
         }
-        let scenario: Scenario = serde_path_to_error::deserialize(value).map_err(|e| ScenarioError::Key {
-            key: e.path().to_string(),
-            message: e.inner().to_string(),
-        })?;
+        let scenario: Scenario = serde_path_to_error::deserialize(value)
+            .map_err(|e| ScenarioError::Key { key: e.path().to_string(), message: e.inner().to_string() })?;
         scenario.validate()?;
         Ok(scenario)
     }
@@ -131,7 +130,8 @@ impl Scenario {
     /// Read `path` (or the embedded default when `None`), apply overrides, validate.
     pub fn load(path: Option<&std::path::Path>, overrides: &[String]) -> Result<Self, ScenarioError> {
         let text = match path {
-            Some(p) => crate::read_text_bounded(p, crate::MAX_TEXT_FILE_BYTES).map_err(|source| ScenarioError::Io { path: p.display().to_string(), source })?,
+            Some(p) => crate::read_text_bounded(p, crate::MAX_TEXT_FILE_BYTES)
+                .map_err(|source| ScenarioError::Io { path: p.display().to_string(), source })?,
             None => String::new(),
         };
         Self::from_toml_with(&text, overrides)
@@ -189,7 +189,9 @@ fn apply_override(root: &mut toml::Value, o: &str) -> Result<(), ScenarioError> 
     let mut node = root;
     let parts: Vec<&str> = key.split('.').collect();
     for (i, part) in parts.iter().enumerate() {
-        let table = node.as_table_mut().ok_or_else(|| ScenarioError::Key { key: parts[..i].join("."), message: "is not a table".into() })?;
+        let table = node
+            .as_table_mut()
+            .ok_or_else(|| ScenarioError::Key { key: parts[..i].join("."), message: "is not a table".into() })?;
         if i + 1 == parts.len() {
             table.insert((*part).to_string(), value);
             return Ok(());
@@ -235,7 +237,8 @@ mod tests {
         let s = Scenario::from_toml_with("", &["plant.cog_shift.stroke_limit=5".into()]).unwrap();
         assert_eq!(s.plant.cog_shift.stroke_limit, 5.0);
         assert_eq!(s.plant.cog_shift.stiffness, d.plant.cog_shift.stiffness);
-        let s = Scenario::from_toml("[plant.tugger]\npretension = 0.0\n[plant.masses.hmc]\nblade_mass = 120000.0\n").unwrap();
+        let s = Scenario::from_toml("[plant.tugger]\npretension = 0.0\n[plant.masses.hmc]\nblade_mass = 120000.0\n")
+            .unwrap();
         assert_eq!(s.plant.tugger.pretension, 0.0);
         assert_eq!(s.plant.tugger.stiffness, d.plant.tugger.stiffness);
         assert_eq!(s.plant.masses.hmc.blade_mass, 120000.0);

@@ -702,7 +702,9 @@ impl PlantParams {
     /// (appendix F.3).
     pub fn cog_counterweight_drop(&self) -> f64 {
         match self.configuration {
-            Configuration::CogShiftCounterweight => self.geometry.cog_shift_counterweight_drop_fraction * self.lower_block_to_blade(),
+            Configuration::CogShiftCounterweight => {
+                self.geometry.cog_shift_counterweight_drop_fraction * self.lower_block_to_blade()
+            }
             _ => self.geometry.cog_counterweight_drop,
         }
     }
@@ -724,7 +726,12 @@ impl PlantParams {
         check_range("plant.geometry.hoist_mount_height", g.hoist_mount_height, -20.0, 20.0)?;
         check_range("plant.geometry.xy_counterweight_drop", g.xy_counterweight_drop, -50.0, 50.0)?;
         check_range("plant.geometry.cog_counterweight_drop", g.cog_counterweight_drop, -50.0, 50.0)?;
-        check_range("plant.geometry.cog_shift_counterweight_drop_fraction", g.cog_shift_counterweight_drop_fraction, 0.0, 1.0)?;
+        check_range(
+            "plant.geometry.cog_shift_counterweight_drop_fraction",
+            g.cog_shift_counterweight_drop_fraction,
+            0.0,
+            1.0,
+        )?;
         for i in 0..3 {
             check_range(&format!("plant.geometry.lower_block[{i}]"), g.lower_block[i], -1e4, 1e4)?;
         }
@@ -769,7 +776,11 @@ impl PlantParams {
         self.cog_shift.validate("plant.cog_shift")?;
         let gy = &self.gyroscope;
         if gy.count > 16 {
-            return Err(ScenarioError::Range { key: "plant.gyroscope.count".into(), value: gy.count.to_string(), message: "must be in [0, 16]".into() });
+            return Err(ScenarioError::Range {
+                key: "plant.gyroscope.count".into(),
+                value: gy.count.to_string(),
+                message: "must be in [0, 16]".into(),
+            });
         }
         check_range("plant.gyroscope.spin_inertia", gy.spin_inertia, 0.0, 1e8)?;
         check_range("plant.gyroscope.spin_speed", gy.spin_speed, 0.0, 1e4)?;

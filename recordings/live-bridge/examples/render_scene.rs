@@ -23,7 +23,12 @@ fn frames(tf: &Value) -> std::collections::HashMap<String, (Vec3, [f64; 4])> {
         .flatten()
         .map(|t| {
             let r = &t["rotation"];
-            let q = [r["w"].as_f64().unwrap_or(1.0), r["x"].as_f64().unwrap_or(0.0), r["y"].as_f64().unwrap_or(0.0), r["z"].as_f64().unwrap_or(0.0)];
+            let q = [
+                r["w"].as_f64().unwrap_or(1.0),
+                r["x"].as_f64().unwrap_or(0.0),
+                r["y"].as_f64().unwrap_or(0.0),
+                r["z"].as_f64().unwrap_or(0.0),
+            ];
             (t["child_frame_id"].as_str().unwrap_or_default().to_string(), (xyz(&t["translation"]), q))
         })
         .collect()
@@ -42,7 +47,13 @@ fn to_world(f: Option<&(Vec3, [f64; 4])>, p: Vec3) -> Vec3 {
 /// The 12 edges of a box (centre c, size s), as point pairs.
 fn box_edges(c: Vec3, s: Vec3) -> Vec<(Vec3, Vec3)> {
     let h = [s[0] / 2.0, s[1] / 2.0, s[2] / 2.0];
-    let corner = |i: usize| [c[0] + if i & 1 == 0 { -h[0] } else { h[0] }, c[1] + if i & 2 == 0 { -h[1] } else { h[1] }, c[2] + if i & 4 == 0 { -h[2] } else { h[2] }];
+    let corner = |i: usize| {
+        [
+            c[0] + if i & 1 == 0 { -h[0] } else { h[0] },
+            c[1] + if i & 2 == 0 { -h[1] } else { h[1] },
+            c[2] + if i & 4 == 0 { -h[2] } else { h[2] },
+        ]
+    };
     let mut e = Vec::new();
     for i in 0..8usize {
         for bit in [1usize, 2, 4] {
@@ -142,31 +153,51 @@ fn main() -> Result<()> {
     let t_max = t.last().copied().unwrap_or(1.0).max(1e-3);
     type Series = Vec<(String, Vec<f64>, RGBColor)>;
     let mut plots: Vec<(&str, Series)> = vec![
-        ("blade-root radial error [m] (limit 0.060)", vec![
-            ("e_rad".into(), states.iter().map(|s| s.blade_root.radial_error).collect(), BLUE),
-            ("0.060 m".into(), vec![hmc_recordings::kpi::PIN_ACCURACY; states.len()], RED),
-        ]),
-        ("actuator strokes [m]", vec![
-            ("XY x^h".into(), states.iter().map(|s| s.actuators.xy_table[0].stroke).collect(), BLUE),
-            ("XY y^h".into(), states.iter().map(|s| s.actuators.xy_table[1].stroke).collect(), GREEN),
-            ("COG shift".into(), states.iter().map(|s| s.actuators.cog_shift.stroke).collect(), MAGENTA),
-        ]),
-        ("tugger tensions [kN]", vec![
-            ("+y".into(), states.iter().map(|s| s.lines.tuggers[0] / 1e3).collect(), BLUE),
-            ("-y".into(), states.iter().map(|s| s.lines.tuggers[1] / 1e3).collect(), GREEN),
-        ]),
-        ("gyroscope precession angle [deg]", vec![
-            ("θ_gy".into(), states.iter().map(|s| s.actuators.gyroscope.angle.to_degrees()).collect(), BLUE),
-        ]),
-        ("UQC moment about z^h vs slip limit [kN m]", vec![
-            ("m_z".into(), states.iter().map(|s| s.uqc.moment[2] / 1e3).collect(), BLUE),
-            ("slip limit".into(), states.iter().map(|s| s.uqc.slip_limit / 1e3).collect(), RED),
-        ]),
+        (
+            "blade-root radial error [m] (limit 0.060)",
+            vec![
+                ("e_rad".into(), states.iter().map(|s| s.blade_root.radial_error).collect(), BLUE),
+                ("0.060 m".into(), vec![hmc_recordings::kpi::PIN_ACCURACY; states.len()], RED),
+            ],
+        ),
+        (
+            "actuator strokes [m]",
+            vec![
+                ("XY x^h".into(), states.iter().map(|s| s.actuators.xy_table[0].stroke).collect(), BLUE),
+                ("XY y^h".into(), states.iter().map(|s| s.actuators.xy_table[1].stroke).collect(), GREEN),
+                ("COG shift".into(), states.iter().map(|s| s.actuators.cog_shift.stroke).collect(), MAGENTA),
+            ],
+        ),
+        (
+            "tugger tensions [kN]",
+            vec![
+                ("+y".into(), states.iter().map(|s| s.lines.tuggers[0] / 1e3).collect(), BLUE),
+                ("-y".into(), states.iter().map(|s| s.lines.tuggers[1] / 1e3).collect(), GREEN),
+            ],
+        ),
+        (
+            "gyroscope precession angle [deg]",
+            vec![("θ_gy".into(), states.iter().map(|s| s.actuators.gyroscope.angle.to_degrees()).collect(), BLUE)],
+        ),
+        (
+            "UQC moment about z^h vs slip limit [kN m]",
+            vec![
+                ("m_z".into(), states.iter().map(|s| s.uqc.moment[2] / 1e3).collect(), BLUE),
+                ("slip limit".into(), states.iter().map(|s| s.uqc.slip_limit / 1e3).collect(), RED),
+            ],
+        ),
     ];
     for (area, (title, series)) in panels.iter().zip(plots.drain(..)) {
-        let (lo, hi) = series.iter().flat_map(|(_, v, _)| v.iter().copied()).filter(|v| v.is_finite())
+        let (lo, hi) = series
+            .iter()
+            .flat_map(|(_, v, _)| v.iter().copied())
+            .filter(|v| v.is_finite())
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
-        let (lo, hi) = if lo.is_finite() && hi > lo { (lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo)) } else { (lo.min(0.0) - 1.0, hi.max(0.0) + 1.0) };
+        let (lo, hi) = if lo.is_finite() && hi > lo {
+            (lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo))
+        } else {
+            (lo.min(0.0) - 1.0, hi.max(0.0) + 1.0)
+        };
         let mut chart = ChartBuilder::on(area)
             .caption(title, ("sans-serif", 16))
             .margin(8)
@@ -174,7 +205,12 @@ fn main() -> Result<()> {
             .y_label_area_size(55)
             .build_cartesian_2d(0.0..t_max, lo..hi)
             .map_err(|e| anyhow!("{e}"))?;
-        chart.configure_mesh().x_desc("sim time [s]").light_line_style(WHITE.mix(0.0)).draw().map_err(|e| anyhow!("{e}"))?;
+        chart
+            .configure_mesh()
+            .x_desc("sim time [s]")
+            .light_line_style(WHITE.mix(0.0))
+            .draw()
+            .map_err(|e| anyhow!("{e}"))?;
         for (name, v, c) in series {
             chart
                 .draw_series(LineSeries::new(t.iter().copied().zip(v), c.stroke_width(1)))
@@ -182,8 +218,15 @@ fn main() -> Result<()> {
                 .label(name)
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 15, y)], c));
         }
-        chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(|e| anyhow!("{e}"))?;
-        chart.draw_series([PathElement::new([(state.sim_time, lo), (state.sim_time, hi)], BLACK.mix(0.4))]).map_err(|e| anyhow!("{e}"))?;
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| anyhow!("{e}"))?;
+        chart
+            .draw_series([PathElement::new([(state.sim_time, lo), (state.sim_time, hi)], BLACK.mix(0.4))])
+            .map_err(|e| anyhow!("{e}"))?;
     }
     root.present().map_err(|e| anyhow!("cannot write {output}: {e}"))?;
     println!("wrote {output} (scene at t = {:.2} s, {} states)", state.sim_time, states.len());

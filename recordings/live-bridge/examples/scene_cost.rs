@@ -6,9 +6,9 @@
 
 use std::time::Instant;
 
+use hmc_live_bridge::scene::{self as viz, SceneGeometry};
 use hmc_live_bridge::view::{leading_sim_time, payload_sim_time, SceneCache};
 use hmc_messages::scenario::Scenario;
-use hmc_live_bridge::scene::{self as viz, SceneGeometry};
 use hmc_messages::PlantState;
 
 fn best<F: FnMut()>(n: u32, mut f: F) -> f64 {
@@ -24,9 +24,21 @@ fn best<F: FnMut()>(n: u32, mut f: F) -> f64 {
 }
 
 fn main() {
-    let mut s = PlantState { step: 123_456, seq: 123_456, sim_time: 1234.56, configuration: "hmc".into(), ..Default::default() };
+    let mut s = PlantState {
+        step: 123_456,
+        seq: 123_456,
+        sim_time: 1234.56,
+        configuration: "hmc".into(),
+        ..Default::default()
+    };
     s.schema_version = hmc_messages::SCHEMA_VERSION;
-    for b in [&mut s.bodies.crane_tip, &mut s.bodies.lower_block, &mut s.bodies.blade, &mut s.bodies.xy_counterweight, &mut s.bodies.cog_counterweight] {
+    for b in [
+        &mut s.bodies.crane_tip,
+        &mut s.bodies.lower_block,
+        &mut s.bodies.blade,
+        &mut s.bodies.xy_counterweight,
+        &mut s.bodies.cog_counterweight,
+    ] {
         b.quaternion = [0.9999, 0.01, 0.0, 0.01];
         b.position = [41.87, 0.123_456_789, 150.987_654_321];
     }

@@ -77,7 +77,8 @@ impl FoxgloveClient {
         let url = format!("ws://127.0.0.1:{port}");
         let mut req = url.as_str().into_client_request().with_context(|| format!("bad url {url}"))?;
         req.headers_mut().insert("Sec-WebSocket-Protocol", subprotocol.parse().map_err(|e| anyhow!("{e}"))?);
-        let (ws, resp) = tokio_tungstenite::connect_async(req).await.with_context(|| format!("cannot connect to {url}"))?;
+        let (ws, resp) =
+            tokio_tungstenite::connect_async(req).await.with_context(|| format!("cannot connect to {url}"))?;
         let subprotocol =
             resp.headers().get("sec-websocket-protocol").and_then(|v| v.to_str().ok()).map(str::to_string);
         Ok(Self { ws, channels: BTreeMap::new(), subprotocol })

@@ -147,8 +147,11 @@ pub fn offer_sdk_name(head: &[u8]) -> (Vec<u8>, bool) {
         .iter()
         .map(|l| match header_value(l, "sec-websocket-protocol") {
             Some(v) => {
-                let tokens: Vec<&str> =
-                    v.split(',').map(str::trim).map(|t| if t == LEGACY_SUBPROTOCOL { SDK_SUBPROTOCOL } else { t }).collect();
+                let tokens: Vec<&str> = v
+                    .split(',')
+                    .map(str::trim)
+                    .map(|t| if t == LEGACY_SUBPROTOCOL { SDK_SUBPROTOCOL } else { t })
+                    .collect();
                 format!("Sec-WebSocket-Protocol: {}", tokens.join(", "))
             }
             None => l.to_string(),
@@ -186,9 +189,13 @@ mod tests {
         let out = String::from_utf8(out).unwrap();
         assert!(out.contains("Sec-WebSocket-Protocol: foxglove.sdk.v1\r\n"), "{out}");
         assert!(out.contains("Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n") && out.ends_with("\r\n\r\n"), "{out}");
-        let reply = "HTTP/1.1 101 Switching Protocols\r\nsec-websocket-protocol: foxglove.sdk.v1\r\nupgrade: websocket\r\n\r\n";
+        let reply =
+            "HTTP/1.1 101 Switching Protocols\r\nsec-websocket-protocol: foxglove.sdk.v1\r\nupgrade: websocket\r\n\r\n";
         let back = String::from_utf8(select_legacy_name(reply.as_bytes())).unwrap();
-        assert!(back.contains("Sec-WebSocket-Protocol: foxglove.websocket.v1\r\n") && back.ends_with("\r\n\r\n"), "{back}");
+        assert!(
+            back.contains("Sec-WebSocket-Protocol: foxglove.websocket.v1\r\n") && back.ends_with("\r\n\r\n"),
+            "{back}"
+        );
         assert!(back.starts_with("HTTP/1.1 101 Switching Protocols\r\n"));
     }
 

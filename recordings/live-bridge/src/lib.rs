@@ -34,18 +34,20 @@ pub mod scene;
 pub mod view;
 
 pub use recorder::{record_with_live, recorder, LiveArgs};
-pub use view::{LiveView, LiveViewOptions, DEFAULT_RECORDED_VIZ_INTERVAL, DEFAULT_SCENE_RATE, DEFAULT_VIZ_INTERVAL, VIEWER_BACKLOG};
+pub use view::{
+    LiveView, LiveViewOptions, DEFAULT_RECORDED_VIZ_INTERVAL, DEFAULT_SCENE_RATE, DEFAULT_VIZ_INTERVAL, VIEWER_BACKLOG,
+};
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
+use crate::scene::SceneGeometry;
 use anyhow::{anyhow, Context as _, Result};
 use foxglove::Context;
 use hmc_bus::{CommonArgs, Mode, NodeHandle};
 use hmc_messages::scenario::Scenario;
-use crate::scene::SceneGeometry;
 use hmc_messages::{ControlReply, ControlRequest, RunState, Status, Topics};
 
 /// Name of the bridge on the bus (liveliness token, heartbeat, status).
@@ -238,7 +240,10 @@ pub async fn start(args: BridgeArgs) -> Result<RunningBridge> {
     if let Some(f) = &args.port_file {
         std::fs::write(f, format!("{port}\n")).with_context(|| format!("cannot write port file {}", f.display()))?;
     }
-    tracing::info!(prefix = topics.prefix(), "Foxglove live view on ws://127.0.0.1:{port} (open it in Foxglove: Open connection → Foxglove WebSocket)");
+    tracing::info!(
+        prefix = topics.prefix(),
+        "Foxglove live view on ws://127.0.0.1:{port} (open it in Foxglove: Open connection → Foxglove WebSocket)"
+    );
 
     let counters = Arc::new(BridgeCounters::default());
     let (tx, rx) = tokio::sync::mpsc::channel::<(String, Vec<u8>)>(QUEUE_CAPACITY);
@@ -275,7 +280,9 @@ pub async fn start(args: BridgeArgs) -> Result<RunningBridge> {
         match scenario_from_server(&session, &topics, Duration::from_secs_f64(args.scenario_timeout.max(0.0))).await {
             Some(s) => s,
             None => {
-                tracing::info!("no scenario from sim-server (not up yet?); drawing the scene with the bridge's scenario");
+                tracing::info!(
+                    "no scenario from sim-server (not up yet?); drawing the scene with the bridge's scenario"
+                );
                 own
             }
         }

@@ -9,10 +9,10 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 
+use crate::scene::SceneGeometry;
 use anyhow::{anyhow, Context as _, Result};
 use foxglove::Context;
 use hmc_messages::scenario::Scenario;
-use crate::scene::SceneGeometry;
 use hmc_recordings::{RecordArgs, RecordSummary, RecordTap};
 
 use crate::view::{self, LiveView, LiveViewOptions, DEFAULT_RECORDED_VIZ_INTERVAL, DEFAULT_SCENE_RATE};
@@ -71,7 +71,9 @@ impl RecordTap for Tap {
         // keeps the geometry of our own arguments.
         match SceneGeometry::from_scenario(scenario) {
             Ok(geometry) => self.view.set_geometry(geometry),
-            Err(e) => tracing::warn!("the 3D scene keeps the recorder's own geometry: the run's scenario gives no plant here: {e}"),
+            Err(e) => tracing::warn!(
+                "the 3D scene keeps the recorder's own geometry: the run's scenario gives no plant here: {e}"
+            ),
         }
     }
 
@@ -104,7 +106,10 @@ pub async fn record_with_live(args: RecordArgs, live: LiveArgs) -> Result<Record
     if let Some(f) = &live.live_port_file {
         std::fs::write(f, format!("{port}\n")).with_context(|| format!("cannot write port file {}", f.display()))?;
     }
-    tracing::info!(prefix = topics.prefix(), "Foxglove live view on ws://127.0.0.1:{port} (Foxglove: Open connection → Foxglove WebSocket)");
+    tracing::info!(
+        prefix = topics.prefix(),
+        "Foxglove live view on ws://127.0.0.1:{port} (Foxglove: Open connection → Foxglove WebSocket)"
+    );
     let counters = Arc::new(BridgeCounters::default());
     let options = LiveViewOptions {
         viz_interval: (!live.live_no_record_viz).then_some(live.live_viz_interval),
@@ -114,7 +119,14 @@ pub async fn record_with_live(args: RecordArgs, live: LiveArgs) -> Result<Record
         defer_recorded: crate::view::DEFAULT_DEFER_RECORDED,
     };
     // Geometry from our own arguments until the recorder knows the scenario in force (RecordTap::begin).
-    let view = LiveView::new(ctx, server.handle.clone(), &topics, SceneGeometry::from_scenario(&own).context("the 3D scene needs the plant of the scenario")?, options, counters.clone())?;
+    let view = LiveView::new(
+        ctx,
+        server.handle.clone(),
+        &topics,
+        SceneGeometry::from_scenario(&own).context("the 3D scene needs the plant of the scenario")?,
+        options,
+        counters.clone(),
+    )?;
     let result = hmc_recordings::record_run_with(args, Some(Box::new(Tap { view }))).await;
     let s = counters.summary();
     tracing::info!(logged = s.logged, scenes = s.scenes, rejected = s.rejected, "live view stopped");

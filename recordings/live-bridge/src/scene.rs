@@ -264,7 +264,8 @@ fn entity(stamp: &Value, frame: &str, id: &str, frame_locked: bool, prims: &[(&s
 }
 
 /// The frame ids published by [`frame_transforms`], children of [`WORLD_FRAME`].
-pub const FRAMES: [&str; 6] = ["crane_tip", "lower_block", "blade", "xy_counterweight", "cog_counterweight", "hub_target"];
+pub const FRAMES: [&str; 6] =
+    ["crane_tip", "lower_block", "blade", "xy_counterweight", "cog_counterweight", "hub_target"];
 
 /// `foxglove.FrameTransforms` of a plant state: every body's pose in `world` (G), and the hub target.
 pub fn frame_transforms(state: &PlantState) -> Value {
@@ -293,7 +294,12 @@ pub fn frame_transforms(state: &PlantState) -> Value {
 pub fn hoist_points(state: &PlantState, geo: &SceneGeometry) -> [(Vec3, Vec3); 2] {
     let ct = &state.bodies.crane_tip;
     let lb = &state.bodies.lower_block;
-    [0, 1].map(|i| (to_world(ct.position, ct.quaternion, geo.hoist_crane_points[i]), to_world(lb.position, lb.quaternion, geo.hoist_block_points[i])))
+    [0, 1].map(|i| {
+        (
+            to_world(ct.position, ct.quaternion, geo.hoist_crane_points[i]),
+            to_world(lb.position, lb.quaternion, geo.hoist_block_points[i]),
+        )
+    })
 }
 
 /// End points in G of the two tugger lines `[+y, −y]`: (crane side, lower-block side), eq. 4.29–4.32: the
@@ -355,17 +361,24 @@ pub fn scene_update(state: &PlantState, geo: &SceneGeometry) -> Value {
         true,
         &[("cubes", vec![cube([0.0; 3], [lx, geo.lower_block_width, lz], STEEL_COLOR)])],
     ));
-    for (id, side) in [("xy_counterweight", geo.xy_counterweight_side), ("cog_counterweight", geo.cog_counterweight_side)] {
+    for (id, side) in
+        [("xy_counterweight", geo.xy_counterweight_side), ("cog_counterweight", geo.cog_counterweight_side)]
+    {
         if side > 0.0 {
             entities.push(entity(&stamp, id, id, true, &[("cubes", vec![cube([0.0; 3], [side; 3], STEEL_COLOR)])]));
         }
     }
 
     let segs = |pairs: &[(Vec3, Vec3); 2]| pairs.iter().flat_map(|(a, b)| [*a, *b]).collect::<Vec<_>>();
-    let seg_colors = |slack: [bool; 2]| slack.iter().flat_map(|s| {
-        let k = if *s { SLACK_COLOR } else { CABLE_COLOR };
-        [k, k]
-    }).collect::<Vec<_>>();
+    let seg_colors = |slack: [bool; 2]| {
+        slack
+            .iter()
+            .flat_map(|s| {
+                let k = if *s { SLACK_COLOR } else { CABLE_COLOR };
+                [k, k]
+            })
+            .collect::<Vec<_>>()
+    };
     let hoist = hoist_points(state, geo);
     let hs = state.flags.hoist_slack;
     entities.push(entity(
@@ -373,7 +386,10 @@ pub fn scene_update(state: &PlantState, geo: &SceneGeometry) -> Value {
         WORLD_FRAME,
         "hoist",
         false,
-        &[("lines", vec![line(LineType::LineList, &segs(&hoist), st.line_thickness, CABLE_COLOR, Some(seg_colors([hs, hs])))])],
+        &[(
+            "lines",
+            vec![line(LineType::LineList, &segs(&hoist), st.line_thickness, CABLE_COLOR, Some(seg_colors([hs, hs])))],
+        )],
     ));
     if geo.tuggers.is_some() {
         let tug = tugger_points(state, geo);
@@ -384,7 +400,13 @@ pub fn scene_update(state: &PlantState, geo: &SceneGeometry) -> Value {
             false,
             &[(
                 "lines",
-                vec![line(LineType::LineList, &segs(&tug), st.line_thickness, CABLE_COLOR, Some(seg_colors(state.flags.tugger_slack)))],
+                vec![line(
+                    LineType::LineList,
+                    &segs(&tug),
+                    st.line_thickness,
+                    CABLE_COLOR,
+                    Some(seg_colors(state.flags.tugger_slack)),
+                )],
             )],
         ));
     }
@@ -401,7 +423,13 @@ pub fn scene_update(state: &PlantState, geo: &SceneGeometry) -> Value {
             (
                 "lines",
                 vec![
-                    line(LineType::LineLoop, &accuracy_circle(target, st.circle_segments), st.line_thickness / 10.0, TARGET_COLOR, None),
+                    line(
+                        LineType::LineLoop,
+                        &accuracy_circle(target, st.circle_segments),
+                        st.line_thickness / 10.0,
+                        TARGET_COLOR,
+                        None,
+                    ),
                     line(
                         LineType::LineStrip,
                         &[state.blade_root.position, target],
@@ -411,7 +439,14 @@ pub fn scene_update(state: &PlantState, geo: &SceneGeometry) -> Value {
                     ),
                 ],
             ),
-            ("texts", vec![text(add(target, [0.0, 0.0, 0.5]), &format!("radial error {:.0} mm", state.blade_root.radial_error * 1e3), TARGET_COLOR)]),
+            (
+                "texts",
+                vec![text(
+                    add(target, [0.0, 0.0, 0.5]),
+                    &format!("radial error {:.0} mm", state.blade_root.radial_error * 1e3),
+                    TARGET_COLOR,
+                )],
+            ),
         ],
     ));
 
@@ -444,7 +479,14 @@ pub fn hub_entity(state: &PlantState, stamp: &Value) -> Option<Value> {
         &[
             ("spheres", vec![sphere(centre, 2.0 * HUB_RADIUS, HUB_COLOR), sphere(nominal, 0.3, NOMINAL_COLOR)]),
             ("lines", vec![line(LineType::LineStrip, &[base, top, centre], 1.0, HUB_COLOR, None)]),
-            ("texts", vec![text(add(centre, [0.0, 0.0, HUB_RADIUS + 1.0]), &format!("hub sway x {:+.0} mm, y {:+.0} mm", d[0] * 1e3, d[1] * 1e3), HUB_COLOR)]),
+            (
+                "texts",
+                vec![text(
+                    add(centre, [0.0, 0.0, HUB_RADIUS + 1.0]),
+                    &format!("hub sway x {:+.0} mm, y {:+.0} mm", d[0] * 1e3, d[1] * 1e3),
+                    HUB_COLOR,
+                )],
+            ),
         ],
     ))
 }
@@ -457,8 +499,8 @@ mod foxglove_schema;
 
 #[cfg(test)]
 mod tests {
-    use super::*;
     use super::foxglove_schema::validate_foxglove;
+    use super::*;
     use hmc_messages::foxglove::{FRAME_TRANSFORMS_SCHEMA, SCENE_UPDATE_SCHEMA};
     use hmc_messages::BodyState;
 
@@ -500,7 +542,9 @@ mod tests {
     fn the_moving_hub_is_drawn_where_the_state_puts_it_and_only_then() {
         let geo = default_geometry();
         let mut s = initial_state();
-        let ids = |v: &Value| -> Vec<String> { v["entities"].as_array().unwrap().iter().map(|e| e["id"].as_str().unwrap().to_string()).collect() };
+        let ids = |v: &Value| -> Vec<String> {
+            v["entities"].as_array().unwrap().iter().map(|e| e["id"].as_str().unwrap().to_string()).collect()
+        };
         assert!(!ids(&scene_update(&s, &geo)).contains(&"hub".to_string()), "no hub entity for the fixed hub");
         s.blade_root.target_displacement = Some([0.25, -0.1, 0.03]);
         s.blade_root.target = [41.87 + 0.25, -28.62 - 0.1, 150.03];
@@ -652,7 +696,8 @@ mod tests {
         sc.plant.configuration = hmc_messages::scenario::plant::Configuration::Baseline;
         let geo = SceneGeometry::from_scenario(&sc).expect("baseline plant");
         let scene = scene_update(&initial_state(), &geo);
-        let ids: Vec<&str> = scene["entities"].as_array().expect("entities").iter().filter_map(|e| e["id"].as_str()).collect();
+        let ids: Vec<&str> =
+            scene["entities"].as_array().expect("entities").iter().filter_map(|e| e["id"].as_str()).collect();
         assert!(!ids.contains(&"tuggers") && !ids.contains(&"xy_counterweight"), "{ids:?}");
     }
 

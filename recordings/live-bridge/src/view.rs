@@ -21,12 +21,12 @@ use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use crate::scene::{self as viz, SceneGeometry};
 use anyhow::{anyhow, Context as _, Result};
 use foxglove::websocket::Capability;
 use foxglove::{ChannelBuilder, Context, PartialMetadata, RawChannel, Schema, WebSocketServer, WebSocketServerHandle};
-use crate::scene::{self as viz, SceneGeometry};
-use hmc_recordings::kpi::PIN_ACCURACY;
 use hmc_messages::{PlantState, Topics};
+use hmc_recordings::kpi::PIN_ACCURACY;
 
 use crate::BridgeCounters;
 
@@ -213,7 +213,8 @@ impl SceneCache {
             target: state.blade_root.target.map(f64::to_bits),
             geometry: geometry.clone(),
         };
-        let fresh = !matches!(&self.cached, Some((k, _)) if *k == key) || !Self::patch(self.cached.as_mut(), state, geometry);
+        let fresh =
+            !matches!(&self.cached, Some((k, _)) if *k == key) || !Self::patch(self.cached.as_mut(), state, geometry);
         if fresh {
             self.cached = Some((key, viz::scene_update(state, geometry)));
         }
@@ -231,7 +232,8 @@ impl SceneCache {
         for e in entities.iter_mut() {
             e["timestamp"] = stamp.clone();
             let id = e.get("id").and_then(|i| i.as_str()).unwrap_or_default().to_string();
-            let segs = |pairs: [(hmc_messages::Vec3, hmc_messages::Vec3); 2]| [pairs[0].0, pairs[0].1, pairs[1].0, pairs[1].1];
+            let segs =
+                |pairs: [(hmc_messages::Vec3, hmc_messages::Vec3); 2]| [pairs[0].0, pairs[0].1, pairs[1].0, pairs[1].1];
             let points: Option<(usize, Vec<hmc_messages::Vec3>)> = match id.as_str() {
                 "hoist" => Some((0, segs(viz::hoist_points(state, geo)).to_vec())),
                 "tuggers" => Some((0, segs(viz::tugger_points(state, geo)).to_vec())),
@@ -239,7 +241,12 @@ impl SceneCache {
                 _ => None,
             };
             if let Some((line, pts)) = points {
-                let Some(arr) = e.get_mut("lines").and_then(|l| l.get_mut(line)).and_then(|l| l.get_mut("points")).and_then(|p| p.as_array_mut()) else {
+                let Some(arr) = e
+                    .get_mut("lines")
+                    .and_then(|l| l.get_mut(line))
+                    .and_then(|l| l.get_mut("points"))
+                    .and_then(|p| p.as_array_mut())
+                else {
                     return false;
                 };
                 if arr.len() != pts.len() {
@@ -403,8 +410,7 @@ impl LiveView {
             self.server.broadcast_time(t);
             self.last_time = Some(now);
         }
-        let record_due = record_due
-            && self.next_scene.is_none_or(|next| sim_time.is_none_or(|st| st >= next - 1e-9));
+        let record_due = record_due && self.next_scene.is_none_or(|next| sim_time.is_none_or(|st| st >= next - 1e-9));
         let view_due = self.wall_due(self.last_view_scene, now) && {
             let has = |k: &str| self.channels.by_key.get(k).is_some_and(|c| c.has_sinks());
             has(&self.tf_key) || has(&self.scene_key)
@@ -466,7 +472,8 @@ impl LiveView {
     /// multiple of the interval.
     fn advance_scene_grid(&mut self, t: f64) {
         let interval = self.options.viz_interval.unwrap_or(0.0);
-        self.next_scene = Some(if interval > 0.0 { ((t / interval + 1e-9).floor() + 1.0) * interval } else { f64::NEG_INFINITY });
+        self.next_scene =
+            Some(if interval > 0.0 { ((t / interval + 1e-9).floor() + 1.0) * interval } else { f64::NEG_INFINITY });
         self.counters.scenes.fetch_add(1, Ordering::Relaxed);
     }
 
@@ -506,7 +513,13 @@ mod tests {
     use hmc_messages::scenario::Scenario;
 
     fn state(k: u64) -> PlantState {
-        let mut s = PlantState { seq: k, step: k, sim_time: k as f64 * 0.01, configuration: "hmc".into(), ..Default::default() };
+        let mut s = PlantState {
+            seq: k,
+            step: k,
+            sim_time: k as f64 * 0.01,
+            configuration: "hmc".into(),
+            ..Default::default()
+        };
         s.schema_version = hmc_messages::SCHEMA_VERSION;
         for b in [&mut s.bodies.crane_tip, &mut s.bodies.lower_block, &mut s.bodies.blade] {
             b.quaternion = [1.0, 0.0, 0.0, 0.0];
@@ -580,7 +593,8 @@ mod tests {
                 assert_eq!(tf.0, topics.viz("tf"));
                 assert_eq!(scene.0, topics.viz("scene"));
                 let v: serde_json::Value = serde_json::from_slice(&scene.1).expect("JSON");
-                super::foxglove_schema::validate_foxglove(hmc_messages::foxglove::SCENE_UPDATE_SCHEMA, &v).expect("valid scene");
+                super::foxglove_schema::validate_foxglove(hmc_messages::foxglove::SCENE_UPDATE_SCHEMA, &v)
+                    .expect("valid scene");
                 at.push(k);
             }
             // Other topics are only advertised.
@@ -597,8 +611,15 @@ mod tests {
         let ctx2 = Context::new();
         let live2 = start_server(&ctx2, 0, "test2").await.expect("server");
         let server2 = live2.handle.clone();
-        let mut v2 = LiveView::new(ctx2, server2.clone(), &topics, SceneGeometry::from_scenario(&Scenario::default()).expect("default plant"), opts, c2.clone())
-            .expect("view");
+        let mut v2 = LiveView::new(
+            ctx2,
+            server2.clone(),
+            &topics,
+            SceneGeometry::from_scenario(&Scenario::default()).expect("default plant"),
+            opts,
+            c2.clone(),
+        )
+        .expect("view");
         for k in 0..50u64 {
             assert!(v2.on_message(&topics.plant_state(), &hmc_messages::encode(&state(k)), now).is_none());
         }

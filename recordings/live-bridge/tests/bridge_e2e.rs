@@ -7,8 +7,8 @@ use std::collections::BTreeMap;
 use std::time::Duration;
 
 use hmc_live_bridge::client::{FoxgloveClient, ServerEvent};
-use hmc_live_bridge::{start, BridgeArgs};
 use hmc_live_bridge::scene as viz;
+use hmc_live_bridge::{start, BridgeArgs};
 use hmc_messages::foxglove::{FRAME_TRANSFORMS_SCHEMA, SCENE_UPDATE_SCHEMA};
 
 use crate::foxglove_schema;
@@ -55,13 +55,16 @@ async fn a_viewer_during_a_real_run_gets_what_sim_server_published() {
     bargs.forward_rate = 0.0; // every plant state to the viewer (the default is a 30 Hz display rate)
     let bridge = start(bargs).await.expect("bridge starts");
     let mut viewer = FoxgloveClient::connect(bridge.port).await.expect("viewer connects");
-    let state_ch = viewer.wait_for_channel(&topics.plant_state(), Duration::from_secs(30)).await.expect("state channel");
+    let state_ch =
+        viewer.wait_for_channel(&topics.plant_state(), Duration::from_secs(30)).await.expect("state channel");
     assert_eq!(state_ch.schema_name, "PlantState");
     assert_eq!(Some(state_ch.schema.clone()), hmc_messages::schema_json("PlantState"));
     viewer.subscribe(1, state_ch.id).await.expect("subscribe");
     tokio::time::sleep(Duration::from_millis(200)).await;
     // Now start the run (sim-server was started with --wait-start).
-    let session = hmc_bus::open_session(&parse::<hmc_bus::CommonArgs>(&common).zenoh, hmc_bus::Mode::Client).await.expect("session");
+    let session = hmc_bus::open_session(&parse::<hmc_bus::CommonArgs>(&common).zenoh, hmc_bus::Mode::Client)
+        .await
+        .expect("session");
     let deadline = tokio::time::Instant::now() + Duration::from_secs(30);
     loop {
         let replies = session
@@ -71,7 +74,11 @@ async fn a_viewer_during_a_real_run_gets_what_sim_server_published() {
             .await
             .expect("query");
         let ok = match replies.recv_async().await {
-            Ok(r) => r.result().ok().and_then(|s| hmc_messages::decode::<hmc_messages::ControlReply>(&s.payload().to_bytes()).ok()).is_some_and(|r| r.ok),
+            Ok(r) => r
+                .result()
+                .ok()
+                .and_then(|s| hmc_messages::decode::<hmc_messages::ControlReply>(&s.payload().to_bytes()).ok())
+                .is_some_and(|r| r.ok),
             Err(_) => false,
         };
         if ok {
@@ -102,7 +109,11 @@ async fn a_viewer_during_a_real_run_gets_what_sim_server_published() {
     tokio::time::timeout(Duration::from_secs(30), server).await.expect("server ends").expect("join").expect("run ok");
     let _ = tokio::time::timeout(Duration::from_secs(10), wind).await;
     let _ = tokio::time::timeout(Duration::from_secs(10), ctl).await;
-    let rec = tokio::time::timeout(Duration::from_secs(30), recorder).await.expect("recorder ends").expect("join").expect("ok");
+    let rec = tokio::time::timeout(Duration::from_secs(30), recorder)
+        .await
+        .expect("recorder ends")
+        .expect("join")
+        .expect("ok");
     assert!(rec.messages > 0);
     assert!(advertised_viz, "scene channels advertised with their Foxglove schemas");
     assert_eq!(summary.dropped, 0, "{summary:?}");
@@ -121,7 +132,11 @@ async fn a_viewer_during_a_real_run_gets_what_sim_server_published() {
             let kind = m.channel.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default();
             let v: serde_json::Value = serde_json::from_slice(&m.data).expect("JSON");
             foxglove_schema::validate_foxglove(&kind, &v).unwrap_or_else(|e| panic!("{kind}: {e}"));
-            if kind == FRAME_TRANSFORMS_SCHEMA { tf += 1 } else { scene += 1 }
+            if kind == FRAME_TRANSFORMS_SCHEMA {
+                tf += 1
+            } else {
+                scene += 1
+            }
         }
     }
     assert_eq!(published.len(), 301, "steps 0..=300 recorded");

@@ -5,8 +5,8 @@ use std::time::Duration;
 
 use hmc_bus::{Mode, ZenohArgs};
 use hmc_live_bridge::client::{FoxgloveClient, ServerEvent};
-use hmc_live_bridge::{start, BridgeArgs};
 use hmc_live_bridge::scene as viz;
+use hmc_live_bridge::{start, BridgeArgs};
 use hmc_messages::foxglove::{foxglove_schema_json, FRAME_TRANSFORMS_SCHEMA, SCENE_UPDATE_SCHEMA};
 
 use crate::foxglove_schema;
@@ -30,7 +30,12 @@ fn state(k: u64) -> PlantState {
     let t = k as f64 * 0.01;
     let yaw = 0.02 * (0.5 * t).sin();
     let q = [(yaw / 2.0).cos(), 0.0, 0.0, (yaw / 2.0).sin()];
-    let body = |p: [f64; 3], q: [f64; 4]| BodyState { position: p, quaternion: q, euler: [0.0, 0.0, 0.0], ..Default::default() };
+    let body = |p: [f64; 3], q: [f64; 4]| BodyState {
+        position: p,
+        quaternion: q,
+        euler: [0.0, 0.0, 0.0],
+        ..Default::default()
+    };
     let mut s = PlantState {
         schema_version: SCHEMA_VERSION,
         seq: k,
@@ -180,15 +185,28 @@ async fn recorded_scene_and_transforms_validate_against_the_foxglove_schemas() {
         tokio::time::sleep(Duration::from_millis(3)).await;
     }
     tokio::time::sleep(Duration::from_millis(300)).await;
-    let status = Status { schema_version: SCHEMA_VERSION, state: RunState::Finished, step: n, sim_time: n as f64 * 0.01, ..Default::default() };
+    let status = Status {
+        schema_version: SCHEMA_VERSION,
+        state: RunState::Finished,
+        step: n,
+        sim_time: n as f64 * 0.01,
+        ..Default::default()
+    };
     hub.put(topics.status(), hmc_messages::encode(&status)).await.expect("put status");
 
-    let summary = tokio::time::timeout(Duration::from_secs(20), bridge.wait()).await.expect("bridge exits with the run").expect("ok");
+    let summary = tokio::time::timeout(Duration::from_secs(20), bridge.wait())
+        .await
+        .expect("bridge exits with the run")
+        .expect("ok");
     // Default scene interval 0.05 s of sim time: states at k·0.01 s give a scene at k = 0, 5, …, 95.
     assert_eq!(hmc_live_bridge::DEFAULT_VIZ_INTERVAL, 0.05);
     let scenes = n / 5;
     assert_eq!(summary.scenes, scenes);
-    let rec = tokio::time::timeout(Duration::from_secs(20), recorder).await.expect("recorder ends").expect("join").expect("recorded");
+    let rec = tokio::time::timeout(Duration::from_secs(20), recorder)
+        .await
+        .expect("recorder ends")
+        .expect("join")
+        .expect("recorded");
     assert!(rec.messages > 0);
 
     // Read the MCAP directly: the viz channels carry the vendored Foxglove schemas, every message validates.
@@ -232,7 +250,8 @@ async fn a_viewer_offering_either_subprotocol_name_is_served() {
     let bridge = start(args).await.expect("bridge starts");
     let state_key = topics.plant_state();
     for (i, offer) in hmc_live_bridge::front::ACCEPTED_SUBPROTOCOLS.into_iter().enumerate() {
-        let mut viewer = FoxgloveClient::connect_with(bridge.port, offer).await.unwrap_or_else(|e| panic!("{offer}: {e:#}"));
+        let mut viewer =
+            FoxgloveClient::connect_with(bridge.port, offer).await.unwrap_or_else(|e| panic!("{offer}: {e:#}"));
         assert_eq!(viewer.subprotocol.as_deref(), Some(offer), "the server selects the client's own offer");
         let info = viewer.next_event(Duration::from_secs(5)).await.expect("first message");
         match &info {

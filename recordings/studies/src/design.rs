@@ -118,7 +118,12 @@ mod tests {
         let s = Scenario::default();
         let d = feedforward_design(&s).unwrap();
         let p = &s.controller.feedforward;
-        assert!((d.gyro_gain / p.gyro_gain - 1.0).abs() < 0.10, "k_gy: linearisation {} vs default {}", d.gyro_gain, p.gyro_gain);
+        assert!(
+            (d.gyro_gain / p.gyro_gain - 1.0).abs() < 0.10,
+            "k_gy: linearisation {} vs default {}",
+            d.gyro_gain,
+            p.gyro_gain
+        );
         // At very low frequency both actuators see the same joint compliance: the two ratios agree (1 %).
         let sweep = feedforward_sweep(&s, &[0.002]).unwrap();
         assert!((sweep[0].1 / sweep[0].2 - 1.0).abs() < 0.01, "{sweep:?}");

@@ -107,7 +107,8 @@ pub fn fingerprint(run: &RunSpec, runner: &str) -> String {
 
 /// [`fingerprint`] for the executable identified by `code` (a shard's, when merging).
 pub fn fingerprint_with(run: &RunSpec, runner: &str, code: &str) -> String {
-    let text = format!("{}\nwarmup={}\nrunner={runner}\nkpi={KPI_VERSION}\ncode={code}", run.scenario.to_toml(), run.warmup);
+    let text =
+        format!("{}\nwarmup={}\nrunner={runner}\nkpi={KPI_VERSION}\ncode={code}", run.scenario.to_toml(), run.warmup);
     format!("{:016x}", fnv1a(text.as_bytes()))
 }
 
@@ -168,7 +169,9 @@ pub fn cached(out: &Path, run: &RunSpec, runner: &str) -> Option<RunResult> {
 const CSV_HEADER: &str = "sim_time_s,root_x_m,root_y_m,root_z_m,radial_error_m,axial_error_m,angle_error_rad,xy_stroke_x_m,xy_stroke_y_m,cog_stroke_m,gyro_angle_rad,tugger_pos_y_n,tugger_neg_y_n,uqc_moment_z_nm,total_power_w,wind_force_x_n,wind_moment_x_nm,wind_moment_z_nm,hub_wind_x_m_per_s";
 
 fn csv_row(s: &PlantState, l: Option<&WindLoads>) -> String {
-    let w = l.map(|l| format!("{:.1},{:.1},{:.1},{:.3}", l.force[0], l.moment[0], l.moment[2], l.hub_wind[0])).unwrap_or_else(|| ",,,".into());
+    let w = l
+        .map(|l| format!("{:.1},{:.1},{:.1},{:.3}", l.force[0], l.moment[0], l.moment[2], l.hub_wind[0]))
+        .unwrap_or_else(|| ",,,".into());
     let r = &s.blade_root;
     let a = &s.actuators;
     format!(
@@ -192,7 +195,13 @@ fn csv_row(s: &PlantState, l: Option<&WindLoads>) -> String {
 }
 
 /// Run one (case, seed): KPIs and recording; never panics on a failing runner (the error goes in the result).
-pub fn run_one(run: &RunSpec, runner: &dyn CaseRunner, out: &Path, record_interval: f64, mcap: Option<&Path>) -> Result<RunResult> {
+pub fn run_one(
+    run: &RunSpec,
+    runner: &dyn CaseRunner,
+    out: &Path,
+    record_interval: f64,
+    mcap: Option<&Path>,
+) -> Result<RunResult> {
     let (json, csv) = run_paths(out, run);
     let dir = json.parent().map(Path::to_path_buf).unwrap_or_else(|| out.to_path_buf());
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
@@ -200,7 +209,8 @@ pub fn run_one(run: &RunSpec, runner: &dyn CaseRunner, out: &Path, record_interv
     if !runner.writes_mcap() {
         let old = mcap_path(out, run);
         if old.exists() && mcap != Some(old.as_path()) {
-            std::fs::remove_file(&old).with_context(|| format!("cannot remove the stale recording {}", old.display()))?;
+            std::fs::remove_file(&old)
+                .with_context(|| format!("cannot remove the stale recording {}", old.display()))?;
         }
     }
     let mut acc = KpiAccumulator::with_mating(run.warmup, &run.scenario.mating);
@@ -246,7 +256,8 @@ pub fn run_one(run: &RunSpec, runner: &dyn CaseRunner, out: &Path, record_interv
         error: outcome.err().map(|e| format!("{e:#}")),
     };
     let tmp = json.with_extension("json.tmp");
-    std::fs::write(&tmp, serde_json::to_string_pretty(&result)?).with_context(|| format!("cannot write {}", tmp.display()))?;
+    std::fs::write(&tmp, serde_json::to_string_pretty(&result)?)
+        .with_context(|| format!("cannot write {}", tmp.display()))?;
     std::fs::rename(&tmp, &json).with_context(|| format!("cannot rename {} to {}", tmp.display(), json.display()))?;
     Ok(result)
 }
@@ -270,8 +281,10 @@ pub fn execute(plan: &Plan, runner: &dyn CaseRunner, out: &Path, opts: &ExecOpti
     let bar = if opts.progress {
         let b = indicatif::ProgressBar::new(n as u64);
         b.set_style(
-            indicatif::ProgressStyle::with_template("{prefix} [{elapsed_precise}] {bar:30} {pos}/{len} runs, eta {eta} {msg}")
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            indicatif::ProgressStyle::with_template(
+                "{prefix} [{elapsed_precise}] {bar:30} {pos}/{len} runs, eta {eta} {msg}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
         b.set_prefix(plan.spec.name.clone());
         b.set_position(skipped as u64);
@@ -314,8 +327,11 @@ pub fn execute(plan: &Plan, runner: &dyn CaseRunner, out: &Path, opts: &ExecOpti
         return Err(e);
     }
     let v = results.into_inner().map_err(|_| anyhow::anyhow!("result lock poisoned"))?;
-    let results: Vec<RunResult> =
-        v.into_iter().enumerate().map(|(i, r)| r.with_context(|| format!("run {} produced no result", plan.runs[i].stem()))).collect::<Result<_>>()?;
+    let results: Vec<RunResult> = v
+        .into_iter()
+        .enumerate()
+        .map(|(i, r)| r.with_context(|| format!("run {} produced no result", plan.runs[i].stem())))
+        .collect::<Result<_>>()?;
     keep_recordings(plan, &results, runner, out, opts)?;
     Ok(results)
 }
@@ -347,20 +363,29 @@ pub fn worst_runs(plan: &Plan, results: &[RunResult]) -> Vec<usize> {
 
 /// Apply the `--keep` policy: record the worst run of every case (run again with an MCAP recording when the
 /// runner does not record by itself) and remove the recordings the policy does not keep.
-fn keep_recordings(plan: &Plan, results: &[RunResult], runner: &dyn CaseRunner, out: &Path, opts: &ExecOptions) -> Result<()> {
+fn keep_recordings(
+    plan: &Plan,
+    results: &[RunResult],
+    runner: &dyn CaseRunner,
+    out: &Path,
+    opts: &ExecOptions,
+) -> Result<()> {
     let keep: Vec<usize> = match opts.keep {
         Keep::All => return Ok(()),
         Keep::None => Vec::new(),
         Keep::Worst => worst_runs(plan, results),
     };
-    let todo: Vec<usize> = keep.iter().copied().filter(|&i| !runner.writes_mcap() && !mcap_path(out, &plan.runs[i]).exists()).collect();
+    let todo: Vec<usize> =
+        keep.iter().copied().filter(|&i| !runner.writes_mcap() && !mcap_path(out, &plan.runs[i]).exists()).collect();
     if !todo.is_empty() {
         tracing::info!(runs = todo.len(), "recording the worst run of every case as MCAP");
         let bar = if opts.progress {
             let b = indicatif::ProgressBar::new(todo.len() as u64);
             b.set_style(
-                indicatif::ProgressStyle::with_template("{prefix} [{elapsed_precise}] {bar:30} {pos}/{len} worst runs recorded, eta {eta}")
-                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+                indicatif::ProgressStyle::with_template(
+                    "{prefix} [{elapsed_precise}] {bar:30} {pos}/{len} worst runs recorded, eta {eta}",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
             );
             b.set_prefix(plan.spec.name.clone());
             b
@@ -403,7 +428,8 @@ fn keep_recordings(plan: &Plan, results: &[RunResult], runner: &dyn CaseRunner, 
 /// Run `run` again writing its MCAP recording at `path`; its KPIs must equal the first run's exactly.
 fn record_again(run: &RunSpec, runner: &dyn CaseRunner, path: &Path, first: &RunResult) -> Result<()> {
     let mut acc = KpiAccumulator::with_mating(run.warmup, &run.scenario.mating);
-    let outcome = runner.run_recorded(run, path.parent().unwrap_or(Path::new(".")), Some(path), &mut |s, l| acc.push(s, l));
+    let outcome =
+        runner.run_recorded(run, path.parent().unwrap_or(Path::new(".")), Some(path), &mut |s, l| acc.push(s, l));
     if let Err(e) = outcome {
         // A failed run leaves no recording (its unfinished `.mcap.tmp` is removed).
         let _ = std::fs::remove_file(path.with_extension("mcap.tmp"));
@@ -442,7 +468,12 @@ mod tests {
         fn name(&self) -> &str {
             "analytic"
         }
-        fn run(&self, run: &RunSpec, _dir: &Path, on_state: &mut dyn FnMut(&PlantState, Option<&WindLoads>)) -> Result<()> {
+        fn run(
+            &self,
+            run: &RunSpec,
+            _dir: &Path,
+            on_state: &mut dyn FnMut(&PlantState, Option<&WindLoads>),
+        ) -> Result<()> {
             self.runs.fetch_add(1, Ordering::SeqCst);
             let u = run.scenario.wind.mean_speed;
             let n = run.scenario.run.exchanges();

@@ -140,8 +140,8 @@ impl Kpis {
 
     /// SI unit of each column of [`Kpis::NAMES`].
     pub const UNITS: [&'static str; Kpis::N] = [
-        "m", "m", "m", "m", "m/s", "rad", "W", "W", "W", "W", "W", "N", "N", "N m", "N m", "m", "m", "m", "rad", "N", "N m", "N m", "-", "-", "-",
-        "N m", "N m", "N m", "N", "-", "s", "-", "-", "-",
+        "m", "m", "m", "m", "m/s", "rad", "W", "W", "W", "W", "W", "N", "N", "N m", "N m", "m", "m", "m", "rad", "N",
+        "N m", "N m", "-", "-", "-", "N m", "N m", "N m", "N", "-", "s", "-", "-", "-",
     ];
 
     /// The values in [`Kpis::NAMES`] order.
@@ -272,7 +272,8 @@ impl KpiAccumulator {
         }
         let r = &s.blade_root;
         let a = &s.actuators;
-        let finite = r.radial_error.is_finite() && r.axial_error.is_finite() && r.position.iter().all(|v| v.is_finite());
+        let finite =
+            r.radial_error.is_finite() && r.axial_error.is_finite() && r.position.iter().all(|v| v.is_finite());
         if !finite {
             self.k.diverged = 1.0;
             self.stretch_start = None;
@@ -383,7 +384,10 @@ mod tests {
         for k in 0..=20_000 {
             let t = k as f64 * 0.001;
             let e = if t < 10.0 { 5.0 } else { a * (2.0 * std::f64::consts::PI * t).sin().abs() };
-            acc.push(&state(t, e, 0.5 * e), Some(&WindLoads { moment: [-2e6, 0.0, 3e5], force: [1e5, 0.0, 0.0], ..Default::default() }));
+            acc.push(
+                &state(t, e, 0.5 * e),
+                Some(&WindLoads { moment: [-2e6, 0.0, 3e5], force: [1e5, 0.0, 0.0], ..Default::default() }),
+            );
         }
         let kp = acc.finish();
         assert!((kp.max_radial_error - a).abs() < 1e-6, "{}", kp.max_radial_error);

@@ -27,10 +27,10 @@ pub mod kpi;
 pub mod mcap_out;
 pub mod report;
 pub mod runners;
-pub mod shard;
 /// The bounded MCAP reader of `hmc-recordings`, the same file compiled here (that crate depends on zenoh).
 #[path = "../../src/scan.rs"]
 pub mod scan;
+pub mod shard;
 pub mod spec;
 pub mod workability;
 
@@ -234,7 +234,8 @@ pub fn run_study(args: &StudyArgs) -> Result<StudyOutcome> {
                 if src.exists() && std::fs::canonicalize(&src).ok() != std::fs::canonicalize(&dst).ok() {
                     let _ = std::fs::remove_file(&dst);
                     if std::fs::hard_link(&src, &dst).is_err() {
-                        std::fs::copy(&src, &dst).with_context(|| format!("cannot copy {} to {}", src.display(), dst.display()))?;
+                        std::fs::copy(&src, &dst)
+                            .with_context(|| format!("cannot copy {} to {}", src.display(), dst.display()))?;
                     }
                 }
             }
@@ -249,7 +250,13 @@ pub fn run_study(args: &StudyArgs) -> Result<StudyOutcome> {
         None => full.clone(),
     };
     let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
-    let exec = ExecOptions { jobs, resume: !args.fresh, progress: !args.no_progress, record_interval: args.record_interval, keep: args.keep };
+    let exec = ExecOptions {
+        jobs,
+        resume: !args.fresh,
+        progress: !args.no_progress,
+        record_interval: args.record_interval,
+        keep: args.keep,
+    };
     tracing::info!(study = %spec.name, runs = plan.runs.len(), jobs, out = %out.display(), "study");
     let results = if args.cosim {
         let hmc = match &args.hmc_bin {
@@ -281,7 +288,9 @@ pub fn run(args: StudyArgs) -> Result<()> {
     if args.design_ff {
         let s = hmc_messages::scenario::Scenario::from_toml_with("", &args.set).context("scenario for --design-ff")?;
         let d = design::feedforward_design(&s)?;
-        println!("feed-forward design from the 6-DOF linearisation (root height z held against the wind roll moment M_x):");
+        println!(
+            "feed-forward design from the 6-DOF linearisation (root height z held against the wind roll moment M_x):"
+        );
         println!("  cog_gain  = {:.4}  (at {:.4} Hz, relative to 1/(M_cw2 g))", d.cog_gain, d.cog_frequency_hz);
         println!("  gyro_gain = {:.4}  (at {:.3} Hz, relative to 1/(n H_s))", d.gyro_gain, d.gyro_frequency_hz);
         println!("  |G z<-M_x| at {:.3} Hz = {:.3e} m/(N m)", d.gyro_frequency_hz, d.root_per_moment);
@@ -328,7 +337,11 @@ pub fn run(args: StudyArgs) -> Result<()> {
         }
     }
     if args.strict && (failed_checks > 0 || !failed_runs.is_empty()) {
-        bail!("{failed_checks} expectation(s) of study {} do not hold, {} run(s) failed", o.plan.spec.name, failed_runs.len());
+        bail!(
+            "{failed_checks} expectation(s) of study {} do not hold, {} run(s) failed",
+            o.plan.spec.name,
+            failed_runs.len()
+        );
     }
     Ok(())
 }

@@ -57,8 +57,11 @@ impl RunMcap {
             .create(BufWriter::new(file))
             .map_err(|e| anyhow!("cannot start MCAP file {}: {e}", tmp.display()))?;
         let topics = Topics::for_run(&scenario.run.name);
-        let scen = BTreeMap::from([("toml".to_string(), scenario.to_toml()), ("source".to_string(), "study".to_string())]);
-        writer.write_metadata(&Metadata { name: "scenario".into(), metadata: scen }).map_err(|e| anyhow!("write metadata: {e}"))?;
+        let scen =
+            BTreeMap::from([("toml".to_string(), scenario.to_toml()), ("source".to_string(), "study".to_string())]);
+        writer
+            .write_metadata(&Metadata { name: "scenario".into(), metadata: scen })
+            .map_err(|e| anyhow!("write metadata: {e}"))?;
         let run_meta = BTreeMap::from([
             ("run_id".to_string(), scenario.run.name.clone()),
             ("prefix".to_string(), topics.prefix().to_string()),
@@ -69,10 +72,13 @@ impl RunMcap {
             ("started_unix_ns".to_string(), "0".to_string()),
             ("runner".to_string(), "in-process (hmc study)".to_string()),
         ]);
-        writer.write_metadata(&Metadata { name: "run".into(), metadata: run_meta }).map_err(|e| anyhow!("write metadata: {e}"))?;
+        writer
+            .write_metadata(&Metadata { name: "run".into(), metadata: run_meta })
+            .map_err(|e| anyhow!("write metadata: {e}"))?;
         let mut channel = |key: String, ty: &str| -> Result<u16> {
             let schema = hmc_messages::schema_json(ty).with_context(|| format!("no schema for {ty}"))?;
-            let sid = writer.add_schema(ty, "jsonschema", schema.as_bytes()).map_err(|e| anyhow!("add schema {ty}: {e}"))?;
+            let sid =
+                writer.add_schema(ty, "jsonschema", schema.as_bytes()).map_err(|e| anyhow!("add schema {ty}: {e}"))?;
             writer.add_channel(sid, &key, "json", &BTreeMap::new()).map_err(|e| anyhow!("add channel {key}: {e}"))
         };
         let state = channel(topics.plant_state(), "PlantState")?;
@@ -85,7 +91,12 @@ impl RunMcap {
         if self.error.is_some() {
             return;
         }
-        let h = MessageHeader { channel_id: channel, sequence: self.counts[i] as u32, log_time: ns(t), publish_time: ns(t) };
+        let h = MessageHeader {
+            channel_id: channel,
+            sequence: self.counts[i] as u32,
+            log_time: ns(t),
+            publish_time: ns(t),
+        };
         if let Err(e) = self.writer.write_to_known_channel(&h, data) {
             self.error = Some(anyhow!("write {}: {e}", self.tmp.display()));
         }
@@ -125,13 +136,16 @@ impl RunMcap {
             .iter()
             .map(|(t, i)| (t.to_string(), format!("received={} lost=0 gaps=0 repeated=0 restarts=0", self.counts[*i])))
             .collect();
-        self.writer.write_metadata(&Metadata { name: "gaps".into(), metadata: gaps }).map_err(|e| anyhow!("write gap metadata: {e}"))?;
+        self.writer
+            .write_metadata(&Metadata { name: "gaps".into(), metadata: gaps })
+            .map_err(|e| anyhow!("write gap metadata: {e}"))?;
         self.writer.finish().map_err(|e| anyhow!("finish {}: {e}", self.tmp.display()))?;
         let mut inner = self.writer.into_inner();
         use std::io::Write;
         inner.flush().with_context(|| format!("flush {}", self.tmp.display()))?;
         drop(inner);
-        std::fs::rename(&self.tmp, &self.path).with_context(|| format!("cannot rename {} to {}", self.tmp.display(), self.path.display()))?;
+        std::fs::rename(&self.tmp, &self.path)
+            .with_context(|| format!("cannot rename {} to {}", self.tmp.display(), self.path.display()))?;
         Ok(self.path)
     }
 }

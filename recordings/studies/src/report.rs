@@ -62,7 +62,11 @@ pub fn summarise(plan: &Plan, results: &[RunResult]) -> Vec<CaseSummary> {
                 for j in 0..Kpis::NAMES.len() {
                     let m = ok.iter().map(|v| v[j]).sum::<f64>() / n as f64;
                     mean[j] = m;
-                    std[j] = if n > 1 { (ok.iter().map(|v| (v[j] - m).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt() } else { 0.0 };
+                    std[j] = if n > 1 {
+                        (ok.iter().map(|v| (v[j] - m).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
+                    } else {
+                        0.0
+                    };
                 }
             }
             CaseSummary { index: c.index, label: c.label.clone(), seeds: n, failed: mine.len() - n, mean, std }
@@ -113,7 +117,10 @@ pub fn check(expect: &[Expectation], s: &[CaseSummary]) -> Vec<CheckOutcome> {
                 }
                 let labels: Vec<&str> = sel.iter().map(|c| c.label.as_str()).collect();
                 out.push(CheckOutcome {
-                    what: format!("{kpi} rises over {} (smallest neighbour ratio, tolerance {tolerance})", labels.join(" → ")),
+                    what: format!(
+                        "{kpi} rises over {} (smallest neighbour ratio, tolerance {tolerance})",
+                        labels.join(" → ")
+                    ),
                     value: worst,
                     passed: ok,
                 });
@@ -182,7 +189,14 @@ pub fn kpis_csv(results: &[RunResult]) -> String {
     }
     s.push('\n');
     for r in results {
-        let _ = write!(s, "{},{},{},{}", r.case_index, csv_field(&r.label), r.seed, csv_field(r.error.as_deref().unwrap_or("")));
+        let _ = write!(
+            s,
+            "{},{},{},{}",
+            r.case_index,
+            csv_field(&r.label),
+            r.seed,
+            csv_field(r.error.as_deref().unwrap_or(""))
+        );
         for v in r.kpis.values() {
             let _ = write!(s, ",{v:.6e}");
         }
@@ -383,7 +397,10 @@ where
             .filter(|(_, m, _)| m.is_finite())
             .collect();
         chart
-            .draw_series(bars.iter().map(|&(x, m, _)| Rectangle::new([(x - width / 2.0, 0.0), (x + width / 2.0, m)], color.filled())))
+            .draw_series(
+                bars.iter()
+                    .map(|&(x, m, _)| Rectangle::new([(x - width / 2.0, 0.0), (x + width / 2.0, m)], color.filled())),
+            )
             .map_err(|e| anyhow::anyhow!("chart bars: {e}"))?
             .label(s.legend)
             .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], color.filled()));
@@ -413,9 +430,12 @@ where
             .legend(|(x, y)| TriangleMarker::new((x + 5, y), 5, BLACK.filled()));
     }
     if let Some((k, legend)) = limit {
-        let pts: Vec<(f64, f64)> = sum.iter().enumerate().map(|(i, c)| (i as f64, c.mean_of(k) * scale)).filter(|p| p.1.is_finite()).collect();
+        let pts: Vec<(f64, f64)> =
+            sum.iter().enumerate().map(|(i, c)| (i as f64, c.mean_of(k) * scale)).filter(|p| p.1.is_finite()).collect();
         chart
-            .draw_series(pts.iter().map(|&(x, y)| PathElement::new(vec![(x - 0.45, y), (x + 0.45, y)], RED.stroke_width(2))))
+            .draw_series(
+                pts.iter().map(|&(x, y)| PathElement::new(vec![(x - 0.45, y), (x + 0.45, y)], RED.stroke_width(2))),
+            )
             .map_err(|e| anyhow::anyhow!("chart limit: {e}"))?
             .label(legend)
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 12, y)], RED.stroke_width(2)));
@@ -434,7 +454,8 @@ where
             plotters::style::text_anchor::HPos::Center,
             plotters::style::text_anchor::VPos::Top,
         ));
-        root.draw(&Text::new(c.label.clone(), (px, py + 6), style)).map_err(|e| anyhow::anyhow!("chart labels: {e}"))?;
+        root.draw(&Text::new(c.label.clone(), (px, py + 6), style))
+            .map_err(|e| anyhow::anyhow!("chart labels: {e}"))?;
     }
     Ok(())
 }
@@ -526,7 +547,11 @@ pub fn write_all(plan: &Plan, results: &[RunResult], out: &Path) -> Result<Writt
     };
     w("kpis.csv", kpis_csv(results))?;
     w("summary.csv", summary_csv(&summary))?;
-    let title = if plan.spec.title.is_empty() { plan.spec.name.clone() } else { format!("{}: {}", plan.spec.name, plan.spec.title) };
+    let title = if plan.spec.title.is_empty() {
+        plan.spec.name.clone()
+    } else {
+        format!("{}: {}", plan.spec.name, plan.spec.title)
+    };
     let title = if plan.quick { format!("{title} (quick)") } else { title };
     w("summary.md", summary_md(&title, &summary, &plan.spec.study_values))?;
     w("checks.csv", checks_csv(&checks))?;
@@ -593,7 +618,12 @@ mod tests {
         let checks = check(
             &[
                 Expectation::Increasing { kpi: "max_radial_error".into(), cases: vec![], tolerance: 0.0 },
-                Expectation::Reduction { kpi: "max_radial_error".into(), from: "12".into(), to: "9".into(), at_least: 0.5 },
+                Expectation::Reduction {
+                    kpi: "max_radial_error".into(),
+                    from: "12".into(),
+                    to: "9".into(),
+                    at_least: 0.5,
+                },
                 Expectation::Spread { kpi: "max_radial_error".into(), cases: vec![], at_least: 3.0 },
                 Expectation::AtMost { kpi: "max_radial_error".into(), case: "9".into(), value: 0.06 },
             ],

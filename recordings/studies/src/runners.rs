@@ -143,7 +143,8 @@ impl CaseRunner for CoSim {
         let scenario_path = dir.join(format!("{stem}.toml"));
         let mut sc = run.scenario.clone();
         sc.run.name = format!("study-{stem}").replace('_', "-");
-        std::fs::write(&scenario_path, sc.to_toml()).with_context(|| format!("cannot write {}", scenario_path.display()))?;
+        std::fs::write(&scenario_path, sc.to_toml())
+            .with_context(|| format!("cannot write {}", scenario_path.display()))?;
         let mcap = dir.join(format!("{stem}.mcap"));
         // A port per case (derived from the case index and seed) so that parallel runs do not collide.
         let port = self.base_port as u64 + 10 * ((run.case.index as u64 * 31 + run.seed) % 2000);
@@ -225,7 +226,11 @@ pub fn read_states(path: &Path, on_state: &mut dyn FnMut(&PlantState, Option<&Wi
         on_state(&p, l);
     }
     if skipped > 0 {
-        tracing::warn!("recording {}: skipped {skipped} plant/state messages that do not decode (first {})", path.display(), first_bad.unwrap_or_default());
+        tracing::warn!(
+            "recording {}: skipped {skipped} plant/state messages that do not decode (first {})",
+            path.display(),
+            first_bad.unwrap_or_default()
+        );
     }
     if n == 0 {
         bail!("recording {} holds no plant/state message", path.display());
@@ -249,11 +254,21 @@ mod tests {
             let other = w.add_channel(0, "hmc/t/wind/loads", "json", &meta).unwrap();
             for k in 0..5u64 {
                 let s = PlantState { step: k, sim_time: k as f64 * 0.01, ..Default::default() };
-                let h = mcap::records::MessageHeader { channel_id: state, sequence: k as u32, log_time: 2 * k, publish_time: 2 * k };
+                let h = mcap::records::MessageHeader {
+                    channel_id: state,
+                    sequence: k as u32,
+                    log_time: 2 * k,
+                    publish_time: 2 * k,
+                };
                 w.write_to_known_channel(&h, &serde_json::to_vec(&s).unwrap()).unwrap();
                 if k < 4 {
                     let l = WindLoads { step: k, moment: [k as f64, 0.0, 0.0], ..Default::default() };
-                    let h = mcap::records::MessageHeader { channel_id: other, sequence: k as u32, log_time: 2 * k + 1, publish_time: 2 * k + 1 };
+                    let h = mcap::records::MessageHeader {
+                        channel_id: other,
+                        sequence: k as u32,
+                        log_time: 2 * k + 1,
+                        publish_time: 2 * k + 1,
+                    };
                     w.write_to_known_channel(&h, &serde_json::to_vec(&l).unwrap()).unwrap();
                 }
             }

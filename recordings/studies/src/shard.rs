@@ -39,9 +39,13 @@ pub struct ShardSpec {
 impl std::str::FromStr for ShardSpec {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        let (i, n) = s.split_once('/').ok_or_else(|| format!("shard `{s}` is not of the form I/N (e.g. 0/4; Slurm: $SLURM_ARRAY_TASK_ID/N)"))?;
-        let index: usize = i.trim().parse().map_err(|_| format!("shard index `{i}` of `{s}` is not a whole number ≥ 0"))?;
-        let count: usize = n.trim().parse().map_err(|_| format!("shard count `{n}` of `{s}` is not a whole number ≥ 1"))?;
+        let (i, n) = s
+            .split_once('/')
+            .ok_or_else(|| format!("shard `{s}` is not of the form I/N (e.g. 0/4; Slurm: $SLURM_ARRAY_TASK_ID/N)"))?;
+        let index: usize =
+            i.trim().parse().map_err(|_| format!("shard index `{i}` of `{s}` is not a whole number ≥ 0"))?;
+        let count: usize =
+            n.trim().parse().map_err(|_| format!("shard count `{n}` of `{s}` is not a whole number ≥ 1"))?;
         if count == 0 {
             return Err(format!("shard `{s}`: the number of shards must be at least 1"));
         }
@@ -99,7 +103,8 @@ pub fn select(plan: &Plan, s: ShardSpec) -> Result<Plan> {
             plan.cases.len()
         );
     }
-    let mine: Vec<usize> = plan.cases.iter().enumerate().filter(|(p, _)| p % s.count == s.index).map(|(_, c)| c.index).collect();
+    let mine: Vec<usize> =
+        plan.cases.iter().enumerate().filter(|(p, _)| p % s.count == s.index).map(|(_, c)| c.index).collect();
     let mut sub = plan.clone();
     sub.cases.retain(|c| mine.contains(&c.index));
     sub.runs.retain(|r| mine.contains(&r.case.index));
@@ -120,7 +125,8 @@ pub fn write_manifest(out: &Path, full: &Plan, sub: &Plan, s: ShardSpec, runner:
     };
     let p = out.join(MANIFEST);
     let tmp = out.join(format!("{MANIFEST}.tmp"));
-    std::fs::write(&tmp, serde_json::to_string_pretty(&m)?).with_context(|| format!("cannot write {}", tmp.display()))?;
+    std::fs::write(&tmp, serde_json::to_string_pretty(&m)?)
+        .with_context(|| format!("cannot write {}", tmp.display()))?;
     std::fs::rename(&tmp, &p).with_context(|| format!("cannot write {}", p.display()))?;
     Ok(())
 }
@@ -134,7 +140,8 @@ pub fn read_manifest(dir: &Path) -> Result<Manifest> {
             dir.display()
         );
     }
-    let text = hmc_messages::read_text_bounded(&p, hmc_messages::MAX_TEXT_FILE_BYTES).with_context(|| format!("cannot read {}", p.display()))?;
+    let text = hmc_messages::read_text_bounded(&p, hmc_messages::MAX_TEXT_FILE_BYTES)
+        .with_context(|| format!("cannot read {}", p.display()))?;
     serde_json::from_str(&text).with_context(|| format!("{} is not a shard manifest", p.display()))
 }
 
@@ -152,7 +159,13 @@ pub fn merge(plan: &Plan, runner: &str, dirs: &[PathBuf]) -> Result<(Vec<RunResu
     let (d0, m0) = &manifests[0];
     for (d, m) in &manifests {
         if m.study != plan.spec.name {
-            bail!("shard {} ({}) is of study `{}`, not `{}`: merge shards of one study only", m.shard, d.display(), m.study, plan.spec.name);
+            bail!(
+                "shard {} ({}) is of study `{}`, not `{}`: merge shards of one study only",
+                m.shard,
+                d.display(),
+                m.study,
+                plan.spec.name
+            );
         }
         if m.plan_hash != want {
             bail!(
@@ -176,10 +189,23 @@ pub fn merge(plan: &Plan, runner: &str, dirs: &[PathBuf]) -> Result<(Vec<RunResu
             );
         }
         if m.runner != runner {
-            bail!("shard {} ({}) ran with runner `{}`, this merge expects `{runner}` (--cosim on both or neither)", m.shard, d.display(), m.runner);
+            bail!(
+                "shard {} ({}) ran with runner `{}`, this merge expects `{runner}` (--cosim on both or neither)",
+                m.shard,
+                d.display(),
+                m.runner
+            );
         }
         if m.shard.count != m0.shard.count {
-            bail!("shard {} ({}) is one of {} shards, shard {} ({}) one of {}", m.shard, d.display(), m.shard.count, m0.shard, d0.display(), m0.shard.count);
+            bail!(
+                "shard {} ({}) is one of {} shards, shard {} ({}) one of {}",
+                m.shard,
+                d.display(),
+                m.shard.count,
+                m0.shard,
+                d0.display(),
+                m0.shard.count
+            );
         }
     }
     let n = m0.shard.count;
@@ -203,9 +229,11 @@ pub fn merge(plan: &Plan, runner: &str, dirs: &[PathBuf]) -> Result<(Vec<RunResu
             bail!("no shard holds run {}", run.stem());
         };
         let json = dir.join("runs").join(format!("{}.json", run.stem()));
-        let text = std::fs::read_to_string(&json)
-            .with_context(|| format!("shard {} ({}) lacks the result of run {}: {}", m.shard, dir.display(), run.stem(), json.display()))?;
-        let r: RunResult = serde_json::from_str(&text).with_context(|| format!("{} is not a run result", json.display()))?;
+        let text = std::fs::read_to_string(&json).with_context(|| {
+            format!("shard {} ({}) lacks the result of run {}: {}", m.shard, dir.display(), run.stem(), json.display())
+        })?;
+        let r: RunResult =
+            serde_json::from_str(&text).with_context(|| format!("{} is not a run result", json.display()))?;
         if r.fingerprint != fingerprint_with(run, runner, &m.code) {
             bail!(
                 "{} (shard {}) is not the result of run {} of this plan (its fingerprint differs): rerun the shard",

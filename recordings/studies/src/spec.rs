@@ -257,7 +257,10 @@ impl Expectation {
     /// The KPI the check is about.
     pub fn kpi(&self) -> &str {
         match self {
-            Self::Increasing { kpi, .. } | Self::Reduction { kpi, .. } | Self::Spread { kpi, .. } | Self::AtMost { kpi, .. } => kpi,
+            Self::Increasing { kpi, .. }
+            | Self::Reduction { kpi, .. }
+            | Self::Spread { kpi, .. }
+            | Self::AtMost { kpi, .. } => kpi,
         }
     }
 }
@@ -362,7 +365,10 @@ impl StudySpec {
             }
         }
         if !self.grid.is_empty() && self.sweep.is_some() {
-            bail!("study {}: `[[grid]]` and `[sweep]` cannot be combined (put the sweep's key into the grid)", self.name);
+            bail!(
+                "study {}: `[[grid]]` and `[sweep]` cannot be combined (put the sweep's key into the grid)",
+                self.name
+            );
         }
         for a in &self.grid {
             if a.key.is_empty() || a.values.is_empty() {
@@ -411,15 +417,23 @@ impl StudySpec {
                     }
                     SweepMode::Scale => {
                         for key in &sw.keys {
-                            let current = lookup(base, key).with_context(|| format!("study {}: sweep key `{key}`", self.name))?;
-                            set.push(format!("{key}={}", scaled(current, *v).with_context(|| format!("study {}: sweep key `{key}`", self.name))?));
+                            let current =
+                                lookup(base, key).with_context(|| format!("study {}: sweep key `{key}`", self.name))?;
+                            set.push(format!(
+                                "{key}={}",
+                                scaled(current, *v)
+                                    .with_context(|| format!("study {}: sweep key `{key}`", self.name))?
+                            ));
                         }
                     }
                 }
                 out.push((label, set));
             }
         }
-        let out: Vec<CaseDefExpanded> = out.into_iter().map(|(label, set)| CaseDefExpanded { group: label.clone(), label, coords: Vec::new(), set }).collect();
+        let out: Vec<CaseDefExpanded> = out
+            .into_iter()
+            .map(|(label, set)| CaseDefExpanded { group: label.clone(), label, coords: Vec::new(), set })
+            .collect();
         self.unique(out)
     }
 
@@ -440,7 +454,8 @@ impl StudySpec {
         } else {
             self.cases.iter().map(|c| (c.label.clone(), c.set.clone())).collect()
         };
-        let axes: Vec<&[f64]> = self.grid.iter().map(|a| if quick && !a.quick.is_empty() { &a.quick[..] } else { &a.values[..] }).collect();
+        let axes: Vec<&[f64]> =
+            self.grid.iter().map(|a| if quick && !a.quick.is_empty() { &a.quick[..] } else { &a.values[..] }).collect();
         let mut points: Vec<Vec<f64>> = vec![Vec::new()];
         for vals in &axes {
             points = points.iter().flat_map(|p| vals.iter().map(move |v| [p.clone(), vec![*v]].concat())).collect();
@@ -451,7 +466,8 @@ impl StudySpec {
                 let mut label = group.clone();
                 let mut set = gset.clone();
                 for (a, v) in self.grid.iter().zip(p) {
-                    let part = if a.unit.is_empty() { format_value(*v) } else { format!("{} {}", format_value(*v), a.unit) };
+                    let part =
+                        if a.unit.is_empty() { format_value(*v) } else { format!("{} {}", format_value(*v), a.unit) };
                     if !label.is_empty() {
                         label.push(' ');
                     }
@@ -471,10 +487,12 @@ impl StudySpec {
             String::new()
         } else {
             let p: PathBuf = base_dir.map(|d| d.join(&self.base)).unwrap_or_else(|| PathBuf::from(&self.base));
-            hmc_messages::read_text_bounded(&p, hmc_messages::MAX_TEXT_FILE_BYTES).with_context(|| format!("study {}: cannot read base scenario {}", self.name, p.display()))?
+            hmc_messages::read_text_bounded(&p, hmc_messages::MAX_TEXT_FILE_BYTES)
+                .with_context(|| format!("study {}: cannot read base scenario {}", self.name, p.display()))?
         };
         // The base scenario with the study's overrides: the values `scale` multiplies.
-        let base = Scenario::from_toml_with(&base_text, &self.set).with_context(|| format!("study {}: base scenario", self.name))?;
+        let base = Scenario::from_toml_with(&base_text, &self.set)
+            .with_context(|| format!("study {}: base scenario", self.name))?;
         let base_value: toml::Value = toml::Value::try_from(&base).context("base scenario as TOML")?;
 
         let quick = if opts.quick {
@@ -539,7 +557,12 @@ impl StudySpec {
         }
         for e in &self.expect {
             if !crate::kpi::Kpis::NAMES.contains(&e.kpi()) {
-                bail!("study {}: expectation on unknown KPI `{}` (known: {})", self.name, e.kpi(), crate::kpi::Kpis::NAMES.join(", "));
+                bail!(
+                    "study {}: expectation on unknown KPI `{}` (known: {})",
+                    self.name,
+                    e.kpi(),
+                    crate::kpi::Kpis::NAMES.join(", ")
+                );
             }
         }
         for v in &self.study_values {
@@ -600,7 +623,8 @@ fn scaled(v: &toml::Value, factor: f64) -> Result<String> {
 
 /// Read a study file from disk.
 pub fn read_study(path: &Path) -> Result<StudySpec> {
-    let text = hmc_messages::read_text_bounded(path, hmc_messages::MAX_TEXT_FILE_BYTES).with_context(|| format!("cannot read study file {}", path.display()))?;
+    let text = hmc_messages::read_text_bounded(path, hmc_messages::MAX_TEXT_FILE_BYTES)
+        .with_context(|| format!("cannot read study file {}", path.display()))?;
     StudySpec::parse(&text).with_context(|| format!("study file {}", path.display()))
 }
 
@@ -666,16 +690,22 @@ cases = ["2 x"]
         assert!((plan.runs[1].scenario.wind.static_pitch - 7f64.to_radians()).abs() < 1e-15);
         assert_eq!(plan.cases[0].label, "-180 deg");
 
-        let e = StudySpec::parse("name = \"p\"\n[sweep]\nkey=\"wind.nonsense\"\nvalues=[1.0]\n").unwrap().plan(None, &PlanOptions::default());
+        let e = StudySpec::parse("name = \"p\"\n[sweep]\nkey=\"wind.nonsense\"\nvalues=[1.0]\n")
+            .unwrap()
+            .plan(None, &PlanOptions::default());
         assert!(format!("{:#}", e.unwrap_err()).contains("nonsense"));
         assert!(StudySpec::parse("name = \"p q\"\n[[case]]\nlabel=\"a\"\n").is_err());
         assert!(StudySpec::parse("name = \"p\"\n").is_err(), "no cases");
-        let e = StudySpec::parse("name = \"p\"\n[[case]]\nlabel=\"a\"\n[[expect]]\ncheck=\"increasing\"\nkpi=\"nope\"\n")
-            .unwrap()
-            .plan(None, &PlanOptions::default())
-            .unwrap_err();
+        let e =
+            StudySpec::parse("name = \"p\"\n[[case]]\nlabel=\"a\"\n[[expect]]\ncheck=\"increasing\"\nkpi=\"nope\"\n")
+                .unwrap()
+                .plan(None, &PlanOptions::default())
+                .unwrap_err();
         assert!(e.to_string().contains("nope"), "{e}");
-        let e = StudySpec::parse(SPEC).unwrap().plan(None, &PlanOptions { cases: vec!["zz".into()], ..Default::default() }).unwrap_err();
+        let e = StudySpec::parse(SPEC)
+            .unwrap()
+            .plan(None, &PlanOptions { cases: vec!["zz".into()], ..Default::default() })
+            .unwrap_err();
         assert!(e.to_string().contains("zz"), "{e}");
     }
 }

@@ -51,8 +51,8 @@ pub fn wilson(k: usize, n: usize, z: f64) -> (f64, f64) {
 /// Two-sided 95 % Student t quantile t₀.₉₇₅ for `df` degrees of freedom (table for 1–30, then 1.96).
 pub fn t975(df: usize) -> f64 {
     const T: [f64; 30] = [
-        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131, 2.120, 2.110,
-        2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131,
+        2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
     ];
     match df {
         0 => f64::NAN,
@@ -245,7 +245,12 @@ pub fn summarise(plan: &Plan, results: &[RunResult]) -> Option<Workability> {
                 mean_ci(&v)
             })
             .collect();
-        let target = plan.runs.iter().find(|r| r.case.index == case.index).map(|r| r.scenario.mating.target_probability).unwrap_or(f64::NAN);
+        let target = plan
+            .runs
+            .iter()
+            .find(|r| r.case.index == case.index)
+            .map(|r| r.scenario.mating.target_probability)
+            .unwrap_or(f64::NAN);
         cells.push(Cell {
             case_index: case.index,
             controller,
@@ -273,10 +278,21 @@ pub fn summarise(plan: &Plan, results: &[RunResult]) -> Option<Workability> {
             ) else {
                 continue;
             };
-            limits.push(Limits { controller: c.clone(), direction: d.clone(), target, estimate, conservative, optimistic });
+            limits.push(Limits {
+                controller: c.clone(),
+                direction: d.clone(),
+                target,
+                estimate,
+                conservative,
+                optimistic,
+            });
         }
     }
-    let title = if plan.spec.title.is_empty() { plan.spec.name.clone() } else { format!("{}: {}", plan.spec.name, plan.spec.title) };
+    let title = if plan.spec.title.is_empty() {
+        plan.spec.name.clone()
+    } else {
+        format!("{}: {}", plan.spec.name, plan.spec.title)
+    };
     let title = if plan.quick { format!("{title} (quick)") } else { title };
     Some(Workability { title, cells, limits, controllers, directions, speeds })
 }
@@ -350,7 +366,15 @@ impl Workability {
         );
         s.push_str("| controller | direction | estimate | conservative | optimistic |\n|---|---|---|---|---|\n");
         for l in &self.limits {
-            let _ = writeln!(s, "| {} | {} | {} | {} | {} |", l.controller, l.direction, l.estimate.text(), l.conservative.text(), l.optimistic.text());
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} |",
+                l.controller,
+                l.direction,
+                l.estimate.text(),
+                l.conservative.text(),
+                l.optimistic.text()
+            );
         }
         let _ = writeln!(s, "\n**Window probability** k/n [Wilson 95 % interval]\n");
         let mut header = String::from("| controller | direction |");
@@ -384,7 +408,12 @@ impl Workability {
                         match self.cell(c, d, *u) {
                             Some(x) => {
                                 let (m, h) = x.kpis[j];
-                                let _ = write!(s, " {} ± {} |", crate::report::fmt_sig(m * scale), crate::report::fmt_sig(h * scale));
+                                let _ = write!(
+                                    s,
+                                    " {} ± {} |",
+                                    crate::report::fmt_sig(m * scale),
+                                    crate::report::fmt_sig(h * scale)
+                                );
                             }
                             None => s.push_str(" – |"),
                         }
@@ -424,7 +453,8 @@ impl Workability {
         let (top, body) = root.split_vertically(36);
         top.titled(&self.title, ("sans-serif", 18)).map_err(|x| e(&x))?;
         let panels = body.split_evenly((1, nd));
-        let (umin, umax) = self.speeds.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), u| (a.min(*u), b.max(*u)));
+        let (umin, umax) =
+            self.speeds.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), u| (a.min(*u), b.max(*u)));
         let pad = if umax > umin { 0.05 * (umax - umin) } else { 1.0 };
         let target = self.limits.first().map(|l| l.target).unwrap_or(0.9);
         for (panel, d) in panels.iter().zip(&self.directions) {
@@ -449,7 +479,8 @@ impl Workability {
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], BLACK.stroke_width(1)));
             for (i, c) in self.controllers.iter().enumerate() {
                 let color = Palette99::pick(i).to_rgba();
-                let mut pts: Vec<&Cell> = self.cells.iter().filter(|x| &x.controller == c && &x.direction == d && x.seeds > 0).collect();
+                let mut pts: Vec<&Cell> =
+                    self.cells.iter().filter(|x| &x.controller == c && &x.direction == d && x.seeds > 0).collect();
                 pts.sort_by(|a, b| a.speed.total_cmp(&b.speed));
                 // Offset the controllers a little so their whiskers do not hide each other.
                 let off = (i as f64 - (self.controllers.len() as f64 - 1.0) / 2.0) * pad * 0.25;
@@ -459,9 +490,13 @@ impl Workability {
                     .label(c.clone())
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], color.stroke_width(2)));
                 chart
-                    .draw_series(pts.iter().map(|x| ErrorBar::new_vertical(x.speed + off, x.p_ci.0, x.p, x.p_ci.1, color.stroke_width(1), 6)))
+                    .draw_series(pts.iter().map(|x| {
+                        ErrorBar::new_vertical(x.speed + off, x.p_ci.0, x.p, x.p_ci.1, color.stroke_width(1), 6)
+                    }))
                     .map_err(|x| e(&x))?;
-                chart.draw_series(pts.iter().map(|x| Circle::new((x.speed + off, x.p), 3, color.filled()))).map_err(|x| e(&x))?;
+                chart
+                    .draw_series(pts.iter().map(|x| Circle::new((x.speed + off, x.p), 3, color.filled())))
+                    .map_err(|x| e(&x))?;
             }
             chart
                 .configure_series_labels()
@@ -481,7 +516,8 @@ impl Workability {
         use plotters::prelude::*;
         let e = |e: &dyn std::fmt::Display| anyhow!("workability heat map {}: {e}", path.display());
         let nc = self.controllers.len().max(1);
-        let root = SVGBackend::new(path, (480 * nc as u32, 90 + 60 * self.directions.len().max(1) as u32 + 60)).into_drawing_area();
+        let root = SVGBackend::new(path, (480 * nc as u32, 90 + 60 * self.directions.len().max(1) as u32 + 60))
+            .into_drawing_area();
         root.fill(&WHITE).map_err(|x| e(&x))?;
         let (top, body) = root.split_vertically(36);
         top.titled(&format!("{} — P(mating window)", self.title), ("sans-serif", 16)).map_err(|x| e(&x))?;
@@ -516,20 +552,32 @@ impl Workability {
                     let color = if p < 0.5 {
                         RGBColor(215, (48.0 + 2.0 * p * (200.0 - 48.0)) as u8, 39)
                     } else {
-                        RGBColor((215.0 - 2.0 * (p - 0.5) * (215.0 - 26.0)) as u8, (200.0 - 2.0 * (p - 0.5) * (200.0 - 152.0)) as u8, (39.0 + 2.0 * (p - 0.5) * (80.0 - 39.0)) as u8)
+                        RGBColor(
+                            (215.0 - 2.0 * (p - 0.5) * (215.0 - 26.0)) as u8,
+                            (200.0 - 2.0 * (p - 0.5) * (200.0 - 152.0)) as u8,
+                            (39.0 + 2.0 * (p - 0.5) * (80.0 - 39.0)) as u8,
+                        )
                     };
                     let (x0, y0, x1, y1) = (i as f64 - 0.5, j as f64 - 0.5, i as f64 + 0.5, j as f64 + 0.5);
-                    chart.draw_series(std::iter::once(Rectangle::new([(x0, y0), (x1, y1)], color.filled()))).map_err(|x| e(&x))?;
+                    chart
+                        .draw_series(std::iter::once(Rectangle::new([(x0, y0), (x1, y1)], color.filled())))
+                        .map_err(|x| e(&x))?;
                     if x.p >= x.target {
                         chart
-                            .draw_series(std::iter::once(Rectangle::new([(x0 + 0.04, y0 + 0.04), (x1 - 0.04, y1 - 0.04)], BLACK.stroke_width(2))))
+                            .draw_series(std::iter::once(Rectangle::new(
+                                [(x0 + 0.04, y0 + 0.04), (x1 - 0.04, y1 - 0.04)],
+                                BLACK.stroke_width(2),
+                            )))
                             .map_err(|x| e(&x))?;
                     }
-                    let style = TextStyle::from(("sans-serif", 12).into_font()).pos(plotters::style::text_anchor::Pos::new(
-                        plotters::style::text_anchor::HPos::Center,
-                        plotters::style::text_anchor::VPos::Center,
-                    ));
-                    chart.draw_series(std::iter::once(Text::new(format!("{:.2}", x.p), (x0 + 0.5, y0 + 0.5), style))).map_err(|x| e(&x))?;
+                    let style =
+                        TextStyle::from(("sans-serif", 12).into_font()).pos(plotters::style::text_anchor::Pos::new(
+                            plotters::style::text_anchor::HPos::Center,
+                            plotters::style::text_anchor::VPos::Center,
+                        ));
+                    chart
+                        .draw_series(std::iter::once(Text::new(format!("{:.2}", x.p), (x0 + 0.5, y0 + 0.5), style)))
+                        .map_err(|x| e(&x))?;
                 }
             }
         }

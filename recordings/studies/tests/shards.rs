@@ -76,11 +76,17 @@ fn two_shards_merge_into_the_unsharded_report_byte_for_byte() {
     assert_eq!(kept.len(), 6, "{kept:?}");
     assert_eq!(mcaps(&merged), kept);
     let stem = kept[0].trim_end_matches(".mcap");
-    let result: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(full.join("runs").join(format!("{stem}.json"))).unwrap()).unwrap();
+    let result: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(full.join("runs").join(format!("{stem}.json"))).unwrap())
+            .unwrap();
     let mut acc = hmc_studies::KpiAccumulator::new(20.0);
     hmc_studies::runners::read_states(&full.join("runs").join(&kept[0]), &mut |s, l| acc.push(s, l)).unwrap();
     let k = acc.finish();
-    assert_eq!(k.max_radial_error, result["kpis"]["max_radial_error"].as_f64().unwrap(), "the recording is the run of the tables");
+    assert_eq!(
+        k.max_radial_error,
+        result["kpis"]["max_radial_error"].as_f64().unwrap(),
+        "the recording is the run of the tables"
+    );
     assert_eq!(k.samples, 4001.0);
     for svg in ["workability.svg", "workability-heatmap.svg"] {
         let text = std::fs::read_to_string(merged.join(svg)).unwrap();
@@ -90,11 +96,17 @@ fn two_shards_merge_into_the_unsharded_report_byte_for_byte() {
     // A shard killed half-way (no shard.json, one result missing) resumes: only the missing run runs again.
     std::fs::remove_file(s1.join("shard.json")).unwrap();
     let runs = s1.join("runs");
-    let jsons: Vec<PathBuf> =
-        std::fs::read_dir(&runs).unwrap().filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "json")).collect();
+    let jsons: Vec<PathBuf> = std::fs::read_dir(&runs)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
     let before: Vec<_> = jsons.iter().map(|p| std::fs::metadata(p).unwrap().modified().unwrap()).collect();
     std::fs::remove_file(&jsons[0]).unwrap();
-    let e = err(study(Path::new(BIN), &["--merge", s0.to_str().unwrap(), s1.to_str().unwrap()], &merged), "merge with an unfinished shard");
+    let e = err(
+        study(Path::new(BIN), &["--merge", s0.to_str().unwrap(), s1.to_str().unwrap()], &merged),
+        "merge with an unfinished shard",
+    );
     assert!(e.contains("not a finished shard") && e.contains(s1.to_str().unwrap()), "{e}");
     ok(study(Path::new(BIN), &["--shard", "1/2", "-j", "1"], &s1), "shard 1/2 resumed");
     for (p, t) in jsons.iter().zip(&before).skip(1) {
@@ -103,7 +115,10 @@ fn two_shards_merge_into_the_unsharded_report_byte_for_byte() {
     assert!(jsons[0].exists());
     let again = tmp("merged-again");
     ok(study(Path::new(BIN), &["--merge", s0.to_str().unwrap(), s1.to_str().unwrap()], &again), "merge after resume");
-    assert_eq!(std::fs::read(full.join("workability.csv")).unwrap(), std::fs::read(again.join("workability.csv")).unwrap());
+    assert_eq!(
+        std::fs::read(full.join("workability.csv")).unwrap(),
+        std::fs::read(again.join("workability.csv")).unwrap()
+    );
 
     // Bad input, each refused with the culprit named and nothing merged.
     let bad = tmp("bad");
@@ -113,12 +128,18 @@ fn two_shards_merge_into_the_unsharded_report_byte_for_byte() {
     assert!(e.contains("at least 1"), "{e}");
     let e = err(study(Path::new(BIN), &["--merge", s0.to_str().unwrap()], &bad), "merge without shard 1");
     assert!(e.contains("shard 1/2 is missing"), "{e}");
-    let e = err(study(Path::new(BIN), &["--merge", s0.to_str().unwrap(), s0.to_str().unwrap()], &bad), "merge with shard 0 twice");
+    let e = err(
+        study(Path::new(BIN), &["--merge", s0.to_str().unwrap(), s0.to_str().unwrap()], &bad),
+        "merge with shard 0 twice",
+    );
     assert!(e.contains("shard 0/2 is given twice"), "{e}");
     // Other options (seed 1 only) make another plan: a shard of it does not merge with these.
     let other = tmp("other");
     ok(study(Path::new(BIN), &["--shard", "1/2", "--seeds", "1", "--keep", "none"], &other), "shard of another plan");
-    let e = err(study(Path::new(BIN), &["--merge", s0.to_str().unwrap(), other.to_str().unwrap()], &bad), "merge of two plans");
+    let e = err(
+        study(Path::new(BIN), &["--merge", s0.to_str().unwrap(), other.to_str().unwrap()], &bad),
+        "merge of two plans",
+    );
     assert!(e.contains("different study file or options") && e.contains(other.to_str().unwrap()), "{e}");
     // Another executable (the same program with one byte appended: another build as far as the identity goes).
     let exe = bad.join("hmc-study-other");
@@ -133,7 +154,10 @@ fn two_shards_merge_into_the_unsharded_report_byte_for_byte() {
     }
     let foreign = tmp("foreign");
     ok(study(&exe, &["--shard", "1/2", "--keep", "none"], &foreign), "shard by another executable");
-    let e = err(study(Path::new(BIN), &["--merge", s0.to_str().unwrap(), foreign.to_str().unwrap()], &bad), "merge of two executables");
+    let e = err(
+        study(Path::new(BIN), &["--merge", s0.to_str().unwrap(), foreign.to_str().unwrap()], &bad),
+        "merge of two executables",
+    );
     assert!(e.contains("different hmc executables") && e.contains(foreign.to_str().unwrap()), "{e}");
     assert!(!bad.join("workability.csv").exists(), "nothing merged");
     for d in [full, s0, s1, merged, again, bad, other, foreign] {

@@ -14,7 +14,13 @@ fn quick_with(name: &str, checks: bool) -> StudyOutcome {
     a.keep = hmc_studies::engine::Keep::None;
     let o = run_study(&a).unwrap_or_else(|e| panic!("study {name}: {e:#}"));
     for r in &o.results {
-        assert!(r.error.is_none(), "study {name}, case {} seed {}: {}", r.label, r.seed, r.error.as_deref().unwrap_or(""));
+        assert!(
+            r.error.is_none(),
+            "study {name}, case {} seed {}: {}",
+            r.label,
+            r.seed,
+            r.error.as_deref().unwrap_or("")
+        );
         assert!(r.kpis.samples > 0.0, "study {name}, case {}: no samples after the warm-up", r.label);
     }
     for c in o.checks.iter().filter(|_| checks) {
@@ -37,8 +43,18 @@ fn every_builtin_study_expands_to_the_cases_of_table_5_3() {
     // Case counts: S1 4 speeds, S2 8 directions (−120:30:90), S3 3 intensities, S4 5 damping factors,
     // S5 6 widths (10:2:20), S6 6 pretensions, S7 10 pitch angles (9 of table 5.3 + the reference 7°),
     // single-methods 9 planar cases (tables 4.5, 4.6: every column) and 6 in 6 DOF.
-    let expected =
-        [("reference", 3), ("S1", 4), ("S2", 8), ("S3", 3), ("S4", 5), ("S5", 6), ("S6", 6), ("S7", 10), ("single-methods", 15), ("controllers", 4)];
+    let expected = [
+        ("reference", 3),
+        ("S1", 4),
+        ("S2", 8),
+        ("S3", 3),
+        ("S4", 5),
+        ("S5", 6),
+        ("S6", 6),
+        ("S7", 10),
+        ("single-methods", 15),
+        ("controllers", 4),
+    ];
     assert_eq!(expected.len() + 1, BUILTIN.len());
     // workability (issue #18): 3 controllers × 8 speeds × 3 directions, 10 seeds, 300 s with 100 s dropped;
     // quick: 3 × 2 speeds × 1 direction × 2 seeds.
@@ -56,7 +72,10 @@ fn every_builtin_study_expands_to_the_cases_of_table_5_3() {
         let plan = spec.plan(dir.as_deref(), &PlanOptions::default()).unwrap();
         assert_eq!(plan.cases.len(), n, "{name}");
         assert_eq!(plan.runs.len(), 5 * n, "{name}: 5 seeds");
-        assert!(plan.runs.iter().all(|r| r.scenario.run.duration == 600.0 && r.warmup == 400.0), "{name}: 10 min, 400 s dropped");
+        assert!(
+            plan.runs.iter().all(|r| r.scenario.run.duration == 600.0 && r.warmup == 400.0),
+            "{name}: 10 min, 400 s dropped"
+        );
         let q = spec.plan(dir.as_deref(), &PlanOptions { quick: true, ..Default::default() }).unwrap();
         assert!(q.runs.len() <= n && !q.runs.is_empty(), "{name}: quick form");
     }

@@ -13,7 +13,13 @@ pub use hmc_test_kit::free_port;
 
 /// Zenoh arguments for endpoint `tcp/127.0.0.1:port` and run `run`.
 pub fn zargs(port: u16, run: &str, mode: Option<Mode>) -> ZenohArgs {
-    ZenohArgs { endpoint: format!("tcp/127.0.0.1:{port}"), mode, zenoh_config: None, run: Some(run.into()), prefix: None }
+    ZenohArgs {
+        endpoint: format!("tcp/127.0.0.1:{port}"),
+        mode,
+        zenoh_config: None,
+        run: Some(run.into()),
+        prefix: None,
+    }
 }
 
 /// Common node arguments for endpoint `port` and run `run`, with scenario overrides.
@@ -95,7 +101,15 @@ pub fn wind(k: u64, dt: f64) -> WindLoads {
 
 /// A status of run `run` in `state` at step `k`.
 pub fn status(seq: u64, k: u64, dt: f64, state: RunState) -> Status {
-    Status { schema_version: SCHEMA_VERSION, seq, run_id: "t".into(), state, step: k, sim_time: k as f64 * dt, ..Default::default() }
+    Status {
+        schema_version: SCHEMA_VERSION,
+        seq,
+        run_id: "t".into(),
+        state,
+        step: k,
+        sim_time: k as f64 * dt,
+        ..Default::default()
+    }
 }
 
 /// Write a lockstep recording the way sim-server, wind-node and a controller produce one, with the plant

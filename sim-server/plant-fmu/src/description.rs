@@ -78,11 +78,8 @@ pub fn model_description(scenario: &Scenario, version: FmiVersion) -> String {
         let _ = writeln!(x, r#"    <Category name="{name}" description="{}"/>"#, xml(what));
     }
     let _ = writeln!(x, "  </LogCategories>");
-    let _ = writeln!(
-        x,
-        r#"  <DefaultExperiment startTime="0" stopTime="{:?}" stepSize="{h:?}"/>"#,
-        scenario.run.duration
-    );
+    let _ =
+        writeln!(x, r#"  <DefaultExperiment startTime="0" stopTime="{:?}" stepSize="{h:?}"/>"#, scenario.run.duration);
     let _ = writeln!(x, "  <ModelVariables>");
     for v in variables() {
         let (causality, initial, start) = match v.role {

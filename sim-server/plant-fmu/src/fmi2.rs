@@ -102,7 +102,14 @@ fn with(c: Component, call: &str, f: impl FnOnce(&mut Plant) -> Status) -> Statu
         Err(_) => {
             // SAFETY: as above; the closure's borrow ended with the panic.
             let plant = unsafe { &mut *p };
-            emit(plant.log, plant.env, &plant.name, FATAL, "logStatusError", &format!("{call}: internal error (panic)"));
+            emit(
+                plant.log,
+                plant.env,
+                &plant.name,
+                FATAL,
+                "logStatusError",
+                &format!("{call}: internal error (panic)"),
+            );
             plant.mode = Mode::Failed;
             FATAL
         }
@@ -144,7 +151,12 @@ pub extern "C" fn fmi2GetVersion() -> *const c_char {
 
 /// `fmi2SetDebugLogging`.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SetDebugLogging(c: Component, on: i32, n: usize, categories: *const *const c_char) -> Status {
+pub unsafe extern "C" fn fmi2SetDebugLogging(
+    c: Component,
+    on: i32,
+    n: usize,
+    categories: *const *const c_char,
+) -> Status {
     const CALL: &str = "fmi2SetDebugLogging";
     with(c, CALL, |p| {
         let Some(cats) = slice(categories, n) else { return p.fail(CALL, "categories is NULL") };
@@ -205,7 +217,11 @@ pub unsafe extern "C" fn fmi2Instantiate(
         }
     };
     let p = Plant { name, env, log, logging_on: logging_on != 0, mode: Mode::Instantiated, plant };
-    p.info(&format!("plant of scenario '{}', exchange interval {} s", p.plant.scenario().run.name, p.plant.exchange_interval()));
+    p.info(&format!(
+        "plant of scenario '{}', exchange interval {} s",
+        p.plant.scenario().run.name,
+        p.plant.exchange_interval()
+    ));
     Box::into_raw(Box::new(p)) as Component
 }
 

@@ -118,7 +118,13 @@ fn with(instance: Instance, call: &str, f: impl FnOnce(&mut Plant) -> Status) ->
                 .unwrap_or_default();
             // SAFETY: as above; the closure's borrow ended with the panic.
             let plant = unsafe { &mut *p };
-            emit(plant.log, plant.env, FATAL, "logStatusError", &format!("[{}] {call}: internal error (panic): {what}", plant.name));
+            emit(
+                plant.log,
+                plant.env,
+                FATAL,
+                "logStatusError",
+                &format!("[{}] {call}: internal error (panic): {what}", plant.name),
+            );
             plant.mode = Mode::Failed;
             FATAL
         }
@@ -400,7 +406,10 @@ pub unsafe extern "C" fn fmi3GetFloat64(
     const CALL: &str = "fmi3GetFloat64";
     with(instance, CALL, |p| {
         if n_values != n_value_references {
-            return p.fail(CALL, format!("nValues = {n_values} ≠ nValueReferences = {n_value_references} (all variables are scalars)"));
+            return p.fail(
+                CALL,
+                format!("nValues = {n_values} ≠ nValueReferences = {n_value_references} (all variables are scalars)"),
+            );
         }
         let (Some(vrs), Some(out)) = (slice(value_references, n_value_references), slice_mut(values, n_values)) else {
             return p.fail(CALL, "valueReferences or values is NULL");
@@ -430,7 +439,10 @@ pub unsafe extern "C" fn fmi3SetFloat64(
             return s;
         }
         if n_values != n_value_references {
-            return p.fail(CALL, format!("nValues = {n_values} ≠ nValueReferences = {n_value_references} (all variables are scalars)"));
+            return p.fail(
+                CALL,
+                format!("nValues = {n_values} ≠ nValueReferences = {n_value_references} (all variables are scalars)"),
+            );
         }
         let (Some(vrs), Some(vals)) = (slice(value_references, n_value_references), slice(values, n_values)) else {
             return p.fail(CALL, "valueReferences or values is NULL");
@@ -450,12 +462,24 @@ macro_rules! no_variables_of_type {
     ($get:ident, $set:ident, $t:ty, $type_name:literal) => {
         #[doc = concat!("`", stringify!($get), "`: the plant FMU has no ", $type_name, " variables.")]
         #[no_mangle]
-        pub unsafe extern "C" fn $get(instance: Instance, _vrs: *const Vr, n: usize, _values: *mut $t, _nv: usize) -> Status {
+        pub unsafe extern "C" fn $get(
+            instance: Instance,
+            _vrs: *const Vr,
+            n: usize,
+            _values: *mut $t,
+            _nv: usize,
+        ) -> Status {
             no_such_type(instance, stringify!($get), $type_name, n)
         }
         #[doc = concat!("`", stringify!($set), "`: the plant FMU has no ", $type_name, " variables.")]
         #[no_mangle]
-        pub unsafe extern "C" fn $set(instance: Instance, _vrs: *const Vr, n: usize, _values: *const $t, _nv: usize) -> Status {
+        pub unsafe extern "C" fn $set(
+            instance: Instance,
+            _vrs: *const Vr,
+            n: usize,
+            _values: *const $t,
+            _nv: usize,
+        ) -> Status {
             no_such_type(instance, stringify!($set), $type_name, n)
         }
     };

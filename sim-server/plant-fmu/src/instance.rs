@@ -73,8 +73,8 @@ impl PlantInstance {
     /// Build the plant (static equilibrium) and the wind field of `scenario`.
     pub fn new(scenario: &Scenario) -> Result<Self, InstanceError> {
         let model = hmc_plant::PlantModel::new(scenario).map_err(|e| InstanceError::Model(format!("plant: {e}")))?;
-        let field =
-            hmc_wind::WindField::from_scenario(scenario).map_err(|e| InstanceError::Model(format!("wind field: {e}")))?;
+        let field = hmc_wind::WindField::from_scenario(scenario)
+            .map_err(|e| InstanceError::Model(format!("wind field: {e}")))?;
         let aero =
             hmc_wind::Aero::from_scenario(scenario).map_err(|e| InstanceError::Model(format!("aerodynamics: {e}")))?;
         let h = scenario.run.exchange_interval;
@@ -241,7 +241,8 @@ fn initial(model: &hmc_plant::PlantModel, field: &hmc_wind::WindField, aero: &hm
     let state = model.initial_state();
     let observed = model.observe(&state);
     let loads = aero.loads(field, &observed);
-    let command = Command { schema_version: SCHEMA_VERSION, controller_id: crate::MASTER_ID.into(), ..Default::default() };
+    let command =
+        Command { schema_version: SCHEMA_VERSION, controller_id: crate::MASTER_ID.into(), ..Default::default() };
     Snapshot { state, observed, loads, command, k: 0 }
 }
 

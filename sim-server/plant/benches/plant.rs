@@ -9,12 +9,21 @@ use hmc_plant::{runner, Inputs, PlantModel};
 
 fn wind(s: &hmc_messages::PlantState) -> WindLoads {
     let t = s.sim_time;
-    WindLoads { schema_version: SCHEMA_VERSION, force: [40e3 + 15e3 * (0.3 * t).sin(), 5e3, 2e3], moment: [1e4, 2e5 * (0.13 * t).sin(), 5e4], ..Default::default() }
+    WindLoads {
+        schema_version: SCHEMA_VERSION,
+        force: [40e3 + 15e3 * (0.3 * t).sin(), 5e3, 2e3],
+        moment: [1e4, 2e5 * (0.13 * t).sin(), 5e4],
+        ..Default::default()
+    }
 }
 
 fn controller(s: &hmc_messages::PlantState) -> Option<Command> {
     let m = &s.measurement;
-    let e = [s.blade_root.target[0] - m.root_position[0], s.blade_root.target[1] - m.root_position[1], s.blade_root.target[2] - m.root_position[2]];
+    let e = [
+        s.blade_root.target[0] - m.root_position[0],
+        s.blade_root.target[1] - m.root_position[1],
+        s.blade_root.target[2] - m.root_position[2],
+    ];
     Some(Command {
         schema_version: SCHEMA_VERSION,
         controller_id: "bench".into(),
@@ -33,12 +42,16 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     let mut state = model.initial_state();
     let inputs = Inputs { wind: wind(&model.observe(&state)), command: controller(&model.observe(&state)) };
-    g.bench_function("hmc_step_exchange (5 plant steps)", |b| b.iter(|| model.step_exchange(&mut state, &inputs).expect("step")));
+    g.bench_function("hmc_step_exchange (5 plant steps)", |b| {
+        b.iter(|| model.step_exchange(&mut state, &inputs).expect("step"))
+    });
     g.bench_function("hmc_observe", |b| b.iter(|| model.observe(&state)));
     g.bench_function("reference_600s_in_process (60000 exchanges, wind + P controller)", |b| {
         b.iter(|| runner::run(&model, wind, controller, |_| {}).expect("run"))
     });
-    g.bench_function("build_model_with_equilibrium", |b| b.iter(|| PlantModel::new(&Scenario::default()).expect("model")));
+    g.bench_function("build_model_with_equilibrium", |b| {
+        b.iter(|| PlantModel::new(&Scenario::default()).expect("model"))
+    });
     g.finish();
 }
 

@@ -150,12 +150,26 @@ impl PlantModel {
         let xyc = &p.xy_table;
         let cgc = &p.cog_shift;
         let mut joint_blade = match cfg {
-            Configuration::XyTable | Configuration::Hmc => {
-                xy_table::table(LB, BLADE, xyc.stiffness, xyc.damping, u.stiffness, u.damping, xyc.force_limit, body_offsets[BLADE])
-            }
-            Configuration::CogShift => {
-                cog_shift::rail(LB, BLADE, cgc.stiffness, cgc.damping, u.stiffness, u.damping, cgc.force_limit, body_offsets[BLADE])
-            }
+            Configuration::XyTable | Configuration::Hmc => xy_table::table(
+                LB,
+                BLADE,
+                xyc.stiffness,
+                xyc.damping,
+                u.stiffness,
+                u.damping,
+                xyc.force_limit,
+                body_offsets[BLADE],
+            ),
+            Configuration::CogShift => cog_shift::rail(
+                LB,
+                BLADE,
+                cgc.stiffness,
+                cgc.damping,
+                u.stiffness,
+                u.damping,
+                cgc.force_limit,
+                body_offsets[BLADE],
+            ),
             Configuration::PowerSwivel => power_swivel::swivel(
                 u.stiffness,
                 u.damping,
@@ -166,9 +180,14 @@ impl PlantModel {
             _ => uqc::locked(u.stiffness, u.damping, body_offsets[BLADE]),
         };
         joint_blade.frame = u.deflection_frame; // eq. 4.39 (issue #13 item 1)
-        // Eq. 2.4 with the mass the pin carries (issue #13 item 7), and with the study's M_tot for comparison.
+                                                // Eq. 2.4 with the mass the pin carries (issue #13 item 7), and with the study's M_tot for comparison.
         let slip_limit_suspended = uqc::slip_limit(u.slip_radius, u.friction, m_tot, p.gravity);
-        let slip_limit_below_pin = uqc::slip_limit(u.slip_radius, u.friction, uqc::mass_below_pin(m_tot, u.lower_block_mass_above_pin), p.gravity);
+        let slip_limit_below_pin = uqc::slip_limit(
+            u.slip_radius,
+            u.friction,
+            uqc::mass_below_pin(m_tot, u.lower_block_mass_above_pin),
+            p.gravity,
+        );
         let slip_limit = match u.slip_mass {
             SlipMass::BelowPin => slip_limit_below_pin,
             SlipMass::Suspended => slip_limit_suspended,
@@ -195,11 +214,29 @@ impl PlantModel {
         // without a piston state would let the counterweight slide off.
         let joint_xy_cw = has_xy_cw.then(|| Bushing {
             frame: u.deflection_frame,
-            ..xy_table::table(LB, CW_XY, xyc.stiffness, xyc.damping, u.stiffness, u.damping, f64::INFINITY, body_offsets[CW_XY])
+            ..xy_table::table(
+                LB,
+                CW_XY,
+                xyc.stiffness,
+                xyc.damping,
+                u.stiffness,
+                u.damping,
+                f64::INFINITY,
+                body_offsets[CW_XY],
+            )
         });
         let joint_cog_cw = has_cog_cw.then(|| Bushing {
             frame: u.deflection_frame,
-            ..cog_shift::rail(LB, CW_COG, cgc.stiffness, cgc.damping, u.stiffness, u.damping, cgc.force_limit, body_offsets[CW_COG])
+            ..cog_shift::rail(
+                LB,
+                CW_COG,
+                cgc.stiffness,
+                cgc.damping,
+                u.stiffness,
+                u.damping,
+                cgc.force_limit,
+                body_offsets[CW_COG],
+            )
         });
 
         let half = g.lower_block_width / 2.0;
@@ -208,7 +245,10 @@ impl PlantModel {
             damping: p.hoist.damping,
             rest_length: [0.0; 2],
             crane_points: [Vector3::new(0.0, half, 0.0), Vector3::new(0.0, -half, 0.0)],
-            block_points: [Vector3::new(0.0, half, g.hoist_mount_height), Vector3::new(0.0, -half, g.hoist_mount_height)],
+            block_points: [
+                Vector3::new(0.0, half, g.hoist_mount_height),
+                Vector3::new(0.0, -half, g.hoist_mount_height),
+            ],
         };
         let t = &p.tugger;
         let phi = p.tugger_ratio(); // eq. 4.29
@@ -225,8 +265,12 @@ impl PlantModel {
         };
 
         let h = scenario.run.plant_step;
-        let xy_cylinder = cfg.has_xy_table().then(|| Cylinder::new(xyc.bandwidth, xyc.stroke_limit, xyc.force_limit, xyc.stiffness, xyc.damping).with_step(h));
-        let cog_cylinder = cfg.has_cog_shift().then(|| Cylinder::new(cgc.bandwidth, cgc.stroke_limit, cgc.force_limit, cgc.stiffness, cgc.damping).with_step(h));
+        let xy_cylinder = cfg.has_xy_table().then(|| {
+            Cylinder::new(xyc.bandwidth, xyc.stroke_limit, xyc.force_limit, xyc.stiffness, xyc.damping).with_step(h)
+        });
+        let cog_cylinder = cfg.has_cog_shift().then(|| {
+            Cylinder::new(cgc.bandwidth, cgc.stroke_limit, cgc.force_limit, cgc.stiffness, cgc.damping).with_step(h)
+        });
         let gy = &p.gyroscope;
         let gyroscope = cfg.has_gyroscopes().then(|| Gyroscope {
             count: gy.count as f64,

@@ -12,12 +12,12 @@
 //!    (the crane operator places the blade at the hub); the crane tip therefore sits ≈ 1.2 m further out
 //!    than table E.3 says, which is the lean the tugger pretension causes.
 
+use crate::actuators::ActuatorState;
 use crate::bodies::{MatN, Mechanics, VecN, NBODY, NDOF};
 use crate::couplings::tugger::TuggerLaw;
 use crate::couplings::Kinematics;
 use crate::faults::FaultState;
 use crate::integrator::{forces, retract, Environment};
-use crate::actuators::ActuatorState;
 use crate::{PlantError, PlantModel};
 
 fn residual(model: &PlantModel, m: &Mechanics, law: TuggerLaw, gen: &mut VecN) {
@@ -82,7 +82,9 @@ pub fn solve(model: &mut PlantModel, mut mech: Mechanics, pretension: f64) -> Re
                 }
             }
         }
-        let dx = j.lu().solve(&(-gen)).ok_or_else(|| PlantError::Equilibrium("singular stiffness matrix (a DOF without restoring force?)".into()))?;
+        let dx = j.lu().solve(&(-gen)).ok_or_else(|| {
+            PlantError::Equilibrium("singular stiffness matrix (a DOF without restoring force?)".into())
+        })?;
         if !dx.iter().all(|v| v.is_finite()) {
             return Err(PlantError::Equilibrium("Newton step is not finite".into()));
         }
@@ -94,7 +96,9 @@ pub fn solve(model: &mut PlantModel, mut mech: Mechanics, pretension: f64) -> Re
         }
     }
     if best > 1e-6 * scale {
-        return Err(PlantError::Equilibrium(format!("residual {best:.3e} after Newton iterations (weight {weight:.3e} N)")));
+        return Err(PlantError::Equilibrium(format!(
+            "residual {best:.3e} after Newton iterations (weight {weight:.3e} N)"
+        )));
     }
     // (choice) The crane places the blade: the whole solved system (bodies, crane tip and its nominal pose,
     // boom-side tugger mountings) is translated so that the blade COG sits exactly at its table-E.3

@@ -209,7 +209,15 @@ pub fn rests(model: &PlantModel, act: &ActuatorState) -> (Rest, Rest, Rest) {
     let mut blade = Rest { angle_z: act.slip_angle, ..Default::default() };
     let mut xy_cw = Rest::default();
     let mut cog_cw = Rest::default();
-    let stop = |d: f64, lim: f64| if d >= lim * (1.0 - 1e-9) { 1.0 } else if d <= -lim * (1.0 - 1e-9) { -1.0 } else { 0.0 };
+    let stop = |d: f64, lim: f64| {
+        if d >= lim * (1.0 - 1e-9) {
+            1.0
+        } else if d <= -lim * (1.0 - 1e-9) {
+            -1.0
+        } else {
+            0.0
+        }
+    };
     if let Some(c) = &model.xy_cylinder {
         let u = Vector3::new(act.xy[0].stroke, act.xy[1].stroke, 0.0);
         blade.offset += u; // eq. 4.45: δ₀ + u_h
@@ -276,7 +284,7 @@ pub fn forces(
     }
     if model.vanes.is_some() {
         gen[6 * carrier + 5] -= act.vane.torque; // gearbox reaction on the yoke (the vane turns against it)
-        // The wind node gives the vane wrench about the LB COG (`VaneLoads`): move it to the carrier's COG.
+                                                 // The wind node gives the vane wrench about the LB COG (`VaneLoads`): move it to the carrier's COG.
         let lever = m.position[LB] - m.position[carrier];
         let rt = kin.rot[carrier].transpose();
         add_block(gen, 6 * carrier, &(rt * env.vane_force));
@@ -327,7 +335,8 @@ pub fn retract(model: &PlantModel, m: &mut Mechanics, dx: &VecN) {
         }
         let dl = Vector3::new(dx[6 * b], dx[6 * b + 1], dx[6 * b + 2]);
         let da = Vector3::new(dx[6 * b + 3], dx[6 * b + 4], dx[6 * b + 5]);
-        m.attitude[b] = UnitQuaternion::new_normalize((m.attitude[b] * UnitQuaternion::from_scaled_axis(da)).into_inner());
+        m.attitude[b] =
+            UnitQuaternion::new_normalize((m.attitude[b] * UnitQuaternion::from_scaled_axis(da)).into_inner());
         m.position[b] += m.attitude[b] * dl;
     }
 }
@@ -337,7 +346,9 @@ fn relative_offsets(m: &Mechanics) -> [Vector3<f64>; NBODY] {
 }
 
 fn relative_rotations(m: &Mechanics) -> [UnitQuaternion<f64>; NBODY] {
-    std::array::from_fn(|b| if b == CRANE { UnitQuaternion::identity() } else { m.attitude[LB].inverse() * m.attitude[b] })
+    std::array::from_fn(
+        |b| if b == CRANE { UnitQuaternion::identity() } else { m.attitude[LB].inverse() * m.attitude[b] },
+    )
 }
 
 /// Build the implicit operator at pose `m` (numerical Jacobian of the stiff axes, central differences).
@@ -379,9 +390,17 @@ pub fn build_implicit(model: &PlantModel, m: &Mechanics, rebuilds: u64) -> Resul
             w[(i, i)] = 1.0;
         }
     }
-    let winv = w.try_inverse().ok_or_else(|| PlantError::Numerics("implicit operator M + hD + h²K is singular".into()))?;
+    let winv =
+        w.try_inverse().ok_or_else(|| PlantError::Numerics("implicit operator M + hD + h²K is singular".into()))?;
     let hi = (1..NBODY).filter(|&b| model.bodies.active[b]).map(|b| 6 * b + 6).max().unwrap_or(12);
-    Ok(ImplicitOperator { a: winv * h, k, hi, reference: relative_rotations(m), reference_offset: relative_offsets(m), rebuilds })
+    Ok(ImplicitOperator {
+        a: winv * h,
+        k,
+        hi,
+        reference: relative_rotations(m),
+        reference_offset: relative_offsets(m),
+        rebuilds,
+    })
 }
 
 /// Initial state at the equilibrium pose `mech`.
@@ -438,7 +457,8 @@ fn set_references(model: &PlantModel, s: &mut PlantState, cmd: Option<&hmc_messa
                 clamped |= k;
             }
             if let Some(d) = &model.swivel {
-                let (r, k) = d.clamp_reference(if d.position_loop { c.power_swivel_angle } else { c.power_swivel_rate });
+                let (r, k) =
+                    d.clamp_reference(if d.position_loop { c.power_swivel_angle } else { c.power_swivel_rate });
                 a.swivel.reference = r;
                 clamped |= k;
             }
@@ -521,7 +541,8 @@ fn substep(model: &PlantModel, s: &mut PlantState, env: &Environment, gen: &mut 
             let lim = rep.blade.limited[i] || rep.xy_cw.limited[i];
             if rep.blade.limited[i] && !a.xy[i].stuck {
                 // Relief valve: the piston yields to where the load equals the limit.
-                a.xy[i].stroke = cy.yield_stroke(rep.blade.deflection[i], rep.blade.rate[i], rep.blade.unclamped[i].signum());
+                a.xy[i].stroke =
+                    cy.yield_stroke(rep.blade.deflection[i], rep.blade.rate[i], rep.blade.unclamped[i].signum());
             }
             let at_stroke = a.xy[i].stroke.abs() >= cy.stroke_limit * (1.0 - 1e-9);
             s.flags.force_limit |= lim;
@@ -633,7 +654,13 @@ fn check_divergence(model: &PlantModel, s: &PlantState) -> Result<(), PlantError
         }
     }
     let a = &s.act;
-    for (n, x) in [("gyroscope angle", a.gyro.angle), ("gyroscope rate", a.gyro.rate), ("vane angle", a.vane.angle), ("xy stroke", a.xy[0].stroke + a.xy[1].stroke), ("cog stroke", a.cog.stroke)] {
+    for (n, x) in [
+        ("gyroscope angle", a.gyro.angle),
+        ("gyroscope rate", a.gyro.rate),
+        ("vane angle", a.vane.angle),
+        ("xy stroke", a.xy[0].stroke + a.xy[1].stroke),
+        ("cog stroke", a.cog.stroke),
+    ] {
         if !x.is_finite() {
             return err(format!("{n} is not finite"));
         }

@@ -90,7 +90,13 @@ type Loads<'a> = Option<&'a dyn Fn(&hmc_messages::PlantState) -> hmc_messages::W
 
 /// Continuous-time derivative and outputs at state vector `x`, inputs `u`, around `base`; with `loads`, the
 /// external loads of the perturbed state are added to the wind inputs.
-fn eval(model: &PlantModel, base: &PlantState, x: &DVector<f64>, u: &DVector<f64>, loads: Loads) -> (DVector<f64>, DVector<f64>) {
+fn eval(
+    model: &PlantModel,
+    base: &PlantState,
+    x: &DVector<f64>,
+    u: &DVector<f64>,
+    loads: Loads,
+) -> (DVector<f64>, DVector<f64>) {
     let n_act = x.len() - 2 * NDOF;
     let mut s = base.clone();
     let dq = VecN::from_iterator(x.rows(0, NDOF).iter().copied());
@@ -144,7 +150,12 @@ fn eval(model: &PlantModel, base: &PlantState, x: &DVector<f64>, u: &DVector<f64
         k += 1;
     }
     if let Some(v) = &model.vanes {
-        a.vane.torque = v.torque(a.vane.motor_angle, (refs[refs.len() - 1] - a.vane.motor_angle) / v.time_constant, a.vane.angle, a.vane.rate);
+        a.vane.torque = v.torque(
+            a.vane.motor_angle,
+            (refs[refs.len() - 1] - a.vane.motor_angle) / v.time_constant,
+            a.vane.angle,
+            a.vane.rate,
+        );
     }
     let mut env = match loads {
         Some(f) => Environment::from_wind(&f(&model.observe(&s))),
@@ -228,7 +239,11 @@ pub fn linearise(model: &PlantModel, state: &PlantState) -> LinearModel {
 /// dependence on the bodies' pose and velocity (aerodynamic stiffness and damping) and on the vane angle
 /// (the wind vanes' control path, which only the wind node computes) is part of A. The wind inputs of B
 /// stay additive perturbations on top.
-pub fn linearise_with_loads(model: &PlantModel, state: &PlantState, loads: &dyn Fn(&hmc_messages::PlantState) -> hmc_messages::WindLoads) -> LinearModel {
+pub fn linearise_with_loads(
+    model: &PlantModel,
+    state: &PlantState,
+    loads: &dyn Fn(&hmc_messages::PlantState) -> hmc_messages::WindLoads,
+) -> LinearModel {
     linearise_inner(model, state, Some(loads))
 }
 
@@ -247,9 +262,29 @@ fn linearise_inner(model: &PlantModel, state: &PlantState, loads: Loads) -> Line
     }
     state_names.extend(an.iter().map(|s| s.to_string()));
     let mut input_names: Vec<String> = un.iter().map(|s| s.to_string()).collect();
-    input_names.extend(["wind force x [N]", "wind force y [N]", "wind force z [N]", "wind moment x [N m]", "wind moment y [N m]", "wind moment z [N m]"].map(String::from));
-    let mut output_names: Vec<String> =
-        ["root x [m]", "root y [m]", "root z [m]", "root vx [m/s]", "root vy [m/s]", "root vz [m/s]", "blade yaw [rad]", "blade yaw rate [rad/s]"].map(String::from).to_vec();
+    input_names.extend(
+        [
+            "wind force x [N]",
+            "wind force y [N]",
+            "wind force z [N]",
+            "wind moment x [N m]",
+            "wind moment y [N m]",
+            "wind moment z [N m]",
+        ]
+        .map(String::from),
+    );
+    let mut output_names: Vec<String> = [
+        "root x [m]",
+        "root y [m]",
+        "root z [m]",
+        "root vx [m/s]",
+        "root vy [m/s]",
+        "root vz [m/s]",
+        "blade yaw [rad]",
+        "blade yaw rate [rad/s]",
+    ]
+    .map(String::from)
+    .to_vec();
     if model.xy_cylinder.is_some() {
         output_names.extend(["xy_x.stroke [m]", "xy_y.stroke [m]"].map(String::from));
     }
@@ -293,7 +328,17 @@ fn linearise_inner(model: &PlantModel, state: &PlantState, loads: Loads) -> Line
         d.set_column(j, &((yp - ym) / (2.0 * eps)));
     }
     let active = (0..NDOF).map(|j| j < 6 || model.bodies.active[j / 6]).collect();
-    LinearModel { a, b, c, d, state_names, input_names, output_names, mass: model.mass_diagonal.iter().copied().collect(), active }
+    LinearModel {
+        a,
+        b,
+        c,
+        d,
+        state_names,
+        input_names,
+        output_names,
+        mass: model.mass_diagonal.iter().copied().collect(),
+        active,
+    }
 }
 
 /// Modes of the mechanical part: K = −M·∂v̇/∂x and C = −M·∂v̇/∂v from A, symmetrised K, generalised

@@ -2,7 +2,7 @@
 //! actuators with power, line tensions, UQC moment against the slip limit (eq. 2.4), flags, measurement.
 
 use hmc_messages::{
-    Actuators, BladeRoot, BodyState, Bodies, CylinderState, GyroscopeState as GyroMsg, Lines, Measurement, PlantFlags,
+    Actuators, BladeRoot, Bodies, BodyState, CylinderState, GyroscopeState as GyroMsg, Lines, Measurement, PlantFlags,
     RotaryDriveState, Uqc, SCHEMA_VERSION,
 };
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
@@ -130,7 +130,12 @@ pub fn observe(model: &PlantModel, s: &PlantState) -> hmc_messages::PlantState {
     };
     let xy = if model.xy_cylinder.is_some() { [cylinder(&a.xy[0]), cylinder(&a.xy[1])] } else { Default::default() };
     let cog = if model.cog_cylinder.is_some() { cylinder(&a.cog) } else { Default::default() };
-    let total_power = xy[0].power.abs() + xy[1].power.abs() + cog.power.abs() + gyro.power.abs() + swivel.power.abs() + vanes.power.abs();
+    let total_power = xy[0].power.abs()
+        + xy[1].power.abs()
+        + cog.power.abs()
+        + gyro.power.abs()
+        + swivel.power.abs()
+        + vanes.power.abs();
     let uqc_moment = s.report.blade.moment;
     let tug = s.report.tugger;
     let tug_on = model.tuggers.enabled;
@@ -171,9 +176,21 @@ pub fn observe(model: &PlantModel, s: &PlantState) -> hmc_messages::PlantState {
             target_velocity: s.hub.map(|h| arr(&h.velocity)),
             target_displacement: s.hub.map(|h| arr(&h.displacement)),
         },
-        actuators: Actuators { xy_table: xy, cog_shift: cog, gyroscope: gyro, power_swivel: swivel, wind_vanes: vanes, total_power },
+        actuators: Actuators {
+            xy_table: xy,
+            cog_shift: cog,
+            gyroscope: gyro,
+            power_swivel: swivel,
+            wind_vanes: vanes,
+            total_power,
+        },
         lines: Lines { main_hoist: s.report.hoist, tuggers: tug },
-        uqc: Uqc { moment: arr(&uqc_moment), slip_limit: model.slip_limit, slip_limit_suspended: model.slip_limit_suspended, slip_angle: a.slip_angle },
+        uqc: Uqc {
+            moment: arr(&uqc_moment),
+            slip_limit: model.slip_limit,
+            slip_limit_suspended: model.slip_limit_suspended,
+            slip_angle: a.slip_angle,
+        },
         flags,
         measurement: s.measurement.clone(),
     }
@@ -215,7 +232,8 @@ pub fn mechanical_energy(model: &PlantModel, s: &PlantState) -> f64 {
         }
     }
     let (rb, rxy, rcog) = crate::integrator::rests(model, &s.act);
-    let joints = [(Some(&model.joint_blade), rb), (model.joint_xy_cw.as_ref(), rxy), (model.joint_cog_cw.as_ref(), rcog)];
+    let joints =
+        [(Some(&model.joint_blade), rb), (model.joint_xy_cw.as_ref(), rxy), (model.joint_cog_cw.as_ref(), rcog)];
     for (j, rest) in joints {
         let Some(j) = j else { continue };
         let ra = kin.rot[j.a].transpose();
@@ -228,7 +246,8 @@ pub fn mechanical_energy(model: &PlantModel, s: &PlantState) -> f64 {
     }
     if let Some(g) = &model.gyroscope {
         let a = &s.act.gyro;
-        e += g.count * (0.5 * g.precession_inertia * a.rate * a.rate + 0.5 * g.stiffness * (a.motor_angle - a.angle).powi(2));
+        e += g.count
+            * (0.5 * g.precession_inertia * a.rate * a.rate + 0.5 * g.stiffness * (a.motor_angle - a.angle).powi(2));
     }
     if let Some(v) = &model.vanes {
         let a = &s.act.vane;

@@ -18,13 +18,18 @@ fn a_slack_tugger_carries_zero_force_never_compression() {
     let model = PlantModel::new(&scenario(Configuration::Baseline, 120.0)).unwrap();
     let mut min_t = f64::INFINITY;
     let mut slack_seen = false;
-    let last = runner::run(&model, |s| force([-200e3 * ramp(s.sim_time, 0.0, 60.0), 0.0, 0.0], [0.0; 3]), |_| None, |s| {
-        min_t = min_t.min(s.lines.tuggers[0].min(s.lines.tuggers[1]));
-        if s.flags.tugger_slack == [true, true] {
-            slack_seen = true;
-            assert_eq!(s.lines.tuggers, [0.0, 0.0]); // exactly zero, not a small negative number
-        }
-    })
+    let last = runner::run(
+        &model,
+        |s| force([-200e3 * ramp(s.sim_time, 0.0, 60.0), 0.0, 0.0], [0.0; 3]),
+        |_| None,
+        |s| {
+            min_t = min_t.min(s.lines.tuggers[0].min(s.lines.tuggers[1]));
+            if s.flags.tugger_slack == [true, true] {
+                slack_seen = true;
+                assert_eq!(s.lines.tuggers, [0.0, 0.0]); // exactly zero, not a small negative number
+            }
+        },
+    )
     .unwrap();
     assert!(min_t >= 0.0, "a line pushed: {min_t}");
     assert!(slack_seen);
@@ -50,29 +55,45 @@ fn losing_tugger_pretension_gives_the_large_yaw_swing_of_the_study() {
         let model = PlantModel::new(&sc).unwrap();
         let mounts = |s: &hmc_messages::PlantState| {
             let b = &s.bodies.lower_block;
-            let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(b.quaternion[0], b.quaternion[1], b.quaternion[2], b.quaternion[3]));
+            let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                b.quaternion[0],
+                b.quaternion[1],
+                b.quaternion[2],
+                b.quaternion[3],
+            ));
             let p = nalgebra::Vector3::from(b.position);
             [p + q * nalgebra::Vector3::new(0.0, 5.0, 0.0), p + q * nalgebra::Vector3::new(0.0, -5.0, 0.0)]
         };
         let m0 = mounts(&model.observe(&model.initial_state()));
         let (mut max_yaw, mut moved, mut fault) = (0.0f64, [0.0f64; 2], false);
-        runner::run(&model, |s| force([0.0; 3], [0.0, 0.0, mz * ramp(s.sim_time, 0.0, 10.0)]), |_| None, |s| {
-            if s.sim_time > 20.0 {
-                let yaw = s.bodies.blade.euler[2].abs();
-                if yaw > max_yaw {
-                    max_yaw = yaw;
-                    let m = mounts(s);
-                    moved = [(m[0] - m0[0]).norm(), (m[1] - m0[1]).norm()];
+        runner::run(
+            &model,
+            |s| force([0.0; 3], [0.0, 0.0, mz * ramp(s.sim_time, 0.0, 10.0)]),
+            |_| None,
+            |s| {
+                if s.sim_time > 20.0 {
+                    let yaw = s.bodies.blade.euler[2].abs();
+                    if yaw > max_yaw {
+                        max_yaw = yaw;
+                        let m = mounts(s);
+                        moved = [(m[0] - m0[0]).norm(), (m[1] - m0[1]).norm()];
+                    }
+                    fault |= s.flags.fault_active && s.flags.tugger_slack[0];
                 }
-                fault |= s.flags.fault_active && s.flags.tugger_slack[0];
-            }
-        })
+            },
+        )
         .unwrap();
         (max_yaw, moved, fault)
     };
     let (yaw_a, _, f_a) = run(false);
     let (yaw_b, moved, f_b) = run(true);
-    eprintln!("yaw intact {:.3}°, cut {:.3}°; mounting displacement cut side {:.3} m, held side {:.3} m", yaw_a.to_degrees(), yaw_b.to_degrees(), moved[0], moved[1]);
+    eprintln!(
+        "yaw intact {:.3}°, cut {:.3}°; mounting displacement cut side {:.3} m, held side {:.3} m",
+        yaw_a.to_degrees(),
+        yaw_b.to_degrees(),
+        moved[0],
+        moved[1]
+    );
     assert!(!f_a && f_b, "fault flag");
     assert!(yaw_b > 3.0 * yaw_a, "yaw {yaw_a} → {yaw_b}");
     assert!(moved[1] < 0.5 * moved[0], "not turning about the held line: {moved:?}");
@@ -94,22 +115,34 @@ fn gyroscope_moment_follows_eq_4_65_and_falls_to_zero_at_90_degrees() {
     let mut checked = 0;
     let mut near_90 = (f64::INFINITY, 0.0);
     let mut roll_sign = 0.0;
-    runner::run(&model, |_| Default::default(), |_| Some(hmc_messages::Command { gyro_rate: w, ..command() }), |s| {
-        let gy = &s.actuators.gyroscope;
-        if s.sim_time > 2.0 && gy.angle < 85f64.to_radians() {
-            let expect = nh * w * gy.angle.cos();
-            assert!((gy.moment - expect).abs() < 0.05 * nh * w, "t {} θ {}: {} vs {}", s.sim_time, gy.angle, gy.moment, expect);
-            checked += 1;
-        }
-        let d90 = (gy.angle - std::f64::consts::FRAC_PI_2).abs();
-        if d90 < near_90.0 {
-            near_90 = (d90, gy.moment);
-        }
-        if (s.sim_time - 1.0).abs() < 1e-9 {
-            roll_sign = s.bodies.lower_block.euler[0].signum();
-        }
-        assert_eq!(s.flags.gyro_saturated, gy.angle.abs() > g.saturation_angle);
-    })
+    runner::run(
+        &model,
+        |_| Default::default(),
+        |_| Some(hmc_messages::Command { gyro_rate: w, ..command() }),
+        |s| {
+            let gy = &s.actuators.gyroscope;
+            if s.sim_time > 2.0 && gy.angle < 85f64.to_radians() {
+                let expect = nh * w * gy.angle.cos();
+                assert!(
+                    (gy.moment - expect).abs() < 0.05 * nh * w,
+                    "t {} θ {}: {} vs {}",
+                    s.sim_time,
+                    gy.angle,
+                    gy.moment,
+                    expect
+                );
+                checked += 1;
+            }
+            let d90 = (gy.angle - std::f64::consts::FRAC_PI_2).abs();
+            if d90 < near_90.0 {
+                near_90 = (d90, gy.moment);
+            }
+            if (s.sim_time - 1.0).abs() < 1e-9 {
+                roll_sign = s.bodies.lower_block.euler[0].signum();
+            }
+            assert_eq!(s.flags.gyro_saturated, gy.angle.abs() > g.saturation_angle);
+        },
+    )
     .unwrap();
     assert!(checked > 5000);
     // At 90° (within one exchange of precession: 2e-4 rad) the moment is gone: < 1 % of the peak.
@@ -132,18 +165,33 @@ fn hydraulic_step_reference_gives_the_first_order_5_hz_response_on_a_stiff_load(
     // Yoke position relative to the LB COG in H (the table tilts the block a little: measure in H).
     let rel_h = |s: &hmc_messages::PlantState| {
         let b = &s.bodies.lower_block;
-        let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(b.quaternion[0], b.quaternion[1], b.quaternion[2], b.quaternion[3]));
+        let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            b.quaternion[0],
+            b.quaternion[1],
+            b.quaternion[2],
+            b.quaternion[3],
+        ));
         (q.inverse() * (nalgebra::Vector3::from(s.bodies.blade.position) - nalgebra::Vector3::from(b.position))).x
     };
     let rel0 = rel_h(&model.observe(&model.initial_state()));
     let mut rel = Vec::new();
-    runner::run(&model, |_| Default::default(), |_| Some(hmc_messages::Command { xy_table: [d, 0.0], ..command() }), |s| {
-        let expect = d * (1.0 - (-s.sim_time / tau).exp());
-        assert!((s.actuators.xy_table[0].stroke - expect).abs() < 1e-12, "t {}: {} vs {expect}", s.sim_time, s.actuators.xy_table[0].stroke);
-        if s.sim_time >= 1.5 {
-            rel.push(rel_h(s) - rel0);
-        }
-    })
+    runner::run(
+        &model,
+        |_| Default::default(),
+        |_| Some(hmc_messages::Command { xy_table: [d, 0.0], ..command() }),
+        |s| {
+            let expect = d * (1.0 - (-s.sim_time / tau).exp());
+            assert!(
+                (s.actuators.xy_table[0].stroke - expect).abs() < 1e-12,
+                "t {}: {} vs {expect}",
+                s.sim_time,
+                s.actuators.xy_table[0].stroke
+            );
+            if s.sim_time >= 1.5 {
+                rel.push(rel_h(s) - rel0);
+            }
+        },
+    )
     .unwrap();
     let rel_mean = rel.iter().sum::<f64>() / rel.len() as f64;
     assert!((rel_mean / d - 1.0).abs() < 0.03, "yoke moved {rel_mean} for a {d} m stroke");
@@ -152,33 +200,61 @@ fn hydraulic_step_reference_gives_the_first_order_5_hz_response_on_a_stiff_load(
     // the flag is raised and the piston yields.
     let model = PlantModel::new(&scenario(Configuration::XyTable, 2.0)).unwrap();
     let mut limited = false;
-    runner::run(&model, |_| Default::default(), |_| Some(hmc_messages::Command { xy_table: [0.2, 0.0], ..command() }), |s| {
-        let c = &s.actuators.xy_table[0];
-        assert!(c.force.abs() <= 100e3 + 1.0, "{}", c.force);
-        limited |= s.flags.force_limit && c.limited;
-        if (0.05..0.2).contains(&s.sim_time) {
-            // 100 kN accelerates the 114 t yoke at < 1 m/s²: the piston lags the free 5 Hz response.
-            assert!(c.stroke < 0.2 * (1.0 - (-s.sim_time / tau).exp()) - 1e-2, "t {} stroke {}", s.sim_time, c.stroke);
-        }
-    })
+    runner::run(
+        &model,
+        |_| Default::default(),
+        |_| Some(hmc_messages::Command { xy_table: [0.2, 0.0], ..command() }),
+        |s| {
+            let c = &s.actuators.xy_table[0];
+            assert!(c.force.abs() <= 100e3 + 1.0, "{}", c.force);
+            limited |= s.flags.force_limit && c.limited;
+            if (0.05..0.2).contains(&s.sim_time) {
+                // 100 kN accelerates the 114 t yoke at < 1 m/s²: the piston lags the free 5 Hz response.
+                assert!(
+                    c.stroke < 0.2 * (1.0 - (-s.sim_time / tau).exp()) - 1e-2,
+                    "t {} stroke {}",
+                    s.sim_time,
+                    c.stroke
+                );
+            }
+        },
+    )
     .unwrap();
     assert!(limited);
     // Stroke limit: a 0.8 m reference is clamped to 0.5 m and flagged.
     let model = PlantModel::new(&scenario(Configuration::XyTable, 0.1)).unwrap();
-    let last = runner::run(&model, |_| Default::default(), |_| Some(hmc_messages::Command { xy_table: [0.8, 0.0], ..command() }), |_| {}).unwrap();
+    let last = runner::run(
+        &model,
+        |_| Default::default(),
+        |_| Some(hmc_messages::Command { xy_table: [0.8, 0.0], ..command() }),
+        |_| {},
+    )
+    .unwrap();
     let o = model.observe(&last);
     assert!(o.flags.command_clamped && o.actuators.xy_table[0].reference == 0.5);
 }
 
 fn wind(s: &hmc_messages::PlantState) -> hmc_messages::WindLoads {
     let t = s.sim_time;
-    force([40e3 + 15e3 * (0.3 * t).sin(), 5e3 * (0.7 * t).cos(), 2e3], [1e4 * (0.2 * t).sin(), 2e5 * (0.13 * t).sin(), 5e4])
+    force(
+        [40e3 + 15e3 * (0.3 * t).sin(), 5e3 * (0.7 * t).cos(), 2e3],
+        [1e4 * (0.2 * t).sin(), 2e5 * (0.13 * t).sin(), 5e4],
+    )
 }
 
 fn p_controller(s: &hmc_messages::PlantState) -> Option<hmc_messages::Command> {
     let m = &s.measurement;
-    let e = [s.blade_root.target[0] - m.root_position[0], s.blade_root.target[1] - m.root_position[1], s.blade_root.target[2] - m.root_position[2]];
-    Some(hmc_messages::Command { xy_table: [m.xy_strokes[0] + 0.5 * e[0], m.xy_strokes[1] + 0.5 * e[1]], gyro_rate: 2.0 * e[2], cog_shift: -0.5 * m.gyro_angle, ..command() })
+    let e = [
+        s.blade_root.target[0] - m.root_position[0],
+        s.blade_root.target[1] - m.root_position[1],
+        s.blade_root.target[2] - m.root_position[2],
+    ];
+    Some(hmc_messages::Command {
+        xy_table: [m.xy_strokes[0] + 0.5 * e[0], m.xy_strokes[1] + 0.5 * e[1]],
+        gyro_rate: 2.0 * e[2],
+        cog_shift: -0.5 * m.gyro_angle,
+        ..command()
+    })
 }
 
 #[test]
@@ -224,10 +300,15 @@ fn sensor_model_is_off_by_default_and_seeded_delayed_and_noisy_when_on() {
     let model = PlantModel::new(&sc).unwrap();
     let mut truth = Vec::new();
     let mut meas = Vec::new();
-    runner::run(&model, wind, |_| None, |s| {
-        truth.push(s.blade_root.position);
-        meas.push(s.measurement.root_position);
-    })
+    runner::run(
+        &model,
+        wind,
+        |_| None,
+        |s| {
+            truth.push(s.blade_root.position);
+            meas.push(s.measurement.root_position);
+        },
+    )
     .unwrap();
     for k in 5..truth.len() {
         assert_eq!(meas[k], truth[k - 5], "k = {k}");
@@ -240,7 +321,13 @@ fn sensor_model_is_off_by_default_and_seeded_delayed_and_noisy_when_on() {
         sc.run.seed = seed;
         let model = PlantModel::new(&sc).unwrap();
         let mut d = Vec::new();
-        runner::run(&model, |_| Default::default(), |_| None, |s| d.push(s.measurement.root_position[0] - s.blade_root.position[0])).unwrap();
+        runner::run(
+            &model,
+            |_| Default::default(),
+            |_| None,
+            |s| d.push(s.measurement.root_position[0] - s.blade_root.position[0]),
+        )
+        .unwrap();
         d
     };
     let a = noisy(1);
@@ -257,15 +344,20 @@ fn stuck_cylinder_holds_its_stroke_and_is_flagged() {
     sc.faults.cylinder_stuck = CylinderId::XyX;
     let model = PlantModel::new(&sc).unwrap();
     let mut held = None;
-    runner::run(&model, |_| Default::default(), |s| Some(hmc_messages::Command { xy_table: [0.02 * s.sim_time, 0.0], ..command() }), |s| {
-        if s.sim_time > 1.0 + 1e-9 {
-            assert!(s.flags.fault_active);
-            let d = s.actuators.xy_table[0].stroke;
-            assert_eq!(*held.get_or_insert(d), d); // exactly frozen
-        } else {
-            assert!(!s.flags.fault_active);
-        }
-    })
+    runner::run(
+        &model,
+        |_| Default::default(),
+        |s| Some(hmc_messages::Command { xy_table: [0.02 * s.sim_time, 0.0], ..command() }),
+        |s| {
+            if s.sim_time > 1.0 + 1e-9 {
+                assert!(s.flags.fault_active);
+                let d = s.actuators.xy_table[0].stroke;
+                assert_eq!(*held.get_or_insert(d), d); // exactly frozen
+            } else {
+                assert!(!s.flags.fault_active);
+            }
+        },
+    )
     .unwrap();
     assert!(held.unwrap() > 0.01);
 }
@@ -278,10 +370,20 @@ fn gyroscope_spin_motor_failure_runs_the_spin_down_and_the_moment_with_it() {
     sc.faults.gyro_spin_down_time_constant = 10.0;
     let model = PlantModel::new(&sc).unwrap();
     let h0 = sc.plant.gyroscope.spin_inertia * sc.plant.gyroscope.spin_speed;
-    let last = runner::run(&model, |_| Default::default(), |_| Some(hmc_messages::Command { gyro_rate: 0.01, ..command() }), |_| {}).unwrap();
+    let last = runner::run(
+        &model,
+        |_| Default::default(),
+        |_| Some(hmc_messages::Command { gyro_rate: 0.01, ..command() }),
+        |_| {},
+    )
+    .unwrap();
     let o = model.observe(&last);
     let expect = h0 * (-(20.0 - 5.0) / 10.0f64).exp();
-    assert!((o.actuators.gyroscope.spin_momentum / expect - 1.0).abs() < 1e-9, "{} vs {expect}", o.actuators.gyroscope.spin_momentum);
+    assert!(
+        (o.actuators.gyroscope.spin_momentum / expect - 1.0).abs() < 1e-9,
+        "{} vs {expect}",
+        o.actuators.gyroscope.spin_momentum
+    );
     assert!(o.flags.fault_active);
     let nh = 2.0 * expect * o.actuators.gyroscope.rate * o.actuators.gyroscope.angle.cos();
     assert!((o.actuators.gyroscope.moment - nh).abs() < 1e-6 * nh.abs().max(1.0));
@@ -298,11 +400,18 @@ fn uqc_slips_when_its_moment_exceeds_the_slip_limit_only_with_the_slip_model_on(
         let model = PlantModel::new(&sc).unwrap();
         let lim = model.slip_limit;
         let (mut exceeded, mut slipping, mut max_m) = (false, false, 0.0f64);
-        let last = runner::run(&model, |s| force([0.0; 3], [0.0, 0.0, if s.sim_time < 5.0 { 2.0 * lim * ramp(s.sim_time, 0.0, 1.0) } else { 0.0 }]), |_| None, |s| {
-            exceeded |= s.flags.uqc_slip_exceeded;
-            slipping |= s.flags.uqc_slipping && s.flags.fault_active;
-            max_m = max_m.max(s.uqc.moment[2].abs());
-        })
+        let last = runner::run(
+            &model,
+            |s| {
+                force([0.0; 3], [0.0, 0.0, if s.sim_time < 5.0 { 2.0 * lim * ramp(s.sim_time, 0.0, 1.0) } else { 0.0 }])
+            },
+            |_| None,
+            |s| {
+                exceeded |= s.flags.uqc_slip_exceeded;
+                slipping |= s.flags.uqc_slipping && s.flags.fault_active;
+                max_m = max_m.max(s.uqc.moment[2].abs());
+            },
+        )
         .unwrap();
         let slip_angle = model.observe(&last).uqc.slip_angle;
         eprintln!("slip {slip}: max moment {max_m:.0} (limit {lim:.0}), slip angle {slip_angle:.4}");
@@ -317,9 +426,14 @@ fn uqc_slips_when_its_moment_exceeds_the_slip_limit_only_with_the_slip_model_on(
 #[test]
 fn divergence_is_an_error_with_the_step_never_nan_states() {
     let model = PlantModel::new(&scenario(Configuration::Baseline, 10.0)).unwrap();
-    let r = runner::run(&model, |_| force([1e8, 0.0, 0.0], [0.0; 3]), |_| None, |s| {
-        assert!(s.bodies.blade.position.iter().all(|x| x.is_finite()));
-    });
+    let r = runner::run(
+        &model,
+        |_| force([1e8, 0.0, 0.0], [0.0; 3]),
+        |_| None,
+        |s| {
+            assert!(s.bodies.blade.position.iter().all(|x| x.is_finite()));
+        },
+    );
     match r {
         Err(PlantError::Diverged { step, .. }) => assert!(step > 0),
         other => panic!("expected divergence, got {other:?}"),
@@ -362,7 +476,10 @@ fn linearised_modes_contain_the_pendulum_frequencies() {
     assert_eq!(lin.c.nrows(), lin.output_names.len());
     let modes = linearise::modes(&lin);
     let periods: Vec<f64> = modes.iter().map(|m| 1.0 / m.freq_hz).filter(|p| *p > 5.0).collect();
-    eprintln!("periods > 5 s: {periods:?}; first modes {:?}", modes.iter().take(6).map(|m| (m.freq_hz, m.damping)).collect::<Vec<_>>());
+    eprintln!(
+        "periods > 5 s: {periods:?}; first modes {:?}",
+        modes.iter().take(6).map(|m| (m.freq_hz, m.damping)).collect::<Vec<_>>()
+    );
     for target in [12.510, 11.530] {
         assert!(periods.iter().any(|p| (p / target - 1.0).abs() < 0.01), "{target} not in {periods:?}");
     }

@@ -105,7 +105,11 @@ fn each_configuration_takes_its_geometry_from_the_table_the_reading_names() {
     };
     for c in Configuration::ALL {
         let (z, l) = at(c, GeometryReading::Study, PlanarModel::None);
-        assert!((z - 159.45).abs() < 0.01 && (l - 9.45).abs() < 0.01, "{}: 6 DOF uses table E.3: LB z {z}, L_cog {l}", c.name());
+        assert!(
+            (z - 159.45).abs() < 0.01 && (l - 9.45).abs() < 0.01,
+            "{}: 6 DOF uses table E.3: LB z {z}, L_cog {l}",
+            c.name()
+        );
         let (_, l) = at(c, GeometryReading::TableE3, PlanarModel::None);
         assert!((l - 9.45).abs() < 0.01);
     }
@@ -185,10 +189,26 @@ fn gyroscopes_act_on_the_yoke_in_am4_and_on_the_lower_block_frame_in_the_hmc() {
         s.act.gyro.rate = 0.01;
         let mut gen = VecN::zeros();
         let env = hmc_plant::integrator::Environment::default();
-        hmc_plant::integrator::forces(&model, &s.mech, &s.act, &env, hmc_plant::couplings::tugger::TuggerLaw::Elastic, &s.faults, &mut gen);
+        hmc_plant::integrator::forces(
+            &model,
+            &s.mech,
+            &s.act,
+            &env,
+            hmc_plant::couplings::tugger::TuggerLaw::Elastic,
+            &s.faults,
+            &mut gen,
+        );
         let mut base = VecN::zeros();
         s.act.gyro.rate = 0.0;
-        hmc_plant::integrator::forces(&model, &s.mech, &s.act, &env, hmc_plant::couplings::tugger::TuggerLaw::Elastic, &s.faults, &mut base);
+        hmc_plant::integrator::forces(
+            &model,
+            &s.mech,
+            &s.act,
+            &env,
+            hmc_plant::couplings::tugger::TuggerLaw::Elastic,
+            &s.faults,
+            &mut base,
+        );
         let d = gen - base;
         let g = model.gyroscope.as_ref().unwrap();
         let want = g.count * g.spin_momentum * 0.01;
@@ -240,5 +260,11 @@ fn the_slip_limit_counts_the_mass_below_the_pin_by_default_and_the_study_s_m_tot
     }
     // A run still completes with the stricter default: the flag counts, the joint does not slip (fault off).
     let model = PlantModel::new(&scenario(Configuration::Baseline, 5.0)).unwrap();
-    runner::run(&model, |_| force([0.0; 3], [0.0, 0.0, 2e5]), |_| Some(command()), |s| assert!(s.flags.uqc_slip_exceeded || s.sim_time < 1.0)).unwrap();
+    runner::run(
+        &model,
+        |_| force([0.0; 3], [0.0, 0.0, 2e5]),
+        |_| Some(command()),
+        |s| assert!(s.flags.uqc_slip_exceeded || s.sim_time < 1.0),
+    )
+    .unwrap();
 }

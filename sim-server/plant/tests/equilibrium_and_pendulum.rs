@@ -14,11 +14,16 @@ fn no_wind_no_control_600_s_every_body_stays_within_1_mm_of_its_start() {
         let model = PlantModel::new(&scenario(c, 600.0)).unwrap();
         let p0 = all_bodies(&model.observe(&model.initial_state()));
         let mut worst = 0.0f64;
-        let last = runner::run(&model, |_| Default::default(), |_| None, |s| {
-            for (a, b) in all_bodies(s).iter().zip(p0.iter()) {
-                worst = worst.max(dist(*a, *b));
-            }
-        })
+        let last = runner::run(
+            &model,
+            |_| Default::default(),
+            |_| None,
+            |s| {
+                for (a, b) in all_bodies(s).iter().zip(p0.iter()) {
+                    worst = worst.max(dist(*a, *b));
+                }
+            },
+        )
         .unwrap();
         assert_eq!(last.step, 60_000);
         assert!(worst < 1e-3, "{c:?}: a body moved {worst:.3e} m");
@@ -142,7 +147,6 @@ fn vc1(model: &PlantModel, axis: usize, a: f64) -> (f64, Vec<(f64, f64)>, f64, f
     (period(&samples), samples, max_tip, max_load, energy)
 }
 
-
 #[test]
 fn vc1_pendulum_periods_match_the_hoist_pendulum_without_and_with_tuggers() {
     // Tolerance 3 % (the issue's): the analytic models neglect the crane's rotational compliance, the
@@ -166,7 +170,8 @@ fn vc1_pendulum_periods_match_the_hoist_pendulum_without_and_with_tuggers() {
         // 1e-4 relative slack per window. (The swing amplitude alone is not monotonic: the tuggers couple
         // the y swing to yaw and the energy beats between those modes.)
         for e in [&ex, &ey] {
-            let means: Vec<f64> = e.chunks(40).filter(|c| c.len() == 40).map(|c| c.iter().map(|p| p.1).sum::<f64>() / 40.0).collect();
+            let means: Vec<f64> =
+                e.chunks(40).filter(|c| c.len() == 40).map(|c| c.iter().map(|p| p.1).sum::<f64>() / 40.0).collect();
             for w in means.windows(2) {
                 assert!(w[1] <= w[0] * (1.0 + 1e-4), "energy grew {} → {} J", w[0], w[1]);
             }

@@ -46,7 +46,9 @@ fn power_swivel_turns_the_yoke_with_the_motor_through_the_gearbox() {
     sc.plant.power_swivel.inner_loop = DriveLoop::Speed;
     sc.plant.power_swivel.reference_limit = 0.1;
     let model = PlantModel::new(&sc).unwrap();
-    let last = runner::run(&model, |_| Default::default(), |_| Some(Command { power_swivel_rate: r, ..command() }), |_| {}).unwrap();
+    let last =
+        runner::run(&model, |_| Default::default(), |_| Some(Command { power_swivel_rate: r, ..command() }), |_| {})
+            .unwrap();
     let o = model.observe(&last);
     let tau = 39.6;
     let expect = r * (t - tau * (1.0 - (-t / tau).exp()));
@@ -65,7 +67,13 @@ fn power_swivel_position_loop_follows_eq_3_23() {
     let r = 0.05;
     let t = 60.0;
     let model = PlantModel::new(&scenario(Configuration::PowerSwivel, t)).unwrap();
-    let last = runner::run(&model, |_| Default::default(), |_| Some(Command { power_swivel_angle: r, power_swivel_rate: 1.0, ..command() }), |_| {}).unwrap();
+    let last = runner::run(
+        &model,
+        |_| Default::default(),
+        |_| Some(Command { power_swivel_angle: r, power_swivel_rate: 1.0, ..command() }),
+        |_| {},
+    )
+    .unwrap();
     let o = model.observe(&last);
     let expect = r * (1.0 - (-t / 39.6f64).exp());
     let sw = &o.actuators.power_swivel;
@@ -81,7 +89,9 @@ fn wind_vanes_follow_their_angle_reference_and_their_loads_act_on_the_block() {
     // Position loop τ = 0.896 s (table B.3) then the vane inertia on the gearbox (37 rad/s): after 8 s
     // (9 τ) the vane angle equals the reference within 1e-3 rad.
     let model = PlantModel::new(&scenario(Configuration::WindVanes, 8.0)).unwrap();
-    let last = runner::run(&model, |_| Default::default(), |_| Some(Command { wind_vane_angle: 0.3, ..command() }), |_| {}).unwrap();
+    let last =
+        runner::run(&model, |_| Default::default(), |_| Some(Command { wind_vane_angle: 0.3, ..command() }), |_| {})
+            .unwrap();
     let o = model.observe(&last);
     assert!((o.actuators.wind_vanes.angle - 0.3).abs() < 1e-3, "{}", o.actuators.wind_vanes.angle);
     // A vane yaw moment (from the wind node, about the LB COG, G axes) turns the load the same way.
@@ -121,11 +131,16 @@ fn every_configuration_starts_at_rest_and_reports_its_masses() {
         assert_eq!(s0.configuration, c.name());
         let p0 = all_bodies(&s0);
         let mut worst = 0.0f64;
-        runner::run(&model, |_| Default::default(), |_| None, |s| {
-            for (a, b) in all_bodies(s).iter().zip(p0.iter()) {
-                worst = worst.max(dist(*a, *b));
-            }
-        })
+        runner::run(
+            &model,
+            |_| Default::default(),
+            |_| None,
+            |s| {
+                for (a, b) in all_bodies(s).iter().zip(p0.iter()) {
+                    worst = worst.max(dist(*a, *b));
+                }
+            },
+        )
         .unwrap();
         assert!(worst < 1e-3, "{c:?}: {worst}");
     }
@@ -171,7 +186,10 @@ fn hmc_with_a_proportional_stand_in_controller_and_the_documented_signs_beats_th
     };
     let (b_rad, b_ax, _) = run(Configuration::Baseline);
     let (h_rad, h_ax, gy) = run(Configuration::Hmc);
-    eprintln!("baseline e_rad {b_rad:.3} e_ax {b_ax:.3}; hmc e_rad {h_rad:.3} e_ax {h_ax:.3}, gyro {:.1}°", gy.to_degrees());
+    eprintln!(
+        "baseline e_rad {b_rad:.3} e_ax {b_ax:.3}; hmc e_rad {h_rad:.3} e_ax {h_ax:.3}, gyro {:.1}°",
+        gy.to_degrees()
+    );
     assert!(h_rad < 0.6 * b_rad && h_ax < 0.6 * b_ax, "no compensation");
     assert!(gy < 30f64.to_radians());
 }

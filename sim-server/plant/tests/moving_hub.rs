@@ -15,7 +15,17 @@ fn sine(step: u64, dt: f64, amp: [f64; 3], period: f64) -> HubMotion {
     let w = 2.0 * std::f64::consts::PI / period;
     let d = amp.map(|a| a * (w * t).sin());
     let v = amp.map(|a| a * w * (w * t).cos());
-    HubMotion { schema_version: SCHEMA_VERSION, seq: step, step, sim_time: t, source: "sine".into(), position: d, displacement: d, velocity: v, acceleration: [0.0; 3] }
+    HubMotion {
+        schema_version: SCHEMA_VERSION,
+        seq: step,
+        step,
+        sim_time: t,
+        source: "sine".into(),
+        position: d,
+        displacement: d,
+        velocity: v,
+        acceleration: [0.0; 3],
+    }
 }
 
 fn run(sc: &hmc_messages::scenario::Scenario, hub: bool, amp: [f64; 3]) -> Vec<PlantState> {
@@ -55,7 +65,11 @@ fn with_the_hmc_off_a_sinusoidal_hub_moves_the_error_by_exactly_the_hub_motion()
             let h = sine(k as u64, dt, amp, 5.0);
             for i in 0..3 {
                 let shift = sb.blade_root.error[i] - sa.blade_root.error[i];
-                assert!((shift - h.displacement[i]).abs() < 1e-12, "{cfg:?} step {k} axis {i}: {shift} vs {}", h.displacement[i]);
+                assert!(
+                    (shift - h.displacement[i]).abs() < 1e-12,
+                    "{cfg:?} step {k} axis {i}: {shift} vs {}",
+                    h.displacement[i]
+                );
                 assert!((sb.blade_root.target[i] - sa.blade_root.target[i] - h.displacement[i]).abs() < 1e-12);
                 max_shift = max_shift.max(shift.abs());
             }

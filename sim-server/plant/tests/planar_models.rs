@@ -12,7 +12,9 @@ use hmc_plant::PlantModel;
 fn out_of_plane_dofs_stay_exactly_at_rest_under_a_wind_load_in_every_direction() {
     // A load with all six components: in the XY plane z, roll and pitch of every body never move (exact:
     // their velocities are held at 0), in the YZ plane x, pitch and yaw; the in-plane DOFs do move.
-    for (planar, locked, free) in [(PlanarModel::XyPlane, [2usize, 3, 4], [0usize, 1, 5]), (PlanarModel::YzPlane, [0, 4, 5], [1, 2, 3])] {
+    for (planar, locked, free) in
+        [(PlanarModel::XyPlane, [2usize, 3, 4], [0usize, 1, 5]), (PlanarModel::YzPlane, [0, 4, 5], [1, 2, 3])]
+    {
         let mut sc = scenario(Configuration::Baseline, 20.0);
         sc.plant.planar = planar;
         let model = PlantModel::new(&sc).unwrap();
@@ -60,7 +62,9 @@ fn xy_plane_baseline_swings_as_the_hoist_pendulum_of_table_e2() {
     for k in 0..sc.run.exchanges() {
         let t = state.time;
         let f = if (5.0..7.5).contains(&t) { 2e4 } else { 0.0 };
-        model.step_exchange(&mut state, &hmc_plant::Inputs { wind: force([f, 0.0, 0.0], [0.0; 3]), command: None }).unwrap();
+        model
+            .step_exchange(&mut state, &hmc_plant::Inputs { wind: force([f, 0.0, 0.0], [0.0; 3]), command: None })
+            .unwrap();
         if t > 20.0 && k % 5 == 0 {
             samples.push((state.time, state.mech.position[2][0]));
         }

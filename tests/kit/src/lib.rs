@@ -1,5 +1,6 @@
 //! Dev-only helpers shared by the tests of every crate of the workspace (a dev-dependency, never shipped):
-//! loopback ports and the Python virtual environments of the tests that drive Python.
+//! loopback ports, the Python virtual environments of the tests that drive Python, and the TLS rig's
+//! certificates.
 //!
 //! ```no_run
 //! let port = hmc_test_kit::free_port(); // for `tcp/127.0.0.1:{port}`
@@ -8,6 +9,7 @@
 //! ```
 
 pub mod python;
+pub mod tls;
 
 /// A TCP port on 127.0.0.1 that was free a moment ago (bound, then released), for `tcp/127.0.0.1:PORT`.
 /// Only loopback: the tests never listen on or reach another address.

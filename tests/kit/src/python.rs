@@ -64,9 +64,13 @@ pub fn venv(target: &Path, spec: &Spec) -> Result<PathBuf, String> {
 
 fn create(dir: &Path, py: &Path, spec: &Spec) -> Result<(), String> {
     let _ = std::fs::remove_file(dir.join(".ready"));
-    let st = Command::new("python3").args(["-m", "venv"]).arg(dir).status().map_err(|e| format!("python3 -m venv: {e}"))?;
+    let st =
+        Command::new("python3").args(["-m", "venv"]).arg(dir).status().map_err(|e| format!("python3 -m venv: {e}"))?;
     if !st.success() {
-        return Err(format!("python3 -m venv {} failed ({st}): is python3 with its venv module installed?", dir.display()));
+        return Err(format!(
+            "python3 -m venv {} failed ({st}): is python3 with its venv module installed?",
+            dir.display()
+        ));
     }
     let st = Command::new(py)
         .args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check"])
@@ -80,10 +84,5 @@ fn create(dir: &Path, py: &Path, spec: &Spec) -> Result<(), String> {
 }
 
 fn imports(py: &Path, check: &str) -> bool {
-    Command::new(py)
-        .args(["-c", check])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success())
+    Command::new(py).args(["-c", check]).stdout(Stdio::null()).stderr(Stdio::null()).status().is_ok_and(|s| s.success())
 }

@@ -39,7 +39,8 @@ fn main() {
     }
     let arg = |i: usize| std::env::args().nth(i).and_then(|a| a.parse::<f64>().ok());
     if let (Some(hs), Some(tp)) = (arg(2), arg(3)) {
-        let sea = hmc_hub::SeaConfig { hs, tp, gamma: 3.3, direction: 0.0, components: 256, cutoff: 4.0, seed: 1 + 104_729 };
+        let sea =
+            hmc_hub::SeaConfig { hs, tp, gamma: 3.3, direction: 0.0, components: 256, cutoff: 4.0, seed: 1 + 104_729 };
         let mut tower = match hmc_hub::Tower::new(hmc_hub::TowerConfig { sea: Some(sea), ramp_time: 30.0, ..config }) {
             Ok(t) => t,
             Err(e) => return eprintln!("{e}"),

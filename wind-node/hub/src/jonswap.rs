@@ -42,15 +42,22 @@ impl Jonswap {
     /// T_p > 0, 1 ≤ γ ≤ 10, steepness within the breaking limit of DNV-RP-C205 §3.5.5.4.
     pub fn new(hs: f64, tp: f64, gamma: f64) -> Result<Self, HubError> {
         if !(hs.is_finite() && hs > 0.0) {
-            return Err(HubError::SeaState(format!("H_s = {hs} m: the significant wave height must be a positive number of metres")));
+            return Err(HubError::SeaState(format!(
+                "H_s = {hs} m: the significant wave height must be a positive number of metres"
+            )));
         }
         if !(tp.is_finite() && tp > 0.0) {
-            return Err(HubError::SeaState(format!("T_p = {tp} s: the peak period must be a positive number of seconds")));
+            return Err(HubError::SeaState(format!(
+                "T_p = {tp} s: the peak period must be a positive number of seconds"
+            )));
         }
         if !(gamma.is_finite() && (1.0..=10.0).contains(&gamma)) {
-            return Err(HubError::SeaState(format!("γ = {gamma}: the JONSWAP peak enhancement must be in [1, 10] (3.3 typical, 1 = Pierson–Moskowitz)")));
+            return Err(HubError::SeaState(format!(
+                "γ = {gamma}: the JONSWAP peak enhancement must be in [1, 10] (3.3 typical, 1 = Pierson–Moskowitz)"
+            )));
         }
-        let (s, limit) = (hmc_messages::scenario::hub::steepness(hs, tp), hmc_messages::scenario::hub::limiting_steepness(tp));
+        let (s, limit) =
+            (hmc_messages::scenario::hub::steepness(hs, tp), hmc_messages::scenario::hub::limiting_steepness(tp));
         if s > limit {
             return Err(HubError::SeaState(format!(
                 "H_s = {hs} m with T_p = {tp} s is steeper (1/{:.1}) than waves can be before they break (1/{:.1}, DNV-RP-C205 §3.5.5.4): lower H_s or raise T_p",
@@ -86,7 +93,13 @@ impl Jonswap {
         let sigma = if w <= wp { SIGMA_BELOW } else { SIGMA_ABOVE };
         let r = w / wp;
         let peak = (-((w - wp) * (w - wp)) / (2.0 * sigma * sigma * wp * wp)).exp();
-        self.normalisation * 5.0 / 16.0 * self.hs * self.hs * wp.powi(4) * w.powi(-5) * (-1.25 * r.powi(-4)).exp() * self.gamma.powf(peak)
+        self.normalisation * 5.0 / 16.0
+            * self.hs
+            * self.hs
+            * wp.powi(4)
+            * w.powi(-5)
+            * (-1.25 * r.powi(-4)).exp()
+            * self.gamma.powf(peak)
     }
 }
 
@@ -191,7 +204,12 @@ mod tests {
             m0 *= h / 3.0;
             assert!((m0 / (hs * hs / 16.0) - 1.0).abs() < 1e-4, "H_s {hs}, T_p {tp}: m0 {m0}");
             // DNV's closed-form normalisation agrees with the exact one within its stated accuracy.
-            assert!((j.dnv_normalisation() / j.normalisation - 1.0).abs() < 0.03, "{} vs {}", j.dnv_normalisation(), j.normalisation);
+            assert!(
+                (j.dnv_normalisation() / j.normalisation - 1.0).abs() < 0.03,
+                "{} vs {}",
+                j.dnv_normalisation(),
+                j.normalisation
+            );
         }
     }
 

@@ -13,7 +13,8 @@ pub const TOWER_TOP_HEIGHT: f64 = 144.386;
 pub const MONOPILE_DIAMETER: f64 = 10.0;
 /// Monopile wall thickness of the nine 5 m segments from the mudline up (−30…15 m) [m] (`XsecT` of SubDyn
 /// property sets 1–9).
-pub const MONOPILE_THICKNESS: [f64; 9] = [0.055341, 0.053449, 0.051509, 0.049527, 0.047517, 0.045517, 0.043527, 0.042242, 0.041058];
+pub const MONOPILE_THICKNESS: [f64; 9] =
+    [0.055341, 0.053449, 0.051509, 0.049527, 0.047517, 0.045517, 0.043527, 0.042242, 0.041058];
 /// Length of one monopile property segment [m] (SubDyn joints every 5 m).
 pub const MONOPILE_SEGMENT: f64 = 5.0;
 /// Steel Young's modulus [Pa] (`YoungE`, SubDyn).

@@ -105,7 +105,9 @@ impl Beam {
             z.push(bottom + (p::TOWER_BASE_HEIGHT - bottom) * i as f64 / monopile_elements as f64);
         }
         for i in 1..=tower_elements {
-            z.push(p::TOWER_BASE_HEIGHT + (p::TOWER_TOP_HEIGHT - p::TOWER_BASE_HEIGHT) * i as f64 / tower_elements as f64);
+            z.push(
+                p::TOWER_BASE_HEIGHT + (p::TOWER_TOP_HEIGHT - p::TOWER_BASE_HEIGHT) * i as f64 / tower_elements as f64,
+            );
         }
         let (mut ei, mut mass, mut weight) = (Vec::new(), Vec::new(), Vec::new());
         for e in 0..z.len() - 1 {
@@ -135,7 +137,13 @@ impl Beam {
             }
         }
         let tp = z.iter().position(|&h| (h - p::TOWER_BASE_HEIGHT).abs() < 1e-9).unwrap_or(monopile_elements);
-        Self { z, ei, mass_per_length: mass, weight_per_length: weight, node_masses: vec![(tp, p::TRANSITION_PIECE_MASS, p::TRANSITION_PIECE_INERTIA)] }
+        Self {
+            z,
+            ei,
+            mass_per_length: mass,
+            weight_per_length: weight,
+            node_masses: vec![(tp, p::TRANSITION_PIECE_MASS, p::TRANSITION_PIECE_INERTIA)],
+        }
     }
 
     /// A uniform cantilever (for the analytic checks): length `l`, `elements`, EI, mass per length.
@@ -188,7 +196,14 @@ fn rna(plane: Plane, installed_blades: u32) -> (Vec<TopMass>, f64) {
 /// Assemble and solve: the first mode of `beam` with `top` masses at its last node, scaled so that the
 /// horizontal displacement at height `hub_up` above the top node is 1. `hub_along`: the hub's offset along the
 /// plane (for its vertical motion).
-fn first_mode(beam: &Beam, top: &[TopMass], hub_up: f64, hub_along: f64, gravity: f64, plane: Plane) -> Result<Mode, HubError> {
+fn first_mode(
+    beam: &Beam,
+    top: &[TopMass],
+    hub_up: f64,
+    hub_along: f64,
+    gravity: f64,
+    plane: Plane,
+) -> Result<Mode, HubError> {
     let nn = beam.z.len();
     let ndof = 2 * nn;
     let mut k = DMatrix::<f64>::zeros(ndof, ndof);
@@ -201,7 +216,8 @@ fn first_mode(beam: &Beam, top: &[TopMass], hub_up: f64, hub_along: f64, gravity
     for e in (0..ne).rev() {
         let l = beam.z[e + 1] - beam.z[e];
         above[e] = acc + 0.5 * beam.weight_per_length[e] * l;
-        acc += beam.weight_per_length[e] * l + beam.node_masses.iter().filter(|(n, _, _)| *n == e).map(|(_, m, _)| m).sum::<f64>();
+        acc += beam.weight_per_length[e] * l
+            + beam.node_masses.iter().filter(|(n, _, _)| *n == e).map(|(_, m, _)| m).sum::<f64>();
     }
     for e in 0..ne {
         let l = beam.z[e + 1] - beam.z[e];
@@ -248,7 +264,8 @@ fn first_mode(beam: &Beam, top: &[TopMass], hub_up: f64, hub_along: f64, gravity
     let free: Vec<usize> = (2..ndof).collect();
     let kf = k.select_rows(&free).select_columns(&free);
     let mf = m.select_rows(&free).select_columns(&free);
-    let chol = mf.clone().cholesky().ok_or_else(|| HubError::Structure("mass matrix is not positive definite".into()))?;
+    let chol =
+        mf.clone().cholesky().ok_or_else(|| HubError::Structure("mass matrix is not positive definite".into()))?;
     let l = chol.l();
     let linv = l.clone().try_inverse().ok_or_else(|| HubError::Structure("mass factor is singular".into()))?;
     let a = &linv * &kf * linv.transpose();

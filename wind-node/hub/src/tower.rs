@@ -108,7 +108,13 @@ fn trapezoid_nodes(mode: &Mode, other: &Mode, lo: f64, hi: f64) -> Vec<LoadNode>
         .map(|(n, &i)| {
             let left = if n > 0 { mode.z[i] - mode.z[idx[n - 1]] } else { 0.0 };
             let right = if n + 1 < idx.len() { mode.z[idx[n + 1]] - mode.z[i] } else { 0.0 };
-            LoadNode { z: mode.z[i], weight: 0.5 * (left + right), diameter: diameter(mode.z[i]), shape: [mode.shape[i], other.shape[i]], decay: Vec::new() }
+            LoadNode {
+                z: mode.z[i],
+                weight: 0.5 * (left + right),
+                diameter: diameter(mode.z[i]),
+                shape: [mode.shape[i], other.shape[i]],
+                decay: Vec::new(),
+            }
         })
         .collect()
 }
@@ -221,7 +227,12 @@ impl Tower {
     fn wave_force(&self, t: f64, qd: [f64; 2]) -> [f64; 2] {
         let Some((sea, heading)) = &self.sea else { return [0.0; 2] };
         let ramp = self.ramp(t);
-        let (cs, sn): (Vec<f64>, Vec<f64>) = sea.components.iter().map(|c| (c.omega * t + c.phase).cos()).zip(sea.components.iter().map(|c| (c.omega * t + c.phase).sin())).unzip();
+        let (cs, sn): (Vec<f64>, Vec<f64>) = sea
+            .components
+            .iter()
+            .map(|c| (c.omega * t + c.phase).cos())
+            .zip(sea.components.iter().map(|c| (c.omega * t + c.phase).sin()))
+            .unzip();
         let pi = std::f64::consts::PI;
         let mut q = [0.0; 2];
         for n in &self.water {
@@ -351,7 +362,11 @@ mod tests {
             let w = modes[j].omega;
             let zeta = 0.01;
             let wd = w * (1.0f64 - zeta * zeta).sqrt();
-            assert!((2.0 * std::f64::consts::PI / td / wd - 1.0).abs() < 1e-4, "mode {j}: T_d {td} vs {}", 2.0 * std::f64::consts::PI / wd);
+            assert!(
+                (2.0 * std::f64::consts::PI / td / wd - 1.0).abs() < 1e-4,
+                "mode {j}: T_d {td} vs {}",
+                2.0 * std::f64::consts::PI / wd
+            );
             // Logarithmic decrement over all peaks: δ = ln(x₀/x_N)/N, ζ = δ/√(4π² + δ²).
             let np = (peaks.len() - 1) as f64;
             let delta = (peaks[0] / peaks[peaks.len() - 1]).ln() / np;
@@ -379,7 +394,11 @@ mod tests {
         }
         let (_, peaks) = crossings_and_peaks(&xs, 0.01);
         let delta = (peaks[0] / peaks[peaks.len() - 1]).ln() / (peaks.len() - 1) as f64;
-        assert!(delta / (2.0 * std::f64::consts::PI) > 0.0105, "total damping ratio {}", delta / (2.0 * std::f64::consts::PI));
+        assert!(
+            delta / (2.0 * std::f64::consts::PI) > 0.0105,
+            "total damping ratio {}",
+            delta / (2.0 * std::f64::consts::PI)
+        );
     }
 
     #[test]

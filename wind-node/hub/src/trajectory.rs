@@ -41,8 +41,14 @@ fn bad(line: usize, what: impl Into<String>) -> HubError {
 impl Trajectory {
     /// Parse CSV `text` (see the module documentation). Errors name the line and what to fix.
     pub fn parse(text: &str) -> Result<Self, HubError> {
-        let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l.trim())).filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
-        let (hline, header) = lines.next().ok_or_else(|| bad(0, "the file is empty: it needs a header `time,x,y,z` and at least two rows"))?;
+        let mut lines = text
+            .lines()
+            .enumerate()
+            .map(|(i, l)| (i + 1, l.trim()))
+            .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
+        let (hline, header) = lines
+            .next()
+            .ok_or_else(|| bad(0, "the file is empty: it needs a header `time,x,y,z` and at least two rows"))?;
         let cols: Vec<&str> = header.split(',').map(str::trim).collect();
         let with_velocity = match cols.as_slice() {
             ["time", "x", "y", "z"] => false,
@@ -70,7 +76,11 @@ impl Trajectory {
             if let Some(k) = (1..4).find(|&k| v[k].abs() > MAX_DISPLACEMENT) {
                 return Err(bad(n, format!("column `{}` = {} m: a hub displacement beyond ±{MAX_DISPLACEMENT} m (are the values in mm, or absolute positions? give the displacement from the nominal hub in metres)", cols[k], v[k])));
             }
-            samples.push(Sample { time: v[0], displacement: [v[1], v[2], v[3]], velocity: with_velocity.then_some([v[4], v[5], v[6]]) });
+            samples.push(Sample {
+                time: v[0],
+                displacement: [v[1], v[2], v[3]],
+                velocity: with_velocity.then_some([v[4], v[5], v[6]]),
+            });
         }
         if samples.len() < 2 {
             return Err(bad(hline, "at least two rows of samples are needed"));

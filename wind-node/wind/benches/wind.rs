@@ -31,7 +31,13 @@ fn main() {
     let (best, median) = stats(times);
     println!(
         "generate: {} × {} grid, {} steps ({} s at {} Hz): best {:.3} s, median {:.3} s (goal ≤ 2 s)",
-        b.ny, b.nz, b.nt, spec.duration, 1.0 / spec.dt, best, median
+        b.ny,
+        b.nz,
+        b.nt,
+        spec.duration,
+        1.0 / spec.dt,
+        best,
+        median
     );
 
     let field = WindField::from_box(b, s.wind.box_center, s.wind.direction);

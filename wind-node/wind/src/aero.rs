@@ -58,7 +58,10 @@ impl Polars {
             if line.is_empty() || line.starts_with('#') || line.starts_with("thickness") {
                 continue;
             }
-            let v: Vec<f64> = line.split(',').map(|x| x.trim().parse::<f64>()).collect::<Result<_, _>>()
+            let v: Vec<f64> = line
+                .split(',')
+                .map(|x| x.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
                 .map_err(|e| err(format!("line {}: {e}", lineno + 1)))?;
             if v.len() != 5 || v.iter().any(|x| !x.is_finite()) {
                 return Err(err(format!("line {}: expected 5 finite numbers", lineno + 1)));
@@ -142,7 +145,10 @@ pub fn parse_blade(text: &str) -> Result<Vec<BladeStation>, WindError> {
         if line.is_empty() || line.starts_with('#') || line.starts_with("span") {
             continue;
         }
-        let v: Vec<f64> = line.split(',').map(|x| x.trim().parse::<f64>()).collect::<Result<_, _>>()
+        let v: Vec<f64> = line
+            .split(',')
+            .map(|x| x.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
             .map_err(|e| err(format!("line {}: {e}", lineno + 1)))?;
         if v.len() != 5 || v.iter().any(|x| !x.is_finite()) || v[1] <= 0.0 {
             return Err(err(format!("line {}: expected 5 finite numbers, chord > 0", lineno + 1)));
@@ -150,7 +156,13 @@ pub fn parse_blade(text: &str) -> Result<Vec<BladeStation>, WindError> {
         if out.last().is_some_and(|p| p.span_fraction >= v[0]) {
             return Err(err(format!("line {}: span fraction must increase", lineno + 1)));
         }
-        out.push(BladeStation { span_fraction: v[0], chord: v[1], twist: v[2].to_radians(), thickness: v[3], pitch_axis: v[4] });
+        out.push(BladeStation {
+            span_fraction: v[0],
+            chord: v[1],
+            twist: v[2].to_radians(),
+            thickness: v[3],
+            pitch_axis: v[4],
+        });
     }
     if out.len() < 2 {
         return Err(err("fewer than 2 stations".into()));
@@ -220,7 +232,11 @@ impl Aero {
         if (g.blade_tip[1] - g.blade_root[1] - s.wind.blade_length).abs() > 1e-3 {
             return Err(WindError::param(
                 "wind.blade_length",
-                format!("{} differs from plant.geometry blade_tip y − blade_root y = {}", s.wind.blade_length, g.blade_tip[1] - g.blade_root[1]),
+                format!(
+                    "{} differs from plant.geometry blade_tip y − blade_root y = {}",
+                    s.wind.blade_length,
+                    g.blade_tip[1] - g.blade_root[1]
+                ),
             ));
         }
         Self::new(&s.wind)
@@ -255,12 +271,25 @@ impl Aero {
                 count: w.vane_count,
                 width: w.vane_width,
                 points: (0..m)
-                    .map(|i| [w.vane_center[0], w.vane_center[1], w.vane_center[2] - w.vane_height / 2.0 + (i as f64 + 0.5) * dh])
+                    .map(|i| {
+                        [
+                            w.vane_center[0],
+                            w.vane_center[1],
+                            w.vane_center[2] - w.vane_height / 2.0 + (i as f64 + 0.5) * dh,
+                        ]
+                    })
                     .collect(),
                 area: w.vane_width * dh,
             }
         });
-        Ok(Self { rho: w.air_density, static_pitch: w.static_pitch, twist_convention: w.twist_convention, sections, polars, vanes })
+        Ok(Self {
+            rho: w.air_density,
+            static_pitch: w.static_pitch,
+            twist_convention: w.twist_convention,
+            sections,
+            polars,
+            vanes,
+        })
     }
 
     /// Static pitch β₀ applied by this model [rad].
@@ -301,7 +330,13 @@ impl Aero {
         let t = state.sim_time;
         let blade = self.blade_loads(field, t, &state.bodies.blade);
         let vanes = if state.configuration.contains("vane") {
-            self.vane_loads(field, t, &state.bodies.blade, state.bodies.lower_block.position, state.actuators.wind_vanes.angle)
+            self.vane_loads(
+                field,
+                t,
+                &state.bodies.blade,
+                state.bodies.lower_block.position,
+                state.actuators.wind_vanes.angle,
+            )
         } else {
             None
         };
@@ -351,7 +386,14 @@ impl Aero {
     /// Aerodynamic loads on the vanes, mounted on the yoke (study section 4.1.4: they move with the blade
     /// body `blade`, G) at vane angle `vane_angle` [rad] about z^b (= z^h, UQC locked); the moment is about
     /// the lower-block COG `lb_position` (G) as `VaneLoads` requires. `None` when the scenario has no vanes.
-    pub fn vane_loads(&self, field: &WindField, t: f64, blade: &BodyState, lb_position: Vec3, vane_angle: f64) -> Option<VaneLoads> {
+    pub fn vane_loads(
+        &self,
+        field: &WindField,
+        t: f64,
+        blade: &BodyState,
+        lb_position: Vec3,
+        vane_angle: f64,
+    ) -> Option<VaneLoads> {
         let vanes = self.vanes.as_ref()?;
         let r = rotation(&blade.quaternion);
         let half_rho = 0.5 * self.rho;

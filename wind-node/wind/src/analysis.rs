@@ -22,7 +22,11 @@ impl Welch {
     /// Co-coherence Re(Pxy)/√(Pxx Pyy) per frequency [-] (the quantity the IEC exponential model describes:
     /// the cross-spectrum of a Veers field is real).
     pub fn co_coherence(&self) -> Vec<f64> {
-        self.pxy.iter().zip(self.pxx.iter().zip(&self.pyy)).map(|(c, (a, b))| c.re / (a * b).sqrt().max(1e-300)).collect()
+        self.pxy
+            .iter()
+            .zip(self.pxx.iter().zip(&self.pyy))
+            .map(|(c, (a, b))| c.re / (a * b).sqrt().max(1e-300))
+            .collect()
     }
 
     /// Mean of `values` over frequency bins in [f_lo, f_hi).

@@ -102,10 +102,18 @@ impl BtsBox {
     fn check(&self, path: &str) -> Result<(), WindError> {
         let bad = |m: String| Err(WindError::Bts { path: path.into(), message: m });
         if self.grid.len() != self.nt * self.nz * self.ny * 3 {
-            return bad(format!("grid has {} values, expected nt·nz·ny·3 = {}", self.grid.len(), self.nt * self.nz * self.ny * 3));
+            return bad(format!(
+                "grid has {} values, expected nt·nz·ny·3 = {}",
+                self.grid.len(),
+                self.nt * self.nz * self.ny * 3
+            ));
         }
         if self.tower.len() != self.nt * self.ntwr * 3 {
-            return bad(format!("tower has {} values, expected nt·ntwr·3 = {}", self.tower.len(), self.nt * self.ntwr * 3));
+            return bad(format!(
+                "tower has {} values, expected nt·ntwr·3 = {}",
+                self.tower.len(),
+                self.nt * self.ntwr * 3
+            ));
         }
         if self.grid.iter().chain(&self.tower).any(|v| !v.is_finite()) {
             return bad("a velocity is not finite".into());
@@ -158,7 +166,10 @@ pub fn parse(bytes: &[u8], name: &str) -> Result<BtsBox, WindError> {
     for (c, s) in scaling.iter_mut().enumerate() {
         *s = (r.f32(), r.f32());
         if !(s.0.is_finite() && s.0 != 0.0 && s.1.is_finite()) {
-            return Err(bad(format!("slope/offset of component {c} = ({}, {}) unusable (slope must be finite and non-zero)", s.0, s.1)));
+            return Err(bad(format!(
+                "slope/offset of component {c} = ({}, {}) unusable (slope must be finite and non-zero)",
+                s.0, s.1
+            )));
         }
     }
     let nchar = r.i32();
@@ -197,7 +208,23 @@ pub fn parse(bytes: &[u8], name: &str) -> Result<BtsBox, WindError> {
             }
         }
     }
-    Ok(BtsBox { id, nz, ny, ntwr, nt, dz, dy, dt, u_hub, z_hub, z_bottom, description, grid, tower, scaling: Some(scaling) })
+    Ok(BtsBox {
+        id,
+        nz,
+        ny,
+        ntwr,
+        nt,
+        dz,
+        dy,
+        dt,
+        u_hub,
+        z_hub,
+        z_bottom,
+        description,
+        grid,
+        tower,
+        scaling: Some(scaling),
+    })
 }
 
 /// Write `b` as a .bts file.
@@ -237,7 +264,8 @@ pub fn to_bytes(b: &BtsBox, name: &str) -> Result<Vec<u8>, WindError> {
     let mut out = Vec::with_capacity(FIXED_HEADER + b.description.len() + 2 * (b.grid.len() + b.tower.len()));
     out.extend_from_slice(&b.id.to_le_bytes());
     for v in [b.nz, b.ny, b.ntwr, b.nt] {
-        let v = i32::try_from(v).map_err(|_| WindError::Bts { path: name.into(), message: format!("size {v} exceeds int32") })?;
+        let v = i32::try_from(v)
+            .map_err(|_| WindError::Bts { path: name.into(), message: format!("size {v} exceeds int32") })?;
         out.extend_from_slice(&v.to_le_bytes());
     }
     for v in [b.dz, b.dy, b.dt, b.u_hub, b.z_hub, b.z_bottom] {

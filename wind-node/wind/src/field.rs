@@ -145,7 +145,18 @@ mod tests {
                 data[(it * ny * nz + p) * 3] = 10.0 + 0.1 * it as f32;
             }
         }
-        let b = FlowBox { ny, nz, nt, dy: 10.0, dz: 10.0, dt: 0.1, y_first: -5.0, z_first: 145.0, advection_speed: 10.0, data };
+        let b = FlowBox {
+            ny,
+            nz,
+            nt,
+            dy: 10.0,
+            dz: 10.0,
+            dt: 0.1,
+            y_first: -5.0,
+            z_first: 145.0,
+            advection_speed: 10.0,
+            data,
+        };
         let f = WindField::from_box(b, [0.0, 0.0, 150.0], 0.0);
         // 20 m downstream at t = 30 s sees the plane's τ = 28 s: u = 38 (f32 storage: 1e-4).
         let v = f.velocity(30.0, [20.0, 0.0, 150.0]);

@@ -29,12 +29,15 @@ fn sweep() -> Vec<(f64, BodyLoads)> {
 fn pitch_sweep_moments_are_continuous_change_sign_and_mz_is_small_near_0_and_minus_180() {
     let s = sweep();
     for (b, l) in s.iter().step_by(15) {
-        println!("β₀ = {b:6.0}°: F = [{:9.0} {:9.0} {:9.0}] N, M = [{:10.0} {:10.0} {:10.0}] N m",
-            l.force[0], l.force[1], l.force[2], l.moment[0], l.moment[1], l.moment[2]);
+        println!(
+            "β₀ = {b:6.0}°: F = [{:9.0} {:9.0} {:9.0}] N, M = [{:10.0} {:10.0} {:10.0}] N m",
+            l.force[0], l.force[1], l.force[2], l.moment[0], l.moment[1], l.moment[2]
+        );
     }
     for c in 0..3 {
         let m: Vec<f64> = s.iter().map(|(_, l)| l.moment[c]).collect();
-        let range = m.iter().cloned().fold(f64::NEG_INFINITY, f64::max) - m.iter().cloned().fold(f64::INFINITY, f64::min);
+        let range =
+            m.iter().cloned().fold(f64::NEG_INFINITY, f64::max) - m.iter().cloned().fold(f64::INFINITY, f64::min);
         // Continuity: a 1° step never changes a moment by more than 10 % of its full range (the polars are
         // continuous; the steepest part is the stall break, ~3 % per degree here).
         let max_jump = m.windows(2).map(|w| (w[1] - w[0]).abs()).fold(0.0, f64::max);
@@ -70,7 +73,11 @@ fn drag_at_90_degrees_is_the_flat_plate_order_of_magnitude() {
     // Area Σ c·Δs (midpoint rule over the sections) against the trapezoid rule over the 50 table stations
     // scaled to 117.18 m: the two quadratures agree within 1 % (the chord varies smoothly except at the tip).
     let table = hmc_wind::aero::parse_blade(hmc_wind::aero::BLADE_CSV).expect("table");
-    let trapezoid: f64 = table.windows(2).map(|w| 0.5 * (w[0].chord + w[1].chord) * (w[1].span_fraction - w[0].span_fraction)).sum::<f64>() * 117.18;
+    let trapezoid: f64 = table
+        .windows(2)
+        .map(|w| 0.5 * (w[0].chord + w[1].chord) * (w[1].span_fraction - w[0].span_fraction))
+        .sum::<f64>()
+        * 117.18;
     assert!((aero.blade_area() / trapezoid - 1.0).abs() < 0.01, "{} vs {trapezoid}", aero.blade_area());
     // Centre of pressure of the drag, −M_z/F_x, lies on the blade and on the tip side (most area outboard).
     let cop = -l.moment[2] / l.force[0];
@@ -123,7 +130,11 @@ fn loads_rotate_with_the_blade_and_the_moment_is_about_the_cog() {
         assert!((x - y).abs() <= 5e-9 * (1.0 + x.abs()), "{x} vs {y}");
     }
     // Moving the blade in uniform flow changes nothing: loads do not depend on where the COG is (1e-9).
-    let moved = aero.blade_loads(&WindField::steady(12.0, 0.0), 0.0, &BodyState { position: [0.0, 5.0, 120.0], ..blade_at_rest() });
+    let moved = aero.blade_loads(
+        &WindField::steady(12.0, 0.0),
+        0.0,
+        &BodyState { position: [0.0, 5.0, 120.0], ..blade_at_rest() },
+    );
     for (x, y) in a.force.iter().zip(&moved.force).chain(a.moment.iter().zip(&moved.moment)) {
         assert!((x - y).abs() <= 1e-9 * (1.0 + x.abs()), "{x} vs {y}");
     }
@@ -139,7 +150,8 @@ fn vanes_load_only_in_a_vane_configuration_and_drag_grows_with_the_vane_angle() 
     let aero = Aero::from_scenario(&s).expect("aero");
     let mut state = PlantState::default();
     state.bodies.blade = blade_at_rest();
-    state.bodies.lower_block = BodyState { position: [41.87, 0.0, 159.45], quaternion: [1.0, 0.0, 0.0, 0.0], ..Default::default() };
+    state.bodies.lower_block =
+        BodyState { position: [41.87, 0.0, 159.45], quaternion: [1.0, 0.0, 0.0, 0.0], ..Default::default() };
     state.configuration = "hmc".into();
     assert!(aero.loads(&field, &state).vanes.is_none());
     state.configuration = "wind_vanes".into();

@@ -65,7 +65,8 @@ fn a_bts_from_an_independent_writer_reads_to_the_same_velocities() {
     assert_eq!((b.dz, b.dy, b.dt, b.u_hub, b.z_hub, b.z_bottom), (5.0, 8.0, 0.1, 12.0, 150.0, 142.5));
     let text = std::fs::read_to_string(&truth).expect("truth file");
     let mut lines = text.lines();
-    let slopes: Vec<f64> = lines.next().expect("slopes").split_whitespace().map(|s| s.parse().expect("number")).collect();
+    let slopes: Vec<f64> =
+        lines.next().expect("slopes").split_whitespace().map(|s| s.parse().expect("number")).collect();
     let exact: Vec<f64> = lines.map(|l| l.parse().expect("number")).collect();
     // File order is grid then tower per time step; rebuild it from the box.
     let (g, tw) = (b.nz * b.ny * 3, b.ntwr * 3);

@@ -52,7 +52,12 @@ fn zero_of(convention: TwistConvention, lo: f64, hi: f64, f: impl Fn(&BodyLoads)
 fn print_loads(tag: &str, l: &BodyLoads) {
     println!(
         "{tag}: F = [{:8.2} {:6.2} {:8.2}] kN, M = [{:8.4} {:8.4} {:8.4}] MN m",
-        l.force[0] / 1e3, l.force[1] / 1e3, l.force[2] / 1e3, l.moment[0] / 1e6, l.moment[1] / 1e6, l.moment[2] / 1e6
+        l.force[0] / 1e3,
+        l.force[1] / 1e3,
+        l.force[2] / 1e3,
+        l.moment[0] / 1e6,
+        l.moment[1] / 1e6,
+        l.moment[2] / 1e6
     );
 }
 
@@ -65,7 +70,13 @@ fn hawc2_twist_turns_the_root_nose_down_towards_feather_like_the_real_blade() {
     // and the overall turn elsewhere.
     let h: Vec<f64> = aero(TwistConvention::Hawc2, 0.0).section_pitches().map(f64::to_degrees).collect();
     let a: Vec<f64> = aero(TwistConvention::Aerodyn, 0.0).section_pitches().map(f64::to_degrees).collect();
-    println!("hawc2: root {:.2}°, tip {:.2}°; aerodyn: root {:.2}°, tip {:.2}°", h[0], h[h.len() - 1], a[0], a[a.len() - 1]);
+    println!(
+        "hawc2: root {:.2}°, tip {:.2}°; aerodyn: root {:.2}°, tip {:.2}°",
+        h[0],
+        h[h.len() - 1],
+        a[0],
+        a[a.len() - 1]
+    );
     assert!((h[0] + 15.59).abs() < 0.2, "hawc2 root pitch {}", h[0]);
     assert!((a[0] - 15.59).abs() < 0.2, "aerodyn root pitch {}", a[0]);
     // Root nose-down (towards feather), outer blade slightly nose-up: the root is turned ~16° towards

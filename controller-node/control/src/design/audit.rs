@@ -170,7 +170,14 @@ pub fn readings(base: ModelKind) -> Vec<Reading> {
             let m = ModelKind::XyTable;
             vec![
                 r("a", "C.1/C.3 as printed, ideal derivative (eq. 3.90)", m, p.clone(), ideal(m), cmd(m, "--n inf")),
-                r("b", "C.1/C.3, derivative filter N = 10 (the controller's)", m, p.clone(), with_n(m, 10.0), cmd(m, "")),
+                r(
+                    "b",
+                    "C.1/C.3, derivative filter N = 10 (the controller's)",
+                    m,
+                    p.clone(),
+                    with_n(m, 10.0),
+                    cmd(m, ""),
+                ),
                 r(
                     "c",
                     "two tugger lines and M_c,x = 3.65e5 (reproduces tables 3.3/3.4), ideal D",
@@ -179,7 +186,14 @@ pub fn readings(base: ModelKind) -> Vec<Reading> {
                     ideal(m),
                     cmd(ModelKind::XyTableT34, "--n inf"),
                 ),
-                r("d", "valve lag left out (loop closed on d), ideal D", m, no_lag.clone(), ideal(m), cmd(m, "--n inf --no-actuator-lag")),
+                r(
+                    "d",
+                    "valve lag left out (loop closed on d), ideal D",
+                    m,
+                    no_lag.clone(),
+                    ideal(m),
+                    cmd(m, "--n inf --no-actuator-lag"),
+                ),
                 r("e", "valve lag left out, N = 10", m, no_lag, with_n(m, 10.0), cmd(m, "--no-actuator-lag")),
                 Reading {
                     modify: Some(xy_blade_cylinder_only),
@@ -194,7 +208,14 @@ pub fn readings(base: ModelKind) -> Vec<Reading> {
                 },
                 Reading {
                     modify: Some(xy_damper_on_piston_rate),
-                    ..r("g", "cylinder damper on the piston rate too, c_h(... + d_dot), ideal D", m, p.clone(), ideal(m), EXAMPLE.to_string())
+                    ..r(
+                        "g",
+                        "cylinder damper on the piston rate too, c_h(... + d_dot), ideal D",
+                        m,
+                        p.clone(),
+                        ideal(m),
+                        EXAMPLE.to_string(),
+                    )
                 },
                 Reading {
                     modify: Some(xy_damper_on_piston_rate),
@@ -242,7 +263,14 @@ pub fn readings(base: ModelKind) -> Vec<Reading> {
                     PidGains { td: 20.0, ..ideal(m) },
                     cmd(m, "--n inf --td 20"),
                 ),
-                r("d", "vane drive of table 3.10 (M_v alone, k_gb/2), ideal D", v, p.clone(), ideal(m), cmd(v, "--n inf")),
+                r(
+                    "d",
+                    "vane drive of table 3.10 (M_v alone, k_gb/2), ideal D",
+                    v,
+                    p.clone(),
+                    ideal(m),
+                    cmd(v, "--n inf"),
+                ),
                 r(
                     "e",
                     "vane gain K_v at U = 9 m/s (one of the study's wind boxes, §4.1.4), ideal D",
@@ -251,7 +279,14 @@ pub fn readings(base: ModelKind) -> Vec<Reading> {
                     ideal(m),
                     cmd(m, "--n inf --vane-wind-speed 9"),
                 ),
-                r("f", "vane drive of table 3.10 and U = 9 m/s, ideal D", v, u9, ideal(m), cmd(v, "--n inf --vane-wind-speed 9")),
+                r(
+                    "f",
+                    "vane drive of table 3.10 and U = 9 m/s, ideal D",
+                    v,
+                    u9,
+                    ideal(m),
+                    cmd(v, "--n inf --vane-wind-speed 9"),
+                ),
             ]
         }
         ModelKind::Gyroscopes => {
@@ -285,7 +320,14 @@ pub fn readings(base: ModelKind) -> Vec<Reading> {
             let m = ModelKind::CogShifting;
             vec![
                 r("a", "eq. 3.83-3.89, coupling eq. 3.81 only (the toolkit's), PI", m, p.clone(), ideal(m), cmd(m, "")),
-                r("b", "coupling eq. 3.82 only (F_cog)", ModelKind::CogShiftingFcog, p.clone(), ideal(m), cmd(ModelKind::CogShiftingFcog, "")),
+                r(
+                    "b",
+                    "coupling eq. 3.82 only (F_cog)",
+                    ModelKind::CogShiftingFcog,
+                    p.clone(),
+                    ideal(m),
+                    cmd(ModelKind::CogShiftingFcog, ""),
+                ),
                 r(
                     "c",
                     "both couplings, each with the other's uncoupled acceleration",
@@ -296,7 +338,14 @@ pub fn readings(base: ModelKind) -> Vec<Reading> {
                 ),
                 Reading {
                     modify: Some(cog_double_hoist_damping),
-                    ..r("d", "as a, hoist roll damping c_l x 2 (the factor of table 3.13)", m, p.clone(), ideal(m), EXAMPLE.to_string())
+                    ..r(
+                        "d",
+                        "as a, hoist roll damping c_l x 2 (the factor of table 3.13)",
+                        m,
+                        p.clone(),
+                        ideal(m),
+                        EXAMPLE.to_string(),
+                    )
                 },
                 Reading {
                     modify: Some(cog_both_double_hoist_damping),
@@ -313,7 +362,14 @@ pub fn readings(base: ModelKind) -> Vec<Reading> {
                 ),
                 Reading {
                     modify: Some(cog_damper_on_piston_rate),
-                    ..r("h", "as a, cylinder damper on the piston rate too (as 3.5 g)", m, p.clone(), ideal(m), EXAMPLE.to_string())
+                    ..r(
+                        "h",
+                        "as a, cylinder damper on the piston rate too (as 3.5 g)",
+                        m,
+                        p.clone(),
+                        ideal(m),
+                        EXAMPLE.to_string(),
+                    )
                 },
             ]
         }
@@ -370,7 +426,11 @@ pub fn report(evaluations: &[Evaluation]) -> String {
         "Audit against the study's tables (GM ±{GM_TOLERANCE_DB} dB, PM ±{PM_TOLERANCE_DEG}°, crossover ±{:.0} %; MATLAB margin convention)",
         CROSSOVER_TOLERANCE * 100.0
     );
-    let _ = writeln!(t, "{:<7} {:>14} {:>14} {:>11}  {:<9} description | command", "reading", "GM [dB]", "PM [deg]", "fc [Hz]", "closed");
+    let _ = writeln!(
+        t,
+        "{:<7} {:>14} {:>14} {:>11}  {:<9} description | command",
+        "reading", "GM [dB]", "PM [deg]", "fc [Hz]", "closed"
+    );
     let fmt = |v: Option<f64>, d: usize| v.map(|x| format!("{x:.d$}")).unwrap_or_else(|| "inf".into());
     let mut last_table = "";
     for e in evaluations {

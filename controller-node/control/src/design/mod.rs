@@ -298,10 +298,9 @@ impl StateSpace {
             (if i == j { C64::new(0.0, omega) } else { C64::new(0.0, 0.0) }) - C64::new(self.a[(i, j)], 0.0)
         });
         let b = DVector::<C64>::from_fn(n, |i, _| C64::new(self.b[(i, input)], 0.0));
-        let x = m
-            .lu()
-            .solve(&b)
-            .ok_or_else(|| ControlError::Numeric(format!("jωI − A singular at ω = {omega} rad/s (a pole on the axis)")))?;
+        let x = m.lu().solve(&b).ok_or_else(|| {
+            ControlError::Numeric(format!("jωI − A singular at ω = {omega} rad/s (a pole on the axis)"))
+        })?;
         let mut g = C64::new(self.d[(output, input)], 0.0);
         for i in 0..n {
             g += x[i] * self.c[(output, i)];
@@ -410,7 +409,8 @@ impl StateSpace {
         for w in bode.windows(2) {
             let (a, b) = (w[0], w[1]);
             let frac = |ya: f64, yb: f64, y: f64| if yb != ya { (y - ya) / (yb - ya) } else { 0.0 };
-            let lerp_f = |t: f64| 10f64.powf(a.frequency_hz.log10() + t * (b.frequency_hz.log10() - a.frequency_hz.log10()));
+            let lerp_f =
+                |t: f64| 10f64.powf(a.frequency_hz.log10() + t * (b.frequency_hz.log10() - a.frequency_hz.log10()));
             // Phase crossovers: ∠L crosses −180° + k·360°.
             let ka = ((a.loop_deg + 180.0) / 360.0).floor();
             let kb = ((b.loop_deg + 180.0) / 360.0).floor();
@@ -435,7 +435,9 @@ impl StateSpace {
         }
         // MATLAB `margin`: the margins nearest 0 (dB, deg) in absolute value.
         let nearest = |v: &[Crossover]| {
-            v.iter().copied().min_by(|x, y| x.margin.abs().partial_cmp(&y.margin.abs()).unwrap_or(std::cmp::Ordering::Equal))
+            v.iter()
+                .copied()
+                .min_by(|x, y| x.margin.abs().partial_cmp(&y.margin.abs()).unwrap_or(std::cmp::Ordering::Equal))
         };
         let gm = nearest(&gms);
         let pm = nearest(&pms);
@@ -531,7 +533,9 @@ mod tests {
         let zeta = c / (2.0 * (k * m).sqrt());
         let p = ss.poles();
         // Eigenvalues from a 2×2 Schur decomposition: rounding-level agreement, 1e-12 relative.
-        assert!((p[0].damping - zeta).abs() < 1e-12 && (p[0].frequency_hz * 2.0 * std::f64::consts::PI - wn).abs() < 1e-12);
+        assert!(
+            (p[0].damping - zeta).abs() < 1e-12 && (p[0].frequency_hz * 2.0 * std::f64::consts::PI - wn).abs() < 1e-12
+        );
         for w in [0.1, 3.0, 5.0, 40.0] {
             let g = ss.response(0, 0, w).unwrap();
             let exact = C64::new(1.0, 0.0) / C64::new(k - m * w * w, c * w);

@@ -21,8 +21,19 @@ fn check(schema: &Value, v: &Value, path: &str) -> Result<(), String> {
     for k in s.keys() {
         if !matches!(
             k.as_str(),
-            "type" | "properties" | "required" | "items" | "minimum" | "maximum" | "oneOf" | "const" | "title"
-                | "description" | "$comment" | "$schema" | "contentEncoding"
+            "type"
+                | "properties"
+                | "required"
+                | "items"
+                | "minimum"
+                | "maximum"
+                | "oneOf"
+                | "const"
+                | "title"
+                | "description"
+                | "$comment"
+                | "$schema"
+                | "contentEncoding"
         ) {
             return Err(format!("{path}: schema keyword `{k}` is not supported by this validator"));
         }
@@ -96,4 +107,3 @@ pub fn validate_foxglove(schema_name: &str, value: &Value) -> Result<(), String>
     let schema: Value = serde_json::from_str(text).map_err(|e| format!("vendored schema {schema_name}: {e}"))?;
     validate_json_schema(&schema, value)
 }
-

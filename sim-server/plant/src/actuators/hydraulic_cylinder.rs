@@ -53,7 +53,14 @@ pub struct CylinderServo {
 impl Cylinder {
     /// With bandwidth `f_bw` [Hz].
     pub fn new(f_bw: f64, stroke_limit: f64, force_limit: f64, stiffness: f64, damping: f64) -> Self {
-        Self { time_constant: 1.0 / (2.0 * std::f64::consts::PI * f_bw), stroke_limit, force_limit, stiffness, damping, cached_step: (f64::NAN, 0.0) }
+        Self {
+            time_constant: 1.0 / (2.0 * std::f64::consts::PI * f_bw),
+            stroke_limit,
+            force_limit,
+            stiffness,
+            damping,
+            cached_step: (f64::NAN, 0.0),
+        }
     }
 
     /// Cache the lag factor for plant step `h`.
@@ -83,6 +90,7 @@ impl Cylinder {
     /// `x` along the axis (without the piston), its rate `xd` and the sign of the excess load.
     pub fn yield_stroke(&self, x: f64, xd: f64, sign: f64) -> f64 {
         // load = k(d − x) − c·xd = sign·F_max  ⇒  d = x + (sign·F_max + c·xd)/k
-        (x + (sign * self.force_limit + self.damping * xd) / self.stiffness).clamp(-self.stroke_limit, self.stroke_limit)
+        (x + (sign * self.force_limit + self.damping * xd) / self.stiffness)
+            .clamp(-self.stroke_limit, self.stroke_limit)
     }
 }

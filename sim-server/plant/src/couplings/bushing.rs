@@ -22,7 +22,7 @@ pub use hmc_messages::scenario::plant::DeflectionFrame;
 use nalgebra::Vector3;
 
 use super::{add_wrench_body, Kinematics};
-use crate::bodies::{small_rotation, rot_z, Mechanics, VecN};
+use crate::bodies::{rot_z, small_rotation, Mechanics, VecN};
 
 /// Parameters of one joint, H axes `[x, y, z, rx, ry, rz]`.
 #[derive(Debug, Clone, PartialEq)]
@@ -112,7 +112,11 @@ impl Bushing {
             if only_stiff && !self.stiff[i] {
                 continue;
             }
-            let (x, xd) = if i < 3 { (e[i], vrel[i]) } else { (eth[i - 3], wrel[i - 3] - if i == 5 { rest.rate_z } else { 0.0 }) };
+            let (x, xd) = if i < 3 {
+                (e[i], vrel[i])
+            } else {
+                (eth[i - 3], wrel[i - 3] - if i == 5 { rest.rate_z } else { 0.0 })
+            };
             let f = -self.stiffness[i] * x - self.damping[i] * xd;
             out.unclamped[i] = f;
             let lim = if i < 3 && rest.end_stop[i] * f < 0.0 { f64::INFINITY } else { self.limit[i] };

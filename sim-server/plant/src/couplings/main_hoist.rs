@@ -38,7 +38,10 @@ impl MainHoist {
             let l = pa - pb; // eq. 4.21
             let len = l.norm();
             let n = l / len;
-            let rate = n.dot(&(kin.point_velocity(m, CRANE, &self.crane_points[i]) - kin.point_velocity(m, LB, &self.block_points[i])));
+            let rate = n.dot(
+                &(kin.point_velocity(m, CRANE, &self.crane_points[i])
+                    - kin.point_velocity(m, LB, &self.block_points[i])),
+            );
             t[i] = rope_tension(self.stiffness, self.damping, len - self.rest_length[i], rate); // eq. 4.19, 4.22, 4.23
             let f_b = n * t[i]; // pulls the block towards the tip
             add_force_global(gen, kin, LB, &f_b, &self.block_points[i]); // eq. 4.28

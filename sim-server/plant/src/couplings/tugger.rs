@@ -47,7 +47,12 @@ impl Tuggers {
         self.crane_point_with(m, &euler_to_matrix(&(m.crane_angles * self.phi)), i)
     }
 
-    fn crane_point_with(&self, m: &Mechanics, rt: &nalgebra::Matrix3<f64>, i: usize) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+    fn crane_point_with(
+        &self,
+        m: &Mechanics,
+        rt: &nalgebra::Matrix3<f64>,
+        i: usize,
+    ) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
         let (p, r) = self.mount(rt, &m.position[crate::bodies::CRANE], i);
         let v = (m.lin(crate::bodies::CRANE) + m.ang(crate::bodies::CRANE).cross(&r)) * self.phi;
         (p, v, r)
@@ -98,7 +103,7 @@ impl Tuggers {
             };
             let f_b = n * t[i];
             add_force_global(gen, kin, LB, &f_b, &self.block_points[i]); // eq. 4.35
-            // eq. 4.34: φ_t·f on the crane tip, moment of φ_t·f about the tip through the lever R(θ_t)(0, ±W_c/2, 0).
+                                                                         // eq. 4.34: φ_t·f on the crane tip, moment of φ_t·f about the tip through the lever R(θ_t)(0, ±W_c/2, 0).
             let fc = -f_b * self.phi;
             add_block(gen, 0, &fc);
             add_block(gen, 3, &ra.cross(&fc));

@@ -10,7 +10,16 @@ use crate::bodies::{BLADE, LB};
 
 /// The locked UQC between lower block and yoke, `offset` = δ₀ in H [m].
 pub fn locked(k: f64, c: f64, offset: Vector3<f64>) -> Bushing {
-    Bushing { a: LB, b: BLADE, stiffness: [k; 6], damping: [c; 6], stiff: [true; 6], limit: [f64::INFINITY; 6], offset, frame: DeflectionFrame::Body }
+    Bushing {
+        a: LB,
+        b: BLADE,
+        stiffness: [k; 6],
+        damping: [c; 6],
+        stiff: [true; 6],
+        limit: [f64::INFINITY; 6],
+        offset,
+        frame: DeflectionFrame::Body,
+    }
 }
 
 /// Slip limit m_slip = r_slip·μ·M_tot·g·√2 [N m] (eq. 2.4), M_tot the suspended mass [kg].

@@ -9,7 +9,16 @@ use super::bushing::{Bushing, DeflectionFrame};
 
 /// The yoke (or counterweight) joint with cylinders along x^h and y^h.
 #[allow(clippy::too_many_arguments)]
-pub fn table(a: usize, b: usize, k_h: f64, c_h: f64, k_uqc: f64, c_uqc: f64, f_max: f64, offset: Vector3<f64>) -> Bushing {
+pub fn table(
+    a: usize,
+    b: usize,
+    k_h: f64,
+    c_h: f64,
+    k_uqc: f64,
+    c_uqc: f64,
+    f_max: f64,
+    offset: Vector3<f64>,
+) -> Bushing {
     let inf = f64::INFINITY;
     Bushing {
         a,

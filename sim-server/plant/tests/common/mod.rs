@@ -51,5 +51,11 @@ pub fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
 
 pub fn all_bodies(s: &PlantState) -> [[f64; 3]; 5] {
     let b = &s.bodies;
-    [b.crane_tip.position, b.lower_block.position, b.blade.position, b.xy_counterweight.position, b.cog_counterweight.position]
+    [
+        b.crane_tip.position,
+        b.lower_block.position,
+        b.blade.position,
+        b.xy_counterweight.position,
+        b.cog_counterweight.position,
+    ]
 }
