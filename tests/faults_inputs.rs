@@ -226,3 +226,66 @@ async fn every_consumed_topic_survives_bad_input_and_a_flood() {
         started.elapsed(),
     );
 }
+
+/// Issue #14 item 8: one plant state that is not the server's — a copy of a real one, its `seq` kept, with
+/// step 10⁹ — published into a lockstep run. The nodes answer it, sim-server refuses those answers
+/// (`wrong_step`: not the step it is at), the run goes on to its end by itself, the recording holds every state of
+/// the run and the foreign one (it keeps what it received), and its gap report counts a second sequence
+/// (one restart), not the 200 "lost" states the single-sequence counter made of it.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_foreign_plant_state_far_in_the_future_neither_ends_nor_spoils_the_run() {
+    let duration = 20.0;
+    let mut run = Run::start("future-state", sets("lockstep", duration, &[]));
+    let session = run.net.session().await;
+    let topics = run.net.topics();
+    let w = Watch::new(&session, &topics).await;
+    // The latest real state, kept by a callback (a subscriber that is not drained would stall the lockstep
+    // run: sim-server's data topics block on a full queue, docs/RELIABILITY.md).
+    let latest = std::sync::Arc::new(std::sync::Mutex::new(None::<PlantState>));
+    let keep = latest.clone();
+    let _sub = session
+        .declare_subscriber(topics.plant_state())
+        .callback(move |s| {
+            if let Ok(p) = hmc_messages::decode::<PlantState>(&s.payload().to_bytes()) {
+                if let Ok(mut g) = keep.lock() {
+                    *g = Some(p);
+                }
+            }
+        })
+        .await
+        .expect("subscribe plant/state");
+    assert!(poll(Duration::from_secs(40), || w.count() > 300), "lockstep stepping\n{}", run.logs());
+    // A real state, received now; sent again later with its own seq and a step far ahead.
+    let real: PlantState = latest.lock().ok().and_then(|g| g.clone()).expect("a plant state");
+    assert!(advances(&w, 200, Duration::from_secs(30)), "stepping on\n{}", run.logs());
+    let foreign = PlantState { step: 1_000_000_000, ..real.clone() };
+    session.put(topics.plant_state(), hmc_messages::encode(&foreign)).await.expect("put");
+
+    let exit = run.server.wait_exit(Duration::from_secs(90)).unwrap_or_else(|| panic!("no exit\n{}", run.logs()));
+    assert!(exit.success(), "the run finished\n{}", run.logs());
+    for (name, p) in
+        [("wind-node", &mut run.wind), ("controller-node", &mut run.controller), ("recorder", &mut run.recorder)]
+    {
+        let e = p.wait_exit(Duration::from_secs(15)).unwrap_or_else(|| panic!("{name} did not exit with the run"));
+        assert!(e.success(), "{name} exited cleanly: {e:?}\n{}", faults::tail(&p.log()));
+    }
+    assert_eq!(w.status().map(|s| s.state), Some(hmc_messages::RunState::Finished), "{}", run.logs());
+    for topic in ["controller/command", "wind/loads"] {
+        let c = w.input(topic).unwrap_or_else(|| panic!("{topic} counters"));
+        assert!(c.rejected.get("wrong_step").copied().unwrap_or(0) >= 1, "{topic}: the answers to it refused: {c:?}");
+    }
+
+    let (states, complete) = recorded_states(&run.mcap, &topics).expect("recording");
+    assert!(complete, "recording closed properly");
+    let mut steps: Vec<u64> = states.iter().map(|s| s.1).filter(|&k| k != foreign.step).collect();
+    steps.sort_unstable();
+    let last = *steps.last().expect("states");
+    let expected_last = (duration / 0.01_f64).round() as u64;
+    assert_eq!(last, expected_last, "the recording reaches the end of the run (step {expected_last})");
+    assert_eq!(steps, (0..=last).collect::<Vec<_>>(), "every state of the run recorded once");
+    assert_eq!(states.iter().filter(|s| s.1 == foreign.step).count(), 1, "the foreign state is recorded too");
+    let rec = hmc_recordings::Recording::open(&run.mcap).expect("open");
+    let gaps = rec.metadata.get(hmc_recordings::read::meta::GAPS).expect("gap report");
+    let plant = gaps.get("plant/state").expect("plant/state in the gap report");
+    assert!(plant.contains(" lost=0 ") && plant.contains("restarts=1"), "plant/state gaps: {plant}");
+}

@@ -36,49 +36,74 @@ pub fn viz_schema(_name: &str) -> Option<(String, String, Vec<u8>)> {
 }
 
 /// Sequence-number bookkeeping of one topic (every payload carries a per-publisher `seq`).
+///
+/// A topic can carry more than one sequence: a publisher that restarted from 0, or a second publisher (an
+/// impostor, or a stray copy of an old message) interleaved with the real one. The counter follows up to
+/// [`GapCounter::STREAMS`] sequences at once, so that a foreign message neither hides a loss nor invents one:
+/// the real publisher's next `seq` continues its own sequence (issue #14 item 8: one foreign plant state
+/// made the recording report 204 lost states that were all there).
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct GapCounter {
     /// Messages received.
     pub received: u64,
-    /// Messages never received: the sum of the jumps in `seq` [count].
+    /// Messages never received: the sum of the jumps in `seq` within each sequence [count].
     pub lost: u64,
-    /// Messages with the same `seq` as the previous one: the same message sent again (sim-server re-sends
-    /// state 0, same bytes and `seq`, until it is answered; docs/messages.md). Not a gap [count].
+    /// Messages with the same `seq` as the last one of a sequence: the same message sent again (sim-server
+    /// re-sends state 0, same bytes and `seq`, until it is answered; docs/messages.md). Not a gap [count].
     pub repeated: u64,
-    /// Times `seq` went below the previous one: a publisher that restarted from 0 (a controller killed and
-    /// started again), or a second publisher on the topic. Counting resumes from the new `seq` [count].
+    /// Times a `seq` below every followed sequence arrived: a publisher that restarted from 0 (a controller
+    /// killed and started again), or a second publisher on the topic. It starts a new sequence [count].
     pub restarts: u64,
     /// Number of separate gaps.
     pub gaps: u64,
     /// `seq` of the first message received (a publisher that started before the recorder starts above 0;
     /// that is not counted as lost).
     pub first_seq: Option<u64>,
-    last_seq: Option<u64>,
+    /// Last `seq` of each followed sequence, most recently continued last.
+    heads: Vec<u64>,
 }
 
 impl GapCounter {
+    /// How many interleaved sequences are followed at once (the least recently continued one is dropped).
+    pub const STREAMS: usize = 8;
+
     /// Account for a message with sequence number `seq` (`None`: the payload has none). The final status of
-    /// a node carries `seq = u64::MAX` (see `hmc_bus::NodeHandle::close`) and is not a gap.
+    /// a node carries `seq = hmc_bus::FINAL_STATUS_SEQ` (`u64::MAX`, see `hmc_bus::NodeHandle::close`) and is
+    /// not a gap.
+    ///
+    /// In order: the next `seq` of a followed sequence continues it; the last `seq` again is a repeat; a
+    /// `seq` above some sequence's last continues the closest of those, and the jump is lost (the fewest
+    /// losses consistent with what arrived); a `seq` below every sequence starts a new one (a restart).
     pub fn push(&mut self, seq: Option<u64>) {
         self.received += 1;
         let Some(seq) = seq else { return };
         if seq == u64::MAX {
             return;
         }
-        match self.last_seq {
-            None => self.first_seq = Some(seq),
-            Some(last) if seq == last + 1 => {}
-            Some(last) if seq > last + 1 => {
-                self.lost += seq - last - 1;
-                self.gaps += 1;
-            }
-            Some(last) if seq == last => {
-                self.repeated += 1;
-                return;
-            }
-            Some(_) => self.restarts += 1,
+        if self.first_seq.is_none() {
+            self.first_seq = Some(seq);
+            self.heads.push(seq);
+            return;
         }
-        self.last_seq = Some(seq);
+        let continued = if let Some(i) = self.heads.iter().rposition(|&h| h.checked_add(1) == Some(seq)) {
+            i
+        } else if self.heads.contains(&seq) {
+            self.repeated += 1;
+            return;
+        } else if let Some((i, _)) = self.heads.iter().enumerate().filter(|(_, &h)| h < seq).max_by_key(|(_, &h)| h) {
+            self.lost += seq - self.heads[i] - 1;
+            self.gaps += 1;
+            i
+        } else {
+            self.restarts += 1;
+            if self.heads.len() == Self::STREAMS {
+                self.heads.remove(0);
+            }
+            self.heads.push(seq);
+            return;
+        };
+        self.heads.remove(continued);
+        self.heads.push(seq);
     }
 }
 
@@ -393,9 +418,34 @@ mod tests {
         seqs.extend(0..3000);
         let g = count(&seqs);
         assert_eq!((g.lost, g.gaps, g.repeated, g.restarts), (0, 0, 0, 1), "{g:?}");
-        // A gap after the restart is still seen.
+        // A gap after the restart is still seen: 5 continues the closer sequence (…, 2), so 3 and 4 are lost
+        // (the fewest losses consistent with what arrived).
         let g = count(&[0, 1, 2, 0, 1, 5]);
-        assert_eq!((g.lost, g.gaps, g.restarts), (3, 1, 1), "{g:?}");
+        assert_eq!((g.lost, g.gaps, g.restarts), (2, 1, 1), "{g:?}");
+        let g = count(&[0, 1, 2, 3, 4, 0, 1, 2, 3, 4, 5, 6, 9]);
+        assert_eq!((g.lost, g.gaps, g.restarts), (2, 1, 1), "{g:?}");
+    }
+
+    #[test]
+    fn a_foreign_message_in_the_sequence_neither_hides_nor_invents_a_loss() {
+        // Issue #14 item 8: a copy of state 200 (its seq) published again while the server is at 400.
+        let mut seqs: Vec<u64> = (0..=400).collect();
+        seqs.push(200);
+        seqs.extend(401..=600);
+        let g = count(&seqs);
+        assert_eq!((g.received, g.lost, g.gaps, g.repeated, g.restarts), (602, 0, 0, 0, 1), "{g:?}");
+        // A foreign seq far ahead (seq + 5) costs the jump once, not the real sequence's continuation.
+        let mut seqs: Vec<u64> = (0..=400).collect();
+        seqs.push(405);
+        seqs.extend(401..=600);
+        let g = count(&seqs);
+        assert_eq!((g.lost, g.gaps, g.restarts), (4, 1, 1), "{g:?}");
+        // A real loss next to a foreign message is still counted.
+        let mut seqs: Vec<u64> = (0..=400).collect();
+        seqs.push(200);
+        seqs.extend(410..=600);
+        let g = count(&seqs);
+        assert_eq!((g.lost, g.gaps, g.restarts), (9, 1, 1), "{g:?}");
     }
 
     #[test]

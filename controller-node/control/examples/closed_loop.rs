@@ -19,6 +19,13 @@ use hmc_messages::PlantState;
 #[derive(Debug, Default, Clone)]
 struct Kpi {
     max_radial: f64,
+    /// Largest |e_x| and |e_z| (the radial error's two components) and the time of the largest radial error.
+    max_ex: f64,
+    max_ez: f64,
+    t_max_radial: f64,
+    /// Smallest tugger tension [N] and largest |blade yaw| [rad].
+    min_tugger: f64,
+    max_yaw: f64,
     max_axial: f64,
     max_root_speed: f64,
     max_gyro_angle: f64,
@@ -61,7 +68,15 @@ impl Kpi {
             return;
         }
         let r = &s.blade_root;
+        if r.radial_error > self.max_radial {
+            self.t_max_radial = s.sim_time;
+        }
         self.max_radial = self.max_radial.max(r.radial_error);
+        self.max_ex = self.max_ex.max(r.error[0].abs());
+        self.max_ez = self.max_ez.max(r.error[2].abs());
+        let tug = s.lines.tuggers[0].min(s.lines.tuggers[1]);
+        self.min_tugger = if self.samples == 0 { tug } else { self.min_tugger.min(tug) };
+        self.max_yaw = self.max_yaw.max(s.bodies.blade.euler[2].abs());
         self.max_axial = self.max_axial.max(r.axial_error);
         let v = r.velocity;
         self.max_root_speed = self.max_root_speed.max((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt());
@@ -183,6 +198,18 @@ fn main() -> anyhow::Result<()> {
             kh.stroke_limited,
             kh.force_limited,
             kh.mean_power / 1e3,
+        );
+        eprintln!(
+            "seed {seed}: max |e_x| / |e_z| baseline {:.1} / {:.1} mm, HMC {:.1} / {:.1} mm (largest e_rad at t = {:.1} s); min tugger baseline {:.2} kN, HMC {:.2} kN; max |yaw| baseline {:.2}°, HMC {:.2}°",
+            kb.max_ex * 1e3,
+            kb.max_ez * 1e3,
+            kh.max_ex * 1e3,
+            kh.max_ez * 1e3,
+            kh.t_max_radial,
+            kb.min_tugger / 1e3,
+            kh.min_tugger / 1e3,
+            kb.max_yaw.to_degrees(),
+            kh.max_yaw.to_degrees()
         );
         eprintln!(
             "seed {seed}: baseline {:.1} s wall, HMC {:.1} s wall for {duration} s simulated; strokes x [{:.3}, {:.3}] y [{:.3}, {:.3}] cog [{:.3}, {:.3}] m",
