@@ -165,7 +165,9 @@ fn assert_partition(c: &InputCounters) {
 
 /// Answer every plant state until the run ends, as the contract says: subscriber and publisher first, then
 /// the liveliness token `alive/<token>` if given. `first_answer_after`: do not answer before (a late first
-/// command); `restart_seq_at`: start `seq` again from 0 at that step (a restarted controller). Returns
+/// command); `restart_seq_at`: start `seq` again from 0 at that step (a restarted controller). Commands go
+/// out with `pacing`'s congestion control, as the nodes publish (`hmc_bus::data_congestion`: lockstep blocks,
+/// so that no command is dropped on its way to the recorder under load; real time drops). Returns
 /// ((step, safe state) of every state seen, in order; when the first answer went out).
 async fn answer_until_end(
     session: &zenoh::Session,
@@ -174,9 +176,15 @@ async fn answer_until_end(
     token: Option<&str>,
     first_answer_after: Instant,
     restart_seq_at: Option<u64>,
+    pacing: hmc_messages::Pacing,
 ) -> (Vec<(u64, bool)>, Option<Instant>) {
     let sub = session.declare_subscriber(topics.plant_state()).await.expect("subscribe states");
-    let publisher = session.declare_publisher(topics.command()).express(true).await.expect("publisher");
+    let publisher = session
+        .declare_publisher(topics.command())
+        .express(true)
+        .congestion_control(hmc_bus::data_congestion(pacing))
+        .await
+        .expect("publisher");
     let _token = match token {
         Some(name) => Some(session.liveliness().declare_token(topics.alive(name)).await.expect("token")),
         None => None,
@@ -238,7 +246,16 @@ async fn hmc_run_in_real_time_waits_for_the_required_external_controller() {
     let session = client(&endpoint).await;
     let topics = Topics::for_run(&run_id);
     let (statuses, _status_sub) = keep_statuses(&session, &topics).await;
-    let (seen, _) = answer_until_end(&session, &topics, &statuses, Some("late-controller"), Instant::now(), None).await;
+    let (seen, _) = answer_until_end(
+        &session,
+        &topics,
+        &statuses,
+        Some("late-controller"),
+        Instant::now(),
+        None,
+        hmc_messages::Pacing::RealTime,
+    )
+    .await;
     let st = run.wait(Duration::from_secs(60));
     assert!(st.success(), "{}", run.logs());
     let fin = ended(&statuses).expect("final status");
@@ -271,7 +288,16 @@ async fn real_time_waits_for_the_first_command_of_an_external_controller() {
     tokio::time::sleep(Duration::from_secs(3)).await; // the controller is late
     let session = net.session().await;
     let (statuses, _status_sub) = keep_statuses(&session, &net.topics()).await;
-    let (seen, _) = answer_until_end(&session, &net.topics(), &statuses, None, Instant::now(), None).await;
+    let (seen, _) = answer_until_end(
+        &session,
+        &net.topics(),
+        &statuses,
+        None,
+        Instant::now(),
+        None,
+        hmc_messages::Pacing::RealTime,
+    )
+    .await;
     let exit = server.wait_exit(Duration::from_secs(30)).expect("sim-server exits");
     assert!(exit.success(), "{}", server.log());
     assert_eq!(
@@ -388,7 +414,8 @@ async fn a_late_first_command_is_not_in_the_exchange_rate_and_re_sends_are_not_g
     let topics = Topics::for_run(&vars["HMC_RUN"]);
     let (statuses, _status_sub) = keep_statuses(&session, &topics).await;
     let late = Instant::now() + Duration::from_millis(3000);
-    let (seen, first) = answer_until_end(&session, &topics, &statuses, None, late, Some(250)).await;
+    let (seen, first) =
+        answer_until_end(&session, &topics, &statuses, None, late, Some(250), hmc_messages::Pacing::Lockstep).await;
     let stepping = first.expect("answered").elapsed();
     let st = run.wait(Duration::from_secs(60));
     assert!(st.success(), "{}", run.logs());
@@ -400,7 +427,13 @@ async fn a_late_first_command_is_not_in_the_exchange_rate_and_re_sends_are_not_g
     assert!(rate >= 0.8 * 500.0 / stepping.as_secs_f64(), "exchanges/s {rate:.0}, stepping took {stepping:?}");
     assert!(seen.iter().filter(|s| s.0 == 0).count() >= 2, "state 0 was re-sent while waiting");
     let logs = run.logs();
-    assert!(!logs.contains("sequence gaps"), "a re-send and a restart are not gaps\n{logs}");
+    // Heartbeats are published with congestion control drop: one lost under load is not this test's subject.
+    let data_gaps = logs
+        .lines()
+        .filter(|l| l.contains("sequence gaps"))
+        .filter(|l| l.contains("plant/state") || l.contains("controller/command"))
+        .count();
+    assert_eq!(data_gaps, 0, "a re-send and a restart are not gaps\n{logs}");
     let rec = hmc_recordings::read::Recording::open(&mcap).expect("recording");
     let gaps = |t: &str| gap_fields(rec.meta(hmc_recordings::read::meta::GAPS, t).unwrap_or_default());
     let (state, cmd) = (gaps("plant/state"), gaps("controller/command"));
