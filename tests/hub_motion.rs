@@ -1,6 +1,8 @@
 //! The moving hub over the bus (issue #20): `hmc run` with `[hub] source = "tower"` — wind-node publishes
 //! `hub/motion`, the recorder records it, sim-server moves the root's target by it; the recorded trajectory
-//! written as the documented CSV and replayed with `source = "file"` gives the same targets bit for bit.
+//! written as the documented CSV and replayed with `source = "file"` gives the same targets bit for bit;
+//! `hmc resim` re-simulates the lockstep recording with its recorded hub bit for bit and finds a tampered or
+//! lost hub sample at its step; a real-time run takes its errors against the hub samples that reached it.
 //! Real processes over real Zenoh on loopback, real MCAP files.
 
 use crate::common;
@@ -10,6 +12,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 use hmc_messages::{HubMotion, PlantState};
+use hmc_recordings::sink::{McapSink, RunInfo};
+use hmc_recordings::Recording;
 
 fn scratch(tag: &str) -> PathBuf {
     let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("hub-{tag}-{}", std::process::id()));
@@ -60,6 +64,7 @@ fn the_tower_hub_is_published_recorded_applied_and_replays_from_its_csv() {
         "hub.ramp_time=0",
     ];
     let (states, hubs) = run(&dir, "tower.mcap", &tower);
+    resim_finds_the_recorded_hub(&dir, "tower.mcap");
     let n = states.keys().max().copied().expect("states");
     assert_eq!(n, 400, "4 s at 100 Hz");
     // One sample for every state after the first (state 0: the tower at rest at the nominal hub); the answer to
@@ -103,6 +108,162 @@ fn the_tower_hub_is_published_recorded_applied_and_replays_from_its_csv() {
         assert_eq!(replayed[&k].blade_root.target, states[&k].blade_root.target, "step {k}: replayed target");
         assert_eq!(replayed[&k].blade_root.target_velocity, states[&k].blade_root.target_velocity, "step {k}");
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `hmc resim FILE`: (success, stdout + stderr).
+fn resim(file: &Path) -> (bool, String) {
+    let o = Command::new(common::hmc()).arg("resim").arg(file).stdin(Stdio::null()).output().expect("hmc resim");
+    (o.status.success(), format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr)))
+}
+
+/// Copy recording `src` to `dst` (same metadata, channels and log times), each `hub/motion` payload through
+/// `edit` (`None` drops it).
+fn rewrite_hub(src: &Path, dst: &Path, mut edit: impl FnMut(HubMotion) -> Option<HubMotion>) {
+    let rec = Recording::open(src).expect("open recording");
+    let meta = |r: &str, k: &str| rec.meta(r, k).unwrap_or_else(|| panic!("metadata {r}.{k}")).to_string();
+    let run_id = meta("run", "run_id");
+    let info = RunInfo {
+        run_id: run_id.clone(),
+        prefix: meta("run", "prefix"),
+        seed: meta("run", "seed").parse().expect("seed"),
+        pacing: meta("run", "pacing"),
+        scenario_toml: meta("scenario", "toml"),
+        scenario_source: meta("scenario", "source"),
+    };
+    let topics = hmc_messages::Topics::for_run(&run_id);
+    let mut sink = McapSink::create(dst, &topics, &info, std::time::Duration::from_secs(1)).expect("create copy");
+    for m in rec.messages() {
+        let topic = rec.channels[&m.channel].topic.clone();
+        let data = if topic.ends_with("/hub/motion") {
+            match edit(hmc_messages::decode::<HubMotion>(&m.data).expect("recorded hub motion")) {
+                Some(h) => hmc_messages::encode(&h),
+                None => continue,
+            }
+        } else {
+            m.data
+        };
+        sink.write(&topic, &data, m.log_time).expect("write copy");
+    }
+    sink.finish().expect("finish copy");
+}
+
+/// The lockstep moving-hub recording re-simulates bit for bit with its recorded hub; a hub sample moved by
+/// 1 mm, or lost, shows at the state it is for; a file without the hub's samples is refused with the reason.
+fn resim_finds_the_recorded_hub(dir: &Path, file: &str) {
+    let (ok, text) = resim(&dir.join(file));
+    assert!(ok && text.contains("401 bit-identical — zero difference"), "resim of {file}:\n{text}");
+
+    let tampered = dir.join("tampered.mcap");
+    rewrite_hub(&dir.join(file), &tampered, |mut h| {
+        if h.step == 200 {
+            h.displacement[0] += 1e-3;
+            h.position[0] += 1e-3;
+        }
+        Some(h)
+    });
+    let (ok, text) = resim(&tampered);
+    assert!(!ok, "a tampered hub sample must diverge:\n{text}");
+    assert!(text.contains("200 bit-identical; FIRST DIVERGENCE at step 200 (t = 2.000 s)"), "{text}");
+
+    let lost = dir.join("lost.mcap");
+    rewrite_hub(&dir.join(file), &lost, |h| (h.step != 300).then_some(h));
+    let (ok, text) = resim(&lost);
+    assert!(!ok && text.contains("FIRST DIVERGENCE at step 300 "), "a lost hub sample shows at its step:\n{text}");
+    assert!(text.contains("1 steps without a hub/motion sample (the previous hub held"), "{text}");
+
+    let none = dir.join("no-hub.mcap");
+    rewrite_hub(&dir.join(file), &none, |_| None);
+    let (ok, text) = resim(&none);
+    assert!(!ok && text.contains("holds no hub/motion messages"), "a file without the hub is refused:\n{text}");
+    assert!(text.contains("[hub] source = \"tower\""), "{text}");
+}
+
+/// Real time with the moving hub: the run ends normally, the hub's samples and the plant states are recorded,
+/// and every state's target is the nominal hub (before the first sample arrived) or a sample the source had
+/// published by then (step ≤ the state's, never a later one; the newest held, so never an older one after a
+/// newer), with the errors taken against it.
+#[test]
+fn a_real_time_run_takes_its_errors_against_the_moving_hub() {
+    let dir = scratch("realtime");
+    let sets = [
+        "run.pacing=\"real_time\"",
+        "run.duration=3",
+        "hub.source=\"tower\"",
+        "hub.significant_wave_height=1.5",
+        "hub.peak_period=5.6",
+        "hub.ramp_time=0",
+    ];
+    let (states, hubs) = run(&dir, "rt.mcap", &sets);
+    let n = states.keys().max().copied().expect("states");
+    assert!(n >= 290, "3 s of states at 100 Hz recorded, the last step {n}");
+    assert!(hubs.len() as u64 >= n / 2, "hub/motion recorded: {} samples for {n} states", hubs.len());
+    assert!(hubs.values().all(|h| h.source == "tower"));
+    let mut last_used = 0u64;
+    let mut moved = 0.0f64;
+    for (&k, s) in states.iter().filter(|(&k, _)| k >= 1) {
+        let d = s.blade_root.target_displacement.unwrap_or_else(|| panic!("step {k}: the target moves"));
+        let used = if d == [0.0; 3] {
+            0
+        } else {
+            let (&j, h) = hubs
+                .range(..=k)
+                .rev()
+                .find(|(_, h)| h.displacement == d)
+                .unwrap_or_else(|| panic!("step {k}: target displacement {d:?} is no sample of step ≤ {k}"));
+            assert_eq!(s.blade_root.target, h.position, "step {k}: the target is sample {j}'s hub");
+            assert_eq!(s.blade_root.target_velocity, Some(h.velocity), "step {k}");
+            j
+        };
+        assert!(used >= last_used, "step {k}: sample {used} applied after sample {last_used}");
+        last_used = used;
+        // The errors are against that hub: e1 = p_hub − p_root, e_rad over x and z (eq. 2.8), e_ax along y (eq. 2.9).
+        let e: Vec<f64> = (0..3).map(|i| s.blade_root.target[i] - s.blade_root.position[i]).collect();
+        for i in 0..3 {
+            assert!((s.blade_root.error[i] - e[i]).abs() <= 1e-9, "step {k}: error[{i}] against the moving hub");
+        }
+        assert!((s.blade_root.radial_error - e[0].hypot(e[2])).abs() <= 1e-9, "step {k}: radial error");
+        assert!((s.blade_root.axial_error - e[1].abs()).abs() <= 1e-9, "step {k}: axial error");
+        assert!(s.measurement.hub_error.is_some() && s.measurement.hub_velocity.is_some(), "step {k}");
+        moved = moved.max(d[0].abs());
+    }
+    assert!(last_used > n / 2, "the hub's samples kept reaching the plant (the last used: {last_used} of {n})");
+    assert!(moved > 1e-4, "the target moved fore-aft: {moved} m");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// An in-process study's recording of a moving-hub run holds `hub/motion` and re-simulates bit for bit.
+#[test]
+fn a_moving_hub_study_recording_resimulates_bit_for_bit() {
+    let dir = scratch("study");
+    std::fs::write(
+        dir.join("hub-short.toml"),
+        r#"name = "hub-short"
+title = "moving hub, one short run"
+seeds = [1]
+warmup = 1.0
+set = ['hub.source="tower"', 'hub.significant_wave_height=1.5', 'hub.peak_period=5.6', 'hub.ramp_time=0']
+
+[[case]]
+label = "hmc-tracking"
+set = ["controller.hub_tracking.enabled=true"]
+"#,
+    )
+    .expect("write study");
+    let o = Command::new(common::hmc())
+        .current_dir(&dir)
+        .args(["study", "hub-short.toml", "--duration", "3", "--keep", "all", "--out", "out", "-j", "1"])
+        .stdin(Stdio::null())
+        .output()
+        .expect("hmc study");
+    let text = format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "hmc study failed:\n{text}");
+    let file = dir.join("out/runs/c00_seed1.mcap");
+    let rec = Recording::open(&file).expect("study recording");
+    let hub = rec.channel_id("hub/motion").expect("the study records hub/motion");
+    assert_eq!(rec.counts.get(&hub), Some(&301), "samples 0..=300 of a 3 s run");
+    let (ok, text) = resim(&file);
+    assert!(ok && text.contains("301 bit-identical — zero difference"), "resim of the study's run:\n{text}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

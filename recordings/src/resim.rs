@@ -2,7 +2,10 @@
 //!
 //! A fresh plant is built from the scenario in the recording's metadata; for every step k the recorded
 //! wind loads of step k and the recorded command of step k (none ⇒ watchdog safe state, as on the server)
-//! are fed to `step_exchange`, and `encode(observe(state))` is compared byte for byte with the recorded
+//! are fed to `step_exchange`, and, when the hub moves (`[hub] source` ≠ `none`, issue #20), the recorded
+//! `hub/motion` sample of step k + 1 is set first, as sim-server does (state 0 at the nominal hub; a step
+//! without a sample holds the previous hub, as sim-server does in real time; lockstep waits for it; an
+//! in-process study's recording starts state 0 from its sample 0, as `hmc_plant::runner::run_with_hub`), and `encode(observe(state))` is compared byte for byte with the recorded
 //! `plant/state` payload of the step. The fields sim-server stamps itself — `seq` (transport counter),
 //! `step`, `sim_time`, `schema_version` and `flags.safe_state` (the server owns the watchdog) — are taken
 //! from the recording; everything the plant computes is compared. Lockstep
@@ -13,7 +16,8 @@ use std::collections::{BTreeMap, VecDeque};
 use std::path::PathBuf;
 
 use anyhow::{anyhow, bail, Result};
-use hmc_messages::{Command, PlantState, WindLoads};
+use hmc_messages::scenario::HubSource;
+use hmc_messages::{Command, HubMotion, PlantState, WindLoads};
 use serde_json::Value;
 
 use crate::read::{Recording, Skipped};
@@ -65,6 +69,10 @@ pub struct ResimOutcome {
     pub wind_missing: u64,
     /// Steps with no recorded command (stepped in the watchdog safe state) [count].
     pub command_missing: u64,
+    /// Steps k with no recorded `hub/motion` sample for the state k + 1 they land on, when the hub moves (the
+    /// previous hub was held) [count]. A lockstep sim-server never steps without one: in a lockstep
+    /// recording each is a sample the recorder lost or a tampered file.
+    pub hub_missing: u64,
     /// Pacing of the recorded run (`lockstep`, `real_time`).
     pub pacing: String,
 }
@@ -93,6 +101,17 @@ impl ResimOutcome {
             s.push_str(&format!(
                 "; {} steps without wind loads (held), {} without a command (safe state)",
                 self.wind_missing, self.command_missing
+            ));
+        }
+        if self.hub_missing > 0 {
+            s.push_str(&format!(
+                "; {} steps without a hub/motion sample (the previous hub held{})",
+                self.hub_missing,
+                if self.pacing == "lockstep" {
+                    ": a lockstep run never steps without one, so the file lost them"
+                } else {
+                    ""
+                }
             ));
         }
         s
@@ -153,6 +172,14 @@ pub fn divergence(recorded: &[u8], recomputed: &PlantState) -> Option<Divergence
     })
 }
 
+/// The moving hub's topic, relative to the run prefix (sim-server `stepper::HUB_TOPIC`).
+const HUB_TOPIC: &str = "hub/motion";
+
+/// The scenario spelling of a hub source (`tower`, `file`).
+fn source_name(source: HubSource) -> String {
+    format!("{source:?}").to_lowercase()
+}
+
 /// Steps a recorded state waits, in file order, for the inputs of the steps before it (a real-time
 /// recording may receive the wind loads of step k after the state of step k + 1). 64 steps are 0.64 s at
 /// the study's 100 Hz, far more than any reordering on one host, and bound the memory held.
@@ -171,6 +198,19 @@ pub fn resim_recording(rec: &Recording, keep_going: bool) -> Result<ResimOutcome
     if state_id.is_none() {
         bail!("{} holds no plant/state messages to compare with", rec.path.display());
     }
+    // The moving hub (issue #20): the plant's target comes from `hub/motion`, which a fixed hub cannot stand in for.
+    let hub_id = match scenario.hub.source {
+        HubSource::None => None,
+        source => Some(rec.channel_id(HUB_TOPIC).ok_or_else(|| {
+            anyhow!(
+                "{}: the recorded scenario moves the hub ([hub] source = \"{}\") but the file holds no {HUB_TOPIC} \
+                 messages, so the plant's target cannot be re-simulated (a fixed hub would diverge from step 1); \
+                 record every topic of the run (`hmc recorder` records hmc/<run>/**)",
+                rec.path.display(),
+                source_name(source)
+            )
+        })?),
+    };
     let dt = scenario.run.exchange_interval;
     // Commands older than the watchdog timeout are never held: keep no more than that behind the model.
     let hold_steps = (scenario.run.watchdog_timeout / dt).ceil().max(0.0) as u64 + 1;
@@ -183,6 +223,10 @@ pub fn resim_recording(rec: &Recording, keep_going: bool) -> Result<ResimOutcome
         commands: BTreeMap::new(),
         any_command: false,
         last_wind: WindLoads::default(),
+        hub: hub_id.map(|_| BTreeMap::new()),
+        // `hmc study` (recordings/studies mcap_out) writes `runner = in-process (hmc study)`.
+        hub_at_start: rec.meta(crate::read::meta::RUN, "runner").is_some_and(|r| r.starts_with("in-process")),
+        started: false,
         k_model: 0,
         out: ResimOutcome {
             steps_compared: 0,
@@ -190,14 +234,15 @@ pub fn resim_recording(rec: &Recording, keep_going: bool) -> Result<ResimOutcome
             first_divergence: None,
             wind_missing: 0,
             command_missing: 0,
+            hub_missing: 0,
             pacing,
         },
         keep_going,
         stop: false,
     };
     r.k_model = model.observe(&r.state).step;
-    let (mut wind_skip, mut command_skip, mut state_skip) =
-        (Skipped::default(), Skipped::default(), Skipped::default());
+    let (mut wind_skip, mut command_skip, mut state_skip, mut hub_skip) =
+        (Skipped::default(), Skipped::default(), Skipped::default(), Skipped::default());
     let note = |sk: &mut Skipped, e: String| {
         let i = sk.seen;
         sk.seen += 1;
@@ -223,6 +268,20 @@ pub fn resim_recording(rec: &Recording, keep_going: bool) -> Result<ResimOutcome
                     }
                 }
                 Err(e) => note(&mut wind_skip, e.to_string()),
+            }
+        } else if hub_id.is_some() && Some(m.channel) == hub_id {
+            // Decoded and validated as sim-server's subscriber does (an invalid sample never reaches the
+            // plant); the first valid sample of each step is the one a lockstep server used.
+            match hmc_messages::decode::<HubMotion>(&m.data) {
+                Ok(h) => {
+                    hub_skip.seen += 1;
+                    if let Some(hub) = r.hub.as_mut() {
+                        if h.step >= r.k_model {
+                            hub.entry(h.step).or_insert(h);
+                        }
+                    }
+                }
+                Err(e) => note(&mut hub_skip, e.to_string()),
             }
         } else if Some(m.channel) == command_id {
             match hmc_messages::decode::<Command>(&m.data) {
@@ -263,6 +322,18 @@ pub fn resim_recording(rec: &Recording, keep_going: bool) -> Result<ResimOutcome
     wind_skip.warn(&rec.path, "wind/loads");
     command_skip.warn(&rec.path, "controller/command");
     state_skip.warn(&rec.path, "plant/state");
+    if hub_id.is_some() {
+        hub_skip.warn(&rec.path, HUB_TOPIC);
+        if hub_skip.seen == hub_skip.skipped && r.out.steps_compared > 1 {
+            bail!(
+                "{}: the hub moves ([hub] source = \"{}\") but no recorded {HUB_TOPIC} message is valid ({}), so \
+                 the plant's target cannot be re-simulated",
+                rec.path.display(),
+                source_name(scenario.hub.source),
+                hub_skip.line(HUB_TOPIC)
+            );
+        }
+    }
     if r.out.steps_compared == 0 && state_skip.seen == 0 {
         bail!(
             "{} holds no decodable plant/state messages to compare with ({})",
@@ -281,6 +352,13 @@ struct Resim<'a> {
     commands: BTreeMap<u64, Command>,
     any_command: bool,
     last_wind: WindLoads,
+    /// Recorded `hub/motion` samples by step, when the hub moves.
+    hub: Option<BTreeMap<u64, HubMotion>>,
+    /// State 0 takes the recorded hub sample of step 0 (an in-process run, `run_with_hub`), not the nominal
+    /// hub (sim-server, which never uses a sample of step 0).
+    hub_at_start: bool,
+    /// The initial state has been set up.
+    started: bool,
     k_model: u64,
     out: ResimOutcome,
     keep_going: bool,
@@ -293,12 +371,21 @@ impl Resim<'_> {
         let k = self.k_model;
         self.wind = self.wind.split_off(&k);
         self.commands = self.commands.split_off(&k.saturating_sub(hold_steps));
+        if let Some(hub) = self.hub.as_mut() {
+            *hub = hub.split_off(&k);
+        }
     }
 
     /// Step the model to the recorded `step` and compare its state with the recorded payload.
     fn compare(&mut self, recorded: &PlantState, data: &[u8]) -> Result<()> {
         let (step, seq) = (recorded.step, recorded.seq);
         let dt = self.scenario.run.exchange_interval;
+        if !self.started {
+            self.started = true;
+            if let (true, 0, Some(h)) = (self.hub_at_start, self.k_model, self.hub.as_ref().and_then(|h| h.get(&0))) {
+                self.state = self.model.initial_state_with_hub(h);
+            }
+        }
         if step < self.k_model {
             // A repeated state (e.g. re-published after a pause): compare only the first.
             return Ok(());
@@ -330,6 +417,13 @@ impl Resim<'_> {
                         .map(|(_, c)| c.clone())
                 }
             };
+            // sim-server's stepper: before advancing from k, the hub of the state k + 1 it lands on.
+            if let Some(hub) = self.hub.as_ref() {
+                match hub.get(&(k + 1)) {
+                    Some(h) => self.model.set_hub(&mut self.state, h),
+                    None => self.out.hub_missing += 1,
+                }
+            }
             self.model
                 .step_exchange(&mut self.state, &hmc_plant::Inputs { wind: w, command })
                 .map_err(|e| anyhow!("re-simulation stopped at step {k}: {e}"))?;

@@ -1,6 +1,7 @@
 //! MCAP recordings of in-process runs, in the recorder's layout (`hmc_recordings::sink`), so that `hmc info`,
 //! `hmc report`, `hmc resim` and Foxglove open a study's run like a co-simulation's: one channel per key
-//! `hmc/<run>/plant/state`, `…/wind/loads`, `…/controller/command`, JSON messages with the JSON Schemas of
+//! `hmc/<run>/plant/state`, `…/wind/loads`, `…/controller/command` (and `…/hub/motion` when the hub moves,
+//! issue #20: samples 0..=N, the one of step 0 being the hub of state 0), JSON messages with the JSON Schemas of
 //! `hmc-messages`, zstd chunks, the `scenario` (`toml`, `source`), `run` and `gaps` metadata records.
 //!
 //! What differs from a recorder's file: log and publish times are the simulated time (a run takes a second
@@ -16,7 +17,7 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use anyhow::{anyhow, Context, Result};
-use hmc_messages::{Command, PlantState, Topics, WindLoads};
+use hmc_messages::{Command, HubMotion, PlantState, Topics, WindLoads};
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
 
@@ -32,7 +33,9 @@ pub struct RunMcap {
     state: u16,
     wind: u16,
     command: u16,
-    counts: [u64; 3],
+    /// `hub/motion`, when the scenario moves the hub.
+    hub: Option<u16>,
+    counts: [u64; 4],
     error: Option<anyhow::Error>,
 }
 
@@ -84,7 +87,11 @@ impl RunMcap {
         let state = channel(topics.plant_state(), "PlantState")?;
         let wind = channel(topics.wind_loads(), "WindLoads")?;
         let command = channel(topics.command(), "Command")?;
-        Ok(Self { path: path.to_path_buf(), tmp, writer, state, wind, command, counts: [0; 3], error: None })
+        let hub = match scenario.hub.source {
+            hmc_messages::scenario::HubSource::None => None,
+            _ => Some(channel(topics.hub_motion(), "HubMotion")?),
+        };
+        Ok(Self { path: path.to_path_buf(), tmp, writer, state, wind, command, hub, counts: [0; 4], error: None })
     }
 
     fn write(&mut self, i: usize, channel: u16, t: f64, data: &[u8]) {
@@ -127,14 +134,26 @@ impl RunMcap {
         self.write(2, self.command, t, &data);
     }
 
+    /// Record the hub-motion sample of step k (`seq` = k), when the hub moves.
+    pub fn hub(&mut self, h: &HubMotion) {
+        if let Some(channel) = self.hub {
+            let mut h = h.clone();
+            h.seq = h.step;
+            let data = hmc_messages::encode(&h);
+            self.write(3, channel, h.sim_time, &data);
+        }
+    }
+
     /// Close the file (summary, gap metadata) and move it into place.
     pub fn finish(mut self) -> Result<PathBuf> {
         if let Some(e) = self.error.take() {
             return Err(e);
         }
+        let hub = self.hub.map(|_| ("hub/motion", 3));
         let gaps: BTreeMap<String, String> = [("plant/state", 0), ("wind/loads", 1), ("controller/command", 2)]
-            .iter()
-            .map(|(t, i)| (t.to_string(), format!("received={} lost=0 gaps=0 repeated=0 restarts=0", self.counts[*i])))
+            .into_iter()
+            .chain(hub)
+            .map(|(t, i)| (t.to_string(), format!("received={} lost=0 gaps=0 repeated=0 restarts=0", self.counts[i])))
             .collect();
         self.writer
             .write_metadata(&Metadata { name: "gaps".into(), metadata: gaps })

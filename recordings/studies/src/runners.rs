@@ -68,7 +68,11 @@ impl CaseRunner for InProcess {
                 let w = last_loads.borrow().as_ref().map_or([0.0; 3], |l| l.hub_wind);
                 src.advance(k as f64 * dt, dt, w)
             };
-            Some(hmc_hub::message(k, k, k as f64 * dt, src.name(), nominal, &kin))
+            let msg = hmc_hub::message(k, k, k as f64 * dt, src.name(), nominal, &kin);
+            if let Some(r) = rec.borrow_mut().as_mut() {
+                r.hub(&msg);
+            }
+            Some(msg)
         };
         // The runner calls wind(k) then controller(k) for every state but the last: the state is reported
         // from the wind closure, with its loads; the final state after the run.
