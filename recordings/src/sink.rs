@@ -58,11 +58,11 @@ pub struct GapCounter {
 
 impl GapCounter {
     /// Account for a message with sequence number `seq` (`None`: the payload has none). The final status of
-    /// a node carries `seq = u64::MAX` (see `hmc_bus::NodeHandle::close`) and is not a gap.
+    /// a node carries `seq` = [`hmc_bus::FINAL_STATUS_SEQ`] (see `hmc_bus::NodeHandle::close`) and is not a gap.
     pub fn push(&mut self, seq: Option<u64>) {
         self.received += 1;
         let Some(seq) = seq else { return };
-        if seq == u64::MAX {
+        if seq == hmc_bus::FINAL_STATUS_SEQ {
             return;
         }
         match self.last_seq {
@@ -377,6 +377,13 @@ mod tests {
             g.push(Some(s));
         }
         g
+    }
+
+    #[test]
+    fn a_nodes_final_status_is_neither_a_gap_nor_a_restart() {
+        // node/<name>/status: seq 0, 1, 2 at 1 Hz, then the final status as the node closes.
+        let g = count(&[0, 1, 2, hmc_bus::FINAL_STATUS_SEQ]);
+        assert_eq!((g.received, g.lost, g.gaps, g.repeated, g.restarts), (4, 0, 0, 0, 0), "{g:?}");
     }
 
     #[test]
