@@ -4,34 +4,11 @@
 
 use crate::common;
 
-use std::path::{Path, PathBuf};
 use std::process::Command;
-
-fn target_dir() -> PathBuf {
-    std::env::var("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|_| Path::new(env!("CARGO_MANIFEST_DIR")).join("target"))
-}
-
-/// Python with `mcap` and `jsonschema` from PyPI, in a venv under target/ (shared with hmc-recordings' tests).
-fn python() -> PathBuf {
-    let venv = target_dir().join("pyenv-rec");
-    let py = venv.join("bin").join("python");
-    if !venv.join(".ready").exists() {
-        assert!(Command::new("python3").args(["-m", "venv"]).arg(&venv).status().unwrap().success());
-        assert!(Command::new(&py)
-            .args(["-m", "pip", "install", "--quiet", "mcap", "jsonschema"])
-            .status()
-            .unwrap()
-            .success());
-        std::fs::write(venv.join(".ready"), "ok").unwrap();
-    }
-    py
-}
 
 #[test]
 fn the_reference_run_recording_validates_and_counts_match_the_nodes() {
-    let dir = target_dir().join("test-recordings").join("reference");
+    let dir = common::target_dir().join("test-recordings").join("reference");
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let mcap = dir.join("reference.mcap");
@@ -42,10 +19,7 @@ fn the_reference_run_recording_validates_and_counts_match_the_nodes() {
     let status = p.wait_exit(std::time::Duration::from_secs(240)).expect("hmc run finishes");
     assert!(status.success(), "{}", p.log());
 
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/tools/check_mcap.py");
-    let out = Command::new(python()).arg(&script).arg(&mcap).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let py: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let py = common::check_mcap(&mcap, false);
     assert_eq!(py["invalid"], 0, "{}", py["errors"]);
     let prefix = py["metadata"]["run"]["prefix"].as_str().expect("run metadata").to_string();
     let count = |rel: &str| py["per_topic"][format!("{prefix}/{rel}")].as_u64().unwrap_or(0);

@@ -1,8 +1,11 @@
 //! `hmc wind-node` as a process on a loopback Zenoh hub opened by the test: it answers a plant state with
-//! `wind/loads` for the same step and `wind/hub`, counts garbage input, and exits when the run finishes.
+//! `wind/loads` for the same step and `wind/hub`, counts garbage input, and exits when the run finishes; a
+//! missing TurbSim file is a clear error. (These were also the tests of a stand-alone `wind-node` binary,
+//! which `hmc wind-node` replaces.)
 
 use crate::common;
 
+use std::process::Command;
 use std::time::Duration;
 
 use hmc_messages::{HubWind, NodeStatus, PlantState, RunState, Status, WindLoads, SCHEMA_VERSION};
@@ -69,8 +72,10 @@ async fn hmc_wind_node_answers_plant_states_with_loads_for_the_same_step() {
         .unwrap_or_else(|_| panic!("wind/loads within 10 s; log:\n{}", node.log()))
         .expect("sample");
     let loads: WindLoads = hmc_messages::decode(&sample.payload().to_bytes()).expect("valid WindLoads");
-    assert_eq!((loads.step, loads.seq, loads.hub_wind), (7, 0, [15.0, 0.0, 0.0]));
-    assert!(loads.force[0] > 0.0, "downwind drag: {:?}", loads.force);
+    assert_eq!((loads.step, loads.seq, loads.hub_wind), (7, 0, [15.0, 0.0, 0.0]), "the node's own seq starts at 0");
+    // Steady 15 m/s on the blade at β₀ = 7°: downwind drag and upward lift (see the hmc-wind aero tests).
+    assert!(loads.force[0] > 0.0 && loads.force[2] > 0.0, "downwind drag, upward lift: {:?}", loads.force);
+    assert!(loads.vanes.is_none());
     let h = tokio::time::timeout(Duration::from_secs(10), hub_sub.recv_async())
         .await
         .expect("wind/hub in 10 s")
@@ -93,8 +98,29 @@ async fn hmc_wind_node_answers_plant_states_with_loads_for_the_same_step() {
     while let Ok(Some(s)) = status_sub.try_recv() {
         last = hmc_messages::decode::<NodeStatus>(&s.payload().to_bytes()).ok();
     }
+    // The final status counts the rejected garbage and the answered state.
     let last = last.expect("a node status");
     let input = last.inputs.iter().find(|i| i.topic == "plant/state").expect("plant/state counters");
-    assert_eq!((input.accepted, input.rejected.get("malformed").copied()), (1, Some(1)));
+    assert_eq!((input.received, input.accepted, input.rejected.get("malformed").copied()), (2, 1, Some(1)));
+    assert_eq!(last.published.get("wind/loads"), Some(&1));
     let _ = hub.close().await;
+}
+
+#[test]
+fn a_missing_bts_file_is_a_clear_error_and_a_non_zero_exit() {
+    let out = Command::new(common::hmc())
+        .args([
+            "wind-node",
+            "--endpoint",
+            "tcp/127.0.0.1:9",
+            "--set",
+            "wind.model=\"bts\"",
+            "--set",
+            "wind.bts_file=\"/nonexistent/box.bts\"",
+        ])
+        .output()
+        .expect("run hmc wind-node");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("/nonexistent/box.bts") && err.contains("wind field"), "{err}");
 }

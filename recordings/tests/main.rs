@@ -8,7 +8,6 @@ mod support;
 
 mod files;
 mod hostile;
-mod kill9;
 mod recorder;
 mod replay;
 mod resim;

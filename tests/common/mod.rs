@@ -158,6 +158,31 @@ impl Drop for Proc {
     }
 }
 
+/// The cargo target directory (target/, or `CARGO_TARGET_DIR`).
+pub fn target_dir() -> PathBuf {
+    fmpy::target()
+}
+
+/// Python with the PyPI `mcap` reader and `jsonschema`, in a venv under target/ (hmc-test-kit's, shared with
+/// hmc-recordings' tests; created once, its creation locked across tests and processes).
+pub fn mcap_python() -> PathBuf {
+    hmc_test_kit::python::venv(&target_dir(), &hmc_test_kit::python::MCAP).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Run the independent reference reader (`recordings/tools/check_mcap.py`, the PyPI `mcap` reader and the
+/// channels' JSON Schemas) on `file`, returning its JSON report.
+pub fn check_mcap(file: &std::path::Path, allow_truncated: bool) -> serde_json::Value {
+    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/tools/check_mcap.py");
+    let mut cmd = Command::new(mcap_python());
+    cmd.arg(&script).arg(file);
+    if allow_truncated {
+        cmd.arg("--allow-truncated");
+    }
+    let out = cmd.output().expect("run check_mcap.py");
+    assert!(out.status.success(), "check_mcap.py failed: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("check_mcap.py prints JSON")
+}
+
 /// Poll `f` every 10 ms until it is true; panics naming `what` after `timeout`.
 pub fn wait_until(timeout: Duration, what: &str, mut f: impl FnMut() -> bool) {
     let end = Instant::now() + timeout;

@@ -9,12 +9,11 @@
 #   norec    — the recorder with the live view but without the recorded scene (--live-no-record-viz), no viewer;
 #   slow     — the recorder with the live view and a slow viewer (examples/slow_viewer: subscribes to every
 #              channel, then reads one message per second);
-#   bridge   — (only with MODES containing it) the recorder plus the stand-alone bridge process (`live-bridge`),
+#   bridge   — (only with MODES containing it) the recorder plus the stand-alone bridge process (`hmc bridge`),
 #              no viewer: the session-1 design, for comparison.
 # Prints sim-server's exchanges per second (its final status, timing.exchanges_per_s) per run and the medians.
 #
-# Build first: cargo build --release -p hmc-cosim -p hmc-sim-server -p hmc-wind-node -p hmc-controller-node \
-#              -p hmc-live-bridge --bins --examples
+# Build first: cargo build --release --workspace --all-targets (the `hmc` binary and the slow_viewer example)
 # Usage: recordings/live-bridge/bench/live_view_bench.sh [DURATION_S=60] [REPS=5] [MODES="rec live slow"]
 set -euo pipefail
 DUR=${1:-60}
@@ -32,18 +31,18 @@ one() { # $1 = mode, $2 = rep
   local req=(--require recorder)
   [[ $mode == bridge ]] && req+=(--require live-bridge)
   PIDS=()
-  "$T/sim-server" "${common[@]}" --set "run.duration=$DUR" "${req[@]}" --summary-json "$WORK/$run.json" \
+  "$T/hmc" sim-server "${common[@]}" --set "run.duration=$DUR" "${req[@]}" --summary-json "$WORK/$run.json" \
     > "$WORK/$run.sim.log" 2>&1 &
   local sim=$!
   sleep 0.3
-  "$T/wind-node" "${common[@]}" > "$WORK/$run.wind.log" 2>&1 & PIDS+=($!)
-  "$T/controller-node" "${common[@]}" > "$WORK/$run.ctl.log" 2>&1 & PIDS+=($!)
+  "$T/hmc" wind-node "${common[@]}" > "$WORK/$run.wind.log" 2>&1 & PIDS+=($!)
+  "$T/hmc" controller-node "${common[@]}" > "$WORK/$run.ctl.log" 2>&1 & PIDS+=($!)
   local live=()
   [[ $mode == live || $mode == slow ]] && live=(--live --live-port "$wp")
   [[ $mode == norec ]] && live=(--live --live-port "$wp" --live-no-record-viz)
   "$T/hmc" recorder "${common[@]}" -o "$WORK/$run.mcap" "${live[@]}" > "$WORK/$run.rec.log" 2>&1 & PIDS+=($!)
   if [[ $mode == bridge ]]; then
-    "$T/live-bridge" "${common[@]}" --port "$wp" --exit-with-run > "$WORK/$run.bridge.log" 2>&1 & PIDS+=($!)
+    "$T/hmc" bridge "${common[@]}" --port "$wp" --exit-with-run > "$WORK/$run.bridge.log" 2>&1 & PIDS+=($!)
   fi
   if [[ $mode == slow ]]; then
     "$T/examples/slow_viewer" --port "$wp" --delay-ms 1000 > "$WORK/$run.viewer.log" 2>&1 & PIDS+=($!)

@@ -1,40 +1,51 @@
-//! A recorder killed with SIGKILL mid-run leaves a file that opens (our reader and the PyPI `mcap` reader)
-//! and holds every message but at most those of the last second.
+//! A recorder (`hmc recorder`) killed with SIGKILL mid-run leaves a file that opens (our reader and the PyPI
+//! `mcap` reader) and holds every message but at most those of the last second.
+//!
+//! The test plays sim-server's hub itself (a router on a free loopback port) and publishes the plant states.
 
-use crate::support;
+use crate::common;
 
-use std::process::{Command as Proc, Stdio};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 use hmc_messages::*;
 use hmc_recordings::Recording;
-use support::*;
 use zenoh::qos::CongestionControl;
+
+/// A plant-state payload with only the header fields set (the recorder does not care about the physics).
+fn state(seq: u64, dt: f64) -> PlantState {
+    PlantState {
+        schema_version: SCHEMA_VERSION,
+        seq,
+        step: seq,
+        sim_time: seq as f64 * dt,
+        configuration: "hmc".into(),
+        ..Default::default()
+    }
+}
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_killed_recorder_loses_at_most_the_last_second() {
-    let port = free_port();
-    let hub = router(port).await;
+    let port = common::free_port();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
     let run = "k9";
+    let zargs = hmc_bus::ZenohArgs {
+        endpoint: endpoint.clone(),
+        mode: Some(hmc_bus::Mode::Router),
+        zenoh_config: None,
+        run: Some(run.into()),
+        prefix: None,
+    };
+    let hub = hmc_bus::open_session(&zargs, hmc_bus::Mode::Router).await.expect("router session");
     let topics = Topics::for_run(run);
-    let file = scratch("kill9").join("k9.mcap");
-    let mut child = Proc::new(env!("CARGO_BIN_EXE_hmc-recordings"))
-        .args([
-            "record",
-            "--endpoint",
-            &format!("tcp/127.0.0.1:{port}"),
-            "--run",
-            run,
-            "--scenario-timeout",
-            "0.2",
-            "--log",
-            "warn",
-        ])
-        .arg("--output")
-        .arg(&file)
-        .stdout(Stdio::null())
-        .spawn()
-        .expect("start the recorder");
+    let dir = common::target_dir().join("test-recordings").join("kill9");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    let file = dir.join("k9.mcap");
+    let args = ["recorder", "--endpoint", &endpoint, "--run", run, "--scenario-timeout", "0.2", "--log", "warn"];
+    let mut args: Vec<String> = args.map(String::from).to_vec();
+    args.extend(["--output".to_string(), file.display().to_string()]);
+    let mut child = common::Proc::spawn("recorder-kill9", &args);
     // Wait for its liveliness token (it subscribes before declaring it).
     let deadline = Instant::now() + Duration::from_secs(30);
     loop {
@@ -42,7 +53,7 @@ async fn a_killed_recorder_loses_at_most_the_last_second() {
         if let Ok(Ok(_)) = tokio::time::timeout(Duration::from_millis(400), replies.recv_async()).await {
             break;
         }
-        assert!(Instant::now() < deadline, "recorder never came up");
+        assert!(Instant::now() < deadline, "recorder never came up; log:\n{}", child.log());
     }
     let states =
         hub.declare_publisher(topics.plant_state()).congestion_control(CongestionControl::Block).await.unwrap();
@@ -56,9 +67,9 @@ async fn a_killed_recorder_loses_at_most_the_last_second() {
         sent_at.push(Instant::now());
         k += 1;
     }
-    child.kill().expect("SIGKILL"); // std's kill() is SIGKILL on Unix
+    child.signal(libc::SIGKILL);
     let killed_at = Instant::now();
-    let _ = child.wait();
+    child.kill(); // reaps it
 
     let rec = Recording::open(&file).expect("a killed recorder's file opens");
     assert!(!rec.complete, "no footer after SIGKILL");
@@ -80,13 +91,13 @@ async fn a_killed_recorder_loses_at_most_the_last_second() {
             sent_at.len()
         );
     }
-    let py = python_check(&file, true);
+    let py = common::check_mcap(&file, true);
     assert_eq!(py["per_topic"][format!("hmc/{run}/plant/state")].as_u64().unwrap(), m as u64, "{py}");
     assert_eq!(py["invalid"], 0);
     assert!(py["metadata"]["run"]["prefix"] == "hmc/k9", "the metadata is in the file from the start: {py}");
     // docs/recordings.md: Python's NonSeekingReader with its default `log_time_order=True` buffers every
     // message to sort them and, reaching the missing footer first, yields none of them.
-    let sorted = Proc::new(python())
+    let sorted = Command::new(common::mcap_python())
         .args([
             "-c",
             "import sys\nfrom mcap.reader import NonSeekingReader\nn = 0\ntry:\n    \
