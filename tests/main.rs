@@ -12,6 +12,10 @@ mod common;
 #[path = "common/faults.rs"]
 #[allow(dead_code)]
 mod faults;
+// The recordings' test support (synthetic lockstep recordings), for `hmc resim`'s exit codes.
+#[path = "../recordings/tests/support/mod.rs"]
+#[allow(unused_imports)]
+mod recordings_support;
 
 mod controller_contract;
 mod controller_cosim_matches_in_process;
@@ -27,6 +31,7 @@ mod plant_fmu;
 mod python_controller;
 mod recordings_kill9;
 mod recordings_reference;
+mod resim_exit_codes;
 mod runtime_impostor;
 mod runtime_launcher;
 mod runtime_lockstep;
