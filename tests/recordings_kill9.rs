@@ -12,17 +12,8 @@ use hmc_messages::*;
 use hmc_recordings::Recording;
 use zenoh::qos::CongestionControl;
 
-/// A plant-state payload with only the header fields set (the recorder does not care about the physics).
-fn state(seq: u64, dt: f64) -> PlantState {
-    PlantState {
-        schema_version: SCHEMA_VERSION,
-        seq,
-        step: seq,
-        sim_time: seq as f64 * dt,
-        configuration: "hmc".into(),
-        ..Default::default()
-    }
-}
+// The plant-state payloads with only the header fields set: the recordings' test support.
+use crate::recordings_support::state;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_killed_recorder_loses_at_most_the_last_second() {

@@ -173,14 +173,8 @@ pub fn mcap_python() -> PathBuf {
 /// channels' JSON Schemas) on `file`, returning its JSON report.
 pub fn check_mcap(file: &std::path::Path, allow_truncated: bool) -> serde_json::Value {
     let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/tools/check_mcap.py");
-    let mut cmd = Command::new(mcap_python());
-    cmd.arg(&script).arg(file);
-    if allow_truncated {
-        cmd.arg("--allow-truncated");
-    }
-    let out = cmd.output().expect("run check_mcap.py");
-    assert!(out.status.success(), "check_mcap.py failed: {}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).expect("check_mcap.py prints JSON")
+    let out = hmc_test_kit::python::check_mcap(&target_dir(), &script, file, allow_truncated);
+    serde_json::from_slice(&out).expect("check_mcap.py prints JSON")
 }
 
 /// Poll `f` every 10 ms until it is true; panics naming `what` after `timeout`.

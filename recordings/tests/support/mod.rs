@@ -3,7 +3,6 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
-use std::process::Command as Proc;
 use std::time::Duration;
 
 use hmc_bus::{Mode, ZenohArgs};
@@ -53,23 +52,11 @@ pub fn target_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join("target")
 }
 
-/// Python with the PyPI `mcap` and `jsonschema` packages, in a venv under target/ (hmc-test-kit, created on
-/// first use).
-pub fn python() -> PathBuf {
-    hmc_test_kit::python::venv(&target_dir(), &hmc_test_kit::python::MCAP).unwrap_or_else(|e| panic!("{e}"))
-}
-
 /// Run the Python reference reader on `file`, returning its JSON report.
 pub fn python_check(file: &Path, allow_truncated: bool) -> serde_json::Value {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools").join("check_mcap.py");
-    let mut cmd = Proc::new(python());
-    cmd.arg(&script).arg(file);
-    if allow_truncated {
-        cmd.arg("--allow-truncated");
-    }
-    let out = cmd.output().expect("run check_mcap.py");
-    assert!(out.status.success(), "check_mcap.py failed: {}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).expect("check_mcap.py prints JSON")
+    let out = hmc_test_kit::python::check_mcap(&target_dir(), &script, file, allow_truncated);
+    serde_json::from_slice(&out).expect("check_mcap.py prints JSON")
 }
 
 /// A plant-state payload with only the header fields set (the recorder does not care about the physics).

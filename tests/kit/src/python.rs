@@ -86,3 +86,18 @@ fn create(dir: &Path, py: &Path, spec: &Spec) -> Result<(), String> {
 fn imports(py: &Path, check: &str) -> bool {
     Command::new(py).args(["-c", check]).stdout(Stdio::null()).stderr(Stdio::null()).status().is_ok_and(|s| s.success())
 }
+
+/// Run the recordings' independent reference reader `script` (`recordings/tools/check_mcap.py`: the PyPI
+/// `mcap` reader and the channels' JSON Schemas) on `file` with the [`MCAP`] venv under `target`, returning
+/// its stdout (a JSON report). Panics with the reader's stderr if it fails: it is a test's assertion.
+pub fn check_mcap(target: &Path, script: &Path, file: &Path, allow_truncated: bool) -> Vec<u8> {
+    let py = venv(target, &MCAP).unwrap_or_else(|e| panic!("{e}"));
+    let mut cmd = Command::new(py);
+    cmd.arg(script).arg(file);
+    if allow_truncated {
+        cmd.arg("--allow-truncated");
+    }
+    let out = cmd.output().unwrap_or_else(|e| panic!("run {}: {e}", script.display()));
+    assert!(out.status.success(), "check_mcap.py failed: {}", String::from_utf8_lossy(&out.stderr));
+    out.stdout
+}
