@@ -1,6 +1,7 @@
 //! The moving hub over the bus (issue #20): `hmc run` with `[hub] source = "tower"` — wind-node publishes
 //! `hub/motion`, the recorder records it, sim-server moves the root's target by it; the recorded trajectory
-//! written as the documented CSV and replayed with `source = "file"` gives the same targets bit for bit;
+//! written as the documented CSV and replayed with `source = "file"` gives the same targets bit for bit (and,
+//! written as OpenFAST text output, the same motion about the file's mean position);
 //! `hmc resim` re-simulates the lockstep recording with its recorded hub bit for bit and finds a tampered or
 //! lost hub sample at its step; a real-time run takes its errors against the hub samples that reached it.
 //! Real processes over real Zenoh on loopback, real MCAP files.
@@ -107,6 +108,46 @@ fn the_tower_hub_is_published_recorded_applied_and_replays_from_its_csv() {
         assert_eq!(rhubs[&k].source, "file");
         assert_eq!(replayed[&k].blade_root.target, states[&k].blade_root.target, "step {k}: replayed target");
         assert_eq!(replayed[&k].blade_root.target_velocity, states[&k].blade_root.target_velocity, "step {k}");
+    }
+
+    // The same trajectory as OpenFAST text output (ElastoDyn's inertial tower-top displacement, a 0.25 m static
+    // fore-aft deflection on top, an unused channel between): replayed about the file's mean position.
+    let offset = [0.25, -0.01, -0.002];
+    let mut out = String::from(
+        "\nPredictions were generated on 21-Dec-2026 at 10:00:00 using OpenFAST\n\nDescription from the FAST \
+         input file: hub_motion test\n\nTime\tWind1VelX\tTwrTpTDxi\tTwrTpTDyi\tTwrTpTDzi\n(s)\t(m/s)\t(m)\t(m)\t(m)\n",
+    );
+    for s in &samples {
+        let d = s.displacement;
+        out.push_str(&format!(
+            "{:e}\t1.5E+01\t{:e}\t{:e}\t{:e}\n",
+            s.time,
+            d[0] + offset[0],
+            d[1] + offset[1],
+            d[2] + offset[2]
+        ));
+    }
+    std::fs::write(dir.join("hub.out"), out).expect("write OpenFAST output");
+    let mut mean = [0.0; 3];
+    for s in &samples {
+        for (m, d) in mean.iter_mut().zip(s.displacement) {
+            *m += d / samples.len() as f64;
+        }
+    }
+    let (of_states, of_hubs) =
+        run(&dir, "openfast.mcap", &["run.duration=4", "hub.source=\"file\"", "hub.file=\"hub.out\""]);
+    assert_eq!(of_hubs.len(), hubs.len());
+    for k in 1..=n {
+        let got = of_states[&k].blade_root.target_displacement.expect("a moving hub");
+        let want = hubs[&k].displacement;
+        for a in 0..3 {
+            assert!(
+                (got[a] - (want[a] - mean[a])).abs() < 1e-9,
+                "step {k}, axis {a}: OpenFAST hub {} m, the recorded one about its mean {} m",
+                got[a],
+                want[a] - mean[a]
+            );
+        }
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -261,7 +302,7 @@ set = ["controller.hub_tracking.enabled=true"]
     let file = dir.join("out/runs/c00_seed1.mcap");
     let rec = Recording::open(&file).expect("study recording");
     let hub = rec.channel_id("hub/motion").expect("the study records hub/motion");
-    assert_eq!(rec.counts.get(&hub), Some(&301), "samples 0..=300 of a 3 s run");
+    assert_eq!(rec.counts.get(&hub), Some(&300), "samples 1..=300 of a 3 s run (state 0: the nominal hub)");
     let (ok, text) = resim(&file);
     assert!(ok && text.contains("301 bit-identical — zero difference"), "resim of the study's run:\n{text}");
     let _ = std::fs::remove_dir_all(&dir);
@@ -289,5 +330,65 @@ fn a_bad_hub_file_or_sea_state_stops_the_run_with_the_reason() {
         assert!(!o.status.success(), "{sets:?} must fail:\n{text}");
         assert!(text.contains(want), "{sets:?}: the error names `{want}`:\n{text}");
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Plant states of a recording by step.
+fn recorded_states(file: &Path) -> BTreeMap<u64, PlantState> {
+    let rec = Recording::open(file).expect("recording");
+    rec.plant_states().expect("plant states").into_iter().map(|s| (s.step, s)).collect()
+}
+
+/// A trajectory file whose t = 0 sample is not the nominal hub starts both runners alike: state 0 at the nominal
+/// hub (the contract, docs/scenario.md `[hub]`), state k at sample k, and the same plant states bit for bit in
+/// the in-process study runner and in the co-simulation (every node its own process, lockstep). Before, the
+/// in-process runner started state 0 from sample 0 and the two differed from the first state on.
+#[test]
+fn a_file_hub_that_starts_away_from_nominal_starts_in_process_and_on_the_bus_alike() {
+    let dir = scratch("start");
+    // 0.1 m fore-aft at t = 0, then a slow sway about it.
+    let mut csv = String::from("# starts 0.1 m downwind of the nominal hub\ntime,x,y,z\n");
+    for i in 0..=40 {
+        let t = i as f64 * 0.1;
+        csv.push_str(&format!("{t},{},{},0\n", 0.1 + 0.05 * (0.8 * t).sin(), 0.02 * (0.5 * t).sin()));
+    }
+    std::fs::write(dir.join("start.csv"), csv).expect("write csv");
+    let sets = ["hub.source=\"file\"", "hub.file=\"start.csv\"", "run.seed=1", "controller.hub_tracking.enabled=true"];
+    std::fs::write(
+        dir.join("start.toml"),
+        format!(
+            "name = \"hub-start\"\ntitle = \"a file hub away from nominal at t = 0\"\nseeds = [1]\nwarmup = 1.0\nset = [{}]\n\n[[case]]\nlabel = \"hmc\"\n",
+            sets.iter().map(|s| format!("'{s}'")).collect::<Vec<_>>().join(", ")
+        ),
+    )
+    .expect("write study");
+    let o = Command::new(common::hmc())
+        .current_dir(&dir)
+        .args(["study", "start.toml", "--duration", "2", "--keep", "all", "--out", "out", "-j", "1"])
+        .stdin(Stdio::null())
+        .output()
+        .expect("hmc study");
+    let text = format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "hmc study failed:\n{text}");
+    let in_process = recorded_states(&dir.join("out/runs/c00_seed1.mcap"));
+    let mut bus_sets = vec!["run.duration=2"];
+    bus_sets.extend(sets);
+    run(&dir, "bus.mcap", &bus_sets);
+    let bus = recorded_states(&dir.join("bus.mcap"));
+    assert_eq!(bus.len(), 201, "2 s at 100 Hz");
+    assert_eq!(in_process.len(), bus.len(), "one state per step in both");
+    for (k, b) in &bus {
+        let i = &in_process[k];
+        if *k == 0 {
+            assert_eq!(b.blade_root.target_displacement, Some([0.0; 3]), "state 0 on the bus: the nominal hub");
+        }
+        assert_eq!(i.blade_root.target_displacement, b.blade_root.target_displacement, "step {k}: the hub");
+        assert_eq!(i.blade_root.position, b.blade_root.position, "step {k}: the root");
+        assert_eq!(i.measurement.hub_error, b.measurement.hub_error, "step {k}: the measured root-to-hub error");
+    }
+    let d1 = bus[&1].blade_root.target_displacement.expect("a moving hub")[0];
+    // t = 0.01 s: a tenth of the way from the row at 0 s (0.1 m) to the row at 0.1 s (linear interpolation).
+    let want = 0.1 + 0.1 * (0.05 * (0.8f64 * 0.1).sin());
+    assert!((d1 - want).abs() < 1e-12, "state 1 at the file's t = 0.01 s: {d1} m, the file {want} m");
     let _ = std::fs::remove_dir_all(&dir);
 }

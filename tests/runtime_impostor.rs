@@ -2,13 +2,14 @@
 //! processes over real Zenoh on loopback: sim-server locks onto the first controller whose command it used,
 //! refuses and counts every other (`rejected.other_controller`), and no node stops on a "finished" that
 //! sim-server did not send (it stays on the bus): the run goes on to its end and every node exits with it.
+//! Commands for a future step from such a client are refused (`wrong_step`) and never timed as round trips.
 
 use crate::common;
 
 use std::time::{Duration, Instant};
 
 use common::{wait_until, Net};
-use hmc_messages::{encode, RunState, Status};
+use hmc_messages::{encode, Command, PlantState, RunState, Status};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn an_impostor_controller_is_refused_and_a_forged_finished_stops_nobody() {
@@ -92,3 +93,109 @@ async fn an_impostor_controller_is_refused_and_a_forged_finished_stops_nobody() 
     assert!(clog.contains("suspect sim/status"), "controller-node reports the forged status as suspect:\n{clog}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Issue #14, item 8: in real time, commands for a future step (`wrong_step`) used to be timed against an old
+/// publication of their ring slot, so a client sending them made the state→command round trip read
+/// ≈ 2.5 s (p50 2,559,582 µs in the issue). A test client answers every plant state k with three commands
+/// for step k + 5 under the run's own controller id (so they pass the controller lock and reach the
+/// step check); sim-server refuses and counts them, and the round trip it reports stays the real one.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn commands_for_a_future_step_are_refused_and_do_not_spoil_the_round_trip_figure() {
+    let net = Net::new("wrongstep");
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("wrongstep-{}", net.port));
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    let summary = dir.join("summary.json");
+    let _ = std::fs::remove_file(&summary);
+    let summary_arg = summary.display().to_string();
+    // Real time, 6 s at 100 Hz: more than the 256 exchanges of sim-server's publication ring (2.56 s), so
+    // every slot a future step maps to holds an old publication.
+    let sets = ["--set", "run.pacing=\"real_time\"", "--set", "run.duration=6"];
+    let mut server_args = vec!["sim-server", "--summary-json", summary_arg.as_str()];
+    server_args.extend(sets);
+    let mut server = net.spawn("sim-server", &server_args);
+    let mut wind_args = vec!["null-node", "--role", "wind"];
+    wind_args.extend(sets);
+    let mut wind = net.spawn("wind", &wind_args);
+    let mut ctrl_args = vec!["null-node", "--role", "controller"];
+    ctrl_args.extend(sets);
+    let mut ctrl = net.spawn("controller", &ctrl_args);
+    let session = net.session().await;
+    let topics = net.topics();
+    // The controller's own commands: the template the test client sends again with a future step.
+    let last_cmd = std::sync::Arc::new(std::sync::Mutex::new(None::<Command>));
+    let sink = last_cmd.clone();
+    let _cmd_sub = session
+        .declare_subscriber(topics.command())
+        .callback(move |s| {
+            if let Ok(c) = hmc_messages::decode::<Command>(&s.payload().to_bytes()) {
+                if c.seq < FOREIGN_SEQ {
+                    *sink.lock().unwrap() = Some(c);
+                }
+            }
+        })
+        .await
+        .expect("subscribe controller/command");
+    let states = session.declare_subscriber(topics.plant_state()).await.expect("subscribe plant/state");
+    let publisher = session.declare_publisher(topics.command()).await.expect("declare command publisher");
+    let mut sent = 0u64;
+    let mut seq = FOREIGN_SEQ;
+    let _ = tokio::time::timeout(Duration::from_secs(40), async {
+        while let Ok(s) = states.recv_async().await {
+            let Ok(p) = hmc_messages::decode::<PlantState>(&s.payload().to_bytes()) else { continue };
+            let template = last_cmd.lock().unwrap().clone();
+            let Some(mut c) = template else { continue };
+            for _ in 0..3 {
+                c.step = p.step + 5;
+                c.seq = seq;
+                seq += 1;
+                if publisher.put(encode(&c)).await.is_ok() {
+                    sent += 1;
+                }
+            }
+            if p.step >= 590 {
+                break;
+            }
+        }
+    })
+    .await;
+    let status = server
+        .wait_exit(Duration::from_secs(30))
+        .unwrap_or_else(|| panic!("sim-server did not finish:\n{}", server.log()));
+    let log = server.log();
+    assert!(status.success(), "the run finishes ({status}):\n{log}");
+    let st: Status =
+        serde_json::from_slice(&std::fs::read(&summary).expect("summary written")).expect("summary is a Status");
+    assert_eq!(st.state, RunState::Finished, "{log}");
+    let cmd = st.inputs.iter().find(|c| c.topic == "controller/command").expect("command counters");
+    let wrong = cmd.rejected.get("wrong_step").copied().unwrap_or(0);
+    let t = &st.timing;
+    eprintln!(
+        "wrong-step flood: sent {sent}, wrong_step {wrong}, round trip p50 {:.0} µs p99 {:.0} µs max {:.0} µs",
+        t.command_latency_p50_us, t.command_latency_p99_us, t.command_latency_max_us
+    );
+    assert!(sent > 600, "the test client sent its future-step commands ({sent}):\n{log}");
+    assert!(wrong > 300, "the future-step commands refused and counted (wrong_step {wrong}): {cmd:?}\n{log}");
+    assert!(cmd.accepted > 300, "the controller's own answers still used: {cmd:?}\n{log}");
+    // A real answer takes well under a second even on a loaded machine; one timed against its slot's
+    // publication 251 exchanges earlier reads ≈ 2.5 s, and the foreign commands outnumber the real ones 3:1.
+    assert!(
+        t.command_latency_p50_us > 0.0 && t.command_latency_p50_us < 250_000.0,
+        "round trip p50 {} µs: only answers to a published state are timed:\n{log}",
+        t.command_latency_p50_us
+    );
+    assert!(
+        t.command_latency_p99_us < 1_000_000.0,
+        "round trip p99 {} µs: only answers to a published state are timed:\n{log}",
+        t.command_latency_p99_us
+    );
+    for p in [&mut ctrl, &mut wind] {
+        let s = p
+            .wait_exit(Duration::from_secs(10))
+            .unwrap_or_else(|| panic!("{} still running after the run:\n{}", p.name, p.log()));
+        assert!(s.success(), "{} exit status {s}:\n{}", p.name, p.log());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `seq` of the test client's commands (far above the controller's own, which count from 0).
+const FOREIGN_SEQ: u64 = 1 << 40;

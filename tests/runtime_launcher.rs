@@ -137,3 +137,75 @@ fn every_shipped_zenoh_config_has_multicast_scouting_off() {
         assert_eq!(v["scouting"]["multicast"]["enabled"], serde_json::json!(false), "{name}");
     }
 }
+
+/// The command line of `pid` (NUL-separated in /proc), as one string with spaces.
+fn cmdline(pid: u32) -> String {
+    std::fs::read(format!("/proc/{pid}/cmdline"))
+        .map(|b| String::from_utf8_lossy(&b).replace('\0', " "))
+        .unwrap_or_default()
+}
+
+/// Issue #14, item 8: a sim-server killed with SIGKILL under `hmc run` used to leave the launcher waiting
+/// 10 s for the nodes (they only noticed at their end-of-run timeout). The launcher now sees the signal,
+/// says so, SIGTERMs every node at once, and still prints the KPIs of what the recorder received.
+#[test]
+fn a_killed_sim_server_ends_the_run_at_once_and_keeps_the_recording() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("kill-server-{}", std::process::id()));
+    let mcap = dir.join("killed.mcap");
+    let mut p = Proc::spawn(
+        "hmc-run-kill-server",
+        &[
+            "run",
+            "--wind",
+            "null",
+            "--controller",
+            "null",
+            "--no-progress",
+            "--set",
+            "run.pacing=\"real_time\"",
+            "--set",
+            "run.duration=600",
+            "-o",
+            mcap.to_str().unwrap(),
+        ]
+        .map(String::from),
+    );
+    wait_until(Duration::from_secs(20), "four child processes", || children_of(p.pid()).len() == 4);
+    let kids = children_of(p.pid());
+    let server = *kids
+        .iter()
+        .find(|k| cmdline(**k).contains(" sim-server"))
+        .unwrap_or_else(|| panic!("no sim-server among {kids:?}:\n{}", p.log()));
+    // Stepping and recording for a while (real time, so the file stays small; 600 s do not end in this test).
+    wait_until(Duration::from_secs(60), "the run stepping", || p.log().contains("nodes alive") && mcap.exists());
+    std::thread::sleep(Duration::from_secs(2));
+    // SAFETY: kill(2) on a child of our child, found in /proc above.
+    unsafe {
+        libc::kill(server as libc::pid_t, libc::SIGKILL);
+    }
+    let st = p.wait_exit(Duration::from_secs(60)).unwrap_or_else(|| panic!("launcher still running:\n{}", p.log()));
+    let log = p.log();
+    assert!(!st.success(), "a run whose sim-server was killed exits non-zero:\n{log}");
+    assert!(
+        log.contains("sim-server was killed (signal 9); stopping every node"),
+        "the launcher names the killed sim-server and stops the nodes at once:\n{log}"
+    );
+    assert!(
+        !log.contains("still running 10 s after the run ended"),
+        "no node was left to the launcher's 10 s end-of-run timeout:\n{log}"
+    );
+    for k in kids {
+        assert!(!alive(k), "child {k} ({}) survived the launcher:\n{log}", cmdline(k));
+    }
+    // The recorder closed the file on SIGTERM: a complete MCAP with everything it received, and its KPIs.
+    assert!(log.contains("KPIs of"), "the KPIs of the recording up to the kill are printed:\n{log}");
+    let report = common::check_mcap(&mcap, false);
+    let states: u64 = report["per_topic"]
+        .as_object()
+        .map(|t| t.iter().filter(|(k, _)| k.ends_with("/plant/state")).filter_map(|(_, v)| v.as_u64()).sum())
+        .unwrap_or(0);
+    assert!(states > 100, "the plant states recorded until the kill are in the file ({states}): {report}");
+    assert_eq!(report["invalid"].as_u64(), Some(0), "every recorded message valid: {report}");
+    assert_eq!(report["truncated"].as_bool(), Some(false), "the recorder closed the file: {report}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -5,7 +5,8 @@
 //! are fed to `step_exchange`, and, when the hub moves (`[hub] source` ≠ `none`, issue #20), the recorded
 //! `hub/motion` sample of step k + 1 is set first, as sim-server does (state 0 at the nominal hub; a step
 //! without a sample holds the previous hub, as sim-server does in real time; lockstep waits for it; an
-//! in-process study's recording starts state 0 from its sample 0, as `hmc_plant::runner::run_with_hub`), and `encode(observe(state))` is compared byte for byte with the recorded
+//! in-process study's recording made before 2026-12-21 holds a sample of step 0 and started state 0 from it),
+//! and `encode(observe(state))` is compared byte for byte with the recorded
 //! `plant/state` payload of the step. The fields sim-server stamps itself — `seq` (transport counter),
 //! `step`, `sim_time`, `schema_version` and `flags.safe_state` (the server owns the watchdog) — are taken
 //! from the recording; everything the plant computes is compared. Lockstep
@@ -354,8 +355,9 @@ struct Resim<'a> {
     last_wind: WindLoads,
     /// Recorded `hub/motion` samples by step, when the hub moves.
     hub: Option<BTreeMap<u64, HubMotion>>,
-    /// State 0 takes the recorded hub sample of step 0 (an in-process run, `run_with_hub`), not the nominal
-    /// hub (sim-server, which never uses a sample of step 0).
+    /// State 0 takes the recorded hub sample of step 0 (an in-process run recorded before 2026-12-21, when
+    /// `run_with_hub` started from it), not the nominal hub (sim-server, which never uses a sample of step 0;
+    /// the in-process runner now neither, and records none).
     hub_at_start: bool,
     /// The initial state has been set up.
     started: bool,

@@ -184,7 +184,9 @@ struct HubInput {
 
 impl HubInput {
     /// The sample for step `k`. Lockstep: wait for it up to `timeout` (the source publishes step k + 1 while
-    /// answering state k, before its wind loads). Real time: the newest sample that arrived, if any.
+    /// answering state k, before its wind loads). Real time: the newest sample that arrived for step k or an
+    /// earlier one, if any (a sample for a later step is not this state's hub: after a reset to step 0, the
+    /// samples of the run before it; they are dropped).
     fn sample_for(&mut self, k: u64, lockstep: bool, timeout: Duration) -> Result<Option<HubMotion>, String> {
         let deadline = Instant::now() + timeout;
         loop {
@@ -193,7 +195,9 @@ impl HubInput {
                     self.newest = None;
                     return Ok(Some(m));
                 }
-                self.newest = Some(m);
+                if lockstep || m.step <= k {
+                    self.newest = Some(m);
+                }
             }
             if !lockstep {
                 return Ok(self.newest.take());
@@ -215,6 +219,12 @@ impl HubInput {
                 Err(RecvTimeoutError::Disconnected) => return Err("the hub/motion subscriber closed".into()),
             }
         }
+    }
+
+    /// Forget every sample received so far (a reset to step 0: they belong to the run before it).
+    fn clear(&mut self) {
+        while self.rx.try_recv().is_ok() {}
+        self.newest = None;
     }
 }
 
@@ -548,6 +558,10 @@ impl Stepper {
             self.step = 0;
             self.wind.clear();
             self.command.clear();
+            // State 0 is at the nominal hub again; a sample held from before the reset is not its hub.
+            if let Some(hub) = self.hub.as_mut() {
+                hub.clear();
+            }
             self.safe_state = false;
             tracing::info!("reset to step 0 (paused)");
             self.publish_state();
@@ -1014,5 +1028,41 @@ fn set_timer_slack() {
     // SAFETY: prctl(PR_SET_TIMERSLACK) takes an integer argument and only affects the calling thread.
     unsafe {
         libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong, 0, 0, 0);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(step: u64) -> HubMotion {
+        HubMotion { schema_version: SCHEMA_VERSION, seq: step, step, source: "file".into(), ..Default::default() }
+    }
+
+    #[test]
+    fn real_time_takes_no_hub_sample_of_a_later_step_and_a_reset_forgets_the_held_one() {
+        let (tx, rx) = std::sync::mpsc::channel();
+        let mut hub = HubInput { rx, newest: None };
+        let wait = Duration::from_millis(1);
+        // Samples of the run before a reset (steps 537, 538) are not the hub of step 1.
+        tx.send(sample(537)).unwrap();
+        tx.send(sample(538)).unwrap();
+        assert_eq!(hub.sample_for(1, false, wait).unwrap(), None);
+        // The newest sample of the step or an earlier one is taken.
+        tx.send(sample(1)).unwrap();
+        tx.send(sample(2)).unwrap();
+        assert_eq!(hub.sample_for(2, false, wait).unwrap().map(|m| m.step), Some(2));
+        assert_eq!(hub.sample_for(3, false, wait).unwrap(), None, "none new: the plant holds the last");
+        // A reset forgets what arrived before it, in either pacing.
+        tx.send(sample(4)).unwrap();
+        hub.clear();
+        assert_eq!(hub.sample_for(4, false, wait).unwrap(), None);
+        tx.send(sample(7)).unwrap();
+        hub.clear();
+        assert!(hub.sample_for(7, true, wait).is_err(), "lockstep waits for a sample sent after the reset");
+        // Lockstep takes exactly its step.
+        tx.send(sample(9)).unwrap();
+        tx.send(sample(8)).unwrap();
+        assert_eq!(hub.sample_for(8, true, wait).unwrap().map(|m| m.step), Some(8));
     }
 }

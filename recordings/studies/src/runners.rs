@@ -56,18 +56,15 @@ impl CaseRunner for InProcess {
             None => None,
         });
         let last_loads: RefCell<Option<WindLoads>> = RefCell::new(None);
-        // The moving hub (issue #20) as the wind-node runs it: sample k + 1 advanced with the hub wind of k.
+        // The moving hub (issue #20) as the wind-node runs it: sample k + 1 advanced with the hub wind of k
+        // (k ≥ 1 in sequence; state 0 is at the nominal hub, as on the bus).
         let mut hub = hub_source(s)?;
         let nominal = hmc_hub::nominal_hub(s);
         let dt = s.run.exchange_interval;
         let hub_sample = |k: u64| -> Option<hmc_messages::HubMotion> {
             let src = hub.as_mut()?;
-            let kin = if k == 0 {
-                src.initial()
-            } else {
-                let w = last_loads.borrow().as_ref().map_or([0.0; 3], |l| l.hub_wind);
-                src.advance(k as f64 * dt, dt, w)
-            };
+            let w = last_loads.borrow().as_ref().map_or([0.0; 3], |l| l.hub_wind);
+            let kin = src.advance(k as f64 * dt, dt, w);
             let msg = hmc_hub::message(k, k, k as f64 * dt, src.name(), nominal, &kin);
             if let Some(r) = rec.borrow_mut().as_mut() {
                 r.hub(&msg);

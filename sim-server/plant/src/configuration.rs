@@ -372,8 +372,8 @@ impl PlantModel {
         }
     }
 
-    /// The static-equilibrium start with the hub at `hub` (a source whose t = 0 sample is not the nominal
-    /// hub, e.g. a recorded file): the hub moves the target only, so the bodies are those of
+    /// The static-equilibrium start with the hub at `hub` (`hmc resim` of an in-process recording made before
+    /// state 0 was fixed at the nominal hub): the hub moves the target only, so the bodies are those of
     /// [`Self::initial_state`]; the measurement is taken afresh with the hub in it.
     pub fn initial_state_with_hub(&self, hub: &hmc_messages::HubMotion) -> PlantState {
         let mut s = self.initial_state();

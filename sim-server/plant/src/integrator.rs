@@ -425,8 +425,8 @@ pub fn initial_state(model: &PlantModel, mech: Mechanics) -> Result<PlantState, 
         sensors: SensorState::new(&model.scenario),
         measurement: Measurement::default(),
         implicit,
-        // A moving hub starts at its nominal position (the tower at rest); a source that starts elsewhere
-        // resets state 0 with `PlantModel::initial_state_with_hub`.
+        // A moving hub starts at its nominal position, at rest (state 0, as on the bus: docs/scenario.md
+        // `[hub]`); `PlantModel::initial_state_with_hub` starts it elsewhere (old in-process recordings).
         hub: (model.scenario.hub.source != hmc_messages::scenario::HubSource::None).then(HubState::default),
     };
     crate::sensors::update(model, &mut s);

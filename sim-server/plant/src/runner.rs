@@ -35,9 +35,10 @@ pub fn run_from(
     Ok(state)
 }
 
-/// Like [`run`] with a moving hub: `hub(k)` gives the `hub/motion` sample of step k (k = 0..=N), or `None` to
-/// keep the last one. State 0 takes sample 0 ([`PlantModel::initial_state_with_hub`]); before stepping from
-/// k the model takes sample k + 1 ([`PlantModel::set_hub`]).
+/// Like [`run`] with a moving hub: `hub(k)` gives the `hub/motion` sample of step k (k = 1..=N), or `None` to
+/// keep the last one. State 0 is at the nominal hub, as on the bus (sim-server never uses a sample of step 0,
+/// docs/scenario.md `[hub]`): `hub(0)` is never asked for. Before stepping from k the model takes sample
+/// k + 1 ([`PlantModel::set_hub`]).
 pub fn run_with_hub(
     model: &PlantModel,
     mut hub: impl FnMut(u64) -> Option<hmc_messages::HubMotion>,
@@ -45,10 +46,8 @@ pub fn run_with_hub(
     mut controller: impl FnMut(&hmc_messages::PlantState) -> Option<hmc_messages::Command>,
     mut on_state: impl FnMut(&hmc_messages::PlantState),
 ) -> Result<PlantState, PlantError> {
-    let mut state = match hub(0) {
-        Some(h) => model.initial_state_with_hub(&h),
-        None => model.initial_state(),
-    };
+    // State 0 at the nominal hub (at rest), as sim-server starts it (docs/scenario.md `[hub]`, "Pacing").
+    let mut state = model.initial_state();
     let mut inputs = Inputs::default();
     for k in 0..model.scenario.run.exchanges() {
         let obs = model.observe(&state);

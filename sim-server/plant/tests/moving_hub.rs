@@ -62,7 +62,11 @@ fn with_the_hmc_off_a_sinusoidal_hub_moves_the_error_by_exactly_the_hub_motion()
             // The plant itself is untouched (bit for bit): the hub is a target, not a load.
             assert_eq!(sa.bodies, sb.bodies, "{cfg:?} step {k}: the hub moved the bodies");
             assert_eq!(sa.blade_root.position, sb.blade_root.position);
-            let h = sine(k as u64, dt, amp, 5.0);
+            // State 0 is at the nominal hub, at rest (as on the bus); state k ≥ 1 at sample k.
+            let mut h = sine(k as u64, dt, amp, 5.0);
+            if k == 0 {
+                h.velocity = [0.0; 3];
+            }
             for i in 0..3 {
                 let shift = sb.blade_root.error[i] - sa.blade_root.error[i];
                 assert!(

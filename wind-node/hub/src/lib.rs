@@ -14,6 +14,7 @@
 //! The source node (wind-node, which has the wind field the tower drag needs) is the I/O shell around it.
 
 pub mod jonswap;
+pub mod openfast;
 pub mod params;
 pub mod structure;
 pub mod tower;

@@ -1,4 +1,5 @@
-//! Recorded hub trajectories: the CSV of `[hub] source = "file"` (docs/scenario.md).
+//! Recorded hub trajectories: the CSV of `[hub] source = "file"` (docs/scenario.md), or OpenFAST text output
+//! ([`crate::openfast`]).
 //!
 //! ```text
 //! # comment lines start with '#'; blank lines are skipped
@@ -39,8 +40,12 @@ fn bad(line: usize, what: impl Into<String>) -> HubError {
 }
 
 impl Trajectory {
-    /// Parse CSV `text` (see the module documentation). Errors name the line and what to fix.
+    /// Parse CSV `text` (see the module documentation), or OpenFAST text output ([`crate::openfast`]: a
+    /// channel line `Time …` followed by a units line `(s) …`). Errors name the line and what to fix.
     pub fn parse(text: &str) -> Result<Self, HubError> {
+        if crate::openfast::channel_line(text).is_some() {
+            return Ok(Self { samples: crate::openfast::parse(text)? });
+        }
         let mut lines = text
             .lines()
             .enumerate()
@@ -53,7 +58,15 @@ impl Trajectory {
         let with_velocity = match cols.as_slice() {
             ["time", "x", "y", "z"] => false,
             ["time", "x", "y", "z", "vx", "vy", "vz"] => true,
-            _ => return Err(bad(hline, format!("header `{header}`: expected `time,x,y,z` or `time,x,y,z,vx,vy,vz`"))),
+            _ => {
+                return Err(bad(
+                    hline,
+                    format!(
+                        "header `{header}`: expected `time,x,y,z` or `time,x,y,z,vx,vy,vz` (or OpenFAST text output \
+                         with the channels TwrTpTDxi, TwrTpTDyi, TwrTpTDzi)"
+                    ),
+                ))
+            }
         };
         let mut samples: Vec<Sample> = Vec::new();
         for (n, line) in lines {
