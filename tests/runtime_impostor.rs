@@ -11,26 +11,49 @@ use std::time::{Duration, Instant};
 use common::{wait_until, Net};
 use hmc_messages::{encode, Command, PlantState, RunState, Status};
 
+/// A real-time run of `duration` s on its own loopback port: sim-server (writing its final status to the
+/// returned summary path), null-node as wind, and `controller` (`hmc` arguments) as the controller.
+struct RealTimeRun {
+    net: Net,
+    dir: std::path::PathBuf,
+    summary: std::path::PathBuf,
+    server: common::Proc,
+    wind: common::Proc,
+    ctrl: common::Proc,
+}
+
+impl RealTimeRun {
+    fn start(tag: &str, duration: &str, controller: &[&str]) -> Self {
+        let net = Net::new(tag);
+        let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("{tag}-{}", net.port));
+        std::fs::create_dir_all(&dir).expect("scratch dir");
+        let summary = dir.join("summary.json");
+        let _ = std::fs::remove_file(&summary);
+        let summary_arg = summary.display().to_string();
+        let run_duration = format!("run.duration={duration}");
+        let sets = ["--set", "run.pacing=\"real_time\"", "--set", run_duration.as_str()];
+        fn with<'a>(args: &[&'a str], sets: &[&'a str]) -> Vec<&'a str> {
+            args.iter().chain(sets).copied().collect()
+        }
+        let server = net.spawn("sim-server", &with(&["sim-server", "--summary-json", summary_arg.as_str()], &sets));
+        let wind = net.spawn("wind", &with(&["null-node", "--role", "wind"], &sets));
+        let ctrl = net.spawn(controller[0], &with(controller, &sets));
+        Self { net, dir, summary, server, wind, ctrl }
+    }
+
+    /// sim-server's final status, once it has exited.
+    fn summary(&self) -> Status {
+        serde_json::from_slice(&std::fs::read(&self.summary).expect("summary written")).expect("summary is a Status")
+    }
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn an_impostor_controller_is_refused_and_a_forged_finished_stops_nobody() {
-    let net = Net::new("impostor");
-    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("impostor-{}", net.port));
-    std::fs::create_dir_all(&dir).expect("scratch dir");
-    let summary = dir.join("summary.json");
-    let _ = std::fs::remove_file(&summary);
-    let summary_arg = summary.display().to_string();
     // Real time, 4 s at 100 Hz: the wall clock sets the run's length, so the impostor and the forged status
     // land in the middle of it whatever the machine's speed.
     let sets = ["--set", "run.pacing=\"real_time\"", "--set", "run.duration=4"];
-    let mut server_args = vec!["sim-server", "--summary-json", summary_arg.as_str()];
-    server_args.extend(sets);
-    let mut server = net.spawn("sim-server", &server_args);
-    let mut wind_args = vec!["null-node", "--role", "wind"];
-    wind_args.extend(sets);
-    let mut wind = net.spawn("wind", &wind_args);
-    let mut ctrl_args = vec!["controller-node"];
-    ctrl_args.extend(sets);
-    let mut ctrl = net.spawn("controller-node", &ctrl_args);
+    let RealTimeRun { net, dir, summary, mut server, mut wind, mut ctrl } =
+        RealTimeRun::start("impostor", "4", &["controller-node"]);
     let session = net.session().await;
     let topics = net.topics();
     let status_sub = session.declare_subscriber(topics.status()).await.expect("subscribe status");
@@ -101,24 +124,10 @@ async fn an_impostor_controller_is_refused_and_a_forged_finished_stops_nobody() 
 /// step check); sim-server refuses and counts them, and the round trip it reports stays the real one.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn commands_for_a_future_step_are_refused_and_do_not_spoil_the_round_trip_figure() {
-    let net = Net::new("wrongstep");
-    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("wrongstep-{}", net.port));
-    std::fs::create_dir_all(&dir).expect("scratch dir");
-    let summary = dir.join("summary.json");
-    let _ = std::fs::remove_file(&summary);
-    let summary_arg = summary.display().to_string();
     // Real time, 6 s at 100 Hz: more than the 256 exchanges of sim-server's publication ring (2.56 s), so
     // every slot a future step maps to holds an old publication.
-    let sets = ["--set", "run.pacing=\"real_time\"", "--set", "run.duration=6"];
-    let mut server_args = vec!["sim-server", "--summary-json", summary_arg.as_str()];
-    server_args.extend(sets);
-    let mut server = net.spawn("sim-server", &server_args);
-    let mut wind_args = vec!["null-node", "--role", "wind"];
-    wind_args.extend(sets);
-    let mut wind = net.spawn("wind", &wind_args);
-    let mut ctrl_args = vec!["null-node", "--role", "controller"];
-    ctrl_args.extend(sets);
-    let mut ctrl = net.spawn("controller", &ctrl_args);
+    let mut run = RealTimeRun::start("wrongstep", "6", &["null-node", "--role", "controller"]);
+    let (net, server) = (&run.net, &mut run.server);
     let session = net.session().await;
     let topics = net.topics();
     // The controller's own commands: the template the test client sends again with a future step.
@@ -163,8 +172,7 @@ async fn commands_for_a_future_step_are_refused_and_do_not_spoil_the_round_trip_
         .unwrap_or_else(|| panic!("sim-server did not finish:\n{}", server.log()));
     let log = server.log();
     assert!(status.success(), "the run finishes ({status}):\n{log}");
-    let st: Status =
-        serde_json::from_slice(&std::fs::read(&summary).expect("summary written")).expect("summary is a Status");
+    let st = run.summary();
     assert_eq!(st.state, RunState::Finished, "{log}");
     let cmd = st.inputs.iter().find(|c| c.topic == "controller/command").expect("command counters");
     let wrong = cmd.rejected.get("wrong_step").copied().unwrap_or(0);
@@ -188,13 +196,13 @@ async fn commands_for_a_future_step_are_refused_and_do_not_spoil_the_round_trip_
         "round trip p99 {} µs: only answers to a published state are timed:\n{log}",
         t.command_latency_p99_us
     );
-    for p in [&mut ctrl, &mut wind] {
+    for p in [&mut run.ctrl, &mut run.wind] {
         let s = p
             .wait_exit(Duration::from_secs(10))
             .unwrap_or_else(|| panic!("{} still running after the run:\n{}", p.name, p.log()));
         assert!(s.success(), "{} exit status {s}:\n{}", p.name, p.log());
     }
-    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&run.dir);
 }
 
 /// `seq` of the test client's commands (far above the controller's own, which count from 0).
