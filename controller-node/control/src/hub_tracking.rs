@@ -9,6 +9,8 @@
 //! - feed-forward: u_ff = K·(d̂_hub + T·v̂_hub) in G (x, y), d̂_hub = ê₁ + p̂_root − p_hub,0 the measured hub
 //!   displacement, v̂_hub the measured hub velocity; added to the XY-table stroke references after rotating
 //!   into H like the error.
+//! - per axis (`axes`): an axis of G that does not track acts on its error against the nominal hub and gets
+//!   no feed-forward.
 
 use hmc_messages::scenario::hub::HubTrackingParams;
 use hmc_messages::PlantState;
@@ -16,7 +18,8 @@ use hmc_messages::PlantState;
 /// The hub-tracking part of a controller.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HubTracking {
-    enabled: bool,
+    /// Per axis of G: follow the hub (`enabled` and `axes`).
+    track: [bool; 3],
     gain: f64,
     lead: f64,
 }
@@ -24,33 +27,38 @@ pub struct HubTracking {
 impl HubTracking {
     /// From `[controller.hub_tracking]`.
     pub fn new(p: &HubTrackingParams) -> Self {
-        Self { enabled: p.enabled, gain: p.feedforward_gain, lead: p.feedforward_lead }
+        Self { track: p.axes.map(|a| a && p.enabled), gain: p.feedforward_gain, lead: p.feedforward_lead }
     }
 
     /// The root error e₁ in G [m] the loops act on.
     pub fn error(&self, state: &PlantState) -> [f64; 3] {
         let m = &state.measurement;
-        if self.enabled {
-            if let Some(e) = m.hub_error {
-                return e;
-            }
-        }
+        let Some(d) = state.blade_root.target_displacement else {
+            // The fixed hub: e₁ = p_hub − p̂_root as always.
+            let t = state.blade_root.target;
+            return [t[0] - m.root_position[0], t[1] - m.root_position[1], t[2] - m.root_position[2]];
+        };
         let t = state.blade_root.target;
-        let d = if self.enabled { [0.0; 3] } else { state.blade_root.target_displacement.unwrap_or([0.0; 3]) };
-        [t[0] - d[0] - m.root_position[0], t[1] - d[1] - m.root_position[1], t[2] - d[2] - m.root_position[2]]
+        std::array::from_fn(|i| match (self.track[i], m.hub_error) {
+            (true, Some(e)) => e[i],
+            // Against the nominal hub p_hub,0 = target − displacement (or the true hub while the measurement
+            // has no relative error yet).
+            (true, None) => t[i] - m.root_position[i],
+            (false, _) => t[i] - d[i] - m.root_position[i],
+        })
     }
 
     /// The XY feed-forward in G `[x, y]` [m] (0 when off or without a moving hub).
     pub fn feedforward(&self, state: &PlantState) -> [f64; 2] {
         let m = &state.measurement;
         let (true, Some(e), Some(v), Some(d)) =
-            (self.enabled && self.gain != 0.0, m.hub_error, m.hub_velocity, state.blade_root.target_displacement)
+            (self.gain != 0.0, m.hub_error, m.hub_velocity, state.blade_root.target_displacement)
         else {
             return [0.0; 2];
         };
         let t = state.blade_root.target;
         let mut out = [0.0; 2];
-        for i in 0..2 {
+        for i in (0..2).filter(|&i| self.track[i]) {
             let nominal = t[i] - d[i];
             let hub = e[i] + m.root_position[i] - nominal;
             out[i] = self.gain * (hub + self.lead * v[i]);
@@ -99,9 +107,27 @@ mod tests {
     #[test]
     fn the_feedforward_is_the_measured_hub_motion() {
         let s = moving([0.2, 0.05, 0.0], [41.80, -28.62, 150.02], 0.0);
-        let ff = HubTracking::new(&HubTrackingParams { enabled: true, feedforward_gain: 0.5, feedforward_lead: 2.0 });
-        let u = ff.feedforward(&s);
+        let p = HubTrackingParams { feedforward_gain: 0.5, feedforward_lead: 2.0, ..Default::default() };
+        let u = HubTracking::new(&p).feedforward(&s);
         assert!((u[0] - 0.5 * (0.2 + 2.0 * 0.1)).abs() < 1e-12 && (u[1] - 0.5 * 0.05).abs() < 1e-12, "{u:?}");
         assert_eq!(HubTracking::new(&HubTrackingParams::default()).feedforward(&s), [0.0; 2]);
+        // An axis that does not track gets no feed-forward.
+        let y_only = HubTracking::new(&HubTrackingParams { axes: [false, true, true], ..p });
+        let u = y_only.feedforward(&s);
+        assert!(u[0] == 0.0 && (u[1] - 0.5 * 0.05).abs() < 1e-12, "{u:?}");
+    }
+
+    #[test]
+    fn an_axis_that_does_not_track_aims_at_the_nominal_hub() {
+        let root = [41.80, -28.62, 150.02];
+        let s = moving([0.2, 0.05, 0.01], root, 0.003);
+        let all = HubTracking::new(&HubTrackingParams::default()).error(&s);
+        let none = HubTracking::new(&HubTrackingParams { enabled: false, ..Default::default() }).error(&s);
+        let y_z = HubTracking::new(&HubTrackingParams { axes: [false, true, true], ..Default::default() }).error(&s);
+        assert_eq!(y_z, [none[0], all[1], all[2]], "x against the nominal hub, y and z the measured error");
+        assert!((y_z[0] - (41.87 - 41.80)).abs() < 1e-12, "{y_z:?}");
+        // `enabled = false` overrides the axes.
+        let off = HubTracking::new(&HubTrackingParams { enabled: false, axes: [true; 3], ..Default::default() });
+        assert_eq!(off.error(&s), none);
     }
 }

@@ -172,11 +172,16 @@ pub struct HubTrackingParams {
     pub feedforward_gain: f64,
     /// Lead time of the feed-forward on the measured hub velocity [s] (compensates the servo and PID lag).
     pub feedforward_lead: f64,
+    /// Which axes of G follow the hub when `enabled`: `[x, y, z]` (x fore-aft along the rotor axis, y
+    /// side-side along the blade, z up). An axis set to false acts on its error against the nominal hub and
+    /// gets no feed-forward, e.g. `[false, true, true]` keeps the XY table's x stroke for the wind (the x
+    /// stroke is what limits fore-aft tracking, docs/RESULTS.md "The hub moves"). All three by default.
+    pub axes: [bool; 3],
 }
 
 impl Default for HubTrackingParams {
     fn default() -> Self {
-        Self { enabled: true, feedforward_gain: 0.0, feedforward_lead: 0.0 }
+        Self { enabled: true, feedforward_gain: 0.0, feedforward_lead: 0.0, axes: [true; 3] }
     }
 }
 
