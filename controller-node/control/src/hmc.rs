@@ -19,13 +19,13 @@
 use hmc_messages::scenario::controller::{CogShiftInput, ControllerParams};
 use hmc_messages::{Command, PlantState, SCHEMA_VERSION};
 
+use crate::step_guard::{Exchange, StepGuard};
 use crate::{ControlError, Controller, Pid};
 
 /// The HMC controller: XY-table PIDs, gyroscope PID, COG-shift PI.
 #[derive(Debug, Clone)]
 pub struct HmcController {
     id: String,
-    h: f64,
     lever_arm: f64,
     angle_guard: f64,
     hook_frame: bool,
@@ -35,8 +35,7 @@ pub struct HmcController {
     cog: Pid,
     yaw: YawDecoupling,
     hub: crate::HubTracking,
-    last_step: Option<u64>,
-    last_command: Option<Command>,
+    steps: StepGuard,
     seq: u64,
 }
 
@@ -53,7 +52,6 @@ impl HmcController {
             |name: &'static str| move |e: ControlError| ControlError::Parameter(format!("controller.{name}: {e}"));
         Ok(Self {
             id: p.id.clone(),
-            h: exchange_interval,
             lever_arm: p.root_lever_arm,
             angle_guard: p.gyro_angle_guard,
             hook_frame: p.error_in_hook_frame,
@@ -67,8 +65,7 @@ impl HmcController {
             cog: Pid::new(&p.cog_shift, exchange_interval).map_err(ctx("cog_shift"))?,
             yaw: YawDecoupling::new(p.x_yaw_decoupling_corner, p.root_lever_arm),
             hub: crate::HubTracking::new(&p.hub_tracking),
-            last_step: None,
-            last_command: None,
+            steps: StepGuard::new(exchange_interval),
             seq: 0,
         })
     }
@@ -122,26 +119,19 @@ impl Controller for HmcController {
         self.gyro.reset();
         self.cog.reset();
         self.yaw.reset();
-        self.last_step = None;
-        self.last_command = None;
+        self.steps.reset();
     }
 
     fn update(&mut self, state: &PlantState) -> Option<Command> {
-        let dt = match self.last_step {
-            // The same state again (a re-delivery): answer with the same command.
-            Some(k) if k == state.step => return self.last_command.clone(),
-            // A step from the past: the plant was reset; start again bumpless.
-            Some(k) if state.step < k => {
-                self.reset();
-                self.h
-            }
-            Some(k) => (state.step - k) as f64 * self.h,
-            None => self.h,
-        };
+        // A re-delivered state: the same command; a step from the past (a plant reset): start again bumpless.
+        let Exchange::Step { dt, first, restart } = self.steps.begin(state.step) else { return self.steps.repeat() };
+        if restart {
+            self.reset();
+        }
         let (mut exy, ephi, e2) = self.errors(state);
         let m = &state.measurement;
         exy[0] += self.yaw.update(m.blade_yaw, dt);
-        if self.last_step.is_none() {
+        if first {
             // Bumpless start from the actuators' present positions / rate.
             self.xy[0].initialise(exy[0], m.xy_strokes[0]);
             self.xy[1].initialise(exy[1], m.xy_strokes[1]);
@@ -174,8 +164,7 @@ impl Controller for HmcController {
         let shift = self.cog.update_bounded(e2, dt, -inf, inf);
         let cmd = hmc_command(&self.id, self.seq, state.step, [dx, dy], rate, shift);
         self.seq += 1;
-        self.last_step = Some(state.step);
-        self.last_command = Some(cmd.clone());
+        self.steps.answered(state.step, &cmd);
         Some(cmd)
     }
 }

@@ -35,6 +35,7 @@ mod hub_tracking;
 mod pid;
 mod power_swivel;
 mod scheduled;
+mod step_guard;
 mod wind_vanes;
 mod yaw_loop;
 

@@ -38,6 +38,7 @@ use hmc_messages::scenario::controller::SchedulingParams;
 use hmc_messages::scenario::Scenario;
 use hmc_messages::{Command, PlantState, WindLoads};
 
+use crate::step_guard::{Exchange, StepGuard};
 use crate::{ControlError, Controller, Pid};
 
 /// The HMC loops with gyroscope parking, gain scheduling on the gyroscope angle, yaw compensation, gyroscope
@@ -45,7 +46,6 @@ use crate::{ControlError, Controller, Pid};
 #[derive(Debug, Clone)]
 pub struct ScheduledHmcController {
     id: String,
-    h: f64,
     lever_arm: f64,
     angle_guard: f64,
     hook_frame: bool,
@@ -59,8 +59,7 @@ pub struct ScheduledHmcController {
     xy: [Pid; 2],
     gyro: Pid,
     cog: Pid,
-    last_step: Option<u64>,
-    last_command: Option<Command>,
+    steps: StepGuard,
     seq: u64,
     park: f64,
     ff: Option<GyroFeedForward>,
@@ -148,7 +147,6 @@ impl ScheduledHmcController {
             |name: &'static str| move |e: ControlError| ControlError::Parameter(format!("controller.{name}: {e}"));
         Ok(Self {
             id: c.id.clone(),
-            h,
             lever_arm: c.root_lever_arm,
             angle_guard: c.gyro_angle_guard,
             hook_frame: c.error_in_hook_frame,
@@ -163,8 +161,7 @@ impl ScheduledHmcController {
             gyro: Pid::new(&c.gyroscope, h).map_err(ctx("gyroscope"))?,
             cog: Pid::new(&c.cog_shift, h).map_err(ctx("cog_shift"))?,
             p: c.scheduling,
-            last_step: None,
-            last_command: None,
+            steps: StepGuard::new(h),
             seq: 0,
             park: 0.0,
             ff,
@@ -209,8 +206,7 @@ impl Controller for ScheduledHmcController {
         }
         self.gyro.reset();
         self.cog.reset();
-        self.last_step = None;
-        self.last_command = None;
+        self.steps.reset();
         self.park = 0.0;
         self.loads = None;
         if let Some(f) = self.ff.as_mut() {
@@ -228,15 +224,11 @@ impl Controller for ScheduledHmcController {
     }
 
     fn update(&mut self, state: &PlantState) -> Option<Command> {
-        let dt = match self.last_step {
-            Some(k) if k == state.step => return self.last_command.clone(),
-            Some(k) if state.step < k => {
-                self.reset();
-                self.h
-            }
-            Some(k) => (state.step - k) as f64 * self.h,
-            None => self.h,
-        };
+        // A re-delivered state: the same command; a step from the past (a plant reset): start again bumpless.
+        let Exchange::Step { dt, first, restart } = self.steps.begin(state.step) else { return self.steps.repeat() };
+        if restart {
+            self.reset();
+        }
         let m = &state.measurement;
         // e₁ = p_hub − p̂_root; with a moving hub the measured root-to-hub error (`[controller.hub_tracking]`).
         let e = self.hub.error(state);
@@ -250,7 +242,7 @@ impl Controller for ScheduledHmcController {
         let e2 = self.park - m.gyro_angle;
         // Gain scheduling: the PID works in moment-equivalent rate u = θ̇ cos θ.
         let cos = if self.p.gyro_min_cos > 0.0 { m.gyro_angle.cos().max(self.p.gyro_min_cos) } else { 1.0 };
-        if self.last_step.is_none() {
+        if first {
             self.xy[0].initialise(exy[0], m.xy_strokes[0]);
             self.xy[1].initialise(exy[1], m.xy_strokes[1]);
             self.gyro.initialise(ephi, m.gyro_rate * cos);
@@ -295,7 +287,7 @@ impl Controller for ScheduledHmcController {
         let mut rate = (u / cos).clamp(-self.gyro_limit, self.gyro_limit);
         if u_ff != 0.0 {
             // The sum keeps the gyroscope loop's rate limit (the PID limits only its own part).
-            if let Some(prev) = &self.last_command {
+            if let Some(prev) = self.steps.last_command() {
                 let dr = self.gyro_rate_limit * dt;
                 rate = rate.clamp(prev.gyro_rate - dr, prev.gyro_rate + dr);
             }
@@ -313,8 +305,7 @@ impl Controller for ScheduledHmcController {
             shift,
         );
         self.seq += 1;
-        self.last_step = Some(state.step);
-        self.last_command = Some(cmd.clone());
+        self.steps.answered(state.step, &cmd);
         Some(cmd)
     }
 }

@@ -17,6 +17,7 @@
 use hmc_messages::scenario::controller::PidParams;
 use hmc_messages::{Command, PlantState, SCHEMA_VERSION};
 
+use crate::step_guard::{Exchange, StepGuard};
 use crate::{ControlError, Pid};
 
 /// What the loop measures.
@@ -28,12 +29,11 @@ pub(crate) enum YawMeasure {
     BladeYaw,
 }
 
-/// One PID on e_γ with the step bookkeeping every controller here shares (re-delivered states answered
+/// One PID on e_γ with the step bookkeeping every controller here shares ([`StepGuard`]: re-delivered states answered
 /// with the same command, a step from the past restarts bumpless).
 #[derive(Debug, Clone)]
 pub(crate) struct YawLoop {
     pub(crate) id: String,
-    h: f64,
     lever_arm: f64,
     pid: Pid,
     /// Output bounds [lo, hi] on top of the PID's symmetric limit.
@@ -41,8 +41,7 @@ pub(crate) struct YawLoop {
     /// The sign from e_γ to the PID's input (+1: a positive output yaws the blade positively).
     sign: f64,
     measure: YawMeasure,
-    last_step: Option<u64>,
-    last_command: Option<Command>,
+    steps: StepGuard,
     seq: u64,
 }
 
@@ -64,14 +63,12 @@ impl YawLoop {
         }
         Ok(Self {
             id: id.to_string(),
-            h: exchange_interval,
             lever_arm,
             pid: Pid::new(p, exchange_interval)?,
             bounds,
             sign,
             measure,
-            last_step: None,
-            last_command: None,
+            steps: StepGuard::new(exchange_interval),
             seq: 0,
         })
     }
@@ -90,8 +87,7 @@ impl YawLoop {
 
     pub(crate) fn reset(&mut self) {
         self.pid.reset();
-        self.last_step = None;
-        self.last_command = None;
+        self.steps.reset();
     }
 
     /// One exchange: `actuator_now` is the actuator's present angle (bumpless start), `command` makes the
@@ -102,17 +98,13 @@ impl YawLoop {
         actuator_now: f64,
         command: impl Fn(f64) -> Command,
     ) -> Option<Command> {
-        let dt = match self.last_step {
-            Some(k) if k == state.step => return self.last_command.clone(),
-            Some(k) if state.step < k => {
-                self.reset();
-                self.h
-            }
-            Some(k) => (state.step - k) as f64 * self.h,
-            None => self.h,
-        };
+        // A re-delivered state: the same command; a step from the past (a plant reset): start again bumpless.
+        let Exchange::Step { dt, first, restart } = self.steps.begin(state.step) else { return self.steps.repeat() };
+        if restart {
+            self.reset();
+        }
         let e = self.sign * self.error(state);
-        if self.last_step.is_none() {
+        if first {
             self.pid.initialise(e, actuator_now);
         }
         let u = self.pid.update_bounded(e, dt, self.bounds.0, self.bounds.1);
@@ -120,8 +112,7 @@ impl YawLoop {
         cmd.seq = self.seq;
         cmd.step = state.step;
         self.seq += 1;
-        self.last_step = Some(state.step);
-        self.last_command = Some(cmd.clone());
+        self.steps.answered(state.step, &cmd);
         Some(cmd)
     }
 
