@@ -28,51 +28,8 @@ use hmc_messages::scenario::controller::FeedForwardParams;
 use hmc_messages::scenario::Scenario;
 use hmc_messages::{Command, PlantState, WindLoads};
 
+use crate::filters::Tustin;
 use crate::{ControlError, Controller, HmcController};
-
-/// First-order section y = (b0 + b1 z⁻¹)/(1 + a1 z⁻¹) u, discretised by Tustin.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct FirstOrder {
-    b0: f64,
-    b1: f64,
-    a1: f64,
-    u_prev: f64,
-    y_prev: f64,
-    started: bool,
-}
-
-impl FirstOrder {
-    /// (t_num s + 1)/(t_den s + 1) at interval h (t_num = 0: a low-pass).
-    fn new(t_num: f64, t_den: f64, h: f64) -> Self {
-        let k = 2.0 / h;
-        let d = t_den * k + 1.0;
-        Self {
-            b0: (t_num * k + 1.0) / d,
-            b1: (1.0 - t_num * k) / d,
-            a1: (1.0 - t_den * k) / d,
-            u_prev: 0.0,
-            y_prev: 0.0,
-            started: false,
-        }
-    }
-
-    /// Start at rest on input `u` (output = DC gain × u = u).
-    fn initialise(&mut self, u: f64) {
-        self.u_prev = u;
-        self.y_prev = u;
-        self.started = true;
-    }
-
-    fn update(&mut self, u: f64) -> f64 {
-        if !self.started {
-            self.initialise(u);
-        }
-        let y = self.b0 * u + self.b1 * self.u_prev - self.a1 * self.y_prev;
-        self.u_prev = u;
-        self.y_prev = y;
-        y
-    }
-}
 
 /// The HMC with wind-moment feed-forward to the gyroscopes and the COG counterweight.
 #[derive(Debug, Clone)]
@@ -90,8 +47,8 @@ pub struct FeedForwardController {
     cog_rate_limit: f64,
     h: f64,
     angle_guard: f64,
-    lead: FirstOrder,
-    low_pass: FirstOrder,
+    lead: Tustin,
+    low_pass: Tustin,
     loads: Option<WindLoads>,
     last: Option<(u64, Command)>,
     /// Last feed-forward terms (θ̇_ff [rad/s], s_ff [m]), for inspection.
@@ -115,9 +72,9 @@ impl FeedForwardController {
             )));
         }
         let lead = if p.gyro_lead > 0.0 {
-            FirstOrder::new(p.gyro_lead, p.gyro_lead / p.gyro_lead_ratio, h)
+            Tustin::new(p.gyro_lead, p.gyro_lead / p.gyro_lead_ratio, h)
         } else {
-            FirstOrder::new(0.0, 0.0, h)
+            Tustin::new(0.0, 0.0, h)
         };
         Ok(Self {
             hmc: HmcController::new(c, h)?,
@@ -130,7 +87,7 @@ impl FeedForwardController {
             h,
             angle_guard: c.gyro_angle_guard,
             lead,
-            low_pass: FirstOrder::new(0.0, p.cog_time_constant, h),
+            low_pass: Tustin::new(0.0, p.cog_time_constant, h),
             p,
             loads: None,
             last: None,
@@ -158,8 +115,8 @@ impl Controller for FeedForwardController {
 
     fn reset(&mut self) {
         self.hmc.reset();
-        self.lead.started = false;
-        self.low_pass.started = false;
+        self.lead.reset();
+        self.low_pass.reset();
         self.loads = None;
         self.last = None;
         self.terms = (0.0, 0.0);

@@ -30,6 +30,7 @@
 
 pub mod design;
 mod feedforward;
+mod filters;
 mod hmc;
 mod hub_tracking;
 mod pid;

@@ -38,6 +38,7 @@ use hmc_messages::scenario::controller::SchedulingParams;
 use hmc_messages::scenario::Scenario;
 use hmc_messages::{Command, PlantState, WindLoads};
 
+use crate::filters::Tustin;
 use crate::step_guard::{Exchange, StepGuard};
 use crate::{ControlError, Controller, Pid};
 
@@ -75,29 +76,6 @@ struct GyroFeedForward {
     gain: f64,
     low_pass: Tustin,
     lead: Tustin,
-}
-
-/// y = (b0 + b1 z⁻¹)/(1 + a1 z⁻¹) u: (t_num s + 1)/(t_den s + 1) by Tustin at interval h, started at rest.
-#[derive(Debug, Clone)]
-struct Tustin {
-    b0: f64,
-    b1: f64,
-    a1: f64,
-    state: Option<(f64, f64)>,
-}
-
-impl Tustin {
-    fn new(t_num: f64, t_den: f64, h: f64) -> Self {
-        let k = 2.0 / h;
-        let d = t_den * k + 1.0;
-        Self { b0: (t_num * k + 1.0) / d, b1: (1.0 - t_num * k) / d, a1: (1.0 - t_den * k) / d, state: None }
-    }
-    fn update(&mut self, u: f64) -> f64 {
-        let (u1, y1) = self.state.unwrap_or((u, u));
-        let y = self.b0 * u + self.b1 * u1 - self.a1 * y1;
-        self.state = Some((u, y));
-        y
-    }
 }
 
 impl ScheduledHmcController {
@@ -210,8 +188,8 @@ impl Controller for ScheduledHmcController {
         self.park = 0.0;
         self.loads = None;
         if let Some(f) = self.ff.as_mut() {
-            f.low_pass.state = None;
-            f.lead.state = None;
+            f.low_pass.reset();
+            f.lead.reset();
         }
     }
 
