@@ -4,7 +4,8 @@
 //! measured (its final `Status.timing`), beside the limit the transport sets in the same session: a bare
 //! Zenoh ping-pong with the runtime's topology (this process as the router, like sim-server; one client
 //! process echoing, like a node), a plant state's payload size and the same express, blocking publishers
-//! (issue #16, item 1). `hmc bench bare` runs the ping-pong alone.
+//! (issue #16, item 1). `hmc bench bare` runs the ping-pong alone. `hmc bench lockstep` then prints where an
+//! exchange's time goes ([`crate::breakdown`]).
 
 use std::time::{Duration, Instant};
 
@@ -49,6 +50,11 @@ pub struct BenchArgs {
     pub bare_seconds: f64,
 }
 
+/// The breakdown's warm-up (exchanges run before timing: the controller and the sway settle) and length.
+const BREAKDOWN_WARM_UP: usize = 500;
+/// See [`BREAKDOWN_WARM_UP`].
+const BREAKDOWN_EXCHANGES: usize = 3000;
+
 /// The bare transport's round trip, measured on the runtime's topology.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BareRoundTrip {
@@ -66,11 +72,11 @@ pub struct BareRoundTrip {
     pub max_us: f64,
 }
 
-/// Size of a plant-state payload of the scenario (the reference case's initial state, encoded as sent).
+/// Size of a plant-state payload of the scenario as sent mid-run (after the breakdown's warm-up of the
+/// in-process co-simulation: the initial state at rest, with its many zeros, encodes ≈ 40 % shorter).
 fn plant_state_payload(overrides: &[String]) -> Result<usize> {
     let scenario = hmc_messages::scenario::Scenario::load(None, overrides).map_err(|e| anyhow!("{e}"))?;
-    let model = hmc_plant::PlantModel::new(&scenario).map_err(|e| anyhow!("{e}"))?;
-    Ok(hmc_messages::encode(&model.observe(&model.initial_state())).len())
+    Ok(crate::breakdown::measure(&scenario, BREAKDOWN_WARM_UP, 1)?.state_bytes)
 }
 
 /// The percentile `q` (0–1) of sorted values (nearest rank).
@@ -224,6 +230,11 @@ pub async fn run(args: BenchArgs) -> Result<()> {
     let _ = std::fs::remove_dir_all(&dir);
     let Some(s) = &out.status else { bail!("sim-server wrote no final status") };
     print_figures(args.kind, args.nodes, s, bare.as_ref());
+    if args.kind == BenchKind::Lockstep && args.nodes == NodeImpl::Real && s.timing.exchanges_per_s > 0.0 {
+        let scenario = hmc_messages::scenario::Scenario::load(None, &run.overrides).map_err(|e| anyhow!("{e}"))?;
+        let b = crate::breakdown::measure(&scenario, BREAKDOWN_WARM_UP, BREAKDOWN_EXCHANGES)?;
+        crate::breakdown::print(&b, 1e6 / s.timing.exchanges_per_s, bare.as_ref().map(|b| b.p50_us));
+    }
     if !out.success() {
         bail!("the benchmark run did not finish cleanly (failed nodes: {:?})", out.failed);
     }

@@ -96,7 +96,7 @@ pub async fn dispatch(cmd: Cmd) -> Result<ExitCode> {
         }
         Cmd::SimServer(a) => {
             hmc_bus::init_tracing(&a.common.log);
-            hmc_sim_server::run(a).await
+            crate::in_process::sim_server(a).await
         }
         Cmd::WindNode(a) => hmc_wind_node::run(a).await,
         Cmd::ControllerNode(a) => hmc_controller_node::run(a).await,

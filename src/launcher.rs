@@ -23,6 +23,9 @@ pub enum NodeImpl {
     Real,
     /// `hmc null-node`: zero loads / neutral commands, to test or measure the runtime alone.
     Null,
+    /// The real node's library inside sim-server's process (no process, no round trip; its topics are
+    /// still published): single-host lockstep runs as fast as the plant allows (docs/runtime.md).
+    InProcess,
 }
 
 /// Arguments of `hmc run` (and of plain `hmc`).
@@ -70,10 +73,12 @@ pub struct RunArgs {
     /// Log filter of the nodes (tracing EnvFilter syntax).
     #[arg(long, env = "HMC_LOG", default_value = "warn")]
     pub log: String,
-    /// Wind node implementation (`null`: zero loads, for runtime tests and benchmarks).
+    /// Wind node implementation (`null`: zero loads, for runtime tests and benchmarks; `in-process`: inside
+    /// sim-server, the fastest single-host lockstep).
     #[arg(long, value_enum, default_value_t = NodeImpl::Real)]
     pub wind: NodeImpl,
-    /// Controller implementation (`null`: neutral commands, for runtime tests and benchmarks).
+    /// Controller implementation (`null`: neutral commands, for runtime tests and benchmarks; `in-process`:
+    /// inside sim-server).
     #[arg(long, value_enum, default_value_t = NodeImpl::Real)]
     pub controller: NodeImpl,
     /// Live view: serve the run to Foxglove on ws://127.0.0.1:--live-port (from the recorder; with
@@ -326,6 +331,15 @@ pub async fn launch(args: &RunArgs) -> Result<LaunchOutcome> {
     for name in &args.require {
         server.extend(["--require".into(), name.clone()]);
     }
+    if args.wind == NodeImpl::InProcess {
+        server.extend(["--in-process".into(), "wind".into()]);
+    }
+    if args.controller == NodeImpl::InProcess {
+        if scenario.controller.kind == ControllerKind::External {
+            bail!("--controller in-process with an external controller: choose one (the external one is on the bus)");
+        }
+        server.extend(["--in-process".into(), "controller".into()]);
+    }
     if scenario.run.pacing == Pacing::Lockstep && !args.no_progress {
         server.push("--progress".into());
     }
@@ -354,6 +368,7 @@ pub async fn launch(args: &RunArgs) -> Result<LaunchOutcome> {
     match args.wind {
         NodeImpl::Real => children.spawn("wind-node", &node(&["wind-node"]))?,
         NodeImpl::Null => children.spawn("wind-node", &node(&["null-node", "--role", "wind"]))?,
+        NodeImpl::InProcess => {}
     }
     match (scenario.controller.kind, args.controller) {
         (ControllerKind::External, _) => eprintln!(
@@ -364,6 +379,7 @@ pub async fn launch(args: &RunArgs) -> Result<LaunchOutcome> {
         ),
         (_, NodeImpl::Real) => children.spawn("controller-node", &node(&["controller-node"]))?,
         (_, NodeImpl::Null) => children.spawn("controller-node", &node(&["null-node", "--role", "controller"]))?,
+        (_, NodeImpl::InProcess) => {}
     }
 
     // Wait for sim-server; a node that fails first ends the run.

@@ -9,7 +9,9 @@
 //! end-to-end test binary (`tests/launcher_helpers.rs` and the others), so the library has no test target.
 
 pub mod bench;
+pub mod breakdown;
 pub mod cli;
 pub mod export_fmu;
+pub mod in_process;
 pub mod launcher;
 pub mod null_node;

@@ -42,3 +42,25 @@ fn a_free_port_can_be_bound_again() {
     assert!(p > 0);
     std::net::TcpListener::bind(("127.0.0.1", p)).expect("rebind");
 }
+
+/// `hmc bench lockstep`'s per-exchange breakdown (issue #16): every stage of a reference exchange is timed.
+#[test]
+fn every_stage_of_the_reference_exchange_is_timed() {
+    let scenario =
+        hmc_messages::scenario::Scenario::load(None, &["run.duration=10".to_string()]).expect("reference scenario");
+    let b = hmc_cosim::breakdown::measure(&scenario, 5, 20).expect("breakdown");
+    assert_eq!(b.exchanges, 20);
+    assert!(b.state_bytes > 1000, "a plant state is a few kB of JSON: {}", b.state_bytes);
+    for (what, us) in [
+        ("plant", b.plant_step),
+        ("state encode", b.state_encode),
+        ("state decode", b.state_decode),
+        ("wind", b.wind_compute),
+        ("controller", b.controller_compute),
+        ("answers", b.answers_decode),
+        ("recorder", b.recorder_write),
+    ] {
+        assert!(us.is_finite() && us > 0.0, "{what}: {us} µs");
+    }
+    assert!(b.total_compute() > b.critical_compute());
+}

@@ -8,12 +8,15 @@
 //!   of rejection (rate-limited), reported in status messages.
 //! - [`NodeHandle`]: liveliness token, heartbeat and a status publisher for a node.
 //! - [`shutdown_signal`]: Ctrl-C or SIGTERM.
+//! - [`realtime`]: SCHED_FIFO for a node's threads, the sleep-then-spin wait and the busy-poll option.
 //!
 //! ## Topology
 //! sim-server opens its session as a Zenoh **router** listening on the endpoint (default
 //! `tcp/127.0.0.1:7447`); every other node is a **client** connecting to it. (Measured with zenoh 1.10: a
 //! peer acting as hub does not forward between two peers connected only to it; a router hub does.) For
 //! several hosts, give every node `--zenoh-config FILE.json5` (see `configs/`).
+
+pub mod realtime;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;

@@ -70,6 +70,8 @@ pub async fn run(args: ControllerNodeArgs) -> Result<()> {
     let control_key = format!("{}/{CONTROL_KEY}", topics.prefix());
     let queryable =
         session.declare_queryable(&control_key).await.map_err(hmc_bus::zerr("declare controller/control"))?;
+    // Real time: this process's threads under SCHED_FIFO, busy-poll if asked (run.realtime_priority, run.busy_poll).
+    let _realtime = hmc_bus::realtime::prepare(&scenario.run, NODE_NAME);
     tracing::info!(
         id = controller.id(),
         kind = ?scenario.controller.kind,

@@ -178,6 +178,21 @@ pub fn decode<T: DeserializeOwned + Validate>(bytes: &[u8]) -> Result<T, Rejecti
             format!("{} bytes > limit {MAX_PAYLOAD_BYTES}", bytes.len()),
         ));
     }
+    // Fast path: a payload that is exactly the canonical encoding of the message it parses to (what every
+    // node built on this crate sends) has no repeated key, no array in place of an object and no unknown
+    // field, so the strict checks below would pass it: one typed parse and one encoding instead of four
+    // passes (issue #16: 81 → ≈ 35 µs for a plant state). Anything else takes the strict path, which
+    // decides alone what is accepted and why not.
+    if let Ok(msg) = serde_json::from_slice::<T>(bytes) {
+        if encode(&msg) == bytes {
+            return versioned_and_checked(msg);
+        }
+    }
+    decode_strict(bytes)
+}
+
+/// [`decode`] without its fast path: every check on every payload.
+fn decode_strict<T: DeserializeOwned + Validate>(bytes: &[u8]) -> Result<T, Rejection> {
     let text = std::str::from_utf8(bytes)
         .map_err(|e| Rejection::new(T::NAME, RejectReason::Malformed, format!("not UTF-8: {e}")))?;
     // First parse as untyped JSON to tell garbage apart from the wrong schema. Strict: a repeated key is
@@ -205,6 +220,11 @@ pub fn decode<T: DeserializeOwned + Validate>(bytes: &[u8]) -> Result<T, Rejecti
             format!("`{path}` is a JSON array where an object is expected"),
         ));
     }
+    versioned_and_checked(msg)
+}
+
+/// The schema version and the message's own checks (finiteness, ranges), after it was decoded.
+fn versioned_and_checked<T: Validate>(msg: T) -> Result<T, Rejection> {
     if msg.schema_version() != SCHEMA_VERSION {
         return Err(Rejection::new(
             T::NAME,
@@ -469,6 +489,39 @@ mod tests {
         let r = decode::<PlantState>(v.to_string().as_bytes()).unwrap_err();
         assert_eq!(r.reason, RejectReason::WrongSchema, "{r}");
         assert!(r.detail.contains("`blade_root` is a JSON array"), "{r}");
+    }
+
+    #[test]
+    fn the_fast_path_accepts_and_refuses_exactly_what_the_strict_path_does() {
+        let mut c = command();
+        c.xy_table = [0.1 + 0.2, -1.0 / 3.0];
+        let canonical = String::from_utf8(encode(&c)).unwrap();
+        let state =
+            String::from_utf8(encode(&PlantState { schema_version: SCHEMA_VERSION, ..Default::default() })).unwrap();
+        let payloads = [
+            canonical.clone(),
+            canonical.replace(',', ", "),
+            canonical.replacen('{', "{\"seq\":7,", 1),
+            canonical.replacen('{', "{\"extra\":1,", 1),
+            canonical.replace(&format!("\"schema_version\":{SCHEMA_VERSION}"), "\"schema_version\":99"),
+            canonical.replace("0.30000000000000004", "NaN"),
+            canonical.replace("0.30000000000000004", "1e400"),
+            fields_in_order(&canonical).to_string(),
+            "[]".into(),
+            "{".into(),
+        ];
+        for p in &payloads {
+            let fast = decode::<Command>(p.as_bytes());
+            let strict = decode_strict::<Command>(p.as_bytes());
+            assert_eq!(fast.as_ref().ok(), strict.as_ref().ok(), "{p}");
+            assert_eq!(fast.err().map(|r| r.reason), strict.err().map(|r| r.reason), "{p}");
+        }
+        for p in [state.clone(), state.replacen('{', "{\"step\":3,", 1)] {
+            let fast = decode::<PlantState>(p.as_bytes());
+            let strict = decode_strict::<PlantState>(p.as_bytes());
+            assert_eq!(fast.as_ref().ok(), strict.as_ref().ok(), "{p}");
+            assert_eq!(fast.err().map(|r| r.reason), strict.err().map(|r| r.reason), "{p}");
+        }
     }
 
     #[test]

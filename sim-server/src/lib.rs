@@ -24,6 +24,7 @@
 pub mod control;
 pub mod histogram;
 pub mod inputs;
+pub mod local;
 pub mod simulator;
 pub mod stepper;
 
@@ -82,6 +83,10 @@ pub struct SimServerArgs {
     /// Write the final status (JSON, the `Status` payload) to this file.
     #[arg(long, value_name = "FILE.json")]
     pub summary_json: Option<PathBuf>,
+    /// Answer this node's part in this process instead of waiting for it on the bus (repeatable: `wind`,
+    /// `controller`); its topics are still published for the recorder. `hmc run --wind in-process` sets it.
+    #[arg(long = "in-process", value_enum, value_name = "NODE")]
+    pub in_process: Vec<local::LocalPart>,
 }
 
 /// The run id reported in status: `--run-id`, else the run the topics are named after (`--run`, or the
@@ -97,9 +102,25 @@ pub fn run_id(args: &SimServerArgs, scenario: &Scenario) -> String {
 
 /// Run the server with the plant of `hmc-plant` until the run ends. Errors when the run failed.
 pub async fn run(args: SimServerArgs) -> Result<()> {
+    run_with_local(args, |_, _| Ok(None)).await
+}
+
+/// [`run`], with the nodes `--in-process` names built by `local` from the scenario (the `hmc` binary gives
+/// the wind node's and the controller's libraries).
+pub async fn run_with_local(
+    args: SimServerArgs,
+    local: impl FnOnce(&Scenario, &[local::LocalPart]) -> Result<Option<Box<dyn local::LocalNodes>>>,
+) -> Result<()> {
     let scenario = args.common.scenario()?;
     let sim = PlantSimulator::new(&scenario)?;
-    let status = serve(&args, scenario, Box::new(sim)).await?;
+    let nodes = if args.in_process.is_empty() { None } else { local(&scenario, &args.in_process)? };
+    if !args.in_process.is_empty() && nodes.is_none() {
+        return Err(anyhow!(
+            "--in-process {:?}: this build has no in-process nodes; run `hmc sim-server`",
+            args.in_process
+        ));
+    }
+    let status = serve_with_local(&args, scenario, Box::new(sim), nodes).await?;
     match status.state {
         RunState::Failed => Err(anyhow!("run failed: {}", status.error.unwrap_or_default())),
         _ => Ok(()),
@@ -108,6 +129,19 @@ pub async fn run(args: SimServerArgs) -> Result<()> {
 
 /// Run the server with any [`Simulator`]; returns the final status (Finished, Stopped or Failed).
 pub async fn serve(args: &SimServerArgs, scenario: Scenario, sim: Box<dyn Simulator>) -> Result<Status> {
+    serve_with_local(args, scenario, sim, None).await
+}
+
+/// [`serve`], with some nodes answered in this process ([`local`]): their topics are published from here
+/// and not subscribed, their liveliness tokens not waited for.
+pub async fn serve_with_local(
+    args: &SimServerArgs,
+    scenario: Scenario,
+    sim: Box<dyn Simulator>,
+    local: Option<Box<dyn local::LocalNodes>>,
+) -> Result<Status> {
+    let local_wind = local.as_ref().is_some_and(|l| l.wind());
+    let local_controller = local.as_ref().is_some_and(|l| l.controller());
     let topics = args.common.topics(&scenario);
     let run_id = run_id(args, &scenario);
     let session = hmc_bus::open_session(&args.common.zenoh, Mode::Router).await?;
@@ -126,7 +160,9 @@ pub async fn serve(args: &SimServerArgs, scenario: Scenario, sim: Box<dyn Simula
     let node = NodeHandle::declare(&session, &topics, NODE_NAME).await?;
     let (tx, rx) = mpsc::channel::<Input>();
     let stats: InputStats = node.stats.clone();
-    let _wind_sub = {
+    let _wind_sub = if local_wind {
+        None
+    } else {
         let tx = tx.clone();
         let stats = stats.clone();
         session
@@ -138,9 +174,12 @@ pub async fn serve(args: &SimServerArgs, scenario: Scenario, sim: Box<dyn Simula
                 }
             })
             .await
+            .map(Some)
             .map_err(|e| anyhow!("subscribe {}: {e}", topics.wind_loads()))?
     };
-    let _cmd_sub = {
+    let _cmd_sub = if local_controller {
+        None
+    } else {
         let tx = tx.clone();
         let stats = stats.clone();
         session
@@ -152,12 +191,21 @@ pub async fn serve(args: &SimServerArgs, scenario: Scenario, sim: Box<dyn Simula
                 }
             })
             .await
+            .map(Some)
             .map_err(|e| anyhow!("subscribe {}: {e}", topics.command()))?
     };
-    drop(tx);
     // The moving hub (issue #20): its samples go to the stepper by step.
+    let moving_hub = scenario.hub.source != hmc_messages::scenario::HubSource::None;
     let (hub_tx, hub_rx) = mpsc::channel::<HubMotion>();
-    let _hub_sub = if scenario.hub.source != hmc_messages::scenario::HubSource::None {
+    let local = match local {
+        Some(nodes) => {
+            let hub = (local_wind && moving_hub).then(|| hub_tx.clone());
+            Some(local::Local::new(nodes, &session, &topics, scenario.run.pacing, tx.clone(), hub)?)
+        }
+        None => None,
+    };
+    drop(tx);
+    let _hub_sub = if moving_hub && !local_wind {
         let stats = stats.clone();
         Some(
             session
@@ -281,12 +329,21 @@ pub async fn serve(args: &SimServerArgs, scenario: Scenario, sim: Box<dyn Simula
         })
     };
 
+    // Real time: the receive path (Zenoh's I/O threads, the callbacks) under SCHED_FIFO below the stepping
+    // thread, and the busy-poll option (run.realtime_priority, run.busy_poll); nothing in lockstep.
+    let _realtime = hmc_bus::realtime::prepare(&scenario.run, NODE_NAME);
+
     // The stepping thread.
     let pubs = stepper::publishers(&session, &topics, scenario.run.pacing)?;
-    let expect = Expectations::from_scenario(&scenario, &args.require);
+    let mut expect = Expectations::from_scenario(&scenario, &args.require);
+    expect.alive.retain(|n| !(local_wind && n == "wind-node" || local_controller && n == "controller-node"));
     let stepper =
         Stepper::new(scenario, run_id, sim, pubs, rx, stats.clone(), alive, control.clone(), expect, args.progress);
-    let stepper = if _hub_sub.is_some() { stepper.with_hub_input(hub_rx) } else { stepper };
+    let stepper = if moving_hub { stepper.with_hub_input(hub_rx) } else { stepper };
+    let stepper = match local {
+        Some(l) => stepper.with_local(l),
+        None => stepper,
+    };
     let (done_tx, done_rx) = tokio::sync::oneshot::channel();
     std::thread::Builder::new()
         .name("hmc-stepper".into())

@@ -1,7 +1,7 @@
 //! The stepping thread: lockstep and real-time pacing, the watchdog, status and clock publication.
 //!
 //! It runs on a plain OS thread (not a tokio worker): it blocks on the input channel in lockstep and sleeps
-//! (then spins for the last [`SPIN_US`] µs) to meet each step start in real time. Zenoh publications are made
+//! (then spins for the last [`hmc_bus::realtime::SPIN_US`] µs) to meet each step start in real time. Zenoh publications are made
 //! with `Wait`, which does not need an async context.
 
 use std::collections::BTreeSet;
@@ -10,6 +10,7 @@ use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+use hmc_bus::realtime::{set_thread_priority, set_timer_slack, sleep_until, STEPPER_PRIORITY};
 use hmc_bus::InputStats;
 use hmc_messages::scenario::controller::ControllerKind;
 use hmc_messages::scenario::run::OnNodeLoss;
@@ -23,12 +24,8 @@ use zenoh::Wait;
 use crate::control::ControlShared;
 use crate::histogram::Histogram;
 use crate::inputs::{Arrival, Held, Input, Verdict};
+use crate::local::Local;
 use crate::simulator::Simulator;
-
-/// Real time: the thread sleeps until this long before a step start, then spins [µs]. Linux wakes a
-/// sleeping thread 50–100 µs late (timer slack, scheduling); spinning the last 300 µs keeps the p99 start
-/// jitter well under the 200 µs goal at the cost of ~3 % of a core at 100 Hz.
-pub const SPIN_US: u64 = 300;
 
 /// Status and clock are published at this period (and on every change of run state) [ms].
 pub const STATUS_PERIOD_MS: u64 = 100;
@@ -173,6 +170,9 @@ pub struct Stepper {
     impostors: BTreeSet<String>,
     /// `hub/motion` samples when the hub moves (`[hub] source` ≠ `none`, issue #20).
     hub: Option<HubInput>,
+    /// Nodes answered in this process (issue #16, item 4), and the error that stopped one.
+    local: Option<Local>,
+    local_failure: Option<String>,
 }
 
 /// The moving hub's samples: decoded by the subscriber, applied by step.
@@ -289,7 +289,16 @@ impl Stepper {
             controller_id: None,
             impostors: BTreeSet::new(),
             hub: None,
+            local: None,
+            local_failure: None,
         }
+    }
+
+    /// Answer every published state with the in-process nodes ([`crate::local`]) before waiting for the
+    /// others.
+    pub fn with_local(mut self, local: Local) -> Self {
+        self.local = Some(local);
+        self
     }
 
     /// Take the moving hub from `rx` (`hub/motion`, decoded and validated): before advancing from step k the
@@ -391,6 +400,11 @@ impl Stepper {
         self.state_seq += 1;
         self.last_published = encode(&msg);
         self.republish_state();
+        if let Some(local) = self.local.as_mut() {
+            if let Err(e) = local.answer(&msg) {
+                self.local_failure.get_or_insert(format!("in-process node at step {}: {e}", msg.step));
+            }
+        }
     }
 
     /// Send the last published state again (same bytes, same seq): startup and `on_node_loss = wait`.
@@ -520,6 +534,9 @@ impl Stepper {
     }
 
     fn advance(&mut self) -> Result<(), Halt> {
+        if let Some(e) = self.local_failure.take() {
+            return Err(Halt::Fail(e));
+        }
         let wind = self.wind.get().cloned().unwrap_or_else(|| WindLoads {
             schema_version: SCHEMA_VERSION,
             step: self.step,
@@ -888,8 +905,8 @@ impl Stepper {
 
     fn run_realtime(&mut self) -> Result<(), Halt> {
         set_timer_slack();
-        match set_realtime_priority() {
-            Ok(()) => tracing::info!("stepping thread: SCHED_FIFO priority {RT_PRIORITY}"),
+        match set_thread_priority(STEPPER_PRIORITY) {
+            Ok(()) => tracing::info!("stepping thread: SCHED_FIFO priority {STEPPER_PRIORITY}"),
             Err(e) => {
                 tracing::info!("stepping thread: no real-time priority ({e}); jitter depends on the machine's load")
             }
@@ -980,54 +997,6 @@ impl Stepper {
             }
         }
         Ok(())
-    }
-}
-
-/// Sleep until `due`: a thread sleep to [`SPIN_US`] before it, then a spin.
-pub fn sleep_until(due: Instant) {
-    let now = Instant::now();
-    if due <= now {
-        return;
-    }
-    let spin = Duration::from_micros(SPIN_US);
-    let left = due - now;
-    if left > spin {
-        std::thread::sleep(left - spin);
-    }
-    while Instant::now() < due {
-        std::hint::spin_loop();
-    }
-}
-
-/// SCHED_FIFO priority of the real-time stepping thread (1–99; 50 leaves room above for IRQ threads).
-pub const RT_PRIORITY: i32 = 50;
-
-/// Put the calling thread under SCHED_FIFO at [`RT_PRIORITY`] (needs root or CAP_SYS_NICE / an rtprio
-/// limit; without it the thread keeps the normal scheduler and the run goes on).
-fn set_realtime_priority() -> Result<(), String> {
-    #[cfg(target_os = "linux")]
-    {
-        let param = libc::sched_param { sched_priority: RT_PRIORITY };
-        // SAFETY: pid 0 is the calling thread; `param` is a valid sched_param.
-        let r = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
-        if r == 0 {
-            Ok(())
-        } else {
-            Err(std::io::Error::last_os_error().to_string())
-        }
-    }
-    #[cfg(not(target_os = "linux"))]
-    {
-        Err("not Linux".into())
-    }
-}
-
-/// Ask Linux for 1 µs timer slack on this thread (default 50 µs), so sleeps end closer to their deadline.
-fn set_timer_slack() {
-    #[cfg(target_os = "linux")]
-    // SAFETY: prctl(PR_SET_TIMERSLACK) takes an integer argument and only affects the calling thread.
-    unsafe {
-        libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong, 0, 0, 0);
     }
 }
 

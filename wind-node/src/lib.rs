@@ -94,44 +94,115 @@ impl HubRunner {
     }
 }
 
+/// What the wind node answers to one plant state, in the order it publishes them.
+#[derive(Debug, Clone)]
+pub struct WindAnswer {
+    /// `hub/motion` for step k + 1 (published first: sim-server needs it before it steps on these loads);
+    /// `None` for the fixed hub.
+    pub hub_motion: Option<hmc_messages::HubMotion>,
+    /// `wind/loads` for step k.
+    pub loads: hmc_messages::WindLoads,
+    /// `wind/hub` for step k.
+    pub hub_wind: HubWind,
+}
+
+/// The wind node without the bus: the scenario's wind field, aerodynamics and moving hub, answering plant
+/// states. [`run`] puts it on Zenoh; sim-server can also run it in its own process (`hmc run --wind
+/// in-process`, issue #16).
+pub struct WindNode {
+    field: WindField,
+    aero: Aero,
+    hub: Option<HubRunner>,
+    seq: u64,
+    unusable: u64,
+}
+
+impl WindNode {
+    /// Build the field (seconds for a turbulent box), the aerodynamic model and the hub source.
+    pub fn from_scenario(scenario: &hmc_messages::scenario::Scenario) -> Result<Self> {
+        let started = std::time::Instant::now();
+        let field = WindField::from_scenario(scenario).context("cannot build the wind field")?;
+        let aero = Aero::from_scenario(scenario).context("cannot build the aerodynamic model")?;
+        tracing::info!(
+            model = ?scenario.wind.model,
+            mean_speed = field.mean_speed(),
+            sections = aero.sections(),
+            build_s = started.elapsed().as_secs_f64(),
+            "wind field ready"
+        );
+        let hub = match hub_source(scenario)? {
+            Some(source) => {
+                if let hmc_hub::HubMotionSource::Tower(t) = &source {
+                    let [fa, ss] = t.modes();
+                    tracing::info!(
+                        fore_aft_hz = fa.frequency_hz(),
+                        side_side_hz = ss.frequency_hz(),
+                        hs = scenario.hub.significant_wave_height,
+                        tp = scenario.hub.peak_period,
+                        "hub tower model ready"
+                    );
+                }
+                Some(HubRunner {
+                    nominal: hmc_hub::nominal_hub(scenario),
+                    source,
+                    scenario: scenario.clone(),
+                    at_step: 0,
+                    seq: 0,
+                    warned_end: false,
+                })
+            }
+            None => None,
+        };
+        Ok(Self { field, aero, hub, seq: 0, unusable: 0 })
+    }
+
+    /// Whether the node publishes `hub/motion` (the scenario's hub moves).
+    pub fn moves_hub(&self) -> bool {
+        self.hub.is_some()
+    }
+
+    /// Answer plant state `state`: `Ok(None)` when its loads are not publishable (a finite but absurd state
+    /// can overflow them: never send what the plant would reject; said once); an error when the hub source
+    /// fails (the node stops).
+    pub fn answer(&mut self, state: &PlantState) -> Result<Option<WindAnswer>> {
+        let mut loads = self.aero.loads(&self.field, state);
+        if let Err(e) = loads.check() {
+            self.unusable += 1;
+            if self.unusable == 1 {
+                tracing::warn!(
+                    step = state.step,
+                    "loads for this plant state are not publishable ({e}); skipping such states"
+                );
+            }
+            return Ok(None);
+        }
+        loads.seq = self.seq;
+        let hub_motion = match self.hub.as_mut() {
+            Some(h) => Some(h.sample(state.step + 1, loads.hub_wind)?),
+            None => None,
+        };
+        let hub_wind = hub_wind(self.seq, state.step, state.sim_time, loads.hub_wind);
+        self.seq += 1;
+        Ok(Some(WindAnswer { hub_motion, loads, hub_wind }))
+    }
+
+    /// States answered.
+    pub fn answered(&self) -> u64 {
+        self.seq
+    }
+
+    /// States whose loads were not publishable.
+    pub fn unusable(&self) -> u64 {
+        self.unusable
+    }
+}
+
 /// Run the wind node until the run ends or the process is signalled.
 pub async fn run(args: WindNodeArgs) -> Result<()> {
     hmc_bus::init_tracing(&args.common.log);
     let scenario = args.common.scenario()?;
     let topics = args.common.topics(&scenario);
-    let started = std::time::Instant::now();
-    let field = WindField::from_scenario(&scenario).context("cannot build the wind field")?;
-    let aero = Aero::from_scenario(&scenario).context("cannot build the aerodynamic model")?;
-    tracing::info!(
-        model = ?scenario.wind.model,
-        mean_speed = field.mean_speed(),
-        sections = aero.sections(),
-        build_s = started.elapsed().as_secs_f64(),
-        "wind field ready"
-    );
-    let mut hub = match hub_source(&scenario)? {
-        Some(source) => {
-            if let hmc_hub::HubMotionSource::Tower(t) = &source {
-                let [fa, ss] = t.modes();
-                tracing::info!(
-                    fore_aft_hz = fa.frequency_hz(),
-                    side_side_hz = ss.frequency_hz(),
-                    hs = scenario.hub.significant_wave_height,
-                    tp = scenario.hub.peak_period,
-                    "hub tower model ready"
-                );
-            }
-            Some(HubRunner {
-                nominal: hmc_hub::nominal_hub(&scenario),
-                source,
-                scenario: scenario.clone(),
-                at_step: 0,
-                seq: 0,
-                warned_end: false,
-            })
-        }
-        None => None,
-    };
+    let mut wind = WindNode::from_scenario(&scenario)?;
     let real_time = scenario.run.pacing == Pacing::RealTime;
     let session = hmc_bus::open_session(&args.common.zenoh, Mode::Client).await?;
     let node = NodeHandle::declare(&session, &topics, NODE_NAME).await?;
@@ -147,21 +218,22 @@ pub async fn run(args: WindNodeArgs) -> Result<()> {
         .congestion_control(cc)
         .await
         .map_err(hmc_bus::zerr("declare wind/hub"))?;
-    let hub_motion_pub = match &hub {
-        Some(_) => Some(
+    let hub_motion_pub = if wind.moves_hub() {
+        Some(
             session
                 .declare_publisher(topics.hub_motion())
                 .congestion_control(cc)
                 .await
                 .map_err(hmc_bus::zerr("declare hub/motion"))?,
-        ),
-        None => None,
+        )
+    } else {
+        None
     };
+    // Real time: this process's threads under SCHED_FIFO, busy-poll if asked (run.realtime_priority, run.busy_poll).
+    let _realtime = hmc_bus::realtime::prepare(&scenario.run, NODE_NAME);
     tracing::info!(prefix = topics.prefix(), real_time, "wind-node running");
     let run_end = hmc_bus::wait_for_run_end(&session, &topics);
     tokio::pin!(run_end);
-    let mut seq = 0u64;
-    let mut unusable = 0u64;
     let mut result = Ok(());
     loop {
         tokio::select! {
@@ -186,37 +258,26 @@ pub async fn run(args: WindNodeArgs) -> Result<()> {
                 }
                 let bytes = sample.payload().to_bytes();
                 let Some(state) = decode_counted::<PlantState>(&node.stats, "plant/state", &bytes) else { continue };
-                let mut loads = aero.loads(&field, &state);
-                // A finite but absurd state (e.g. velocities of 1e200 m/s) can overflow the loads: never publish
-                // what the plant would reject; say so once per kind.
-                if let Err(e) = loads.check() {
-                    unusable += 1;
-                    if unusable == 1 {
-                        tracing::warn!(step = state.step, "loads for this plant state are not publishable ({e}); skipping such states");
+                let answer = match wind.answer(&state) {
+                    Ok(Some(a)) => a,
+                    Ok(None) => continue,
+                    Err(e) => {
+                        result = Err(e);
+                        break;
                     }
-                    continue;
-                }
-                loads.seq = seq;
+                };
                 // The hub of the next state first (sim-server needs it before it steps on these loads).
-                if let (Some(h), Some(p)) = (hub.as_mut(), hub_motion_pub.as_ref()) {
-                    match h.sample(state.step + 1, loads.hub_wind) {
-                        Ok(m) => match p.put(hmc_messages::encode(&m)).await {
-                            Ok(()) => node.count_published("hub/motion"),
-                            Err(e) => tracing::warn!("publish hub/motion for step {}: {e}", state.step + 1),
-                        },
-                        Err(e) => {
-                            result = Err(e);
-                            break;
-                        }
+                if let (Some(m), Some(p)) = (&answer.hub_motion, hub_motion_pub.as_ref()) {
+                    match p.put(hmc_messages::encode(m)).await {
+                        Ok(()) => node.count_published("hub/motion"),
+                        Err(e) => tracing::warn!("publish hub/motion for step {}: {e}", state.step + 1),
                     }
                 }
-                let hub = hub_wind(seq, state.step, state.sim_time, loads.hub_wind);
-                seq += 1;
-                match loads_pub.put(hmc_messages::encode(&loads)).await {
+                match loads_pub.put(hmc_messages::encode(&answer.loads)).await {
                     Ok(()) => node.count_published("wind/loads"),
                     Err(e) => tracing::warn!("publish wind/loads for step {}: {e}", state.step),
                 }
-                match hub_pub.put(hmc_messages::encode(&hub)).await {
+                match hub_pub.put(hmc_messages::encode(&answer.hub_wind)).await {
                     Ok(()) => node.count_published("wind/hub"),
                     Err(e) => tracing::warn!("publish wind/hub for step {}: {e}", state.step),
                 }
@@ -226,6 +287,6 @@ pub async fn run(args: WindNodeArgs) -> Result<()> {
     node.set_state(if result.is_ok() { "finished" } else { "failed" }, result.as_ref().err().map(|e| e.to_string()));
     node.close().await;
     let _ = session.close().await;
-    tracing::info!(answered = seq, unusable, "wind-node stopped");
+    tracing::info!(answered = wind.answered(), unusable = wind.unusable(), "wind-node stopped");
     result
 }

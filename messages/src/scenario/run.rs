@@ -43,6 +43,16 @@ pub struct RunParams {
     pub watchdog_timeout: f64,
     /// Time to wait at start for the other nodes' liveliness tokens [s].
     pub startup_timeout: f64,
+    /// Real time: SCHED_FIFO priority (1–49) of every thread of sim-server, wind-node and controller-node
+    /// (their receive paths: Zenoh's I/O threads and the node's own), below sim-server's stepping thread at
+    /// 50. 0: the normal scheduler. Needs root, CAP_SYS_NICE or an rtprio limit; logged when not granted.
+    /// Lockstep ignores it.
+    pub realtime_priority: i32,
+    /// Real time: each of those processes keeps one CPU out of idle with a spinning thread of the lowest
+    /// priority (SCHED_IDLE), so a message wakes its receive thread by preemption instead of from an idle
+    /// CPU. Costs one core per process: for HIL rigs with cores to spare (docs/BENCHMARKS.md). Lockstep
+    /// ignores it.
+    pub busy_poll: bool,
 }
 
 impl Default for RunParams {
@@ -59,6 +69,8 @@ impl Default for RunParams {
             on_node_loss: OnNodeLoss::Fail,
             watchdog_timeout: 0.1,
             startup_timeout: 30.0,
+            realtime_priority: 40,
+            busy_poll: false,
         }
     }
 }
@@ -97,6 +109,13 @@ impl RunParams {
         check_range("run.lockstep_timeout", self.lockstep_timeout, 0.001, 3600.0)?;
         check_range("run.watchdog_timeout", self.watchdog_timeout, 0.001, 60.0)?;
         check_range("run.startup_timeout", self.startup_timeout, 0.0, 3600.0)?;
+        if !(0..=49).contains(&self.realtime_priority) {
+            return Err(ScenarioError::Range {
+                key: "run.realtime_priority".into(),
+                value: self.realtime_priority.to_string(),
+                message: "must be 0 (normal scheduler) to 49 (below sim-server's stepping thread at 50)".into(),
+            });
+        }
         Ok(())
     }
 }
