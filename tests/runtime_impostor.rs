@@ -31,7 +31,11 @@ impl RealTimeRun {
         let _ = std::fs::remove_file(&summary);
         let summary_arg = summary.display().to_string();
         let run_duration = format!("run.duration={duration}");
-        let sets = ["--set", "run.pacing=\"real_time\"", "--set", run_duration.as_str()];
+        // Every node at normal priority (run.realtime_priority = 0): the tests need the two controllers to
+        // race. With the default, controller-node's threads are SCHED_FIFO and a null-node impostor's are
+        // not, so the real answer always comes first and the impostor's are all merely stale.
+        let sets =
+            ["--set", "run.pacing=\"real_time\"", "--set", run_duration.as_str(), "--set", "run.realtime_priority=0"];
         fn with<'a>(args: &[&'a str], sets: &[&'a str]) -> Vec<&'a str> {
             args.iter().chain(sets).copied().collect()
         }
@@ -51,7 +55,7 @@ impl RealTimeRun {
 async fn an_impostor_controller_is_refused_and_a_forged_finished_stops_nobody() {
     // Real time, 4 s at 100 Hz: the wall clock sets the run's length, so the impostor and the forged status
     // land in the middle of it whatever the machine's speed.
-    let sets = ["--set", "run.pacing=\"real_time\"", "--set", "run.duration=4"];
+    let sets = ["--set", "run.pacing=\"real_time\"", "--set", "run.duration=4", "--set", "run.realtime_priority=0"];
     let RealTimeRun { net, dir, summary, mut server, mut wind, mut ctrl } =
         RealTimeRun::start("impostor", "4", &["controller-node"]);
     let session = net.session().await;
