@@ -187,8 +187,18 @@ fn print_bare(b: &BareRoundTrip) {
 
 /// Run the benchmark and print its figures.
 pub async fn run(args: BenchArgs) -> Result<()> {
+    // The lockstep breakdown's in-process exchanges also give the mid-run state's size for the bare ping.
+    let breakdown = if args.kind == BenchKind::Lockstep && args.nodes == NodeImpl::Real {
+        let scenario = hmc_messages::scenario::Scenario::load(None, &args.overrides).map_err(|e| anyhow!("{e}"))?;
+        Some(crate::breakdown::measure(&scenario, BREAKDOWN_WARM_UP, BREAKDOWN_EXCHANGES)?)
+    } else {
+        None
+    };
     let bare = if args.bare_seconds > 0.0 || args.kind == BenchKind::Bare {
-        let payload = plant_state_payload(&args.overrides)?;
+        let payload = match &breakdown {
+            Some(b) => b.state_bytes,
+            None => plant_state_payload(&args.overrides)?,
+        };
         let b = bare_round_trip(payload, Duration::from_secs_f64(args.bare_seconds.max(1.0))).await?;
         print_bare(&b);
         Some(b)
@@ -230,10 +240,8 @@ pub async fn run(args: BenchArgs) -> Result<()> {
     let _ = std::fs::remove_dir_all(&dir);
     let Some(s) = &out.status else { bail!("sim-server wrote no final status") };
     print_figures(args.kind, args.nodes, s, bare.as_ref());
-    if args.kind == BenchKind::Lockstep && args.nodes == NodeImpl::Real && s.timing.exchanges_per_s > 0.0 {
-        let scenario = hmc_messages::scenario::Scenario::load(None, &run.overrides).map_err(|e| anyhow!("{e}"))?;
-        let b = crate::breakdown::measure(&scenario, BREAKDOWN_WARM_UP, BREAKDOWN_EXCHANGES)?;
-        crate::breakdown::print(&b, 1e6 / s.timing.exchanges_per_s, bare.as_ref().map(|b| b.p50_us));
+    if let Some(b) = breakdown.as_ref().filter(|_| s.timing.exchanges_per_s > 0.0) {
+        crate::breakdown::print(b, 1e6 / s.timing.exchanges_per_s, bare.as_ref().map(|b| b.p50_us));
     }
     if !out.success() {
         bail!("the benchmark run did not finish cleanly (failed nodes: {:?})", out.failed);

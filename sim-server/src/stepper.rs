@@ -765,6 +765,11 @@ impl Stepper {
             run.lockstep_timeout
         });
         let on_loss = run.on_node_loss;
+        // An in-process node that failed answering this state will not answer it: say why now, not after
+        // the timeout as a silent node.
+        if let Some(e) = self.local_failure.take() {
+            return Err(Halt::Fail(e));
+        }
         let shown = if first { RunState::Idle } else { RunState::Running };
         let before = self.stats.snapshot();
         let mut deadline = Instant::now() + timeout;
