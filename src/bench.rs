@@ -42,9 +42,10 @@ pub struct BenchArgs {
     /// Run without the recorder.
     #[arg(long)]
     pub no_recorder: bool,
-    /// More scenario overrides (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub overrides: Vec<String>,
+    /// The scenario (`--scenario`, `--set`): laid over the reference, then the benchmark's own keys (duration,
+    /// pacing), then the `--set`s again so that they win.
+    #[command(flatten)]
+    pub scenario: hmc_messages::scenario::ScenarioArgs,
     /// Wall time of the bare Zenoh ping-pong measured before the run [s] (0: skip it).
     #[arg(long, default_value_t = 10.0)]
     pub bare_seconds: f64,
@@ -74,8 +75,8 @@ pub struct BareRoundTrip {
 
 /// Size of a plant-state payload of the scenario as sent mid-run (after the breakdown's warm-up of the
 /// in-process co-simulation: the initial state at rest, with its many zeros, encodes ≈ 40 % shorter).
-fn plant_state_payload(overrides: &[String]) -> Result<usize> {
-    let scenario = hmc_messages::scenario::Scenario::load(None, overrides).map_err(|e| anyhow!("{e}"))?;
+fn plant_state_payload(args: &hmc_messages::scenario::ScenarioArgs) -> Result<usize> {
+    let scenario = args.load().map_err(|e| anyhow!("{e}"))?;
     Ok(crate::breakdown::measure(&scenario, BREAKDOWN_WARM_UP, 1)?.state_bytes)
 }
 
@@ -189,7 +190,7 @@ fn print_bare(b: &BareRoundTrip) {
 pub async fn run(args: BenchArgs) -> Result<()> {
     // The lockstep breakdown's in-process exchanges also give the mid-run state's size for the bare ping.
     let breakdown = if args.kind == BenchKind::Lockstep && args.nodes == NodeImpl::Real {
-        let scenario = hmc_messages::scenario::Scenario::load(None, &args.overrides).map_err(|e| anyhow!("{e}"))?;
+        let scenario = args.scenario.load().map_err(|e| anyhow!("{e}"))?;
         Some(crate::breakdown::measure(&scenario, BREAKDOWN_WARM_UP, BREAKDOWN_EXCHANGES)?)
     } else {
         None
@@ -197,7 +198,7 @@ pub async fn run(args: BenchArgs) -> Result<()> {
     let bare = if args.bare_seconds > 0.0 || args.kind == BenchKind::Bare {
         let payload = match &breakdown {
             Some(b) => b.state_bytes,
-            None => plant_state_payload(&args.overrides)?,
+            None => plant_state_payload(&args.scenario)?,
         };
         let b = bare_round_trip(payload, Duration::from_secs_f64(args.bare_seconds.max(1.0))).await?;
         print_bare(&b);
@@ -216,11 +217,10 @@ pub async fn run(args: BenchArgs) -> Result<()> {
             "run.exchange_interval=0.01".into(),
         ]);
     }
-    overrides.extend(args.overrides.iter().cloned());
+    overrides.extend(args.scenario.overrides.iter().cloned());
     let dir = std::env::temp_dir().join(format!("hmc-bench-{}", std::process::id()));
     let run = RunArgs {
-        scenario: None,
-        overrides,
+        scenario: hmc_messages::scenario::ScenarioArgs { file: args.scenario.file.clone(), overrides },
         external_controller: false,
         require: Vec::new(),
         no_recorder: args.no_recorder,

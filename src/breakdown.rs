@@ -80,6 +80,7 @@ pub fn measure(scenario: &Scenario, warm_up: usize, exchanges: usize) -> Result<
         pacing: "lockstep".into(),
         scenario_toml: String::new(),
         scenario_source: "args".into(),
+        extra: Default::default(),
     };
     let mut sink =
         hmc_recordings::McapSink::create(&dir.join("breakdown.mcap"), &topics, &info, Duration::from_secs(1))?;
@@ -116,7 +117,7 @@ pub fn measure(scenario: &Scenario, warm_up: usize, exchanges: usize) -> Result<
         let st2: PlantState = decode(&bytes).map_err(|e| anyhow!("state {k}: {e}"))?;
         time(&mut sum.state_decode, t, on);
         let t = Instant::now();
-        let command = controller.update(&st2);
+        let command = controller.update(&st2, Some(&loads));
         time(&mut sum.controller_compute, t, on);
         let t = Instant::now();
         let command_bytes = command.as_ref().map(encode);

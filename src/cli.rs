@@ -51,12 +51,8 @@ pub enum Cmd {
     },
     /// Print the effective scenario (file + overrides) as TOML, every key.
     Scenario {
-        /// Scenario TOML file (default: the embedded reference scenario).
-        #[arg(long, value_name = "FILE.toml")]
-        scenario: Option<PathBuf>,
-        /// Override one key (repeatable).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        overrides: Vec<String>,
+        #[command(flatten)]
+        scenario: hmc_messages::scenario::ScenarioArgs,
     },
     /// Export the plant with its wind model as an FMI 3.0 co-simulation FMU (see docs/fmi.md).
     ExportFmu(crate::export_fmu::ExportFmuArgs),
@@ -125,9 +121,8 @@ pub async fn dispatch(cmd: Cmd) -> Result<ExitCode> {
             hmc_live_bridge::run(a).await
         }
         Cmd::Schemas { dir } => write_schemas(&dir),
-        Cmd::Scenario { scenario, overrides } => {
-            let s = hmc_messages::scenario::Scenario::load(scenario.as_deref(), &overrides)
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
+        Cmd::Scenario { scenario } => {
+            let s = scenario.load().map_err(|e| anyhow::anyhow!("{e}"))?;
             print!("{}", s.to_toml());
             Ok(())
         }

@@ -12,7 +12,6 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use hmc_messages::scenario::wind::WindModel;
-use hmc_messages::scenario::Scenario;
 use hmc_plant_fmu::FmiVersion;
 
 /// Arguments of `hmc export-fmu`.
@@ -21,12 +20,8 @@ pub struct ExportFmuArgs {
     /// The FMU to write (overwritten).
     #[arg(value_name = "OUT.fmu")]
     pub output: PathBuf,
-    /// Scenario TOML file (default: the embedded reference scenario).
-    #[arg(long, value_name = "FILE.toml")]
-    pub scenario: Option<PathBuf>,
-    /// Override one scenario key (repeatable), e.g. `--set run.duration=60`.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub overrides: Vec<String>,
+    #[command(flatten)]
+    pub scenario: hmc_messages::scenario::ScenarioArgs,
     /// FMI version of the FMU: 3 (default) or 2 (for importers without FMI 3.0, e.g. libcosim).
     #[arg(long, value_name = "2|3", default_value_t = 3, value_parser = clap::value_parser!(u8).range(2..=3))]
     pub fmi_version: u8,
@@ -45,7 +40,7 @@ fn default_library() -> Result<PathBuf> {
 /// Write the FMU and print what it holds.
 pub fn run(a: ExportFmuArgs) -> Result<()> {
     let version = if a.fmi_version == 2 { FmiVersion::V2 } else { FmiVersion::V3 };
-    let mut s = Scenario::load(a.scenario.as_deref(), &a.overrides).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut s = a.scenario.load().map_err(|e| anyhow::anyhow!("{e}"))?;
     let library = match &a.library {
         Some(l) => l.clone(),
         None => default_library()?,

@@ -61,15 +61,13 @@ impl LocalNodes for InProcessNodes {
         let mut out = LocalAnswers::default();
         if let Some(w) = self.wind.as_mut() {
             if let Some(a) = w.answer(state).map_err(|e| format!("{e:#}"))? {
-                // As controller-node: the loads of step k before the update of state k.
-                if let Some(c) = self.controller.as_mut() {
-                    c.on_wind_loads(&a.loads);
-                }
                 out.wind = Some((a.hub_motion, a.loads, a.hub_wind));
             }
         }
+        // As controller-node: the loads of step k with the state k.
+        let loads = out.wind.as_ref().map(|(_, l, _)| l);
         if let Some(c) = self.controller.as_mut() {
-            out.command = c.update(state).map(|mut cmd| {
+            out.command = c.update(state, loads).map(|mut cmd| {
                 cmd.seq = self.seq;
                 self.seq += 1;
                 cmd

@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, bail, Context, Result};
 use hmc_messages::scenario::controller::ControllerKind;
-use hmc_messages::scenario::Scenario;
+use hmc_messages::scenario::ScenarioArgs;
 use hmc_messages::{Pacing, RunState, Status};
 
 /// Which implementation runs a node.
@@ -31,12 +31,8 @@ pub enum NodeImpl {
 /// Arguments of `hmc run` (and of plain `hmc`).
 #[derive(Debug, Clone, clap::Args)]
 pub struct RunArgs {
-    /// Scenario TOML file (default: the embedded reference scenario).
-    #[arg(long, value_name = "FILE.toml")]
-    pub scenario: Option<PathBuf>,
-    /// Override one scenario key, e.g. `--set run.duration=60` (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub overrides: Vec<String>,
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
     /// Start every node but the controller and wait for an external one on `controller/command`
     /// (sets `controller.kind = "external"`; see docs/controller-contract.md). The run starts when it has
     /// answered state 0 (within `run.startup_timeout`), in lockstep and in real time.
@@ -232,12 +228,12 @@ impl Drop for Children {
 
 /// Launch a run and wait for it.
 pub async fn launch(args: &RunArgs) -> Result<LaunchOutcome> {
-    let mut overrides = args.overrides.clone();
+    let mut scenario_args = args.scenario.clone();
     if args.external_controller {
-        overrides.push("controller.kind=\"external\"".into());
+        scenario_args.overrides.push("controller.kind=\"external\"".into());
     }
     // Validate here, once, with a clear error, before starting anything.
-    let scenario = Scenario::load(args.scenario.as_deref(), &overrides).map_err(|e| anyhow!("{e}"))?;
+    let scenario = scenario_args.load().map_err(|e| anyhow!("{e}"))?;
     let run_id = args.run_id.clone().unwrap_or_else(|| default_run_id(&scenario.run.name));
     if run_id.is_empty() || !run_id.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
         bail!("run id `{run_id}` must be ASCII letters, digits, '-' or '_' (it is a topic segment and a file name)");
@@ -247,17 +243,19 @@ pub async fn launch(args: &RunArgs) -> Result<LaunchOutcome> {
         None => free_port()?,
     };
     let endpoint = format!("tcp/127.0.0.1:{port}");
-    let mut common = vec!["--run".to_string(), run_id.clone(), "--log".into(), args.log.clone()];
-    match &args.zenoh_config {
-        Some(cfg) => common.extend(["--zenoh-config".into(), cfg.display().to_string()]),
-        None => common.extend(["--endpoint".into(), endpoint.clone()]),
+    // Every node gets the same Zenoh, run, scenario and log arguments.
+    let common = hmc_bus::CommonArgs {
+        zenoh: hmc_bus::ZenohArgs {
+            endpoint: endpoint.clone(),
+            mode: None,
+            zenoh_config: args.zenoh_config.clone(),
+            run: Some(run_id.clone()),
+            prefix: None,
+        },
+        scenario_args,
+        log: args.log.clone(),
     }
-    if let Some(s) = &args.scenario {
-        common.extend(["--scenario".into(), s.display().to_string()]);
-    }
-    for o in &overrides {
-        common.extend(["--set".into(), o.clone()]);
-    }
+    .to_argv();
     let summary = std::env::temp_dir().join(format!("hmc-{run_id}-{}-status.json", std::process::id()));
     let _ = std::fs::remove_file(&summary);
     let recording = (!args.no_recorder)

@@ -6,12 +6,11 @@
 
 use crate::common;
 
-use std::cell::RefCell;
 use std::path::Path;
 use std::time::Duration;
 
 use hmc_messages::scenario::Scenario;
-use hmc_messages::{PlantState, WindLoads};
+use hmc_messages::PlantState;
 
 #[test]
 fn the_feed_forward_controller_gives_the_same_states_over_zenoh_as_in_process() {
@@ -43,22 +42,13 @@ fn the_feed_forward_controller_gives_the_same_states_over_zenoh_as_in_process() 
     let aero = hmc_wind::Aero::from_scenario(&s).unwrap();
     let mut controller = hmc_control::from_scenario(&s).unwrap();
     assert!(controller.uses_wind_loads());
-    let loads = RefCell::new(None::<WindLoads>);
     let mut states: Vec<PlantState> = Vec::new();
-    hmc_plant::runner::run(
+    hmc_plant::runner::run_closed_loop(
         &model,
-        |st| {
-            let l = aero.loads(&field, st);
-            *loads.borrow_mut() = Some(l.clone());
-            l
-        },
-        |st| {
-            if let Some(l) = loads.borrow_mut().take() {
-                controller.on_wind_loads(&l);
-            }
-            controller.update(st)
-        },
-        |st| states.push(st.clone()),
+        |_, _| None,
+        |st| aero.loads(&field, st),
+        |st, l| controller.update(st, Some(l)),
+        |x| states.push(x.state.clone()),
     )
     .unwrap();
 

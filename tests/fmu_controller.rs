@@ -183,7 +183,7 @@ fn reference() -> &'static Reference {
             &model,
             |st| aero.loads(&field, st),
             |st| {
-                let c = controller.update(st);
+                let c = controller.update(st, None);
                 commands.extend(c.clone());
                 c
             },

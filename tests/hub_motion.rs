@@ -171,6 +171,7 @@ fn rewrite_hub(src: &Path, dst: &Path, mut edit: impl FnMut(HubMotion) -> Option
         pacing: meta("run", "pacing"),
         scenario_toml: meta("scenario", "toml"),
         scenario_source: meta("scenario", "source"),
+        extra: Default::default(),
     };
     let topics = hmc_messages::Topics::for_run(&run_id);
     let mut sink = McapSink::create(dst, &topics, &info, std::time::Duration::from_secs(1)).expect("create copy");

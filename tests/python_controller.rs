@@ -62,7 +62,7 @@ fn python_controller_matches_the_rust_controller_step_by_step() -> Result<()> {
     let scenario = Scenario::default();
     let states = synthetic_states(3000);
     let mut rust = from_scenario(&scenario)?;
-    let expected: Vec<_> = states.iter().map(|s| rust.update(s).expect("the hmc controller answers")).collect();
+    let expected: Vec<_> = states.iter().map(|s| rust.update(s, None).expect("the hmc controller answers")).collect();
     // The script takes the very [controller] section the Rust controller used.
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("pyctl-{}", std::process::id()));
     std::fs::create_dir_all(&dir)?;

@@ -61,18 +61,18 @@ pub struct ZenohArgs {
     pub prefix: Option<String>,
 }
 
+/// `--scenario` / `--set`, declared once (in `hmc-messages`, feature `cli`, so Zenoh-free commands use it too).
+pub use hmc_messages::scenario::ScenarioArgs;
+
 /// Arguments every node flattens in.
 #[derive(Debug, Clone, clap::Args)]
 pub struct CommonArgs {
     /// Zenoh and topic arguments.
     #[command(flatten)]
     pub zenoh: ZenohArgs,
-    /// Scenario TOML file (default: the embedded reference scenario).
-    #[arg(long, value_name = "FILE.toml")]
-    pub scenario: Option<PathBuf>,
-    /// Override one scenario key, e.g. `--set wind.mean_speed=12` (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub overrides: Vec<String>,
+    /// `--scenario` and `--set` (the one declaration, shared with the Zenoh-free commands).
+    #[command(flatten)]
+    pub scenario_args: ScenarioArgs,
     /// Log filter (tracing EnvFilter syntax), e.g. `info` or `hmc=debug`.
     #[arg(long, env = "HMC_LOG", default_value = "info")]
     pub log: String,
@@ -81,7 +81,15 @@ pub struct CommonArgs {
 impl CommonArgs {
     /// Load the scenario (file or embedded default) with the overrides applied.
     pub fn scenario(&self) -> Result<Scenario> {
-        Scenario::load(self.scenario.as_deref(), &self.overrides).map_err(|e| anyhow!("{e}"))
+        self.scenario_args.load().map_err(|e| anyhow!("{e}"))
+    }
+
+    /// The same arguments as a node's command line: what the launcher passes to every node it starts.
+    pub fn to_argv(&self) -> Vec<String> {
+        let mut argv = self.zenoh.to_argv();
+        argv.extend(self.scenario_args.to_argv());
+        argv.extend(["--log".to_string(), self.log.clone()]);
+        argv
     }
     /// Topic keys of the run: `--prefix`, else `hmc/<--run>`, else `hmc/<scenario run.name>`.
     pub fn topics(&self, scenario: &Scenario) -> Topics {
@@ -90,6 +98,28 @@ impl CommonArgs {
 }
 
 impl ZenohArgs {
+    /// The same arguments as a node's command line (`--endpoint` is left out when a config file is given:
+    /// the file names the endpoints).
+    pub fn to_argv(&self) -> Vec<String> {
+        let mut argv = Vec::new();
+        match &self.zenoh_config {
+            Some(cfg) => argv.extend(["--zenoh-config".to_string(), cfg.display().to_string()]),
+            None => argv.extend(["--endpoint".to_string(), self.endpoint.clone()]),
+        }
+        if let Some(m) = self.mode {
+            argv.extend([
+                "--mode".to_string(),
+                clap::ValueEnum::to_possible_value(&m).map(|v| v.get_name().to_string()).unwrap_or_default(),
+            ]);
+        }
+        for (flag, v) in [("--run", &self.run), ("--prefix", &self.prefix)] {
+            if let Some(v) = v {
+                argv.extend([flag.to_string(), v.clone()]);
+            }
+        }
+        argv
+    }
+
     /// Topic keys: `--prefix`, else `hmc/<--run>`, else `hmc/<default_run>`.
     pub fn topics(&self, default_run: &str) -> Topics {
         match (&self.prefix, &self.run) {
@@ -524,8 +554,8 @@ impl NodeHandle {
     }
 }
 
-/// `NodeStatus.seq` of the status a node publishes as it closes (the recorder waits for it).
-pub const FINAL_STATUS_SEQ: u64 = u64::MAX;
+/// `NodeStatus.seq` of the status a node publishes as it closes (defined with the contract).
+pub use hmc_messages::FINAL_STATUS_SEQ;
 
 /// Time a closing node leaves its final status to leave the machine before the session closes [ms].
 pub const FINAL_STATUS_GRACE_MS: u64 = 100;

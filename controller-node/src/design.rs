@@ -12,7 +12,6 @@ use std::path::{Path, PathBuf};
 use anyhow::{anyhow, Context, Result};
 use hmc_control::design::models::{LinearParams, ModelKind};
 use hmc_control::design::{LoopAnalysis, PidGains, StateSpace};
-use hmc_messages::scenario::Scenario;
 
 /// Arguments of `hmc design`.
 #[derive(Debug, Clone, clap::Args)]
@@ -43,12 +42,10 @@ pub struct DesignArgs {
     /// Print the audit against the study's tables 3.5, 3.8, 3.11, 3.14, 3.17 (issue #13) instead.
     #[arg(long)]
     pub audit: bool,
-    /// Take the XY-table and gyroscope gains from this scenario's `[controller]` section.
-    #[arg(long, value_name = "FILE.toml")]
-    pub scenario: Option<PathBuf>,
-    /// Scenario override `key=value` (implies using the scenario's gains), repeatable.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub overrides: Vec<String>,
+    /// `--scenario FILE.toml` / `--set KEY=VALUE`: when either is given, the XY-table and gyroscope gains come
+    /// from that scenario's `[controller]` section (and its plant), not from the study's tables.
+    #[command(flatten)]
+    pub scenario: hmc_messages::scenario::ScenarioArgs,
     /// Lowest frequency of the Bode grid [Hz].
     #[arg(long, default_value_t = 1e-4)]
     pub f_min: f64,
@@ -141,11 +138,8 @@ pub fn analyse(args: &DesignArgs) -> Result<Vec<ModelReport>> {
             anyhow!("unknown model {:?}: use one of all, {}", args.model, ModelKind::ALL.map(|m| m.name()).join(", "))
         })?]
     };
-    let scenario = if args.scenario.is_some() || !args.overrides.is_empty() {
-        Some(Scenario::load(args.scenario.as_deref(), &args.overrides).map_err(|e| anyhow!("{e}"))?)
-    } else {
-        None
-    };
+    let scenario =
+        if args.scenario.is_given() { Some(args.scenario.load().map_err(|e| anyhow!("{e}"))?) } else { None };
     if !(args.n >= 1.0) {
         return Err(anyhow!("--n = {} must be ≥ 1 (or inf)", args.n));
     }

@@ -41,7 +41,7 @@ pub async fn run(args: ControllerNodeArgs) -> Result<()> {
     let scenario = args.common.scenario()?;
     let topics = args.common.topics(&scenario);
     let mut controller = match from_scenario(&scenario) {
-        Ok(c) => NodeController::Lib(c),
+        Ok(c) => NodeController::Lib(c, None),
         Err(ControlError::Fmu) => NodeController::Fmu(
             fmu::FmuWorker::start(&scenario)
                 .await
@@ -191,32 +191,34 @@ struct StepTiming {
 
 /// The controller the node runs: a library controller, or an FMU on its own thread.
 enum NodeController {
-    Lib(Box<dyn hmc_control::Controller>),
+    /// A library controller and the `wind/loads` received since its last update (passed with the next state).
+    Lib(Box<dyn hmc_control::Controller>, Option<hmc_messages::WindLoads>),
     Fmu(fmu::FmuWorker),
 }
 
 impl NodeController {
     fn id(&self) -> &str {
         match self {
-            NodeController::Lib(c) => c.id(),
+            NodeController::Lib(c, _) => c.id(),
             NodeController::Fmu(f) => f.id(),
         }
     }
 
     fn uses_wind_loads(&self) -> bool {
-        matches!(self, NodeController::Lib(c) if c.uses_wind_loads())
+        matches!(self, NodeController::Lib(c, _) if c.uses_wind_loads())
     }
 
     fn on_wind_loads(&mut self, loads: &hmc_messages::WindLoads) {
-        if let NodeController::Lib(c) = self {
-            c.on_wind_loads(loads);
+        if let NodeController::Lib(_, fresh) = self {
+            *fresh = Some(loads.clone());
         }
     }
 
     async fn reset(&mut self) -> Result<(), fmu::FmuError> {
         match self {
-            NodeController::Lib(c) => {
+            NodeController::Lib(c, fresh) => {
                 c.reset();
+                *fresh = None;
                 Ok(())
             }
             NodeController::Fmu(f) => f.reset().await,
@@ -235,7 +237,7 @@ async fn answer(
     timing: &StepTiming,
 ) -> Result<()> {
     let command = match controller {
-        NodeController::Lib(c) => c.update(state),
+        NodeController::Lib(c, fresh) => c.update(state, fresh.take().as_ref()),
         NodeController::Fmu(f) => match f.update(state).await {
             Ok(a) => {
                 if timing.real_time && a.elapsed.as_secs_f64() > timing.interval {

@@ -562,6 +562,10 @@ pub struct Heartbeat {
     pub uptime: f64,
 }
 
+/// `NodeStatus.seq` of the status a node publishes as it closes (the recorder waits for it; a jump to it is
+/// not a gap).
+pub const FINAL_STATUS_SEQ: u64 = u64::MAX;
+
 /// Topic `node/<name>/status`: counters of any node (wind-node, controller-node, recorder, bridge).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]

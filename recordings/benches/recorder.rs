@@ -119,6 +119,7 @@ fn main() -> anyhow::Result<()> {
         pacing: "lockstep".into(),
         scenario_toml: scenario.to_toml(),
         scenario_source: "args".into(),
+        extra: Default::default(),
     };
     let bytes: u64 = payloads.iter().map(|(_, p)| p.len() as u64).sum();
     let mut best = f64::INFINITY;

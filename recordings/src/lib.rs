@@ -2,7 +2,8 @@
 //!
 //! Everything that crosses Zenoh in a run is recorded into one MCAP file (`runs/<run id>.mcap` by default),
 //! so that a run can be inspected in Foxglove, replayed to a new controller, re-simulated exactly and
-//! summarised as the study's tables and figures. See `docs/recordings.md`.
+//! summarised as the study's tables and figures. See `docs/recordings.md`. This crate is the Zenoh side; the
+//! format (write, read, info, KPIs) is [`hmc_mcap`], which opens a recording without Zenoh.
 //!
 //! - [`record`] (`hmc recorder`): subscribes to `<prefix>/**`; one channel per key expression, message
 //!   encoding `json`, schema encoding `jsonschema` with the schemas generated from `hmc-messages`; log time
@@ -13,21 +14,18 @@
 //! - [`info`] (`hmc info`): topics, counts, rates, duration, gaps.
 //! - [`report`] (`hmc report`): the KPIs ([`kpi`]) as a table like the study's table 5.2, figures, Markdown.
 
-pub mod info;
-pub mod kpi;
-pub mod read;
 pub mod record;
 pub mod replay;
 pub mod report;
 pub mod resim;
-pub mod scan;
-pub mod sink;
 
-pub use info::{info, InfoArgs, RecordingInfo};
-pub use kpi::{kpis_from_mcap, Kpis};
-pub use read::Recording;
+// The format itself (write, read, info, KPIs) is the Zenoh-free `hmc-mcap`; its modules are re-exported here
+// so that `hmc_recordings::read::Recording` and the like keep their paths (`info` is both the module and its
+// function, `hmc info`).
+pub use hmc_mcap::McapSink;
+pub use hmc_mcap::{info, kpi, read, scan, sink};
+pub use hmc_mcap::{kpis_from_mcap, InfoArgs, Kpis, Recording, RecordingInfo};
 pub use record::{record, record_run, record_run_with, record_with, RecordArgs, RecordSummary, RecordTap};
 pub use replay::{replay, replay_run, ReplayArgs, ReplaySummary};
 pub use report::{report, ReportArgs, ReportOutput};
 pub use resim::{resim, ResimArgs, ResimOutcome};
-pub use sink::McapSink;

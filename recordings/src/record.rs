@@ -192,6 +192,7 @@ pub async fn record_run_with(args: RecordArgs, tap: Option<Box<dyn RecordTap>>) 
             .unwrap_or_default(),
         scenario_toml: scenario.to_toml(),
         scenario_source: source.to_string(),
+        extra: Default::default(),
     };
     let sink = McapSink::open(&path, &topics, &run, Duration::from_secs_f64(args.flush_interval), existing)?;
     tracing::info!(file = %path.display(), prefix = topics.prefix(), "recording");

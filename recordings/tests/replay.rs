@@ -24,6 +24,7 @@ fn synthetic(path: &Path, span: f64) -> u64 {
         pacing: "real_time".into(),
         scenario_toml: hmc_messages::scenario::Scenario::default().to_toml(),
         scenario_source: "args".into(),
+        extra: Default::default(),
     };
     let mut sink = McapSink::create(path, &topics, &info, Duration::from_millis(500)).unwrap();
     let t0 = 1_700_000_000_000_000_000u64;

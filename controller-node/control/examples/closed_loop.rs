@@ -11,36 +11,36 @@
 
 use std::fmt::Write as _;
 
+use hmc_mcap::kpi::Kpis;
 use hmc_messages::scenario::controller::ControllerKind;
 use hmc_messages::scenario::plant::Configuration;
 use hmc_messages::scenario::Scenario;
 use hmc_messages::PlantState;
 
-#[derive(Debug, Default, Clone)]
+/// One run: the study's KPIs (`hmc_mcap::kpi`, the implementation behind `hmc report` and the studies) and
+/// the diagnostics this example prints beside them.
 struct Kpi {
-    max_radial: f64,
-    /// Largest |e_x| and |e_z| (the radial error's two components) and the time of the largest radial error.
-    max_ex: f64,
-    max_ez: f64,
-    t_max_radial: f64,
-    /// Smallest tugger tension [N] and largest |blade yaw| [rad].
-    min_tugger: f64,
-    max_yaw: f64,
-    max_axial: f64,
-    max_root_speed: f64,
-    max_gyro_angle: f64,
-    stroke_min: [f64; 3],
-    stroke_max: [f64; 3],
-    max_force: [f64; 3],
-    clamped: u64,
-    stroke_limited: u64,
-    force_limited: u64,
-    mean_power: f64,
-    samples: u64,
+    kpis: Kpis,
+    diag: Diagnostics,
     wall_s: f64,
 }
 
-impl Kpi {
+/// What the KPIs do not hold: the radial error's two components, when its maximum happened, the blade yaw
+/// and the peak force of each XY cylinder.
+#[derive(Debug, Default, Clone)]
+struct Diagnostics {
+    /// Largest |e_x| and |e_z| [m] and the time of the largest radial error [s].
+    max_ex: f64,
+    max_ez: f64,
+    max_radial: f64,
+    t_max_radial: f64,
+    /// Largest |blade yaw| [rad].
+    max_yaw: f64,
+    /// Peak |F| of the x and y cylinders [N].
+    max_force_xy: [f64; 2],
+}
+
+impl Diagnostics {
     fn add(&mut self, s: &PlantState, skip: f64) {
         if std::env::var_os("HMC_TRACE").is_some()
             && s.step % std::env::var("HMC_TRACE_EVERY").ok().and_then(|v| v.parse().ok()).unwrap_or(100u64) == 0
@@ -64,38 +64,21 @@ impl Kpi {
                 if s.flags.command_clamped { "C" } else { "" },
             );
         }
-        if s.sim_time < skip {
+        // The same window as the KPIs' (hmc_mcap::kpi: sim_time + 1e-9 ≥ skip).
+        if s.sim_time + 1e-9 < skip {
             return;
         }
         let r = &s.blade_root;
         if r.radial_error > self.max_radial {
+            self.max_radial = r.radial_error;
             self.t_max_radial = s.sim_time;
         }
-        self.max_radial = self.max_radial.max(r.radial_error);
         self.max_ex = self.max_ex.max(r.error[0].abs());
         self.max_ez = self.max_ez.max(r.error[2].abs());
-        let tug = s.lines.tuggers[0].min(s.lines.tuggers[1]);
-        self.min_tugger = if self.samples == 0 { tug } else { self.min_tugger.min(tug) };
         self.max_yaw = self.max_yaw.max(s.bodies.blade.euler[2].abs());
-        self.max_axial = self.max_axial.max(r.axial_error);
-        let v = r.velocity;
-        self.max_root_speed = self.max_root_speed.max((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt());
-        let a = &s.actuators;
-        self.max_gyro_angle = self.max_gyro_angle.max(a.gyroscope.angle.abs());
-        for (i, c) in [&a.xy_table[0], &a.xy_table[1], &a.cog_shift].into_iter().enumerate() {
-            if self.samples == 0 {
-                self.stroke_min[i] = c.stroke;
-                self.stroke_max[i] = c.stroke;
-            }
-            self.stroke_min[i] = self.stroke_min[i].min(c.stroke);
-            self.stroke_max[i] = self.stroke_max[i].max(c.stroke);
-            self.max_force[i] = self.max_force[i].max(c.force.abs());
+        for i in 0..2 {
+            self.max_force_xy[i] = self.max_force_xy[i].max(s.actuators.xy_table[i].force.abs());
         }
-        self.clamped += s.flags.command_clamped as u64;
-        self.stroke_limited += s.flags.stroke_limit as u64;
-        self.force_limited += s.flags.force_limit as u64;
-        self.mean_power += a.total_power;
-        self.samples += 1;
     }
 }
 
@@ -104,13 +87,12 @@ fn run(s: &Scenario, skip: f64) -> anyhow::Result<Kpi> {
     let field = hmc_wind::WindField::from_scenario(s).map_err(|e| anyhow::anyhow!("{e}"))?;
     let aero = hmc_wind::Aero::from_scenario(s).map_err(|e| anyhow::anyhow!("{e}"))?;
     let mut controller = hmc_control::from_scenario(s)?;
-    let mut kpi = Kpi::default();
+    let mut kpis = Kpis::new(skip);
+    let mut diag = Diagnostics::default();
     let t0 = std::time::Instant::now();
     let trace = std::env::var_os("HMC_TRACE").is_some();
-    let last_loads = std::cell::RefCell::new(None::<hmc_messages::WindLoads>);
     let wind = |st: &PlantState| {
         let l = aero.loads(&field, st);
-        *last_loads.borrow_mut() = Some(l.clone());
         if trace && st.step % 100 == 0 {
             eprintln!(
                 "wind t {:6.1} F [{:+.0} {:+.0} {:+.0}] M [{:+.0} {:+.0} {:+.0}]",
@@ -120,18 +102,18 @@ fn run(s: &Scenario, skip: f64) -> anyhow::Result<Kpi> {
         l
     };
     // The wind loads of step k reach the controller with plant state k, as in lockstep.
-    let control = |st: &PlantState| {
-        if let Some(l) = last_loads.borrow_mut().take() {
-            controller.on_wind_loads(&l);
-        }
-        controller.update(st)
-    };
-    hmc_plant::runner::run(&model, wind, control, |st| kpi.add(st, skip)).map_err(|e| anyhow::anyhow!("{e}"))?;
-    kpi.wall_s = t0.elapsed().as_secs_f64();
-    if kpi.samples > 0 {
-        kpi.mean_power /= kpi.samples as f64;
-    }
-    Ok(kpi)
+    hmc_plant::runner::run_closed_loop(
+        &model,
+        |_, _| None,
+        wind,
+        |st, l| controller.update(st, Some(l)),
+        |x| {
+            kpis.push(x.state, x.loads);
+            diag.add(x.state, skip);
+        },
+    )
+    .map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok(Kpi { kpis: kpis.finish(), diag, wall_s: t0.elapsed().as_secs_f64() })
 }
 
 fn main() -> anyhow::Result<()> {
@@ -174,46 +156,47 @@ fn main() -> anyhow::Result<()> {
         }
         h.controller.kind = ControllerKind::Hmc;
         let kh = run(&h, skip)?;
-        let red_rad = 100.0 * (1.0 - kh.max_radial / kb.max_radial);
-        let red_ax = 100.0 * (1.0 - kh.max_axial / kb.max_axial);
+        let red_rad = 100.0 * (1.0 - kh.kpis.radial_error.max / kb.kpis.radial_error.max);
+        let red_ax = 100.0 * (1.0 - kh.kpis.axial_error.max / kb.kpis.axial_error.max);
         worst_rad = worst_rad.min(red_rad);
         worst_ax = worst_ax.min(red_ax);
-        worst_gyro = worst_gyro.max(kh.max_gyro_angle.to_degrees());
-        let range = |i: usize| kh.stroke_max[i] - kh.stroke_min[i];
+        worst_gyro = worst_gyro.max(kh.kpis.gyro_angle.max.to_degrees());
+        let stroke = [&kh.kpis.xy_stroke[0], &kh.kpis.xy_stroke[1], &kh.kpis.cog_stroke];
+        let range = |i: usize| stroke[i].range();
         let _ = writeln!(
             table,
             "| {seed} | {:.1} | {:.1} | {red_rad:.1} % | {:.1} | {:.1} | {red_ax:.1} % | {:.1} | {:.3} / {:.3} / {:.3} | {:.1} / {:.1} / {:.1} | {} / {} / {} | {:.2} |",
-            kb.max_radial * 1e3,
-            kh.max_radial * 1e3,
-            kb.max_axial * 1e3,
-            kh.max_axial * 1e3,
-            kh.max_gyro_angle.to_degrees(),
+            kb.kpis.radial_error.max * 1e3,
+            kh.kpis.radial_error.max * 1e3,
+            kb.kpis.axial_error.max * 1e3,
+            kh.kpis.axial_error.max * 1e3,
+            kh.kpis.gyro_angle.max.to_degrees(),
             range(0),
             range(1),
             range(2),
-            kh.max_force[0] / 1e3,
-            kh.max_force[1] / 1e3,
-            kh.max_force[2] / 1e3,
-            kh.clamped,
-            kh.stroke_limited,
-            kh.force_limited,
-            kh.mean_power / 1e3,
+            kh.diag.max_force_xy[0] / 1e3,
+            kh.diag.max_force_xy[1] / 1e3,
+            kh.kpis.cog_effort.max / 1e3,
+            kh.kpis.flags.command_clamped,
+            kh.kpis.flags.stroke_limit,
+            kh.kpis.flags.force_limit,
+            kh.kpis.total_power.mean / 1e3,
         );
         eprintln!(
             "seed {seed}: max |e_x| / |e_z| baseline {:.1} / {:.1} mm, HMC {:.1} / {:.1} mm (largest e_rad at t = {:.1} s); min tugger baseline {:.2} kN, HMC {:.2} kN; max |yaw| baseline {:.2}°, HMC {:.2}°",
-            kb.max_ex * 1e3,
-            kb.max_ez * 1e3,
-            kh.max_ex * 1e3,
-            kh.max_ez * 1e3,
-            kh.t_max_radial,
-            kb.min_tugger / 1e3,
-            kh.min_tugger / 1e3,
-            kb.max_yaw.to_degrees(),
-            kh.max_yaw.to_degrees()
+            kb.diag.max_ex * 1e3,
+            kb.diag.max_ez * 1e3,
+            kh.diag.max_ex * 1e3,
+            kh.diag.max_ez * 1e3,
+            kh.diag.t_max_radial,
+            kb.kpis.tugger_tension.min / 1e3,
+            kh.kpis.tugger_tension.min / 1e3,
+            kb.diag.max_yaw.to_degrees(),
+            kh.diag.max_yaw.to_degrees()
         );
         eprintln!(
             "seed {seed}: baseline {:.1} s wall, HMC {:.1} s wall for {duration} s simulated; strokes x [{:.3}, {:.3}] y [{:.3}, {:.3}] cog [{:.3}, {:.3}] m",
-            kb.wall_s, kh.wall_s, kh.stroke_min[0], kh.stroke_max[0], kh.stroke_min[1], kh.stroke_max[1], kh.stroke_min[2], kh.stroke_max[2]
+            kb.wall_s, kh.wall_s, stroke[0].min, stroke[0].max, stroke[1].min, stroke[1].max, stroke[2].min, stroke[2].max
         );
     }
     let limits = format!(

@@ -219,7 +219,7 @@ fn main() -> anyhow::Result<()> {
     let field = hmc_wind::WindField::from_scenario(&s).map_err(|e| anyhow::anyhow!("{e}"))?;
     let aero = hmc_wind::Aero::from_scenario(&s).map_err(|e| anyhow::anyhow!("{e}"))?;
     let mut controller = hmc_control::from_scenario(&s)?;
-    let op = hmc_plant::runner::run(&model, |st| aero.loads(&field, st), |st| controller.update(st), |_| {})
+    let op = hmc_plant::runner::run(&model, |st| aero.loads(&field, st), |st| controller.update(st, None), |_| {})
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     let obs = model.observe(&op);
     println!(

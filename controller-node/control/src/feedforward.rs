@@ -18,7 +18,7 @@
 //!
 //! and the HMC's PIDs ([`HmcController`]) stay as feedback on what is left (model error, the wind's force on
 //! the pendulum, the yaw the HMC cannot act on). The commands are the sums, clamped to the PID output
-//! limits and the gyroscope angle guard. The loads arrive through [`Controller::on_wind_loads`] (same step
+//! limits and the gyroscope angle guard. The loads arrive with the state, through [`Controller::update`] (same step
 //! in-process, same or previous step in the co-simulation); without them the controller is the HMC.
 //!
 //! Discretisation (exchange interval h): both filters by the bilinear (Tustin) transform, which keeps the
@@ -122,15 +122,15 @@ impl Controller for FeedForwardController {
         self.terms = (0.0, 0.0);
     }
 
-    fn on_wind_loads(&mut self, loads: &WindLoads) {
-        self.loads = Some(loads.clone());
-    }
-
     fn uses_wind_loads(&self) -> bool {
         true
     }
 
-    fn update(&mut self, state: &PlantState) -> Option<Command> {
+    fn update(&mut self, state: &PlantState, loads: Option<&WindLoads>) -> Option<Command> {
+        // Taken before the step guard: a restart (a step from the past) forgets them with the rest.
+        if let Some(l) = loads {
+            self.loads = Some(l.clone());
+        }
         if let Some((k, cmd)) = &self.last {
             if *k == state.step {
                 return Some(cmd.clone());
@@ -139,7 +139,7 @@ impl Controller for FeedForwardController {
                 self.reset();
             }
         }
-        let mut cmd = self.hmc.update(state)?;
+        let mut cmd = self.hmc.update(state, None)?;
         let m = &state.measurement;
         // Loads of this step (in-process runners) or of the previous one (a co-simulation node may see
         // `wind/loads` k only after `plant/state` k, since the wind node answers state k in parallel): a
@@ -211,7 +211,7 @@ mod tests {
         for k in 0..50 {
             let mut st = state(k);
             st.measurement.root_position[2] = HUB[2] - 0.01 * k as f64 / 50.0;
-            assert_eq!(ff.update(&st), hmc.update(&st));
+            assert_eq!(ff.update(&st, None), hmc.update(&st, None));
         }
     }
 
@@ -229,8 +229,7 @@ mod tests {
         let step_at = 100u64;
         let steps = step_at + (tc / 0.01) as u64;
         for k in 0..=steps {
-            ff.on_wind_loads(&loads(k, if k >= step_at { mx } else { 0.0 }));
-            ff.update(&state(k)).unwrap();
+            ff.update(&state(k), Some(&loads(k, if k >= step_at { mx } else { 0.0 }))).unwrap();
         }
         let (rate, shift) = ff.terms();
         let decay = (-1.0f64).exp();
@@ -274,8 +273,7 @@ mod tests {
                 if t > 20.0 {
                     worst = worst.max(residual.abs());
                 }
-                ff.on_wind_loads(&loads(k, m_w));
-                let cmd = ff.update(&state(k)).unwrap();
+                let cmd = ff.update(&state(k), Some(&loads(k, m_w))).unwrap();
                 // Speed loop, exact discretisation of 1/(τ s + 1) over h with the command held.
                 let a = (-h / tau).exp();
                 rate = a * rate + (1.0 - a) * cmd.gyro_rate;
@@ -297,16 +295,13 @@ mod tests {
         assert!((FeedForwardController::roll_moment(&l, &st) - 5.0).abs() < 1e-12);
         let s = scenario();
         let mut ff = FeedForwardController::new(&s).unwrap();
-        ff.on_wind_loads(&loads(1, 1e6));
-        ff.update(&state(3)).unwrap();
+        ff.update(&state(3), Some(&loads(1, 1e6))).unwrap();
         assert_eq!(ff.terms(), (0.0, 0.0), "loads of step 1 do not drive step 3");
         // The previous step's loads are used (the co-simulation's ordering), a future step's are not.
-        ff.on_wind_loads(&loads(3, 1e6));
-        ff.update(&state(4)).unwrap();
+        ff.update(&state(4), Some(&loads(3, 1e6))).unwrap();
         assert!(ff.terms().1 != 0.0, "loads of step 3 drive step 4");
         let mut ff = FeedForwardController::new(&s).unwrap();
-        ff.on_wind_loads(&loads(9, 1e6));
-        ff.update(&state(4)).unwrap();
+        ff.update(&state(4), Some(&loads(9, 1e6))).unwrap();
         assert_eq!(ff.terms(), (0.0, 0.0), "loads from a later step (a reset plant) are ignored");
     }
 

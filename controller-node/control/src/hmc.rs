@@ -17,7 +17,7 @@
 //!   anti-windup sees it as a limit).
 
 use hmc_messages::scenario::controller::{CogShiftInput, ControllerParams};
-use hmc_messages::{Command, PlantState, SCHEMA_VERSION};
+use hmc_messages::{Command, PlantState, WindLoads, SCHEMA_VERSION};
 
 use crate::step_guard::{Exchange, StepGuard};
 use crate::{ControlError, Controller, Pid};
@@ -122,7 +122,7 @@ impl Controller for HmcController {
         self.steps.reset();
     }
 
-    fn update(&mut self, state: &PlantState) -> Option<Command> {
+    fn update(&mut self, state: &PlantState, _loads: Option<&WindLoads>) -> Option<Command> {
         // A re-delivered state: the same command; a step from the past (a plant reset): start again bumpless.
         let Exchange::Step { dt, first, restart } = self.steps.begin(state.step) else { return self.steps.repeat() };
         if restart {
@@ -254,7 +254,7 @@ mod tests {
         let root = [HUB[0] - 0.05, HUB[1] + 0.02, HUB[2] - 0.03];
         let mut cmd = None;
         for k in 0..100 {
-            cmd = c.update(&state(k, root));
+            cmd = c.update(&state(k, root), None);
         }
         let cmd = cmd.unwrap();
         assert!(cmd.xy_table[0] > 0.0, "+x error ⇒ +x stroke: {cmd:?}");
@@ -278,7 +278,7 @@ mod tests {
         let (exy, _, _) = c.errors(&s);
         // R₃(90°) maps +x^G to −y^h: e = (0.05, 0) in G is (0, −0.05) in H.
         assert!(exy[0].abs() < 1e-12 && (exy[1] + 0.05).abs() < 1e-12, "{exy:?}");
-        assert!(c.update(&s).is_some());
+        assert!(c.update(&s, None).is_some());
     }
 
     #[test]
@@ -289,7 +289,7 @@ mod tests {
         let mut last = None;
         for k in 0..500 {
             s.step = k;
-            last = c.update(&s);
+            last = c.update(&s, None);
         }
         let cmd = last.unwrap();
         assert!(cmd.cog_shift < 0.0, "θ > 0 ⇒ counterweight to −y^h: {cmd:?}");
@@ -299,7 +299,7 @@ mod tests {
         s.measurement.gyro_angle = 86f64.to_radians();
         for k in 0..50 {
             s.step = k;
-            let cmd = c.update(&s).unwrap();
+            let cmd = c.update(&s, None).unwrap();
             assert!(cmd.gyro_rate <= 0.0, "rate {} would push past the guard", cmd.gyro_rate);
         }
     }
@@ -308,19 +308,19 @@ mod tests {
     fn repeated_and_past_steps_are_handled_and_reset_is_bumpless() {
         let mut c = controller();
         let root = [HUB[0] - 0.1, HUB[1], HUB[2]];
-        let a = c.update(&state(0, root)).unwrap();
-        let b = c.update(&state(1, root)).unwrap();
-        let again = c.update(&state(1, root)).unwrap();
+        let a = c.update(&state(0, root), None).unwrap();
+        let b = c.update(&state(1, root), None).unwrap();
+        let again = c.update(&state(1, root), None).unwrap();
         assert_eq!(b, again, "a re-delivered state gets the same command");
         assert!(b.xy_table[0] > a.xy_table[0]);
         // Step 0 again (plant reset): start from scratch, same as the very first answer (bar seq).
-        let restarted = c.update(&state(0, root)).unwrap();
+        let restarted = c.update(&state(0, root), None).unwrap();
         assert_eq!(restarted.xy_table, a.xy_table);
         assert!(restarted.seq > b.seq, "seq keeps increasing across resets");
         c.reset();
         let mut s = state(5, root);
         s.measurement.xy_strokes = [0.2, 0.0];
-        let after_reset = c.update(&s).unwrap();
+        let after_reset = c.update(&s, None).unwrap();
         // Bumpless: the first command equals the present stroke (within one rate-limit step).
         assert!((after_reset.xy_table[0] - 0.2).abs() < 1e-12, "{after_reset:?}");
     }

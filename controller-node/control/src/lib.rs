@@ -23,7 +23,7 @@
 //! let mut state = PlantState::default();
 //! state.blade_root.target = [41.87, -28.62, 150.0];
 //! state.measurement.root_position = [41.87, -28.62, 150.0];
-//! let cmd = c.update(&state).expect("the default controller is on");
+//! let cmd = c.update(&state, None).expect("the default controller is on");
 //! assert_eq!(cmd.controller_id, "hmc-pid");
 //! assert_eq!(cmd.xy_table, [0.0, 0.0]); // no error, no stroke
 //! ```
@@ -50,7 +50,7 @@ pub use wind_vanes::WindVanesController;
 
 use hmc_messages::scenario::controller::ControllerKind;
 use hmc_messages::scenario::Scenario;
-use hmc_messages::{Command, PlantState};
+use hmc_messages::{Command, PlantState, WindLoads};
 
 /// Errors of this crate.
 #[derive(Debug, thiserror::Error)]
@@ -75,14 +75,13 @@ pub trait Controller: Send {
     fn id(&self) -> &str;
     /// Forget all internal state (integrators, filters); the next update starts bumpless.
     fn reset(&mut self);
-    /// Called once per exchange with the plant state k; returns the command answering step k
-    /// (None = controller off).
-    fn update(&mut self, state: &PlantState) -> Option<Command>;
-    /// The aerodynamic loads the wind model computed for the state about to be passed to [`Controller::update`]
-    /// (topic `wind/loads`, same step). Feed-forward controllers use them; the default ignores them.
-    /// In-process runners call it before every `update`; a co-simulation controller node calls it for every
-    /// accepted `wind/loads` message.
-    fn on_wind_loads(&mut self, _loads: &hmc_messages::WindLoads) {}
+    /// Called once per exchange with the plant state k and, when known, the aerodynamic loads the wind model
+    /// computed for it (topic `wind/loads`, same step); returns the command answering step k (None =
+    /// controller off). Feed-forward controllers use the loads and keep the last ones given while `loads` is
+    /// None; the others ignore them. In-process runners pass loads k with state k
+    /// (`hmc_plant::runner::run_closed_loop`); a co-simulation controller node passes each accepted
+    /// `wind/loads` message once, with the next state it answers.
+    fn update(&mut self, state: &PlantState, loads: Option<&WindLoads>) -> Option<Command>;
     /// Whether [`Controller::update`] for state k reads the wind loads of step k. In lockstep the controller
     /// node then waits for `wind/loads` k before answering state k, so a co-simulation gives the same
     /// commands as the in-process runners (which pass loads k before state k).
@@ -109,7 +108,7 @@ impl Controller for OffController {
         &self.id
     }
     fn reset(&mut self) {}
-    fn update(&mut self, _state: &PlantState) -> Option<Command> {
+    fn update(&mut self, _state: &PlantState, _loads: Option<&WindLoads>) -> Option<Command> {
         None
     }
 }
@@ -147,7 +146,7 @@ mod tests {
         let mut s = Scenario::default();
         s.controller.kind = ControllerKind::Off;
         let mut c = from_scenario(&s).unwrap();
-        assert!(c.update(&PlantState::default()).is_none());
+        assert!(c.update(&PlantState::default(), None).is_none());
         s.controller.kind = ControllerKind::External;
         assert!(matches!(from_scenario(&s), Err(ControlError::External)));
     }

@@ -7,7 +7,7 @@
 
 use hmc_messages::scenario::plant::{Configuration, DriveLoop};
 use hmc_messages::scenario::Scenario;
-use hmc_messages::{Command, PlantState};
+use hmc_messages::{Command, PlantState, WindLoads};
 
 use crate::yaw_loop::{neutral, YawLoop, YawMeasure};
 use crate::{ControlError, Controller, Pid};
@@ -67,7 +67,7 @@ impl Controller for PowerSwivelController {
     fn reset(&mut self) {
         self.lp.reset();
     }
-    fn update(&mut self, state: &PlantState) -> Option<Command> {
+    fn update(&mut self, state: &PlantState, _loads: Option<&WindLoads>) -> Option<Command> {
         let id = self.lp.id.clone();
         let now = state.actuators.power_swivel.angle;
         self.lp.update(state, now, |u| Command { power_swivel_angle: u, ..neutral(&id) })

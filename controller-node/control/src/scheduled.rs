@@ -193,15 +193,15 @@ impl Controller for ScheduledHmcController {
         }
     }
 
-    fn on_wind_loads(&mut self, loads: &WindLoads) {
-        self.loads = Some(loads.clone());
-    }
-
     fn uses_wind_loads(&self) -> bool {
         self.ff.is_some()
     }
 
-    fn update(&mut self, state: &PlantState) -> Option<Command> {
+    fn update(&mut self, state: &PlantState, loads: Option<&WindLoads>) -> Option<Command> {
+        // Taken before the step guard: a restart (a step from the past) forgets them with the rest.
+        if let Some(l) = loads {
+            self.loads = Some(l.clone());
+        }
         // A re-delivered state: the same command; a step from the past (a plant reset): start again bumpless.
         let Exchange::Step { dt, first, restart } = self.steps.begin(state.step) else { return self.steps.repeat() };
         if restart {
@@ -322,7 +322,7 @@ mod tests {
         let mut sched = ScheduledHmcController::new(&s).unwrap();
         let mut hmc = HmcController::from_scenario(&s).unwrap();
         for k in 0..3000 {
-            assert_eq!(sched.update(&state(k)), hmc.update(&state(k)), "step {k}");
+            assert_eq!(sched.update(&state(k), None), hmc.update(&state(k), None), "step {k}");
         }
         assert!(matches!(crate::from_scenario(&s).unwrap().id(), "hmc-pid"));
     }
@@ -367,8 +367,8 @@ mod tests {
         let (mut a, mut b) = (None, None);
         for k in 0..200 {
             st.step = k;
-            a = parked.update(&st);
-            b = plain.update(&st);
+            a = parked.update(&st, None);
+            b = plain.update(&st, None);
         }
         assert!((parked.last_park_angle() - 0.375).abs() < 1e-12);
         assert!(a.unwrap().cog_shift > 3.5 + 1e-3);
@@ -387,8 +387,8 @@ mod tests {
         let mut plain = ScheduledHmcController::new(&scenario(|_| {})).unwrap();
         for k in 0..20 {
             st.step = k;
-            let a = sched.update(&st).unwrap().gyro_rate;
-            let b = plain.update(&st).unwrap().gyro_rate;
+            let a = sched.update(&st, None).unwrap().gyro_rate;
+            let b = plain.update(&st, None).unwrap().gyro_rate;
             assert!((a - 2.0 * b).abs() < 1e-12 * b.abs().max(1.0), "step {k}: {a} vs 2 × {b}");
         }
         // Towards the guard the scheduled rate is still cut to zero.
@@ -396,7 +396,7 @@ mod tests {
         st.measurement.root_position = [HUB[0], HUB[1], HUB[2] + 0.2];
         for k in 20..40 {
             st.step = k;
-            assert!(sched.update(&st).unwrap().gyro_rate <= 0.0);
+            assert!(sched.update(&st, None).unwrap().gyro_rate <= 0.0);
         }
     }
 
@@ -411,7 +411,7 @@ mod tests {
         st.measurement.root_position = HUB;
         st.measurement.blade_yaw = gamma;
         let mut c = ScheduledHmcController::new(&scenario(|p| p.yaw_gain = 1.0)).unwrap();
-        let cmd = c.update(&st).unwrap();
+        let cmd = c.update(&st, None).unwrap();
         let l = Scenario::default().controller.root_lever_arm;
         assert!((cmd.xy_table[0] + l * gamma.sin() * gamma.cos()).abs() < 1e-12, "{cmd:?}");
         assert!((cmd.xy_table[1] - l * gamma.sin() * gamma.sin()).abs() < 1e-12, "{cmd:?}");
@@ -421,12 +421,12 @@ mod tests {
             p.yaw_limit = 0.1;
         }))
         .unwrap();
-        let cmd_capped = capped.update(&st).unwrap();
+        let cmd_capped = capped.update(&st, None).unwrap();
         assert!((cmd_capped.xy_table[0] + 0.1 * gamma.cos()).abs() < 1e-12, "{cmd_capped:?}");
         // A yaw beyond the stroke's reach is clamped to the 0.5 m limit.
         st.step = 1;
         st.measurement.blade_yaw = 3f64.to_radians();
-        let cmd = c.update(&st).unwrap();
+        let cmd = c.update(&st, None).unwrap();
         assert!(cmd.xy_table[0] >= -0.5 - 1e-12 && cmd.xy_table[0] < -0.49, "{cmd:?}");
     }
 
@@ -450,9 +450,7 @@ mod tests {
                 moment: [1e6 + 2e5 * (2.0 * std::f64::consts::PI * 0.2 * k as f64 * 0.01).sin(), 0.0, 0.0],
                 ..Default::default()
             };
-            sched.on_wind_loads(&loads);
-            ff.on_wind_loads(&loads);
-            let (a, b) = (sched.update(&st).unwrap(), ff.update(&st).unwrap());
+            let (a, b) = (sched.update(&st, Some(&loads)).unwrap(), ff.update(&st, Some(&loads)).unwrap());
             assert!((a.gyro_rate - b.gyro_rate).abs() < 1e-12, "step {k}: {} vs {}", a.gyro_rate, b.gyro_rate);
             assert_eq!(a.cog_shift, b.cog_shift);
             moved = moved.max(a.gyro_rate.abs());
@@ -480,7 +478,7 @@ mod tests {
             a.measurement.cog_shift_stroke = 0.0;
             let mut b = a.clone();
             b.measurement.root_position[2] = HUB[2] - dz;
-            let (ca, cb) = (soft.update(&a).unwrap(), plain.update(&b).unwrap());
+            let (ca, cb) = (soft.update(&a, None).unwrap(), plain.update(&b, None).unwrap());
             assert!((ca.gyro_rate - cb.gyro_rate).abs() < 1e-12, "step {k}: {ca:?} vs {cb:?}");
         }
         // Below the soft angle nothing changes.
@@ -493,7 +491,7 @@ mod tests {
         for k in 0..100u64 {
             let mut a = state(k);
             a.measurement.gyro_angle = 30f64.to_radians();
-            assert_eq!(soft.update(&a), plain.update(&a));
+            assert_eq!(soft.update(&a, None), plain.update(&a, None));
         }
     }
 }

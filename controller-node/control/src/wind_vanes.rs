@@ -15,7 +15,7 @@
 
 use hmc_messages::scenario::plant::Configuration;
 use hmc_messages::scenario::Scenario;
-use hmc_messages::{Command, PlantState};
+use hmc_messages::{Command, PlantState, WindLoads};
 
 use crate::yaw_loop::{neutral, YawLoop, YawMeasure};
 use crate::{ControlError, Controller, Pid};
@@ -92,7 +92,7 @@ impl Controller for WindVanesController {
     fn reset(&mut self) {
         self.lp.reset();
     }
-    fn update(&mut self, state: &PlantState) -> Option<Command> {
+    fn update(&mut self, state: &PlantState, _loads: Option<&WindLoads>) -> Option<Command> {
         let id = self.lp.id.clone();
         let now = state.actuators.wind_vanes.angle;
         self.lp.update(state, now, |u| Command { wind_vane_angle: u, ..neutral(&id) })

@@ -44,7 +44,7 @@ fn run(s: &Scenario, skip: f64) -> Run {
             }
         }
     };
-    hmc_plant::runner::run(&model, |st| aero.loads(&field, st), |st| controller.update(st), &mut on_state)
+    hmc_plant::runner::run(&model, |st| aero.loads(&field, st), |st| controller.update(st, None), &mut on_state)
         .expect("run");
     r
 }

@@ -42,7 +42,7 @@ fn run(s: &Scenario, window: f64) -> (PlantState, f64) {
         }
         last = st.clone();
     };
-    hmc_plant::runner::run(&model, |st| aero.loads(&field, st), |st| controller.update(st), &mut on_state)
+    hmc_plant::runner::run(&model, |st| aero.loads(&field, st), |st| controller.update(st, None), &mut on_state)
         .expect("run");
     (last, worst)
 }
@@ -136,18 +136,18 @@ fn single_loop_controllers_refuse_the_wrong_plant_and_drive_the_right_way() {
     };
     let s = scenario(Configuration::PowerSwivel, ControllerKind::PowerSwivel, 1.0);
     let mut c = hmc_control::from_scenario(&s).unwrap();
-    let cmd = (0..100).map(|k| c.update(&state(k, 0.05)).unwrap()).last().unwrap();
+    let cmd = (0..100).map(|k| c.update(&state(k, 0.05), None).unwrap()).last().unwrap();
     assert!(cmd.power_swivel_angle > 0.0 && cmd.wind_vane_angle == 0.0 && cmd.xy_table == [0.0, 0.0], "{cmd:?}");
     let s = scenario(Configuration::WindVanes, ControllerKind::WindVanes, 1.0);
     assert_eq!(hmc_control::WindVanesController::moment_sign(&s), Some(-1.0));
     let mut c = hmc_control::from_scenario(&s).unwrap();
-    let cmd = (0..100).map(|k| c.update(&state(k, 0.05)).unwrap()).last().unwrap();
+    let cmd = (0..100).map(|k| c.update(&state(k, 0.05), None).unwrap()).last().unwrap();
     assert_eq!(cmd.wind_vane_angle, 0.0, "{cmd:?}");
     let mut c = hmc_control::from_scenario(&s).unwrap();
-    let cmd = (0..100).map(|k| c.update(&state(k, -0.05)).unwrap()).last().unwrap();
+    let cmd = (0..100).map(|k| c.update(&state(k, -0.05), None).unwrap()).last().unwrap();
     assert!(cmd.wind_vane_angle > 0.0 && cmd.wind_vane_angle <= std::f64::consts::FRAC_PI_2, "{cmd:?}");
     // A large error saturates at 90°, never beyond.
-    let cmd = (100..3000).map(|k| c.update(&state(k, -5.0)).unwrap()).last().unwrap();
+    let cmd = (100..3000).map(|k| c.update(&state(k, -5.0), None).unwrap()).last().unwrap();
     assert!((cmd.wind_vane_angle - std::f64::consts::FRAC_PI_2).abs() < 1e-12, "{cmd:?}");
 }
 
@@ -191,8 +191,9 @@ fn wind_vanes_are_stable_in_6_dof() {
             worst_yaw = worst_yaw.max(st.measurement.blade_yaw.abs());
         }
     };
-    let last = hmc_plant::runner::run(&model, |st| aero.loads(&field, st), |st| controller.update(st), &mut on_state)
-        .expect("run");
+    let last =
+        hmc_plant::runner::run(&model, |st| aero.loads(&field, st), |st| controller.update(st, None), &mut on_state)
+            .expect("run");
     let obs = model.observe(&last);
     println!(
         "6 DOF: x^h offset off {:.1} mm, vanes {:.2} mm (peak to peak {:.2} mm); |yaw| ≤ {:.4}°; vane {:.2}°; min tugger {:.1} kN",

@@ -8,6 +8,8 @@
 //!
 //! One file per section: [`run`], [`plant`], [`wind`], [`controller`], [`sensors`], [`faults`], [`mating`], [`hub`].
 
+#[cfg(feature = "cli")]
+mod args;
 pub mod controller;
 pub mod faults;
 pub mod hub;
@@ -20,6 +22,8 @@ pub mod wind;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
+#[cfg(feature = "cli")]
+pub use args::ScenarioArgs;
 pub use controller::ControllerParams;
 pub use faults::FaultParams;
 pub use hub::{HubParams, HubSource};

@@ -273,7 +273,7 @@ pub async fn start(args: BridgeArgs) -> Result<RunningBridge> {
     let subscriber = subscribers;
     let node = NodeHandle::declare(&session, &topics, NODE_NAME).await?;
 
-    let explicit = args.common.scenario.is_some() || !args.common.overrides.is_empty();
+    let explicit = args.common.scenario_args.is_given();
     let scenario = if explicit {
         own
     } else {

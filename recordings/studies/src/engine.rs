@@ -22,8 +22,8 @@ use anyhow::{Context, Result};
 use hmc_messages::{PlantState, WindLoads};
 use serde::{Deserialize, Serialize};
 
-use crate::kpi::{KpiAccumulator, Kpis};
 use crate::spec::{Plan, RunSpec};
+use hmc_mcap::kpi::{KpiRow, Kpis};
 
 /// Version of the KPI definitions; part of the fingerprint so that changed definitions re-run cases.
 pub const KPI_VERSION: u32 = 2;
@@ -65,7 +65,7 @@ pub struct RunResult {
     /// Seed.
     pub seed: u64,
     /// KPIs after the warm-up.
-    pub kpis: Kpis,
+    pub kpis: KpiRow,
     /// Fingerprint of scenario + warm-up + runner (hex).
     pub fingerprint: String,
     /// Runner name.
@@ -213,7 +213,7 @@ pub fn run_one(
                 .with_context(|| format!("cannot remove the stale recording {}", old.display()))?;
         }
     }
-    let mut acc = KpiAccumulator::with_mating(run.warmup, &run.scenario.mating);
+    let mut acc = Kpis::new(run.warmup).with_mating(&run.scenario.mating);
     let mut rec = if record_interval > 0.0 {
         let f = std::fs::File::create(&csv).with_context(|| format!("cannot create recording {}", csv.display()))?;
         let mut w = std::io::BufWriter::new(f);
@@ -248,7 +248,7 @@ pub fn run_one(
         case_index: run.case.index,
         label: run.case.label.clone(),
         seed: run.seed,
-        kpis: acc.finish(),
+        kpis: acc.finish().row(),
         fingerprint: fingerprint(run, runner.name()),
         runner: runner.name().to_string(),
         wall_time: start.elapsed().as_secs_f64(),
@@ -427,7 +427,7 @@ fn keep_recordings(
 
 /// Run `run` again writing its MCAP recording at `path`; its KPIs must equal the first run's exactly.
 fn record_again(run: &RunSpec, runner: &dyn CaseRunner, path: &Path, first: &RunResult) -> Result<()> {
-    let mut acc = KpiAccumulator::with_mating(run.warmup, &run.scenario.mating);
+    let mut acc = Kpis::new(run.warmup).with_mating(&run.scenario.mating);
     let outcome =
         runner.run_recorded(run, path.parent().unwrap_or(Path::new(".")), Some(path), &mut |s, l| acc.push(s, l));
     if let Err(e) = outcome {
@@ -438,7 +438,7 @@ fn record_again(run: &RunSpec, runner: &dyn CaseRunner, path: &Path, first: &Run
         }
         return Ok(());
     }
-    let k = acc.finish();
+    let k = acc.finish().row();
     if k != first.kpis {
         anyhow::bail!(
             "run {} recorded again gives other KPIs (max radial {} m against {} m): the run is not deterministic; its recording {} is not the run in the tables",

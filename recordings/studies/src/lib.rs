@@ -23,13 +23,9 @@
 
 pub mod design;
 pub mod engine;
-pub mod kpi;
 pub mod mcap_out;
 pub mod report;
 pub mod runners;
-/// The bounded MCAP reader of `hmc-recordings`, the same file compiled here (that crate depends on zenoh).
-#[path = "../../src/scan.rs"]
-pub mod scan;
 pub mod shard;
 pub mod spec;
 pub mod workability;
@@ -39,7 +35,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 
 pub use engine::{execute, CaseRunner, ExecOptions, RunResult};
-pub use kpi::{KpiAccumulator, Kpis};
+/// The KPIs: the one implementation, `hmc-mcap`'s ([`Kpis`] accumulates, [`KpiRow`] is a row of `kpis.csv`).
+pub use hmc_mcap::kpi::{KpiRow, Kpis};
 pub use report::{CaseSummary, CheckOutcome};
 pub use spec::{Plan, PlanOptions, StudySpec};
 

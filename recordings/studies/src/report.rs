@@ -17,8 +17,8 @@ use anyhow::{Context, Result};
 use serde::Serialize;
 
 use crate::engine::RunResult;
-use crate::kpi::Kpis;
 use crate::spec::{Expectation, Plan, StudyValue};
+use hmc_mcap::kpi::KpiRow;
 
 /// Mean and spread over seeds of one case.
 #[derive(Debug, Clone, Serialize)]
@@ -31,7 +31,7 @@ pub struct CaseSummary {
     pub seeds: usize,
     /// Runs that failed.
     pub failed: usize,
-    /// Mean over the finished seeds, in [`Kpis::NAMES`] order (NaN when none finished).
+    /// Mean over the finished seeds, in [`KpiRow::NAMES`] order (NaN when none finished).
     pub mean: Vec<f64>,
     /// Sample standard deviation over the seeds [same unit] (0 for one seed).
     pub std: Vec<f64>,
@@ -40,11 +40,11 @@ pub struct CaseSummary {
 impl CaseSummary {
     /// Mean of KPI `name`.
     pub fn mean_of(&self, name: &str) -> f64 {
-        Kpis::NAMES.iter().position(|n| *n == name).map(|i| self.mean[i]).unwrap_or(f64::NAN)
+        KpiRow::NAMES.iter().position(|n| *n == name).map(|i| self.mean[i]).unwrap_or(f64::NAN)
     }
     /// Spread of KPI `name`.
     pub fn std_of(&self, name: &str) -> f64 {
-        Kpis::NAMES.iter().position(|n| *n == name).map(|i| self.std[i]).unwrap_or(f64::NAN)
+        KpiRow::NAMES.iter().position(|n| *n == name).map(|i| self.std[i]).unwrap_or(f64::NAN)
     }
 }
 
@@ -54,12 +54,13 @@ pub fn summarise(plan: &Plan, results: &[RunResult]) -> Vec<CaseSummary> {
         .iter()
         .map(|c| {
             let mine: Vec<&RunResult> = results.iter().filter(|r| r.case_index == c.index).collect();
-            let ok: Vec<[f64; Kpis::N]> = mine.iter().filter(|r| r.error.is_none()).map(|r| r.kpis.values()).collect();
+            let ok: Vec<[f64; KpiRow::N]> =
+                mine.iter().filter(|r| r.error.is_none()).map(|r| r.kpis.values()).collect();
             let n = ok.len();
-            let mut mean = vec![f64::NAN; Kpis::NAMES.len()];
-            let mut std = vec![f64::NAN; Kpis::NAMES.len()];
+            let mut mean = vec![f64::NAN; KpiRow::NAMES.len()];
+            let mut std = vec![f64::NAN; KpiRow::NAMES.len()];
             if n > 0 {
-                for j in 0..Kpis::NAMES.len() {
+                for j in 0..KpiRow::NAMES.len() {
                     let m = ok.iter().map(|v| v[j]).sum::<f64>() / n as f64;
                     mean[j] = m;
                     std[j] = if n > 1 {
@@ -153,7 +154,7 @@ pub fn check(expect: &[Expectation], s: &[CaseSummary]) -> Vec<CheckOutcome> {
                 let Some(c) = find(s, case) else { continue };
                 let v = c.mean_of(kpi);
                 out.push(CheckOutcome {
-                    what: format!("{kpi} of {case} ≤ {value} {}", Kpis::unit(kpi)),
+                    what: format!("{kpi} of {case} ≤ {value} {}", KpiRow::unit(kpi)),
                     value: v,
                     passed: v.is_finite() && v <= *value,
                 });
@@ -173,7 +174,7 @@ pub fn csv_field(s: &str) -> String {
 }
 
 fn header_name(name: &str) -> String {
-    let unit = Kpis::unit(name).replace(' ', "").replace('/', "_per_");
+    let unit = KpiRow::unit(name).replace(' ', "").replace('/', "_per_");
     if unit == "-" {
         name.to_string()
     } else {
@@ -184,7 +185,7 @@ fn header_name(name: &str) -> String {
 /// `kpis.csv` text.
 pub fn kpis_csv(results: &[RunResult]) -> String {
     let mut s = String::from("case_index,label,seed,error");
-    for n in Kpis::NAMES {
+    for n in KpiRow::NAMES {
         let _ = write!(s, ",{}", header_name(n));
     }
     s.push('\n');
@@ -208,14 +209,14 @@ pub fn kpis_csv(results: &[RunResult]) -> String {
 /// `summary.csv` text.
 pub fn summary_csv(sum: &[CaseSummary]) -> String {
     let mut s = String::from("case_index,label,seeds,failed");
-    for n in Kpis::NAMES {
+    for n in KpiRow::NAMES {
         let h = header_name(n);
         let _ = write!(s, ",{h}_mean,{h}_std");
     }
     s.push('\n');
     for c in sum {
         let _ = write!(s, "{},{},{},{}", c.index, csv_field(&c.label), c.seeds, c.failed);
-        for j in 0..Kpis::NAMES.len() {
+        for j in 0..KpiRow::NAMES.len() {
             let _ = write!(s, ",{:.6e},{:.6e}", c.mean[j], c.std[j]);
         }
         s.push('\n');
@@ -268,7 +269,7 @@ pub fn summary_md(title: &str, sum: &[CaseSummary], study: &[StudyValue]) -> Str
     }
     s.push('\n');
     for k in TABLE_KPIS {
-        let (scale, unit) = display(Kpis::unit(k));
+        let (scale, unit) = display(KpiRow::unit(k));
         let _ = write!(s, "| {k} [{unit}] |");
         for c in sum {
             let m = c.mean_of(k) * scale;
@@ -349,7 +350,7 @@ where
     let n = sum.len().max(1);
     let g = series.len().max(1) as f64;
     let width = 0.8 / g;
-    let (scale, _) = display(Kpis::unit(series[0].kpi));
+    let (scale, _) = display(KpiRow::unit(series[0].kpi));
     let mut ymax: f64 = 0.0;
     for c in sum {
         for s in series {
@@ -590,7 +591,7 @@ mod tests {
             case_index: case,
             label: label.into(),
             seed,
-            kpis: Kpis { max_radial_error: e, ..Default::default() },
+            kpis: KpiRow { max_radial_error: e, ..Default::default() },
             fingerprint: String::new(),
             runner: "test".into(),
             wall_time: 0.0,

@@ -1,7 +1,7 @@
 //! The two ways a study runs a case.
 //!
 //! - [`InProcess`] (default, the fast path): plant, wind and controller as plain functions in one thread with
-//!   the co-simulation's lockstep semantics (`hmc_plant::runner::run`: observe state k → wind loads k and
+//!   the co-simulation's lockstep semantics (`hmc_plant::runner::run_closed_loop`: observe state k → wind loads k and
 //!   command k → step to k + 1). Several runs go in parallel on worker threads.
 //! - [`CoSim`] (`--cosim`): the full co-simulation, every node a separate process over Zenoh on loopback,
 //!   started as `hmc run --scenario CASE.toml --output CASE.mcap --port PORT --no-progress` (the launcher of
@@ -9,10 +9,9 @@
 //!   plant states are then read back from the MCAP recording (`plant/state` channel, JSON messages).
 //!
 //! Wind loads for feed-forward controllers: in-process, the loads the wind model computed for state k are
-//! handed to the controller before it answers state k (exactly what a co-simulation controller subscribed
-//! to `wind/loads` receives for step k, since the wind node answers the same state).
+//! handed to the controller with state k (exactly what a co-simulation controller that waits for
+//! `wind/loads` k receives, since the wind node answers the same state).
 
-use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 use std::process::Command as Process;
 
@@ -47,62 +46,49 @@ impl CaseRunner for InProcess {
         let field = hmc_wind::WindField::from_scenario(s).map_err(|e| anyhow!("wind field: {e}"))?;
         let aero = hmc_wind::Aero::from_scenario(s).map_err(|e| anyhow!("aerodynamics: {e}"))?;
         let mut controller = hmc_control::from_scenario(s).map_err(|e| anyhow!("controller: {e}"))?;
-        let rec: RefCell<Option<crate::mcap_out::RunMcap>> = RefCell::new(match mcap {
+        let mut rec = match mcap {
             Some(p) => {
                 let mut sc = s.clone();
                 sc.run.name = format!("study-{}", run.stem()).replace('_', "-");
                 Some(crate::mcap_out::RunMcap::create(p, &sc)?)
             }
             None => None,
-        });
-        let last_loads: RefCell<Option<WindLoads>> = RefCell::new(None);
+        };
         // The moving hub (issue #20) as the wind-node runs it: sample k + 1 advanced with the hub wind of k
         // (k ≥ 1 in sequence; state 0 is at the nominal hub, as on the bus).
         let mut hub = hub_source(s)?;
         let nominal = hmc_hub::nominal_hub(s);
         let dt = s.run.exchange_interval;
-        let hub_sample = |k: u64| -> Option<hmc_messages::HubMotion> {
+        let hub_sample = |k: u64, loads: &WindLoads| -> Option<hmc_messages::HubMotion> {
             let src = hub.as_mut()?;
-            let w = last_loads.borrow().as_ref().map_or([0.0; 3], |l| l.hub_wind);
-            let kin = src.advance(k as f64 * dt, dt, w);
-            let msg = hmc_hub::message(k, k, k as f64 * dt, src.name(), nominal, &kin);
-            if let Some(r) = rec.borrow_mut().as_mut() {
-                r.hub(&msg);
-            }
-            Some(msg)
+            let kin = src.advance(k as f64 * dt, dt, loads.hub_wind);
+            Some(hmc_hub::message(k, k, k as f64 * dt, src.name(), nominal, &kin))
         };
-        // The runner calls wind(k) then controller(k) for every state but the last: the state is reported
-        // from the wind closure, with its loads; the final state after the run.
-        let last = hmc_plant::runner::run_with_hub(
+        // Each exchange is recorded in the order the nodes publish it: state k, wind loads k, command k, then
+        // the hub sample k + 1; the final state after the run.
+        hmc_plant::runner::run_closed_loop(
             &model,
             hub_sample,
-            |st| {
-                let l = aero.loads(&field, st);
-                on_state(st, Some(&l));
-                if let Some(r) = rec.borrow_mut().as_mut() {
-                    r.state(st);
-                    r.wind(&l, st.sim_time);
+            |st| aero.loads(&field, st),
+            |st, l| controller.update(st, Some(l)),
+            |x| {
+                on_state(x.state, x.loads);
+                if let Some(r) = rec.as_mut() {
+                    r.state(x.state);
+                    if let Some(l) = x.loads {
+                        r.wind(l, x.state.sim_time);
+                    }
+                    if let Some(c) = x.command {
+                        r.command(c, x.state.sim_time);
+                    }
+                    if let Some(h) = x.hub {
+                        r.hub(h);
+                    }
                 }
-                *last_loads.borrow_mut() = Some(l.clone());
-                l
             },
-            |st| {
-                if let Some(l) = last_loads.borrow().as_ref() {
-                    controller.on_wind_loads(l);
-                }
-                let c = controller.update(st);
-                if let (Some(r), Some(c)) = (rec.borrow_mut().as_mut(), c.as_ref()) {
-                    r.command(c, st.sim_time);
-                }
-                c
-            },
-            |_| {},
         )
         .map_err(|e| anyhow!("{e}"))?;
-        let fin = model.observe(&last);
-        on_state(&fin, None);
-        if let Some(mut r) = rec.into_inner() {
-            r.state(&fin);
+        if let Some(r) = rec {
             r.finish()?;
         }
         Ok(())
@@ -174,11 +160,11 @@ impl CaseRunner for CoSim {
 
 /// Read every `plant/state` message of an MCAP recording, in file order, with the `wind/loads` of the
 /// same step when the recording has them before the state's successor. The file is streamed through the
-/// bounded reader of `hmc-recordings` (`scan.rs`, compiled into this crate as [`crate::scan`]): a damaged
+/// bounded reader of `hmc-mcap` ([`hmc_mcap::scan`]): a damaged
 /// chunk is an error naming its byte offset, never an abort; a message that does not decode is skipped and
 /// counted (warned about once).
 pub fn read_states(path: &Path, on_state: &mut dyn FnMut(&PlantState, Option<&WindLoads>)) -> Result<()> {
-    let mut scanner = crate::scan::Scanner::open(path)?;
+    let mut scanner = hmc_mcap::scan::Scanner::open(path)?;
     let mut topics: std::collections::HashMap<u16, String> = std::collections::HashMap::new();
     let (mut n, mut skipped, mut first_bad) = (0u64, 0u64, None::<String>);
     // A state is reported once the next state arrives (its loads are published after it).
@@ -186,11 +172,11 @@ pub fn read_states(path: &Path, on_state: &mut dyn FnMut(&PlantState, Option<&Wi
     let mut loads: Option<WindLoads> = None;
     while let Some(e) = scanner.next_entry() {
         let m = match e {
-            crate::scan::Entry::Channel { id, topic, .. } => {
+            hmc_mcap::scan::Entry::Channel { id, topic, .. } => {
                 topics.insert(id, topic);
                 continue;
             }
-            crate::scan::Entry::Message(m) => m,
+            hmc_mcap::scan::Entry::Message(m) => m,
             _ => continue,
         };
         let topic = topics.get(&m.channel).map(String::as_str).unwrap_or("");

@@ -212,7 +212,7 @@ pub enum Expectation {
     /// The KPI rises with the case order (over `cases`, default all): each mean ≥ the previous one ×
     /// (1 − `tolerance`).
     Increasing {
-        /// KPI name (see [`crate::kpi::Kpis::NAMES`]).
+        /// KPI name (see [`hmc_mcap::kpi::KpiRow::NAMES`]).
         kpi: String,
         /// Case labels in order (default: every case, in study order).
         #[serde(default)]
@@ -556,17 +556,17 @@ impl StudySpec {
             }
         }
         for e in &self.expect {
-            if !crate::kpi::Kpis::NAMES.contains(&e.kpi()) {
+            if !hmc_mcap::kpi::KpiRow::NAMES.contains(&e.kpi()) {
                 bail!(
                     "study {}: expectation on unknown KPI `{}` (known: {})",
                     self.name,
                     e.kpi(),
-                    crate::kpi::Kpis::NAMES.join(", ")
+                    hmc_mcap::kpi::KpiRow::NAMES.join(", ")
                 );
             }
         }
         for v in &self.study_values {
-            if !crate::kpi::Kpis::NAMES.contains(&v.kpi.as_str()) {
+            if !hmc_mcap::kpi::KpiRow::NAMES.contains(&v.kpi.as_str()) {
                 bail!("study {}: study value of unknown KPI `{}`", self.name, v.kpi);
             }
         }

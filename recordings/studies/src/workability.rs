@@ -3,7 +3,7 @@
 //! each with a 95 % confidence interval over the seeds, and the limiting wind speed per controller and
 //! direction.
 //!
-//! - Window probability p̂ = k/n (k runs of n with a window, [`crate::kpi::Kpis::mating_window`]); its interval
+//! - Window probability p̂ = k/n (k runs of n with a window, [`hmc_mcap::kpi::KpiRow::mating_window`]); its interval
 //!   is **Wilson's score interval** (z = 1.96), which stays inside [0, 1] and is not degenerate at k = 0 or
 //!   k = n, unlike the normal approximation.
 //! - Fraction within tolerance and the errors: mean over the seeds ± t₀.₉₇₅,ₙ₋₁ · s/√n (Student t; the
@@ -302,7 +302,7 @@ impl Workability {
     pub fn cells_csv(&self) -> String {
         let mut s = String::from("case,controller,speed_m_per_s,direction,seeds,failed,windows,window_probability,window_probability_lo95,window_probability_hi95,target_probability");
         for (k, _, _) in CELL_KPIS {
-            let unit = crate::kpi::Kpis::unit(k);
+            let unit = hmc_mcap::kpi::KpiRow::unit(k);
             let _ = write!(s, ",{k}_{u}_mean,{k}_{u}_ci95", u = unit.replace('-', "1").replace(' ', "_"));
         }
         s.push('\n');

@@ -79,9 +79,9 @@ fn two_shards_merge_into_the_unsharded_report_byte_for_byte() {
     let result: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(full.join("runs").join(format!("{stem}.json"))).unwrap())
             .unwrap();
-    let mut acc = hmc_studies::KpiAccumulator::new(20.0);
+    let mut acc = hmc_studies::Kpis::new(20.0);
     hmc_studies::runners::read_states(&full.join("runs").join(&kept[0]), &mut |s, l| acc.push(s, l)).unwrap();
-    let k = acc.finish();
+    let k = acc.finish().row();
     assert_eq!(
         k.max_radial_error,
         result["kpis"]["max_radial_error"].as_f64().unwrap(),

@@ -25,8 +25,10 @@ pub fn zargs(port: u16, run: &str, mode: Option<Mode>) -> ZenohArgs {
 pub fn common(port: u16, run: &str, overrides: &[&str]) -> hmc_bus::CommonArgs {
     hmc_bus::CommonArgs {
         zenoh: zargs(port, run, None),
-        scenario: None,
-        overrides: overrides.iter().map(|s| s.to_string()).collect(),
+        scenario_args: hmc_bus::ScenarioArgs {
+            file: None,
+            overrides: overrides.iter().map(|s| s.to_string()).collect(),
+        },
         log: "warn".into(),
     }
 }
@@ -132,6 +134,7 @@ pub fn write_lockstep_with(
         pacing: "lockstep".into(),
         scenario_toml: sc.to_toml(),
         scenario_source: "args".into(),
+        extra: Default::default(),
     };
     let mut sink = McapSink::create(path, &topics, &info, Duration::from_millis(500)).expect("create recording");
     let model = hmc_plant::PlantModel::new(&sc).expect("plant");

@@ -271,7 +271,7 @@ mod tests {
             &model,
             |st| aero.loads(&field, st),
             |st| {
-                let c = controller.update(st);
+                let c = controller.update(st, None);
                 commands.push(c.clone().expect("the HMC answers every state"));
                 c
             },

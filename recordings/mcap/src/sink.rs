@@ -68,7 +68,7 @@ impl GapCounter {
     pub const STREAMS: usize = 8;
 
     /// Account for a message with sequence number `seq` (`None`: the payload has none). The final status of
-    /// a node carries `seq` = [`hmc_bus::FINAL_STATUS_SEQ`] (see `hmc_bus::NodeHandle::close`) and is not a gap.
+    /// a node carries `seq` = [`hmc_messages::FINAL_STATUS_SEQ`] (see `hmc_bus::NodeHandle::close`) and is not a gap.
     ///
     /// In order: the next `seq` of a followed sequence continues it; the last `seq` again is a repeat; a
     /// `seq` above some sequence's last continues the closest of those, and the jump is lost (the fewest
@@ -76,7 +76,7 @@ impl GapCounter {
     pub fn push(&mut self, seq: Option<u64>) {
         self.received += 1;
         let Some(seq) = seq else { return };
-        if seq == hmc_bus::FINAL_STATUS_SEQ {
+        if seq == hmc_messages::FINAL_STATUS_SEQ {
             return;
         }
         if self.first_seq.is_none() {
@@ -134,8 +134,11 @@ pub struct RunInfo {
     pub pacing: String,
     /// The scenario as TOML (every key).
     pub scenario_toml: String,
-    /// Where the scenario came from (`sim-server` or `args`).
+    /// Where the scenario came from (`sim-server`, `args`, or `study` for an in-process study run).
     pub scenario_source: String,
+    /// Further keys of the `run` record, or keys replaced (a study run writes `runner` and a fixed
+    /// `started_unix_ns` of 0, so that its file does not depend on the wall clock).
+    pub extra: BTreeMap<String, String>,
 }
 
 /// What [`McapSink::open`] does with a file already at its path.
@@ -263,6 +266,8 @@ impl McapSink {
             ("pacing".to_string(), run.pacing.clone()),
             ("started_unix_ns".to_string(), now_ns().to_string()),
         ]);
+        let mut run_meta = run_meta;
+        run_meta.extend(run.extra.clone());
         writer
             .write_metadata(&Metadata { name: crate::read::meta::RUN.into(), metadata: run_meta })
             .map_err(|e| anyhow!("write metadata: {e}"))?;
@@ -406,7 +411,7 @@ mod tests {
     #[test]
     fn a_nodes_final_status_is_neither_a_gap_nor_a_restart() {
         // node/<name>/status: seq 0, 1, 2 at 1 Hz, then the final status as the node closes.
-        let g = count(&[0, 1, 2, hmc_bus::FINAL_STATUS_SEQ]);
+        let g = count(&[0, 1, 2, hmc_messages::FINAL_STATUS_SEQ]);
         assert_eq!((g.received, g.lost, g.gaps, g.repeated, g.restarts), (4, 0, 0, 0, 0), "{g:?}");
     }
 

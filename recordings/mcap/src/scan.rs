@@ -18,8 +18,8 @@
 //! end of the file is [`Problem::Truncated`] when the file does not end with the MCAP magic (a killed
 //! recorder), else [`Problem::Corrupt`] (a closed file whose length field was damaged).
 //!
-//! Self-contained (std, zstd, lz4, crc32fast, thiserror) so that `hmc-studies`, which stays zenoh-free,
-//! compiles the same file.
+//! Self-contained (std, zstd, lz4, crc32fast, thiserror): the recorder's checks, `hmc info`, `hmc report`, the
+//! studies and the tests all read through it.
 
 use std::collections::BTreeMap;
 use std::fmt;

@@ -1,26 +1,34 @@
 //! The study's key performance indicators (MODEL.md §7, study section 2.5 and table 5.2), computed from a
-//! series of plant states.
+//! stream of plant states without keeping them: the one implementation behind `hmc report`, the studies'
+//! tables (`kpis.csv`, through [`KpiRow`]), the examples and the tests.
 //!
 //! Every figure is a plain statistic over the states at or after `skip_before` (the study drops the first
-//! 400 s of a 600 s run as start-up transient, section 5.4.2, see [`STUDY_TRANSIENT_SKIP`]):
+//! 400 s of a 600 s run as start-up transient, section 5.4.2, see [`STUDY_TRANSIENT_SKIP`]; a state counts when
+//! `sim_time + 1e-9 ≥ skip_before`, so that a time summed from steps is not dropped for its round-off):
 //!
 //! | KPI | definition | source |
 //! |---|---|---|
-//! | radial error | max and RMS of `blade_root.radial_error` = \|p_root,xz − p_hub,xz\| | eq. 2.8 |
+//! | radial error | max and RMS of `blade_root.radial_error` = \|p_root,xz − p_hub,xz\| (RMS about zero, the study's "RMSE", §5.5) | eq. 2.8 |
 //! | axial error | max and RMS of `blade_root.axial_error` = \|p_root,y − p_hub,y\| | eq. 2.9 |
 //! | root speed | max and RMS of \|ṗ_root\| | eq. 2.10 |
 //! | blade angle error | max and RMS of `blade_root.angle_error` | eq. 2.11–2.12 |
-//! | actuator power | mean and max of \|P\| per actuator group (P = F v or T ω) | eq. 2.13 |
-//! | actuator effort | max \|F\| (cylinders) or \|T\| (gyroscope motor) | eq. 2.13, table 5.2 |
+//! | actuator power | mean and max of \|P\| per actuator group (P = F v or T ω; motoring and braking both cost energy without recovery) | eq. 2.13, §5.4.2 |
+//! | actuator effort | max \|F\| (cylinders) or \|T\| (gyroscope motor, yaw drives) | eq. 2.13, table 5.2 |
 //! | stroke | Δd = d_max − d_min per cylinder | eq. 4.70 |
 //! | tugger tension | minimum over both lines | table 5.2 |
 //! | UQC moment | max \|m_z\| against the slip limit m_slip | eq. 2.4 |
 //! | gyroscope angle | max \|θ_gy\| | table 5.2 |
+//! | wind loads | mean and max of the roll moment, mean yaw moment and drag force the run saw (when known) | — |
+//! | mating window | fraction of the states within `[mating]`'s radial and axial tolerances, the longest such stretch, whether it reaches `window` | `[mating]` |
 //! | flags | number of states with each flag set | — |
+//!
+//! A state whose root error or position is not finite is not counted: it marks the run diverged
+//! ([`Kpis::diverged`]) and breaks the mating stretch.
 
 use std::fmt::Write as _;
 
-use hmc_messages::PlantState;
+use hmc_messages::scenario::MatingParams;
+use hmc_messages::{PlantState, WindLoads};
 use serde::{Deserialize, Serialize};
 
 /// Start-up transient dropped before the KPIs are taken [s]: the study simulates 10 min and omits the first
@@ -116,7 +124,7 @@ pub struct FlagCounts {
 /// study's display units (mm, kN, kW, deg).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Kpis {
-    /// Transient skipped: states with `sim_time < skip_before` are ignored [s].
+    /// Transient skipped: states with `sim_time + 1e-9 < skip_before` are ignored [s].
     pub skip_before: f64,
     /// Number of states the KPIs are taken over.
     pub samples: u64,
@@ -160,8 +168,62 @@ pub struct Kpis {
     pub uqc_slip_limit: Stat,
     /// |gyroscope precession angle θ_gy| [rad].
     pub gyro_angle: Stat,
+    /// Power |P| of the yaw drives (power swivel and wind vanes, summed) [W].
+    pub drive_power: Stat,
+    /// Effort of the yaw drives: max of |T| of the power swivel and of the wind vanes [N m].
+    pub drive_effort: Stat,
+    /// Wind roll moment about x (`wind/loads` `moment[0]`, signed) over the states whose loads are known [N m].
+    pub wind_roll_moment: Stat,
+    /// Wind yaw moment about z (`moment[2]`, signed) [N m].
+    pub wind_yaw_moment: Stat,
+    /// Wind drag force along x (`force[0]`, signed) [N].
+    pub wind_force_x: Stat,
+    /// The mating window (scenario `[mating]`).
+    pub mating: MatingWindow,
     /// Flag counts.
     pub flags: FlagCounts,
+    /// States with a cylinder at its stroke or force limit.
+    pub actuator_limited: u64,
+    /// States with |UQC m_z| above the slip limit, by the plant's flag or by the published moment and limit.
+    pub uqc_over_slip_limit: u64,
+    /// A state with a non-finite root error or position arrived (it and its successors' stretch not counted).
+    pub diverged: bool,
+}
+
+/// The mating window (scenario `[mating]`): how long the root stays within both tolerances at a time.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MatingWindow {
+    /// The tolerances and the window length asked for.
+    pub params: MatingParams,
+    /// States with e_rad ≤ `radial_tolerance` and e_ax ≤ `axial_tolerance`.
+    pub within: u64,
+    /// The longest continuous stretch of such states, from its first to its last state [s].
+    pub longest: f64,
+    /// Start time of the current stretch, if the last state was within.
+    #[serde(skip)]
+    stretch_start: Option<f64>,
+}
+
+impl MatingWindow {
+    fn new(params: &MatingParams) -> Self {
+        Self { params: params.clone(), within: 0, longest: 0.0, stretch_start: None }
+    }
+
+    fn push(&mut self, t: f64, radial: f64, axial: f64) {
+        if radial <= self.params.radial_tolerance && axial <= self.params.axial_tolerance {
+            self.within += 1;
+            let start = *self.stretch_start.get_or_insert(t);
+            self.longest = self.longest.max(t - start);
+        } else {
+            self.stretch_start = None;
+        }
+    }
+
+    /// Whether the longest stretch reaches `window` seconds. A window of 10 s sampled every 10 ms ends on a
+    /// sample 10.000 000 000 1 s after its start: the comparison allows the round-off of summed time steps.
+    pub fn found(&self) -> bool {
+        self.longest + 1e-9 >= self.params.window
+    }
 }
 
 impl Kpis {
@@ -170,7 +232,7 @@ impl Kpis {
     pub fn from_states<'a>(states: impl Iterator<Item = &'a PlantState>, skip_before: f64) -> Kpis {
         let mut k = Kpis::new(skip_before);
         for s in states {
-            k.push(s);
+            k.push(s, None);
         }
         k.finish()
     }
@@ -200,28 +262,51 @@ impl Kpis {
             uqc_moment_z: Stat::empty(),
             uqc_slip_limit: Stat::empty(),
             gyro_angle: Stat::empty(),
+            drive_power: Stat::empty(),
+            drive_effort: Stat::empty(),
+            wind_roll_moment: Stat::empty(),
+            wind_yaw_moment: Stat::empty(),
+            wind_force_x: Stat::empty(),
+            mating: MatingWindow::new(&MatingParams::default()),
             flags: FlagCounts::default(),
+            actuator_limited: 0,
+            uqc_over_slip_limit: 0,
+            diverged: false,
         }
     }
 
-    /// Add one state (ignored when `sim_time < skip_before`).
-    pub fn push(&mut self, s: &PlantState) {
+    /// [`Kpis::new`] with the mating window of `mating` (default: `[mating]`'s defaults).
+    pub fn with_mating(mut self, mating: &MatingParams) -> Kpis {
+        self.mating = MatingWindow::new(mating);
+        self
+    }
+
+    /// Add one state with the wind loads computed for it (`None` when not known, e.g. the final state).
+    /// Ignored when `sim_time + 1e-9 < skip_before`; a non-finite root error or position sets
+    /// [`Kpis::diverged`] and is not counted.
+    pub fn push(&mut self, s: &PlantState, loads: Option<&WindLoads>) {
         let k = self;
         {
-            if s.sim_time < k.skip_before {
+            if s.sim_time + 1e-9 < k.skip_before {
                 return;
             }
+            let r = &s.blade_root;
+            if !(r.radial_error.is_finite() && r.axial_error.is_finite() && r.position.iter().all(|v| v.is_finite())) {
+                k.diverged = true;
+                k.mating.stretch_start = None;
+                return;
+            }
+            k.mating.push(s.sim_time, r.radial_error, r.axial_error);
             if k.samples == 0 {
                 k.t_start = s.sim_time;
                 k.configuration = s.configuration.clone();
             }
             k.t_end = s.sim_time;
             k.samples += 1;
-            let r = &s.blade_root;
             k.radial_error.push(r.radial_error);
             k.axial_error.push(r.axial_error);
             k.root_speed.push(norm(&r.velocity));
-            k.angle_error.push(r.angle_error);
+            k.angle_error.push(r.angle_error.abs());
             let a = &s.actuators;
             for i in 0..2 {
                 k.xy_stroke[i].push(a.xy_table[i].stroke);
@@ -230,7 +315,7 @@ impl Kpis {
             k.xy_power.push(a.xy_table[0].power.abs() + a.xy_table[1].power.abs());
             k.cog_power.push(a.cog_shift.power.abs());
             k.gyro_power.push(a.gyroscope.power.abs());
-            k.total_power.push(a.total_power);
+            k.total_power.push(a.total_power.abs());
             k.xy_effort.push(a.xy_table[0].force.abs().max(a.xy_table[1].force.abs()));
             k.cog_effort.push(a.cog_shift.force.abs());
             k.gyro_effort.push(a.gyroscope.motor_torque.abs());
@@ -238,7 +323,16 @@ impl Kpis {
             k.uqc_moment_z.push(s.uqc.moment[2].abs());
             k.uqc_slip_limit.push(s.uqc.slip_limit);
             k.gyro_angle.push(a.gyroscope.angle.abs());
+            k.drive_power.push(a.power_swivel.power.abs() + a.wind_vanes.power.abs());
+            k.drive_effort.push(a.power_swivel.torque.abs().max(a.wind_vanes.torque.abs()));
+            if let Some(l) = loads.filter(|l| l.moment.iter().chain(l.force.iter()).all(|v| v.is_finite())) {
+                k.wind_roll_moment.push(l.moment[0]);
+                k.wind_yaw_moment.push(l.moment[2]);
+                k.wind_force_x.push(l.force[0]);
+            }
             let f = &s.flags;
+            k.actuator_limited += u64::from(f.stroke_limit || f.force_limit);
+            k.uqc_over_slip_limit += u64::from(f.uqc_slip_exceeded || s.uqc.moment[2].abs() > s.uqc.slip_limit);
             let fc = &mut k.flags;
             fc.tugger_slack += u64::from(f.tugger_slack[0] || f.tugger_slack[1]);
             fc.hoist_slack += u64::from(f.hoist_slack);
@@ -274,6 +368,11 @@ impl Kpis {
             &mut k.uqc_moment_z,
             &mut k.uqc_slip_limit,
             &mut k.gyro_angle,
+            &mut k.drive_power,
+            &mut k.drive_effort,
+            &mut k.wind_roll_moment,
+            &mut k.wind_yaw_moment,
+            &mut k.wind_force_x,
         ] {
             st.finish();
         }
@@ -380,6 +479,228 @@ impl Kpis {
     }
 }
 
+/// The KPIs of one run as one row of a study's `kpis.csv`: plain numbers in SI units (m, m/s, rad, W, N, N m),
+/// named in [`KpiRow::NAMES`] / [`KpiRow::UNITS`], taken from [`Kpis`] by [`Kpis::row`] (an empty run gives
+/// 0, not NaN).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct KpiRow {
+    /// Maximum radial root error e_rad [m] (eq. 2.8).
+    pub max_radial_error: f64,
+    /// RMS of e_rad about zero [m].
+    pub rms_radial_error: f64,
+    /// Maximum axial root error e_ax [m] (eq. 2.9).
+    pub max_axial_error: f64,
+    /// RMS of e_ax about zero [m].
+    pub rms_axial_error: f64,
+    /// Maximum root speed |ṗ_root| [m/s] (eq. 2.10).
+    pub max_root_speed: f64,
+    /// Maximum blade angle error e_∠ [rad] (eq. 2.11–2.12).
+    pub max_angle_error: f64,
+    /// Mean |power| of the XY table (both cylinders) [W].
+    pub mean_power_xy: f64,
+    /// Mean |power| of the COG-shift cylinder [W].
+    pub mean_power_cog: f64,
+    /// Mean |power| of the gyroscope motors [W].
+    pub mean_power_gyro: f64,
+    /// Mean |power| of power swivel and wind vanes [W].
+    pub mean_power_other: f64,
+    /// Mean of the plant's total actuator power Σ|P| [W].
+    pub mean_power_total: f64,
+    /// Maximum |force| of the XY cylinders [N].
+    pub max_force_xy: f64,
+    /// Maximum |force| of the COG-shift cylinder [N].
+    pub max_force_cog: f64,
+    /// Maximum |motor torque| of the gyroscopes [N m].
+    pub max_torque_gyro: f64,
+    /// Maximum |torque| of the power swivel's and the wind vanes' gearboxes [N m] (table 4.5's "actuator
+    /// effort" of AM2/AM3).
+    #[serde(default)]
+    pub max_torque_drive: f64,
+    /// XY-table stroke range in x^h, d_max − d_min [m] (eq. 4.70).
+    pub stroke_xy_x: f64,
+    /// XY-table stroke range in y^h [m].
+    pub stroke_xy_y: f64,
+    /// COG-shift stroke range [m].
+    pub stroke_cog: f64,
+    /// Maximum |gyroscope precession angle| [rad].
+    pub max_gyro_angle: f64,
+    /// Minimum tension of either tugger line [N].
+    pub min_tugger_tension: f64,
+    /// Maximum |UQC moment about z^h| [N m].
+    pub max_uqc_moment_z: f64,
+    /// UQC slip limit m_slip (eq. 2.4) [N m] (its maximum over the run).
+    pub uqc_slip_limit: f64,
+    /// Fraction of the analysed time with the slip limit exceeded [-].
+    pub uqc_slip_fraction: f64,
+    /// Fraction of the analysed time with a cylinder at its stroke or force limit [-].
+    pub actuator_limit_fraction: f64,
+    /// Fraction of the analysed time with the gyroscope beyond its saturation angle [-].
+    pub gyro_saturated_fraction: f64,
+    /// Mean wind moment about x (roll) on the blade COG, G axes [N m] (what gyroscopes and COG shift carry).
+    pub mean_wind_roll_moment: f64,
+    /// Maximum |wind moment about x| [N m].
+    pub max_wind_roll_moment: f64,
+    /// Mean wind moment about z (yaw) on the blade COG [N m] (what the HMC cannot act on, §5.5.7).
+    pub mean_wind_yaw_moment: f64,
+    /// Mean wind force along x on the blade [N].
+    pub mean_wind_force_x: f64,
+    /// Fraction of the analysed states with both root errors within the mating tolerances [-].
+    pub within_tolerance_fraction: f64,
+    /// Longest continuous stretch with both errors within the mating tolerances [s].
+    pub longest_within_tolerance: f64,
+    /// 1 when that stretch reaches `mating.window` (a mating window exists), else 0 [-].
+    pub mating_window: f64,
+    /// Number of states analysed [-].
+    pub samples: f64,
+    /// 1 when a non-finite state was seen (the run diverged), else 0 [-].
+    pub diverged: f64,
+}
+
+impl KpiRow {
+    /// Number of KPIs.
+    pub const N: usize = 34;
+
+    /// Column names (CSV headers, chart and check keys).
+    pub const NAMES: [&'static str; KpiRow::N] = [
+        "max_radial_error",
+        "rms_radial_error",
+        "max_axial_error",
+        "rms_axial_error",
+        "max_root_speed",
+        "max_angle_error",
+        "mean_power_xy",
+        "mean_power_cog",
+        "mean_power_gyro",
+        "mean_power_other",
+        "mean_power_total",
+        "max_force_xy",
+        "max_force_cog",
+        "max_torque_gyro",
+        "max_torque_drive",
+        "stroke_xy_x",
+        "stroke_xy_y",
+        "stroke_cog",
+        "max_gyro_angle",
+        "min_tugger_tension",
+        "max_uqc_moment_z",
+        "uqc_slip_limit",
+        "uqc_slip_fraction",
+        "actuator_limit_fraction",
+        "gyro_saturated_fraction",
+        "mean_wind_roll_moment",
+        "max_wind_roll_moment",
+        "mean_wind_yaw_moment",
+        "mean_wind_force_x",
+        "within_tolerance_fraction",
+        "longest_within_tolerance",
+        "mating_window",
+        "samples",
+        "diverged",
+    ];
+
+    /// SI unit of each column of [`KpiRow::NAMES`].
+    pub const UNITS: [&'static str; KpiRow::N] = [
+        "m", "m", "m", "m", "m/s", "rad", "W", "W", "W", "W", "W", "N", "N", "N m", "N m", "m", "m", "m", "rad", "N",
+        "N m", "N m", "-", "-", "-", "N m", "N m", "N m", "N", "-", "s", "-", "-", "-",
+    ];
+
+    /// The values in [`KpiRow::NAMES`] order.
+    pub fn values(&self) -> [f64; KpiRow::N] {
+        [
+            self.max_radial_error,
+            self.rms_radial_error,
+            self.max_axial_error,
+            self.rms_axial_error,
+            self.max_root_speed,
+            self.max_angle_error,
+            self.mean_power_xy,
+            self.mean_power_cog,
+            self.mean_power_gyro,
+            self.mean_power_other,
+            self.mean_power_total,
+            self.max_force_xy,
+            self.max_force_cog,
+            self.max_torque_gyro,
+            self.max_torque_drive,
+            self.stroke_xy_x,
+            self.stroke_xy_y,
+            self.stroke_cog,
+            self.max_gyro_angle,
+            self.min_tugger_tension,
+            self.max_uqc_moment_z,
+            self.uqc_slip_limit,
+            self.uqc_slip_fraction,
+            self.actuator_limit_fraction,
+            self.gyro_saturated_fraction,
+            self.mean_wind_roll_moment,
+            self.max_wind_roll_moment,
+            self.mean_wind_yaw_moment,
+            self.mean_wind_force_x,
+            self.within_tolerance_fraction,
+            self.longest_within_tolerance,
+            self.mating_window,
+            self.samples,
+            self.diverged,
+        ]
+    }
+
+    /// The value of KPI `name`.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        Self::NAMES.iter().position(|n| *n == name).map(|i| self.values()[i])
+    }
+
+    /// Unit of KPI `name`.
+    pub fn unit(name: &str) -> &'static str {
+        Self::NAMES.iter().position(|n| *n == name).map(|i| Self::UNITS[i]).unwrap_or("")
+    }
+}
+
+impl Kpis {
+    /// The KPIs as one row of a study's table (see [`KpiRow`] for each column's definition).
+    pub fn row(&self) -> KpiRow {
+        let n = self.samples.max(1) as f64;
+        // Statistics of an empty series are ±∞ / NaN here; the row holds 0 for them.
+        let or0 = |st: &Stat, v: f64| if st.n == 0 { 0.0 } else { v };
+        let w = &self.wind_roll_moment;
+        KpiRow {
+            max_radial_error: or0(&self.radial_error, self.radial_error.max),
+            rms_radial_error: or0(&self.radial_error, self.radial_error.rms),
+            max_axial_error: or0(&self.axial_error, self.axial_error.max),
+            rms_axial_error: or0(&self.axial_error, self.axial_error.rms),
+            max_root_speed: or0(&self.root_speed, self.root_speed.max),
+            max_angle_error: or0(&self.angle_error, self.angle_error.max),
+            mean_power_xy: or0(&self.xy_power, self.xy_power.mean),
+            mean_power_cog: or0(&self.cog_power, self.cog_power.mean),
+            mean_power_gyro: or0(&self.gyro_power, self.gyro_power.mean),
+            mean_power_other: or0(&self.drive_power, self.drive_power.mean),
+            mean_power_total: or0(&self.total_power, self.total_power.mean),
+            max_force_xy: or0(&self.xy_effort, self.xy_effort.max),
+            max_force_cog: or0(&self.cog_effort, self.cog_effort.max),
+            max_torque_gyro: or0(&self.gyro_effort, self.gyro_effort.max),
+            max_torque_drive: or0(&self.drive_effort, self.drive_effort.max),
+            stroke_xy_x: or0(&self.xy_stroke[0], self.xy_stroke[0].range()),
+            stroke_xy_y: or0(&self.xy_stroke[1], self.xy_stroke[1].range()),
+            stroke_cog: or0(&self.cog_stroke, self.cog_stroke.range()),
+            max_gyro_angle: or0(&self.gyro_angle, self.gyro_angle.max),
+            min_tugger_tension: or0(&self.tugger_tension, self.tugger_tension.min),
+            max_uqc_moment_z: or0(&self.uqc_moment_z, self.uqc_moment_z.max),
+            uqc_slip_limit: or0(&self.uqc_slip_limit, self.uqc_slip_limit.max),
+            uqc_slip_fraction: self.uqc_over_slip_limit as f64 / n,
+            actuator_limit_fraction: self.actuator_limited as f64 / n,
+            gyro_saturated_fraction: self.flags.gyro_saturated as f64 / n,
+            mean_wind_roll_moment: or0(w, w.mean),
+            max_wind_roll_moment: or0(w, w.max.max(-w.min)),
+            mean_wind_yaw_moment: or0(&self.wind_yaw_moment, self.wind_yaw_moment.mean),
+            mean_wind_force_x: or0(&self.wind_force_x, self.wind_force_x.mean),
+            within_tolerance_fraction: self.mating.within as f64 / n,
+            longest_within_tolerance: self.mating.longest,
+            mating_window: u8::from(self.samples > 0 && self.mating.found()) as f64,
+            samples: self.samples as f64,
+            diverged: u8::from(self.diverged) as f64,
+        }
+    }
+}
+
 /// Reduction of `run` against `baseline` in percent, `(b − r)/|b|·100`; `None` when the baseline is zero or
 /// either value is not finite.
 pub fn reduction(baseline: f64, run: f64) -> Option<f64> {
@@ -472,7 +793,7 @@ pub fn kpis_of_recording(
     for s in states.by_ref() {
         last = Some(s.sim_time);
         for k in &mut acc {
-            k.push(&s);
+            k.push(&s, None);
         }
     }
     states.skipped.warn(&rec.path, "plant/state");
@@ -580,5 +901,99 @@ mod tests {
         let empty = Kpis::from_states(std::iter::empty(), 0.0);
         assert_eq!(empty.samples, 0);
         assert!(empty.table(None).contains("n/a"));
+    }
+
+    // The study-table view (KpiRow), checked against closed forms.
+    fn state(t: f64, e_rad: f64, e_ax: f64) -> PlantState {
+        let mut s = PlantState { sim_time: t, ..Default::default() };
+        s.blade_root.radial_error = e_rad;
+        s.blade_root.axial_error = e_ax;
+        s.lines.tuggers = [40e3, 40e3 + t];
+        s.actuators.xy_table[0].stroke = t.sin();
+        s.actuators.xy_table[0].power = -2.0;
+        s.actuators.total_power = 2.0;
+        s
+    }
+
+    #[test]
+    fn a_sine_error_gives_its_analytic_max_and_rms() {
+        // e_rad = A |sin ωt| sampled over whole periods: max A, RMS A/√2 (exact for a uniform sampling of
+        // whole periods up to the sampling error 1e-12); the warm-up (first 10 s) holds a larger error that
+        // must not count.
+        let a = 0.3;
+        let mut acc = Kpis::new(10.0);
+        for k in 0..=20_000 {
+            let t = k as f64 * 0.001;
+            let e = if t < 10.0 { 5.0 } else { a * (2.0 * std::f64::consts::PI * t).sin().abs() };
+            acc.push(
+                &state(t, e, 0.5 * e),
+                Some(&WindLoads { moment: [-2e6, 0.0, 3e5], force: [1e5, 0.0, 0.0], ..Default::default() }),
+            );
+        }
+        let kp = acc.finish().row();
+        assert!((kp.max_radial_error - a).abs() < 1e-6, "{}", kp.max_radial_error);
+        // Sampling 10 001 points over 10 periods: RMS within 1e-4 of A/√2 (one extra endpoint sample).
+        assert!((kp.rms_radial_error - a / 2f64.sqrt()).abs() < 1e-4, "{}", kp.rms_radial_error);
+        assert!((kp.rms_axial_error - 0.5 * a / 2f64.sqrt()).abs() < 1e-4);
+        assert_eq!(kp.samples, 10_001.0);
+        // Power: mean |P| = 2 W whatever its sign; tugger minimum 40 kN; stroke span of sin over whole periods = 2.
+        assert!((kp.mean_power_xy - 2.0).abs() < 1e-12 && (kp.mean_power_total - 2.0).abs() < 1e-12);
+        assert_eq!(kp.min_tugger_tension, 40e3);
+        assert!((kp.stroke_xy_x - 2.0).abs() < 1e-6);
+        assert_eq!(kp.diverged, 0.0);
+        assert_eq!((kp.mean_wind_roll_moment, kp.max_wind_roll_moment, kp.mean_wind_yaw_moment), (-2e6, 2e6, 3e5));
+        assert_eq!(kp.mean_wind_force_x, 1e5);
+        assert_eq!(KpiRow::NAMES.len(), kp.values().len());
+        assert_eq!(kp.get("max_radial_error"), Some(kp.max_radial_error));
+    }
+
+    #[test]
+    fn the_mating_window_is_the_longest_stretch_within_both_tolerances() {
+        // 100 Hz; radial error 50 mm (within 60 mm) except 0.1 m at t ∈ [20, 21) s and an axial 0.07 m at
+        // t = 40 s: stretches [5, 20) → 14.99 s, [21, 40) → 18.99 s, (40, 50] → 9.99 s. Fraction within:
+        // (4501 − 100 − 1) / 4501.
+        let m = MatingParams { window: 18.0, ..MatingParams::default() };
+        let mut acc = Kpis::new(5.0).with_mating(&m);
+        for k in 0..=5000 {
+            let t = k as f64 * 0.01;
+            let e_rad = if (2000..2100).contains(&k) { 0.1 } else { 0.05 };
+            let e_ax = if k == 4000 { 0.07 } else { 0.001 };
+            acc.push(&state(t, e_rad, e_ax), None);
+        }
+        let kp = acc.finish().row();
+        assert_eq!(kp.samples, 4501.0);
+        assert!((kp.longest_within_tolerance - 18.99).abs() < 1e-9, "{}", kp.longest_within_tolerance);
+        assert!((kp.within_tolerance_fraction - 4400.0 / 4501.0).abs() < 1e-12);
+        assert_eq!(kp.mating_window, 1.0);
+        // Without the axial spike the stretch [21, 50] s is 29 s long: a 30 s window does not fit, the default
+        // 10 s one does.
+        let mut acc = Kpis::new(5.0).with_mating(&MatingParams { window: 30.0, ..m.clone() });
+        let mut dflt = Kpis::new(5.0);
+        for k in 0..=5000 {
+            let t = k as f64 * 0.01;
+            let e_rad = if (2000..2100).contains(&k) { 0.1 } else { 0.05 };
+            acc.push(&state(t, e_rad, 0.0), None);
+            dflt.push(&state(t, e_rad, 0.0), None);
+        }
+        assert_eq!(acc.finish().row().mating_window, 0.0);
+        assert_eq!(dflt.finish().row().mating_window, 1.0);
+        // A non-finite state breaks the stretch.
+        let mut acc = Kpis::new(0.0).with_mating(&MatingParams { window: 1.0, ..m });
+        for k in 0..=150 {
+            let t = k as f64 * 0.01;
+            acc.push(&state(t, if k == 75 { f64::NAN } else { 0.0 }, 0.0), None);
+        }
+        let kp = acc.finish().row();
+        assert!((kp.longest_within_tolerance - 0.74).abs() < 1e-9 && kp.mating_window == 0.0, "{kp:?}");
+    }
+
+    #[test]
+    fn a_non_finite_state_marks_the_run_diverged() {
+        let mut acc = Kpis::new(0.0);
+        acc.push(&state(0.0, 0.1, 0.0), None);
+        acc.push(&state(0.01, f64::NAN, 0.0), None);
+        let k = acc.finish().row();
+        assert_eq!(k.diverged, 1.0);
+        assert_eq!(k.samples, 1.0);
     }
 }
