@@ -34,8 +34,12 @@ fn quick_with(name: &str, checks: bool) -> StudyOutcome {
     o
 }
 
+/// Run study `name` in its quick form: every `[[expect]]` must hold, and at least one must be evaluated (a
+/// study whose checks all name cases its quick form leaves out would assert nothing).
 fn quick(name: &str) -> StudyOutcome {
-    quick_with(name, true)
+    let o = quick_with(name, true);
+    assert!(!o.checks.is_empty(), "study {name}: the quick form evaluates no [[expect]]");
+    o
 }
 
 #[test]
@@ -113,18 +117,20 @@ fn s3_turbulence_intensity() {
 }
 
 #[test]
-fn s4_damping() {
-    quick("S4");
+fn s4_more_damping_lowers_the_rms_error_and_the_power() {
+    let o = quick("S4");
+    assert_eq!(o.checks.len(), 2, "both S4 checks evaluated");
 }
 
 #[test]
-fn s5_tugger_width() {
+fn s5_wider_tuggers_raise_the_axial_error() {
     quick("S5");
 }
 
 #[test]
-fn s6_tugger_pretension() {
-    quick("S6");
+fn s6_losing_pretension_raises_the_errors_and_the_least_tension_follows_it() {
+    let o = quick("S6");
+    assert_eq!(o.checks.len(), 3, "every S6 check evaluated");
 }
 
 #[test]
