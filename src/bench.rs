@@ -32,7 +32,7 @@ pub struct BenchArgs {
     /// Which benchmark.
     #[arg(value_enum)]
     pub kind: BenchKind,
-    /// Simulated duration [s] (default: 60 s).
+    /// Simulated duration \[s\] (default: 60 s).
     #[arg(long, default_value_t = 60.0)]
     pub duration: f64,
     /// Node implementations: `real` (wind field, aerodynamics, HMC controller) or `null` (zero loads and
@@ -46,7 +46,7 @@ pub struct BenchArgs {
     /// pacing), then the `--set`s again so that they win.
     #[command(flatten)]
     pub scenario: hmc_messages::scenario::ScenarioArgs,
-    /// Wall time of the bare Zenoh ping-pong measured before the run [s] (0: skip it).
+    /// Wall time of the bare Zenoh ping-pong measured before the run \[s\] (0: skip it).
     #[arg(long, default_value_t = 10.0)]
     pub bare_seconds: f64,
 }
@@ -59,17 +59,17 @@ const BREAKDOWN_EXCHANGES: usize = 3000;
 /// The bare transport's round trip, measured on the runtime's topology.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BareRoundTrip {
-    /// Payload size [bytes] (a plant state's JSON).
+    /// Payload size \[bytes\] (a plant state's JSON).
     pub payload: usize,
     /// Round trips measured.
     pub round_trips: usize,
     /// Round trips per second of wall time.
     pub per_s: f64,
-    /// Round-trip percentiles [µs].
+    /// Round-trip percentiles \[µs\].
     pub p50_us: f64,
-    /// 99th percentile [µs].
+    /// 99th percentile \[µs\].
     pub p99_us: f64,
-    /// Largest [µs].
+    /// Largest \[µs\].
     pub max_us: f64,
 }
 

@@ -13,7 +13,7 @@ use anyhow::{anyhow, Result};
 use hmc_messages::scenario::Scenario;
 use hmc_messages::{decode, encode, Command, PlantState, WindLoads, SCHEMA_VERSION};
 
-/// Mean cost of each stage of one exchange [µs].
+/// Mean cost of each stage of one exchange \[µs\].
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Breakdown {
     /// Exchanges timed (after the warm-up).
@@ -22,7 +22,7 @@ pub struct Breakdown {
     pub plant_step: f64,
     /// sim-server: observe the state and serialise it (JSON).
     pub state_encode: f64,
-    /// Size of the serialised state [bytes].
+    /// Size of the serialised state \[bytes\].
     pub state_bytes: usize,
     /// A node: deserialise and validate the state (both nodes do it).
     pub state_decode: f64,
@@ -42,7 +42,7 @@ pub struct Breakdown {
 
 impl Breakdown {
     /// The compute on the critical path of one exchange: the server's step and state, the slower of the two
-    /// node legs (they run in parallel), and the server's decoding of the answers [µs]. The recorder is off
+    /// node legs (they run in parallel), and the server's decoding of the answers \[µs\]. The recorder is off
     /// the path (its subscriber is not waited for); the transport is not included.
     pub fn critical_compute(&self) -> f64 {
         let wind = self.state_decode + self.wind_compute + self.wind_encode;
@@ -50,7 +50,7 @@ impl Breakdown {
         self.plant_step + self.state_encode + wind.max(controller) + self.answers_decode
     }
 
-    /// CPU time of one exchange summed over every process (what two cores share) [µs], transport excluded.
+    /// CPU time of one exchange summed over every process (what two cores share) \[µs\], transport excluded.
     pub fn total_compute(&self) -> f64 {
         self.plant_step
             + self.state_encode

@@ -12,6 +12,8 @@
 //! - a controller whose every answer was refused is told what became of them, not "did not answer";
 //! - a run that failed at step 0 prints no KPI table of zeros.
 
+// `serial()` holds a std mutex for a whole test on purpose: the tests of this file share ports and the venv.
+#![allow(clippy::await_holding_lock)]
 use crate::common;
 
 use std::collections::BTreeMap;

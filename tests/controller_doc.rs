@@ -263,7 +263,7 @@ fn run(tag: &str, ctl: &Ctl, sets: &[String], delay: Duration) -> Result<Outcome
         .payloads("sim/status")
         .iter()
         .filter_map(|m| hmc_messages::decode::<Status>(&m.data).ok())
-        .last()
+        .next_back()
         .ok_or_else(|| anyhow!("no sim/status recorded"))?;
     if final_status.state != RunState::Finished {
         bail!("run ended {:?}: {:?}\n{log}", final_status.state, final_status.error);

@@ -73,7 +73,9 @@ async fn every_consumed_topic_survives_bad_input_and_a_flood() {
     let loads = WindLoads { schema_version: SCHEMA_VERSION, ..Default::default() };
     let state = PlantState { schema_version: SCHEMA_VERSION, configuration: "fuzz".into(), ..Default::default() };
     let to_text = |b: Vec<u8>| String::from_utf8(b).expect("utf-8");
-    let plan: Vec<(String, Vec<(&'static str, Vec<u8>)>)> = vec![
+    // Per topic key: the bad payloads, each with its name.
+    type Plan = Vec<(String, Vec<(&'static str, Vec<u8>)>)>;
+    let plan: Plan = vec![
         (topics.command(), bad_inputs(&to_text(hmc_messages::encode(&command)), "xy_table")),
         (topics.wind_loads(), bad_inputs(&to_text(hmc_messages::encode(&loads)), "force")),
         (topics.plant_state(), bad_inputs(&to_text(hmc_messages::encode(&state)), "sim_time")),

@@ -33,7 +33,9 @@ async fn lockstep_states_paused(
     server_args.extend(&scenario);
     let mut server = net.spawn("sim-server", &server_args);
     let session = net.session().await;
-    let got: Arc<Mutex<Vec<(u64, Vec<u8>)>>> = Arc::default();
+    // (step, payload) of every state received.
+    type Received = Arc<Mutex<Vec<(u64, Vec<u8>)>>>;
+    let got: Received = Arc::default();
     let sink = got.clone();
     let _sub = session
         .declare_subscriber(net.topics().plant_state())

@@ -557,14 +557,14 @@ impl NodeHandle {
 /// `NodeStatus.seq` of the status a node publishes as it closes (defined with the contract).
 pub use hmc_messages::FINAL_STATUS_SEQ;
 
-/// Time a closing node leaves its final status to leave the machine before the session closes [ms].
+/// Time a closing node leaves its final status to leave the machine before the session closes \[ms\].
 pub const FINAL_STATUS_GRACE_MS: u64 = 100;
 
 /// Name of sim-server's liveliness token (`alive/sim-server`), whose departure confirms the end of a run.
 pub const SIM_SERVER_NODE: &str = "sim-server";
 
 /// A terminal `sim/status` is believed once sim-server's liveliness token is gone within this time (the
-/// server leaves the bus about 0.3 s after its final status) [ms].
+/// server leaves the bus about 0.3 s after its final status) \[ms\].
 pub const RUN_END_CONFIRM_MS: u64 = 3000;
 
 /// Why a terminal status contradicts itself: a "finished" before the run's duration.

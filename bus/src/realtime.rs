@@ -25,7 +25,7 @@ use hmc_messages::Pacing;
 /// kernel's IRQ threads). The nodes' threads run below it ([`RunParams::realtime_priority`]).
 pub const STEPPER_PRIORITY: i32 = 50;
 
-/// A sleeping thread wakes this long before its deadline and spins the rest [µs]. Linux wakes a sleeping
+/// A sleeping thread wakes this long before its deadline and spins the rest \[µs\]. Linux wakes a sleeping
 /// thread 50–100 µs late (timer slack, scheduling); spinning the last 300 µs keeps the p99 start jitter
 /// well under the 200 µs goal at the cost of ~3 % of a core at 100 Hz.
 pub const SPIN_US: u64 = 300;

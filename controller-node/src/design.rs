@@ -23,10 +23,10 @@ pub struct DesignArgs {
     /// Proportional gain K_p (overrides the default gains of the model).
     #[arg(long)]
     pub kp: Option<f64>,
-    /// Integral time T_i [s] (0 = none).
+    /// Integral time T_i \[s\] (0 = none).
     #[arg(long)]
     pub ti: Option<f64>,
-    /// Derivative time T_d [s] (0 = none).
+    /// Derivative time T_d \[s\] (0 = none).
     #[arg(long)]
     pub td: Option<f64>,
     /// Derivative filter ratio N [-] (10 is the controller's default; `inf` is the study's ideal derivative of
@@ -46,10 +46,10 @@ pub struct DesignArgs {
     /// from that scenario's `[controller]` section (and its plant), not from the study's tables.
     #[command(flatten)]
     pub scenario: hmc_messages::scenario::ScenarioArgs,
-    /// Lowest frequency of the Bode grid [Hz].
+    /// Lowest frequency of the Bode grid \[Hz\].
     #[arg(long, default_value_t = 1e-4)]
     pub f_min: f64,
-    /// Highest frequency of the Bode grid [Hz].
+    /// Highest frequency of the Bode grid \[Hz\].
     #[arg(long, default_value_t = 50.0)]
     pub f_max: f64,
     /// Grid points per decade.

@@ -135,7 +135,7 @@ pub async fn run(args: ControllerNodeArgs) -> Result<()> {
                 };
                 let bytes = sample.payload().to_bytes();
                 let Some(state) = decode_counted::<PlantState>(&node.stats, "plant/state", &bytes) else { continue };
-                if wait_for_loads && !loads_step.is_some_and(|k| k >= state.step) {
+                if wait_for_loads && loads_step.is_none_or(|k| k < state.step) {
                     // A newer state replaces an unanswered one (the plant was reset or moved on).
                     pending = Some((state, tokio::time::Instant::now() + load_wait));
                 } else if let Err(e) = answer(&mut controller, &state, &publisher, &node, &mut seq, &timing).await {

@@ -33,7 +33,7 @@ pub use validate::{bounds, decode, encode, RejectReason, Rejection, Validate, MA
 /// Version of the message contract. Bumped on every incompatible change of any payload type.
 pub const SCHEMA_VERSION: u32 = 1;
 
-/// Largest text file (scenario, study) read from a path a user gives [bytes]: the full reference scenario
+/// Largest text file (scenario, study) read from a path a user gives \[bytes\]: the full reference scenario
 /// is ≈ 20 KB; 16 MiB is far beyond any real one and keeps `/dev/zero` or a wrong, huge file from
 /// exhausting memory.
 pub const MAX_TEXT_FILE_BYTES: u64 = 16 << 20;

@@ -14,9 +14,9 @@ pub type Vec3 = [f64; 3];
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct BodyState {
-    /// Position of the body's reference point (its COG; the crane tip for the crane) in G [m].
+    /// Position of the body's reference point (its COG; the crane tip for the crane) in G \[m\].
     pub position: Vec3,
-    /// Orientation as Euler angles `[roll α, pitch β, yaw γ]` [rad], R = R3(γ)·R1(α)·R2(β) (eq. 5.5).
+    /// Orientation as Euler angles `[roll α, pitch β, yaw γ]` \[rad\], R = R3(γ)·R1(α)·R2(β) (eq. 5.5).
     pub euler: Vec3,
     /// Orientation as a unit quaternion `[w, x, y, z]` (body → G); the same rotation as `euler`.
     pub quaternion: [f64; 4],
@@ -46,25 +46,25 @@ pub struct Bodies {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct BladeRoot {
-    /// Root position in G [m].
+    /// Root position in G \[m\].
     pub position: Vec3,
     /// Root velocity in G [m/s].
     pub velocity: Vec3,
-    /// Target (hub) position p_hub in G [m] (MODEL.md §2: (41.87, −28.62, 150.00)).
+    /// Target (hub) position p_hub in G \[m\] (MODEL.md §2: (41.87, −28.62, 150.00)).
     pub target: Vec3,
-    /// e₁ = p_hub − p_root in G [m].
+    /// e₁ = p_hub − p_root in G \[m\].
     pub error: Vec3,
-    /// Radial error e_rad = |p_root,xz − p_hub,xz| [m] (eq. 2.8).
+    /// Radial error e_rad = |p_root,xz − p_hub,xz| \[m\] (eq. 2.8).
     pub radial_error: f64,
-    /// Axial error e_ax = |p_root,y − p_hub,y| [m] (eq. 2.9).
+    /// Axial error e_ax = |p_root,y − p_hub,y| \[m\] (eq. 2.9).
     pub axial_error: f64,
-    /// Blade angle error e_∠ between (p_root − p_cog) and −y [rad] (eq. 2.11–2.12).
+    /// Blade angle error e_∠ between (p_root − p_cog) and −y \[rad\] (eq. 2.11–2.12).
     pub angle_error: f64,
     /// Hub velocity ṗ_hub in G [m/s] when the hub moves (`[hub] source` other than `none`, issue #20); absent
     /// (not serialised) for the study's fixed hub, so a fixed-hub state encodes exactly as before.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target_velocity: Option<Vec3>,
-    /// Hub displacement p_hub − p_hub,0 from its nominal position (MODEL.md §2) in G [m] when the hub moves;
+    /// Hub displacement p_hub − p_hub,0 from its nominal position (MODEL.md §2) in G \[m\] when the hub moves;
     /// absent for the fixed hub.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target_displacement: Option<Vec3>,
@@ -74,15 +74,15 @@ pub struct BladeRoot {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CylinderState {
-    /// Stroke (cylinder extension from its neutral position) [m].
+    /// Stroke (cylinder extension from its neutral position) \[m\].
     pub stroke: f64,
-    /// Stroke reference after clamping to the stroke limit [m].
+    /// Stroke reference after clamping to the stroke limit \[m\].
     pub reference: f64,
     /// Stroke rate [m/s].
     pub velocity: f64,
-    /// Force the cylinder exerts [N] (positive extends).
+    /// Force the cylinder exerts \[N\] (positive extends).
     pub force: f64,
-    /// Mechanical power F·v [W] (positive: the actuator delivers energy).
+    /// Mechanical power F·v \[W\] (positive: the actuator delivers energy).
     pub power: f64,
     /// True when the stroke or force limit is active this exchange.
     pub limited: bool,
@@ -92,7 +92,7 @@ pub struct CylinderState {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GyroscopeState {
-    /// Precession angle θ_gy [rad].
+    /// Precession angle θ_gy \[rad\].
     pub angle: f64,
     /// Precession rate θ̇_gy [rad/s].
     pub rate: f64,
@@ -102,7 +102,7 @@ pub struct GyroscopeState {
     pub moment: f64,
     /// Motor-gearbox torque on the precession axis [N m].
     pub motor_torque: f64,
-    /// Motor power T·ω [W].
+    /// Motor power T·ω \[W\].
     pub power: f64,
     /// Spin angular momentum of one wheel H_s [N m s] (0 after a spin-motor failure run-down).
     pub spin_momentum: f64,
@@ -112,16 +112,16 @@ pub struct GyroscopeState {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RotaryDriveState {
-    /// Drive angle [rad] (swivel: UQC rotation about z^h; vanes: vane angle about z^h).
+    /// Drive angle \[rad\] (swivel: UQC rotation about z^h; vanes: vane angle about z^h).
     pub angle: f64,
     /// Drive rate [rad/s].
     pub rate: f64,
-    /// Reference after clamping: angle [rad] (vanes; the swivel with its default position loop) or rate
+    /// Reference after clamping: angle \[rad\] (vanes; the swivel with its default position loop) or rate
     /// [rad/s] (the swivel with `plant.power_swivel.inner_loop = "speed"`).
     pub reference: f64,
     /// Torque [N m].
     pub torque: f64,
-    /// Power T·ω [W].
+    /// Power T·ω \[W\].
     pub power: f64,
 }
 
@@ -129,7 +129,7 @@ pub struct RotaryDriveState {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Actuators {
-    /// XY-table cylinders `[x^h, y^h]`; stroke = table displacement u_h relative to the frame [m].
+    /// XY-table cylinders `[x^h, y^h]`; stroke = table displacement u_h relative to the frame \[m\].
     pub xy_table: [CylinderState; 2],
     /// COG-shifting cylinder moving the second counterweight along y^h.
     pub cog_shift: CylinderState,
@@ -139,17 +139,17 @@ pub struct Actuators {
     pub power_swivel: RotaryDriveState,
     /// Wind vanes (two flat plates at r_v from the hook).
     pub wind_vanes: RotaryDriveState,
-    /// Sum of |power| over all actuators [W].
+    /// Sum of |power| over all actuators \[W\].
     pub total_power: f64,
 }
 
-/// Line tensions [N] (tension-only springs, never negative).
+/// Line tensions \[N\] (tension-only springs, never negative).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Lines {
-    /// Main hoist bundles `[+y side, −y side]` [N].
+    /// Main hoist bundles `[+y side, −y side]` \[N\].
     pub main_hoist: [f64; 2],
-    /// Tugger lines `[+y side, −y side]` [N].
+    /// Tugger lines `[+y side, −y side]` \[N\].
     pub tuggers: [f64; 2],
 }
 
@@ -166,7 +166,7 @@ pub struct Uqc {
     /// "allowable z moment"). 0 in recordings made before it existed.
     #[serde(default)]
     pub slip_limit_suspended: f64,
-    /// Accumulated slip rotation about z^h [rad] (0 while locked).
+    /// Accumulated slip rotation about z^h \[rad\] (0 while locked).
     pub slip_angle: f64,
 }
 
@@ -203,23 +203,23 @@ pub struct PlantFlags {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Measurement {
-    /// Measured blade-root position in G [m].
+    /// Measured blade-root position in G \[m\].
     pub root_position: Vec3,
     /// Measured blade-root velocity in G [m/s].
     pub root_velocity: Vec3,
-    /// Measured XY-table strokes `[x^h, y^h]` [m].
+    /// Measured XY-table strokes `[x^h, y^h]` \[m\].
     pub xy_strokes: [f64; 2],
-    /// Measured COG-shift cylinder stroke [m].
+    /// Measured COG-shift cylinder stroke \[m\].
     pub cog_shift_stroke: f64,
-    /// Measured gyroscope precession angle [rad].
+    /// Measured gyroscope precession angle \[rad\].
     pub gyro_angle: f64,
     /// Measured gyroscope precession rate [rad/s].
     pub gyro_rate: f64,
-    /// Measured blade yaw γ [rad].
+    /// Measured blade yaw γ \[rad\].
     pub blade_yaw: f64,
     /// Measured blade yaw rate [rad/s].
     pub blade_yaw_rate: f64,
-    /// Measured root-to-hub error e₁ = p_hub − p_root in G [m]: the relative measurement a controller tracking a
+    /// Measured root-to-hub error e₁ = p_hub − p_root in G \[m\]: the relative measurement a controller tracking a
     /// moving hub needs (study ch. 7), with the root-position noise and the delay of `[sensors]` applied to it.
     /// Present only when the hub moves (`[hub] source` ≠ `none`); for the fixed hub use `root_position`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -245,7 +245,7 @@ pub struct PlantState {
     pub seq: u64,
     /// Exchange index k.
     pub step: u64,
-    /// Simulation time t = k·Δt_exchange [s].
+    /// Simulation time t = k·Δt_exchange \[s\].
     pub sim_time: f64,
     /// Configuration name (`baseline`, `hmc`, `xy_table`, ...), see docs/scenario.md.
     pub configuration: String,
@@ -273,7 +273,7 @@ pub struct PlantState {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct VaneLoads {
-    /// Total force on both vanes in G [N].
+    /// Total force on both vanes in G \[N\].
     pub force: Vec3,
     /// Total moment of the vane loads about the lower-block COG, in G [N m].
     pub moment: Vec3,
@@ -294,9 +294,9 @@ pub struct WindLoads {
     pub seq: u64,
     /// The plant-state step these loads were computed from (and apply to).
     pub step: u64,
-    /// Simulation time of that step [s].
+    /// Simulation time of that step \[s\].
     pub sim_time: f64,
-    /// Aerodynamic force on the blade, global axes G [N].
+    /// Aerodynamic force on the blade, global axes G \[N\].
     pub force: Vec3,
     /// Aerodynamic moment on the blade about the blade+yoke COG, global axes G [N m].
     pub moment: Vec3,
@@ -316,7 +316,7 @@ pub struct HubWind {
     pub seq: u64,
     /// Step.
     pub step: u64,
-    /// Simulation time [s].
+    /// Simulation time \[s\].
     pub sim_time: f64,
     /// Wind velocity at hub height in G [m/s].
     pub velocity: Vec3,
@@ -352,14 +352,14 @@ pub struct HubMotion {
     pub seq: u64,
     /// The plant-state step this sample is for (t = step · Δt_exchange).
     pub step: u64,
-    /// Simulation time of that step [s].
+    /// Simulation time of that step \[s\].
     pub sim_time: f64,
     /// What produced it: `tower` (the IEA 15 MW monopile tower model), `file` (a recorded trajectory) or the
     /// name of your own source (1..=128 characters).
     pub source: String,
-    /// Hub centre p_hub in G [m] (= p_hub,0 + `displacement`).
+    /// Hub centre p_hub in G \[m\] (= p_hub,0 + `displacement`).
     pub position: Vec3,
-    /// Hub displacement p_hub − p_hub,0 in G [m].
+    /// Hub displacement p_hub − p_hub,0 in G \[m\].
     pub displacement: Vec3,
     /// Hub velocity ṗ_hub in G [m/s].
     pub velocity: Vec3,
@@ -391,17 +391,17 @@ pub struct Command {
     pub step: u64,
     /// Identity of the controller (see docs/controller-contract.md).
     pub controller_id: String,
-    /// XY-table cylinder stroke references `[x^h, y^h]` [m].
+    /// XY-table cylinder stroke references `[x^h, y^h]` \[m\].
     pub xy_table: [f64; 2],
     /// Gyroscope precession-rate reference [rad/s].
     pub gyro_rate: f64,
-    /// COG-shifting counterweight position reference along y^h [m].
+    /// COG-shifting counterweight position reference along y^h \[m\].
     pub cog_shift: f64,
     /// Power-swivel rate reference about z^h [rad/s] (read when `plant.power_swivel.inner_loop = "speed"`).
     pub power_swivel_rate: f64,
-    /// Wind-vane angle reference about z^h [rad].
+    /// Wind-vane angle reference about z^h \[rad\].
     pub wind_vane_angle: f64,
-    /// Power-swivel motor angle reference θ_m^ref about z^h [rad] (read when `plant.power_swivel.inner_loop =
+    /// Power-swivel motor angle reference θ_m^ref about z^h \[rad\] (read when `plant.power_swivel.inner_loop =
     /// "position"`, the default: the study's position loop, eq. 3.23, table B.3). Optional (0 when absent).
     #[serde(default)]
     pub power_swivel_angle: f64,
@@ -451,9 +451,9 @@ pub struct Clock {
     pub seq: u64,
     /// Step.
     pub step: u64,
-    /// Simulation time [s].
+    /// Simulation time \[s\].
     pub sim_time: f64,
-    /// Wall time since the run started [s].
+    /// Wall time since the run started \[s\].
     pub wall_time: f64,
     /// Achieved real-time factor sim time / wall time since start [-].
     pub real_time_factor: f64,
@@ -472,12 +472,12 @@ pub struct InputCounters {
     pub accepted: u64,
     /// Rejected messages by reason tag (see [`crate::RejectReason`]), `wrong_step` included.
     pub rejected: std::collections::BTreeMap<String, u64>,
-    /// Of the accepted: arrived after the exchange they answer had been advanced (real time) [count].
+    /// Of the accepted: arrived after the exchange they answer had been advanced (real time) \[count\].
     pub late: u64,
-    /// Exchanges with no fresh message (zero-order hold used) [count]; not a count of messages.
+    /// Exchanges with no fresh message (zero-order hold used) \[count\]; not a count of messages.
     pub missing: u64,
     /// Valid messages not used: a step from the past, a second answer to a step, or one that arrived while
-    /// the run was not stepping [count].
+    /// the run was not stepping \[count\].
     pub stale: u64,
 }
 
@@ -485,31 +485,31 @@ pub struct InputCounters {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Timing {
-    /// Step-start jitter, median [µs] (real time).
+    /// Step-start jitter, median \[µs\] (real time).
     pub jitter_p50_us: f64,
-    /// Step-start jitter, 99th percentile [µs].
+    /// Step-start jitter, 99th percentile \[µs\].
     pub jitter_p99_us: f64,
-    /// Step-start jitter, maximum [µs].
+    /// Step-start jitter, maximum \[µs\].
     pub jitter_max_us: f64,
-    /// Real-time lag: wall time behind schedule [s].
+    /// Real-time lag: wall time behind schedule \[s\].
     pub lag_s: f64,
-    /// Exchanges that started after the next one was due [count].
+    /// Exchanges that started after the next one was due \[count\].
     pub overruns: u64,
     /// Exchanges per second of wall time since start.
     pub exchanges_per_s: f64,
-    /// Mean wall time per exchange spent in the plant step [µs].
+    /// Mean wall time per exchange spent in the plant step \[µs\].
     pub plant_step_us: f64,
-    /// Largest real-time lag seen since start [s] (real time).
+    /// Largest real-time lag seen since start \[s\] (real time).
     #[serde(default)]
     pub lag_max_s: f64,
-    /// State→command round trip, median [µs]: from publishing `plant/state` k to receiving the
+    /// State→command round trip, median \[µs\]: from publishing `plant/state` k to receiving the
     /// `controller/command` answering k, measured in sim-server (real time and lockstep).
     #[serde(default)]
     pub command_latency_p50_us: f64,
-    /// State→command round trip, 99th percentile [µs].
+    /// State→command round trip, 99th percentile \[µs\].
     #[serde(default)]
     pub command_latency_p99_us: f64,
-    /// State→command round trip, maximum [µs].
+    /// State→command round trip, maximum \[µs\].
     #[serde(default)]
     pub command_latency_max_us: f64,
 }
@@ -530,9 +530,9 @@ pub struct Status {
     pub state: RunState,
     /// Current step.
     pub step: u64,
-    /// Current simulation time [s].
+    /// Current simulation time \[s\].
     pub sim_time: f64,
-    /// Scenario duration [s].
+    /// Scenario duration \[s\].
     pub duration: f64,
     /// Requested real-time factor (real time only) [-].
     pub real_time_factor: f64,
@@ -558,7 +558,7 @@ pub struct Heartbeat {
     pub seq: u64,
     /// Node name.
     pub node: String,
-    /// Seconds since the node started (wall clock) [s].
+    /// Seconds since the node started (wall clock) \[s\].
     pub uptime: f64,
 }
 

@@ -6,7 +6,7 @@ use serde::Serialize;
 use crate::types::*;
 use crate::SCHEMA_VERSION;
 
-/// Largest payload any node accepts [bytes]. A plant state is ~4 KB; 1 MiB leaves room for growth while a
+/// Largest payload any node accepts \[bytes\]. A plant state is ~4 KB; 1 MiB leaves room for growth while a
 /// 10 MB garbage payload is rejected before parsing.
 pub const MAX_PAYLOAD_BYTES: usize = 1 << 20;
 
@@ -262,19 +262,19 @@ fn bounded(name: &'static str, field: &str, values: &[f64], limit: f64) -> Resul
 /// Plausibility bounds for incoming numbers. They reject garbage (1e300 N), not control decisions: a
 /// command inside these bounds but outside the actuator limits is clamped by the plant and flagged.
 pub mod bounds {
-    /// |force| on the blade [N]: 100× the largest load expected from a 50 m/s gust on the blade.
+    /// |force| on the blade \[N\]: 100× the largest load expected from a 50 m/s gust on the blade.
     pub const MAX_FORCE: f64 = 1.0e8;
     /// |moment| about the blade COG [N m].
     pub const MAX_MOMENT: f64 = 1.0e10;
     /// |wind speed| component [m/s].
     pub const MAX_WIND: f64 = 200.0;
-    /// |stroke reference| [m].
+    /// |stroke reference| \[m\].
     pub const MAX_STROKE_REF: f64 = 100.0;
     /// |rate reference| [rad/s].
     pub const MAX_RATE_REF: f64 = 100.0;
-    /// |angle reference| [rad].
+    /// |angle reference| \[rad\].
     pub const MAX_ANGLE_REF: f64 = 100.0;
-    /// |hub displacement| component [m]: a tower-top sway of metres is already a storm; 50 m is garbage.
+    /// |hub displacement| component \[m\]: a tower-top sway of metres is already a storm; 50 m is garbage.
     pub const MAX_HUB_DISPLACEMENT: f64 = 50.0;
     /// |hub velocity| component [m/s].
     pub const MAX_HUB_VELOCITY: f64 = 50.0;

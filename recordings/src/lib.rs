@@ -5,14 +5,14 @@
 //! summarised as the study's tables and figures. See `docs/recordings.md`. This crate is the Zenoh side; the
 //! format (write, read, info, KPIs) is [`hmc_mcap`], which opens a recording without Zenoh.
 //!
-//! - [`record`] (`hmc recorder`): subscribes to `<prefix>/**`; one channel per key expression, message
+//! - [`mod@record`] (`hmc recorder`): subscribes to `<prefix>/**`; one channel per key expression, message
 //!   encoding `json`, schema encoding `jsonschema` with the schemas generated from `hmc-messages`; log time
 //!   = receive time, publish time = the payload's `sim_time`; metadata records `scenario` and `run` (seed,
 //!   version, run id, prefix, pacing) and, at the end, `gaps`; zstd chunks finished every ≤ 0.5 s.
-//! - [`replay`] (`hmc replay`): publishes a recording back under a new prefix, with its timing or faster.
-//! - [`resim`] (`hmc resim`): feeds the recorded inputs to a fresh plant and compares the states bit for bit.
-//! - [`info`] (`hmc info`): topics, counts, rates, duration, gaps.
-//! - [`report`] (`hmc report`): the KPIs ([`kpi`]) as a table like the study's table 5.2, figures, Markdown.
+//! - [`mod@replay`] (`hmc replay`): publishes a recording back under a new prefix, with its timing or faster.
+//! - [`mod@resim`] (`hmc resim`): feeds the recorded inputs to a fresh plant and compares the states bit for bit.
+//! - [`mod@info`] (`hmc info`): topics, counts, rates, duration, gaps.
+//! - [`mod@report`] (`hmc report`): the KPIs ([`kpi`]) as a table like the study's table 5.2, figures, Markdown.
 
 pub mod record;
 pub mod replay;

@@ -35,16 +35,16 @@ pub struct RecordArgs {
     /// Folder of the recordings when no --output is given.
     #[arg(long, default_value = DEFAULT_DIR, value_name = "DIR")]
     pub dir: PathBuf,
-    /// Finish and flush a chunk at least this often [s]: a killed recorder loses at most this much.
+    /// Finish and flush a chunk at least this often \[s\]: a killed recorder loses at most this much.
     #[arg(long, default_value_t = 0.5, value_name = "SECONDS")]
     pub flush_interval: f64,
-    /// After sim/status reports a terminal state, keep recording this long for the nodes' final status [s].
+    /// After sim/status reports a terminal state, keep recording this long for the nodes' final status \[s\].
     #[arg(long, default_value_t = 1.0, value_name = "SECONDS")]
     pub drain: f64,
-    /// How long to wait for sim-server's `get_scenario` answer before using our own scenario arguments [s].
+    /// How long to wait for sim-server's `get_scenario` answer before using our own scenario arguments \[s\].
     #[arg(long, default_value_t = 2.0, value_name = "SECONDS")]
     pub scenario_timeout: f64,
-    /// Receive queue length [messages]. Zenoh blocks (never drops) when it is full.
+    /// Receive queue length \[messages\]. Zenoh blocks (never drops) when it is full.
     #[arg(long, default_value_t = 65536)]
     pub queue: usize,
     /// Do not stop at the end of the run (only on Ctrl-C / SIGTERM).
@@ -65,7 +65,7 @@ pub trait RecordTap: Send {
     /// `extra` (full key, payload) are written to the recording right after it, with the same log time.
     fn message(&mut self, key: &str, payload: &[u8], extra: &mut Vec<(String, Vec<u8>)>);
     /// Called once after the last message, before the file is closed (also after the run, so work done here
-    /// does not slow it). Messages pushed onto `extra` (full key, payload, log time [ns]) are written.
+    /// does not slow it). Messages pushed onto `extra` (full key, payload, log time \[ns\]) are written.
     fn finish(&mut self, _extra: &mut Vec<(String, Vec<u8>, u64)>) {}
 }
 
@@ -78,11 +78,11 @@ pub struct RecordSummary {
     pub messages: u64,
     /// Payload bytes written (before compression).
     pub payload_bytes: u64,
-    /// Size of the file [bytes].
+    /// Size of the file \[bytes\].
     pub file_bytes: u64,
     /// Gap report per relative topic.
     pub gaps: GapReport,
-    /// Wall time recorded [s].
+    /// Wall time recorded \[s\].
     pub wall_time: f64,
 }
 

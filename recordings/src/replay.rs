@@ -66,7 +66,7 @@ pub struct ReplayArgs {
     /// Start paused (resume with a `resume` request on `<prefix>/replay/control`).
     #[arg(long)]
     pub paused: bool,
-    /// Wait this long after connecting before the first message, so subscribers can connect [s].
+    /// Wait this long after connecting before the first message, so subscribers can connect \[s\].
     #[arg(long, default_value_t = 1.0, value_name = "SECONDS")]
     pub delay: f64,
     /// Replay the messages recovered from a truncated file.
@@ -87,7 +87,7 @@ pub enum ReplayRequest {
     Resume,
     /// Jump to `time` seconds from the start of the timeline.
     Seek {
-        /// Target [s].
+        /// Target \[s\].
         time: f64,
     },
     /// Report the state.
@@ -101,7 +101,7 @@ pub struct ReplayReply {
     pub ok: bool,
     /// `playing`, `paused` or `finished`.
     pub state: String,
-    /// Position on the timeline [s].
+    /// Position on the timeline \[s\].
     pub time: f64,
     /// Messages published so far.
     pub published: u64,
@@ -114,9 +114,9 @@ pub struct ReplayReply {
 pub struct ReplaySummary {
     /// Messages published.
     pub published: u64,
-    /// Wall time from the first to the last message [s].
+    /// Wall time from the first to the last message \[s\].
     pub wall_time: f64,
-    /// Timeline span replayed [s].
+    /// Timeline span replayed \[s\].
     pub timeline_span: f64,
     /// New prefix.
     pub prefix: String,
@@ -214,7 +214,7 @@ fn load(rec: &Recording, args: &ReplayArgs) -> Result<(Vec<Item>, Vec<String>)> 
 
 /// The replay as a library call.
 pub async fn replay_run(args: ReplayArgs) -> Result<ReplaySummary> {
-    if !args.max && !(args.speed > 0.0 && args.speed.is_finite()) {
+    if !(args.max || args.speed > 0.0 && args.speed.is_finite()) {
         bail!("--speed must be a positive number (or use --max)");
     }
     let rec = Recording::open(&args.file)?;

@@ -32,7 +32,7 @@ pub struct ReportArgs {
     /// Output folder (default: `<file without .mcap>-report/` next to the recording).
     #[arg(long, short = 'o', value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Transient to skip [s] (default: the study's 400 s for runs longer than that, else 0).
+    /// Transient to skip \[s\] (default: the study's 400 s for runs longer than that, else 0).
     #[arg(long, value_name = "SECONDS")]
     pub skip_before: Option<f64>,
     /// Use the messages recovered from truncated files.
@@ -323,6 +323,7 @@ where
 }
 
 /// Draw one figure as `<dir>/<name>.svg` and `<dir>/<name>.png`.
+#[allow(clippy::too_many_arguments)] // one call per figure, every argument a part of its description
 fn figure(
     dir: &Path,
     name: &str,

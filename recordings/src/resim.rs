@@ -41,7 +41,7 @@ pub struct ResimArgs {
 pub struct Divergence {
     /// Exchange index k of the first differing state.
     pub step: u64,
-    /// Its simulation time [s].
+    /// Its simulation time \[s\].
     pub sim_time: f64,
     /// JSON path of the numeric field with the largest absolute difference (or of the first non-numeric
     /// difference), e.g. `blade_root.position[0]`.
@@ -66,12 +66,12 @@ pub struct ResimOutcome {
     pub steps_identical: u64,
     /// First divergence, if any.
     pub first_divergence: Option<Divergence>,
-    /// Steps with no recorded wind loads (the previous loads were held) [count].
+    /// Steps with no recorded wind loads (the previous loads were held) \[count\].
     pub wind_missing: u64,
-    /// Steps with no recorded command (stepped in the watchdog safe state) [count].
+    /// Steps with no recorded command (stepped in the watchdog safe state) \[count\].
     pub command_missing: u64,
     /// Steps k with no recorded `hub/motion` sample for the state k + 1 they land on, when the hub moves (the
-    /// previous hub was held) [count]. A lockstep sim-server never steps without one: in a lockstep
+    /// previous hub was held) \[count\]. A lockstep sim-server never steps without one: in a lockstep
     /// recording each is a sample the recorder lost or a tampered file.
     pub hub_missing: u64,
     /// Pacing of the recorded run (`lockstep`, `real_time`).

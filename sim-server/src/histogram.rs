@@ -21,7 +21,7 @@ impl Default for Histogram {
 }
 
 impl Histogram {
-    /// Upper end of the 1 µs bins [µs]: 20 ms, two exchange intervals at 100 Hz.
+    /// Upper end of the 1 µs bins \[µs\]: 20 ms, two exchange intervals at 100 Hz.
     pub const RANGE_US: usize = 20_000;
 
     /// An empty histogram.
@@ -29,7 +29,7 @@ impl Histogram {
         Self { bins: vec![0; Self::RANGE_US], overflow: 0, count: 0, max_us: 0.0, sum_us: 0.0 }
     }
 
-    /// Record one sample [µs] (negative values count as 0).
+    /// Record one sample \[µs\] (negative values count as 0).
     pub fn record_us(&mut self, us: f64) {
         let us = if us.is_finite() { us.max(0.0) } else { return };
         let bin = us as usize;
@@ -55,12 +55,12 @@ impl Histogram {
         self.count
     }
 
-    /// Largest sample [µs] (0 when empty).
+    /// Largest sample \[µs\] (0 when empty).
     pub fn max_us(&self) -> f64 {
         self.max_us
     }
 
-    /// Mean [µs] (0 when empty).
+    /// Mean \[µs\] (0 when empty).
     pub fn mean_us(&self) -> f64 {
         if self.count == 0 {
             0.0
@@ -69,7 +69,7 @@ impl Histogram {
         }
     }
 
-    /// The `q`-quantile (0..=1) [µs], to 1 µs: the upper edge of the bin holding the ⌈q·n⌉-th sample,
+    /// The `q`-quantile (0..=1) \[µs\], to 1 µs: the upper edge of the bin holding the ⌈q·n⌉-th sample,
     /// capped at the maximum. 0 when empty.
     pub fn quantile_us(&self, q: f64) -> f64 {
         if self.count == 0 {

@@ -121,7 +121,7 @@ impl<T: Answer + Clone> Held<T> {
 
     /// Real time: would [`Held::offer_realtime`] use a message answering step `s` (fresh or late)?
     pub fn would_use_realtime(&self, s: u64, k: u64) -> bool {
-        s <= k && !self.step().is_some_and(|h| s <= h)
+        s <= k && self.step().is_none_or(|h| s > h)
     }
 
     /// Lockstep: offer a message while waiting for the answers to state `k`.

@@ -50,16 +50,16 @@ use stepper::{Expectations, Stepper, COMMAND_TOPIC, HUB_TOPIC, WIND_TOPIC};
 /// Name of this node (liveliness token `alive/sim-server`).
 pub const NODE_NAME: &str = "sim-server";
 
-/// Time the server stays on the bus after the run ended, so that every node sees the final status [ms].
+/// Time the server stays on the bus after the run ended, so that every node sees the final status \[ms\].
 pub const LINGER_MS: u64 = 300;
 
-/// Longest time sim-server, the hub, stays on the bus after the run for the other nodes to leave [ms].
+/// Longest time sim-server, the hub, stays on the bus after the run for the other nodes to leave \[ms\].
 pub const HUB_LINGER_MAX_MS: u64 = 3000;
 
 /// Poll interval (and liveliness query timeout) while waiting for the nodes to leave [ms].
 const HUB_POLL_MS: u64 = 200;
 
-/// Period of the authoritative liveliness query that refreshes `Status.nodes_alive` [ms].
+/// Period of the authoritative liveliness query that refreshes `Status.nodes_alive` \[ms\].
 pub const ALIVE_REFRESH_MS: u64 = 500;
 
 /// Command-line arguments of `hmc sim-server`.

@@ -27,13 +27,13 @@ use crate::inputs::{Arrival, Held, Input, Verdict};
 use crate::local::Local;
 use crate::simulator::Simulator;
 
-/// Status and clock are published at this period (and on every change of run state) [ms].
+/// Status and clock are published at this period (and on every change of run state) \[ms\].
 pub const STATUS_PERIOD_MS: u64 = 100;
 
-/// Wait after the last expected liveliness token appeared before publishing state 0 [ms].
+/// Wait after the last expected liveliness token appeared before publishing state 0 \[ms\].
 pub const SETTLE_MS: u64 = 200;
 
-/// First exchange: the state is sent again this often until answered (a node that subscribed late) [ms].
+/// First exchange: the state is sent again this often until answered (a node that subscribed late) \[ms\].
 pub const REPUBLISH_MS: u64 = 1000;
 
 /// Relative topic keys of the inputs, as counted in status.
@@ -737,10 +737,10 @@ impl Stepper {
             if self.control.stop_requested() {
                 return Err(Halt::Stop);
             }
-            if self.control.paused.load(Ordering::SeqCst) || self.control.reset.load(Ordering::SeqCst) {
-                if !self.hold_while_paused() {
-                    return Err(Halt::Stop);
-                }
+            if (self.control.paused.load(Ordering::SeqCst) || self.control.reset.load(Ordering::SeqCst))
+                && !self.hold_while_paused()
+            {
+                return Err(Halt::Stop);
             }
         }
         if let Some(pb) = pb {

@@ -417,8 +417,7 @@ fn main() -> anyhow::Result<()> {
             eo.rows_mut(0, l.row.len()).copy_from(&l.row);
             let g = |w: f64| -> Complex<f64> {
                 let m = DMatrix::from_fn(n, n, |i, j| {
-                    Complex::new(if i == j { 0.0 } else { 0.0 }, if i == j { w } else { 0.0 })
-                        - Complex::new(ao[(i, j)], 0.0)
+                    Complex::new(0.0, if i == j { w } else { 0.0 }) - Complex::new(ao[(i, j)], 0.0)
                 });
                 let rhs = DVector::from_fn(n, |i, _| Complex::new(bo[i], 0.0));
                 let x = m.lu().solve(&rhs).unwrap_or_else(|| DVector::zeros(n));

@@ -102,7 +102,7 @@ impl FeedForwardController {
         c * loads.moment[0] + s * loads.moment[1]
     }
 
-    /// The last feed-forward terms: (θ̇_ff [rad/s], s_ff [m]).
+    /// The last feed-forward terms: (θ̇_ff [rad/s], s_ff \[m\]).
     pub fn terms(&self) -> (f64, f64) {
         self.terms
     }

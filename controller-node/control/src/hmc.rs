@@ -40,7 +40,7 @@ pub struct HmcController {
 }
 
 impl HmcController {
-    /// Build from the `[controller]` section, stepping every `exchange_interval` [s].
+    /// Build from the `[controller]` section, stepping every `exchange_interval` \[s\].
     pub fn new(p: &ControllerParams, exchange_interval: f64) -> Result<Self, ControlError> {
         if p.id.is_empty() || p.id.len() > 128 {
             return Err(ControlError::Parameter("controller.id must be 1..=128 characters".into()));
@@ -82,7 +82,7 @@ impl HmcController {
         Self::new(&c, s.run.exchange_interval)
     }
 
-    /// The loop errors for a state: ([e_x^h, e_y^h] [m], e_φ [rad], e₂ [rad]).
+    /// The loop errors for a state: ([e_x^h, e_y^h] \[m\], e_φ \[rad\], e₂ \[rad\]).
     pub fn errors(&self, state: &PlantState) -> ([f64; 2], f64, f64) {
         let m = &state.measurement;
         // e₁ = p_hub − p̂_root; with a moving hub the measured root-to-hub error (`[controller.hub_tracking]`).

@@ -30,7 +30,7 @@ impl HubTracking {
         Self { track: p.axes.map(|a| a && p.enabled), gain: p.feedforward_gain, lead: p.feedforward_lead }
     }
 
-    /// The root error e₁ in G [m] the loops act on.
+    /// The root error e₁ in G \[m\] the loops act on.
     pub fn error(&self, state: &PlantState) -> [f64; 3] {
         let m = &state.measurement;
         let Some(d) = state.blade_root.target_displacement else {
@@ -48,7 +48,7 @@ impl HubTracking {
         })
     }
 
-    /// The XY feed-forward in G `[x, y]` [m] (0 when off or without a moving hub).
+    /// The XY feed-forward in G `[x, y]` \[m\] (0 when off or without a moving hub).
     pub fn feedforward(&self, state: &PlantState) -> [f64; 2] {
         let m = &state.measurement;
         let (true, Some(e), Some(v), Some(d)) =

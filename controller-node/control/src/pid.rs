@@ -54,7 +54,7 @@ pub struct Pid {
 }
 
 impl Pid {
-    /// A PID from scenario parameters, stepping at the nominal interval `h` [s].
+    /// A PID from scenario parameters, stepping at the nominal interval `h` \[s\].
     pub fn new(p: &PidParams, h: f64) -> Result<Self, ControlError> {
         let bad = |field: &str, v: f64| ControlError::Parameter(format!("PID {field} = {v} is invalid"));
         if !(h.is_finite() && h > 0.0) {
@@ -128,7 +128,7 @@ impl Pid {
         self.update_bounded(e, self.h, f64::NEG_INFINITY, f64::INFINITY)
     }
 
-    /// One update after `dt` [s], with an extra output bound `[lo, hi]` on top of the configured limits
+    /// One update after `dt` \[s\], with an extra output bound `[lo, hi]` on top of the configured limits
     /// (e.g. the gyroscope angle guard). The anti-windup sees the bound like any other limit.
     pub fn update_bounded(&mut self, e: f64, dt: f64, lo: f64, hi: f64) -> f64 {
         let dt = if dt.is_finite() && dt > 0.0 { dt } else { self.h };
@@ -184,7 +184,7 @@ impl Pid {
         self.v_prev
     }
 
-    /// Anti-windup tracking time in use T_t [s].
+    /// Anti-windup tracking time in use T_t \[s\].
     pub fn tracking_time(&self) -> f64 {
         self.tracking_time
     }

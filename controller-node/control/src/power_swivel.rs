@@ -49,7 +49,7 @@ impl PowerSwivelController {
         Ok(Self { lp })
     }
 
-    /// The yaw error e_γ [rad] this controller sees in `state`.
+    /// The yaw error e_γ \[rad\] this controller sees in `state`.
     pub fn error(&self, state: &PlantState) -> f64 {
         self.lp.error(state)
     }

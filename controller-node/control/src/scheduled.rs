@@ -148,7 +148,7 @@ impl ScheduledHmcController {
         })
     }
 
-    /// The parking angle for counterweight stroke `s` [m] → θ_park [rad].
+    /// The parking angle for counterweight stroke `s` \[m\] → θ_park \[rad\].
     pub fn park_angle(&self, s: f64) -> f64 {
         if self.p.park_angle <= 0.0 {
             return 0.0;
@@ -157,7 +157,7 @@ impl ScheduledHmcController {
         self.p.park_angle * s.signum() * ramp
     }
 
-    /// The last parking angle used [rad].
+    /// The last parking angle used \[rad\].
     pub fn last_park_angle(&self) -> f64 {
         self.park
     }

@@ -74,7 +74,7 @@ impl WindVanesController {
         self.sign
     }
 
-    /// The yaw error e_γ [rad] this controller sees in `state` (before σ).
+    /// The yaw error e_γ \[rad\] this controller sees in `state` (before σ).
     pub fn error(&self, state: &PlantState) -> f64 {
         self.lp.error(state)
     }

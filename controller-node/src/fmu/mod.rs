@@ -4,7 +4,7 @@
 //! [`FmuController`] unpacks the `.fmu` (a zip archive) into a temporary directory, reads its
 //! `modelDescription.xml`, checks `[controller.fmu_mapping]` against it (every name, causality and type), loads
 //! `binaries/<platform>/<modelIdentifier>.<so|dylib|dll>` and instantiates it through the binding of its FMI
-//! version (fmi2.rs, fmi3.rs; what they share, and the [`api::Fmi`] calls the controller makes, in api.rs).
+//! version (fmi2.rs, fmi3.rs; what they share, and the `api::Fmi` calls the controller makes, in api.rs).
 //! Timing (docs/fmi.md): for plant state k at time t_k the controller sets the mapped inputs from state k,
 //! calls `DoStep(t_k, Δ)` with Δ = (k − k_prev)·h (h the exchange interval; Δ = h for the first state and when
 //! steps follow each other) and reads the mapped outputs as command k — the zero-delay timing of the built-in
@@ -30,7 +30,7 @@ use hmc_messages::{Command, PlantState, SCHEMA_VERSION};
 
 pub use model::{FmiVersion, ModelDescription, VarType};
 
-/// Largest total size of the files unpacked from one `.fmu` [bytes] (a zip bomb stops here).
+/// Largest total size of the files unpacked from one `.fmu` \[bytes\] (a zip bomb stops here).
 pub const MAX_UNPACKED_BYTES: u64 = 1 << 30;
 
 /// What can go wrong with an FMU.
@@ -155,19 +155,19 @@ fn json_kind(v: &serde_json::Value) -> &'static str {
 /// A command field an FMU output can feed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum CommandField {
-    /// `xy_table[0]` [m]
+    /// `xy_table[0]` \[m\]
     XyTableX,
-    /// `xy_table[1]` [m]
+    /// `xy_table[1]` \[m\]
     XyTableY,
     /// `gyro_rate` [rad/s]
     GyroRate,
-    /// `cog_shift` [m]
+    /// `cog_shift` \[m\]
     CogShift,
-    /// `power_swivel_angle` [rad] (the power swivel's default position loop)
+    /// `power_swivel_angle` \[rad\] (the power swivel's default position loop)
     PowerSwivelAngle,
     /// `power_swivel_rate` [rad/s] (`plant.power_swivel.inner_loop = "speed"`)
     PowerSwivelRate,
-    /// `wind_vane_angle` [rad]
+    /// `wind_vane_angle` \[rad\]
     WindVaneAngle,
 }
 
@@ -539,7 +539,7 @@ impl FmuController {
 }
 
 enum Request {
-    Update(PlantState, tokio::sync::oneshot::Sender<Result<Option<Command>, FmuError>>),
+    Update(Box<PlantState>, tokio::sync::oneshot::Sender<Result<Option<Command>, FmuError>>),
     Reset(tokio::sync::oneshot::Sender<Result<(), FmuError>>),
 }
 
@@ -624,7 +624,7 @@ impl FmuWorker {
         let t = Instant::now();
         let (reply, rx) = tokio::sync::oneshot::channel();
         self.tx
-            .send(Request::Update(state.clone(), reply))
+            .send(Request::Update(Box::new(state.clone()), reply))
             .map_err(|_| FmuError::Call("the FMU thread has ended".into()))?;
         let command = self.wait(rx, &format!("{}DoStep", self.version.prefix())).await??;
         Ok(Answer { command, elapsed: t.elapsed() })

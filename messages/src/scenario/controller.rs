@@ -3,12 +3,12 @@
 //!
 //! The HMC controller has four loops (study figure 5.3):
 //! - `xy_table`, `xy_table_y`: two PIDs, on the root error e₁ₓ and e₁ᵧ (rotated into the hook frame H) →
-//!   XY-table cylinder stroke references d_x, d_y [m]. Gains: table 3.5 (error in m, output in m), retuned.
+//!   XY-table cylinder stroke references d_x, d_y \[m\]. Gains: table 3.5 (error in m, output in m), retuned.
 //! - `gyroscope`: a PID on the root error e₁z, converted to the equivalent blade roll angle
-//!   e_φ = −e₁z / `root_lever_arm` [rad] (the 1-DOF model of study §3.4.5 / C.4 is a roll model), → gyroscope
+//!   e_φ = −e₁z / `root_lever_arm` \[rad\] (the 1-DOF model of study §3.4.5 / C.4 is a roll model), → gyroscope
 //!   precession-rate reference [rad/s]. Gains: table 3.14 (error in rad, output in rad/s).
 //! - `cog_shift`: a slow PI on the gyroscope precession angle (reference 0) → COG counterweight position
-//!   reference along y^h [m], so that the counterweight carries the steady wind moment and the gyroscopes never
+//!   reference along y^h \[m\], so that the counterweight carries the steady wind moment and the gyroscopes never
 //!   saturate. Table 3.17 gives K_p = 3, T_i = 0.02 s for the stand-alone COG-shifting loop on the root error;
 //!   the study slowed it down for the HMC without giving numbers: the defaults here are our tuning, see
 //!   docs/controller-design.md.
@@ -49,10 +49,10 @@ pub enum ControllerKind {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum CogShiftInput {
-    /// The gyroscope precession angle (HMC): e₂ = 0 − θ_gy [rad].
+    /// The gyroscope precession angle (HMC): e₂ = 0 − θ_gy \[rad\].
     #[default]
     GyroAngle,
-    /// The root height (COG shifting alone): e = e₁z/ℓ [rad].
+    /// The root height (COG shifting alone): e = e₁z/ℓ \[rad\].
     RootHeight,
 }
 
@@ -62,12 +62,12 @@ pub enum CogShiftInput {
 pub struct PidParams {
     /// Proportional gain K_p [output unit / error unit, given per loop].
     pub kp: f64,
-    /// Integral time T_i [s]; 0 means no integral action.
+    /// Integral time T_i \[s\]; 0 means no integral action.
     pub ti: f64,
-    /// Derivative time T_d [s]; 0 means no derivative action.
+    /// Derivative time T_d \[s\]; 0 means no derivative action.
     pub td: f64,
     /// Derivative filter ratio N [-]: the derivative acts through 1/(1 + T_d s/N), a first-order low-pass with
-    /// corner frequency N/(2π T_d) [Hz]. The study (eq. 3.90) used an ideal derivative; N = 10 is the usual
+    /// corner frequency N/(2π T_d) \[Hz\]. The study (eq. 3.90) used an ideal derivative; N = 10 is the usual
     /// textbook choice (Åström & Hägglund), placing the filter a decade above 1/T_d.
     pub derivative_filter: f64,
     /// Output limit: the reference stays within ±`output_limit` [output unit]. Must match the actuator limit
@@ -75,7 +75,7 @@ pub struct PidParams {
     pub output_limit: f64,
     /// Rate limit of the output [output unit / s].
     pub rate_limit: f64,
-    /// Anti-windup tracking time T_t [s] (back-calculation: the integrator is driven by
+    /// Anti-windup tracking time T_t \[s\] (back-calculation: the integrator is driven by
     /// (u_applied − u_computed)/T_t while the output is limited); 0 ⇒ T_t = √(T_i·T_d), or T_i without D.
     pub tracking_time: f64,
 }
@@ -168,14 +168,14 @@ pub struct ControllerParams {
     /// on the reference winds), ≈ 36 with T_i = 0.05 s (−92…97 %). The x loop cannot take that integral.
     #[serde(deserialize_with = "de_xy_y")]
     pub xy_table_y: PidParams,
-    /// Gyroscope loop. Error e_φ = −e₁z/`root_lever_arm` [rad] (equivalent blade roll), output precession-rate
+    /// Gyroscope loop. Error e_φ = −e₁z/`root_lever_arm` \[rad\] (equivalent blade roll), output precession-rate
     /// reference [rad/s]. Study table 3.14: K_p = 9.5, T_i = 0.465 s, T_d = 0.8 s (GM 22.3 dB, PM 61°,
     /// BW 0.464 Hz). Output limit 1 rad/s and rate limit 2 rad/s²: our choice (the study gives none; the
     /// table-5.2 run never needs more than a few tenths of a rad/s).
     #[serde(deserialize_with = "de_gyro")]
     pub gyroscope: PidParams,
-    /// COG-shift loop: error e₂ = 0 − θ_gy [rad] (gyroscope precession angle), output counterweight position
-    /// reference along y^h [m]. Our tuning (docs/controller-design.md, docs/RESULTS.md): K_p = 1 m/rad,
+    /// COG-shift loop: error e₂ = 0 − θ_gy \[rad\] (gyroscope precession angle), output counterweight position
+    /// reference along y^h \[m\]. Our tuning (docs/controller-design.md, docs/RESULTS.md): K_p = 1 m/rad,
     /// T_i = 15 s, no D, rate limit 0.15 m/s. The trade-off: every move of the 100 t counterweight pushes the
     /// rest of the 662 t load the other way and sets the ~11 s y sway going (axial error), while a slow
     /// counterweight leaves the gusts to the gyroscopes, which then run into the angle guard (radial
@@ -183,35 +183,35 @@ pub struct ControllerParams {
     /// Output limit 4 m (the plant's COG-cylinder stroke; the study needed 3.43 m, table 5.2).
     #[serde(deserialize_with = "de_cog")]
     pub cog_shift: PidParams,
-    /// Power-swivel loop (`kind = "power_swivel"`, AM2): error e_γ = e_h,x/`root_lever_arm` [rad] (the yaw
+    /// Power-swivel loop (`kind = "power_swivel"`, AM2): error e_γ = e_h,x/`root_lever_arm` \[rad\] (the yaw
     /// that brings the root onto the hub along x^h; the 1-DOF model of §3.4.3 / C.4 is a yaw model), output
-    /// the swivel motor angle reference θ_m^ref [rad] (eq. 3.23; `plant.power_swivel.inner_loop = "position"`).
+    /// the swivel motor angle reference θ_m^ref \[rad\] (eq. 3.23; `plant.power_swivel.inner_loop = "position"`).
     /// Study table 3.8: K_p = 0.45, T_i = 11.8 s, T_d = 2 s (GM 6.6 dB, PM 61°, BW 0.0043 Hz). Derivative
     /// filter N = 200: Simulink's PID default filter coefficient 100 rad/s (N = 100 s⁻¹ · T_d), the reading
     /// that reproduces table 3.14 (docs/controller-design.md §6.2, item 4). Output limit ±45° (the plant's
     /// reference limit), rate limit 0.1 rad/s: our choices (the study gives none).
     #[serde(deserialize_with = "de_swivel")]
     pub power_swivel: PidParams,
-    /// Wind-vane loop (`kind = "wind_vanes"`, AM3): error e_γ = −γ, the measured blade yaw [rad] (eq. C.7
+    /// Wind-vane loop (`kind = "wind_vanes"`, AM3): error e_γ = −γ, the measured blade yaw \[rad\] (eq. C.7
     /// closes the loop on the yaw, §3.4.4; docs/controller-design.md §8 says why not e_h,x/ℓ), output the vane
-    /// angle reference θ_v^ref [rad], kept in 0 ≤ θ_v ≤ π/2 (§3.4.4: drag only, C_D = 4θ_v/π). Study table
+    /// angle reference θ_v^ref \[rad\], kept in 0 ≤ θ_v ≤ π/2 (§3.4.4: drag only, C_D = 4θ_v/π). Study table
     /// 3.11: K_p = 10, T_i = 0.5 s, T_d = 10 s (GM 55.5 dB, PM 62°, BW 0.102 Hz). Derivative filter
     /// N = 1000 (Simulink's 100 rad/s; with N = 10 the filter sits at the crossover and the loop is unstable,
     /// docs/controller-design.md §3). Output limit π/2; rate limit 1 rad/s: our choice.
     #[serde(deserialize_with = "de_vanes")]
     pub wind_vanes: PidParams,
-    /// Lever arm converting the vertical root error into blade roll, ℓ [m]: the root's distance from the blade
+    /// Lever arm converting the vertical root error into blade roll, ℓ \[m\]: the root's distance from the blade
     /// COG along y^b, 28.62 m (MODEL.md §2). e_φ = −e₁z/ℓ because a positive roll about x moves the root
     /// (at −y) down.
     pub root_lever_arm: f64,
-    /// Gyroscope precession-angle guard [rad]: a precession-rate reference that would drive |θ_gy| beyond this
+    /// Gyroscope precession-angle guard \[rad\]: a precession-rate reference that would drive |θ_gy| beyond this
     /// is set to zero. 20° (issue #13): the pair's net angular momentum 2H_s sin θ couples the lower block's
     /// pitch and yaw (`plant.gyroscope.body_rotation_moment`); the x loop is unstable for |θ| ≥ 40° on the
     /// reference winds (x cylinder at its end stops, seeds 1–5) and marginal at 30°; 20° keeps every run
     /// bounded, radial −71…81 %, axial −97…98 % (docs/controller-design.md, "Re-tune on the corrected
     /// plant"). The study's 80° (5° below the 85° acceptance limit) is right for body_rotation_moment = false.
     pub gyro_angle_guard: f64,
-    /// Corner frequency f_c of the x^h loop's yaw decoupling [Hz] (issue #13; 0 = off, the study's loop).
+    /// Corner frequency f_c of the x^h loop's yaw decoupling \[Hz\] (issue #13; 0 = off, the study's loop).
     /// The x^h PID acts on e_h,x + ℓ·HP(sin γ), HP(s) = s/(s + 2π f_c), ℓ = `root_lever_arm`, γ the measured
     /// blade yaw: the yaw-driven root motion (ℓ sin γ along x) reaches the x loop only below f_c. Why: with
     /// the precessed gyroscope pair's −ω × h on the lower block (`plant.gyroscope.body_rotation_moment`) the
@@ -279,7 +279,7 @@ pub struct FmuMapping {
     /// FMU parameter (causality `parameter`) → the value set before initialisation (after every reset too).
     pub parameters: std::collections::BTreeMap<String, FmuValue>,
     /// Longest time one FMU call (a `DoStep`, the instantiation, the initialisation) may take before the
-    /// controller-node gives up on the FMU and stops with an error [s]; 0 ⇒ `run.lockstep_timeout`.
+    /// controller-node gives up on the FMU and stops with an error \[s\]; 0 ⇒ `run.lockstep_timeout`.
     /// In real time a step longer than `run.exchange_interval` but shorter than this is a counted overrun.
     pub step_timeout: f64,
 }
@@ -427,7 +427,7 @@ pub struct FeedForwardParams {
     /// moment acts on the blade, the gyroscopes on the lower block, and the locked UQC / XY-table joints
     /// (5e8 N m/rad, eq. 4.37) deflect in between, so holding the root height takes ~1.65–1.84× the moment.
     pub gyro_gain: f64,
-    /// Lead time constant τ cancelling the gyroscope speed loop [s] (table B.2: 0.098 s); 0 = no lead.
+    /// Lead time constant τ cancelling the gyroscope speed loop \[s\] (table B.2: 0.098 s); 0 = no lead.
     pub gyro_lead: f64,
     /// Lead ratio N of (τ s + 1)/(τ s/N + 1) [-] (5: the lead's own lag τ/N = 0.02 s, two exchange steps).
     pub gyro_lead_ratio: f64,
@@ -437,7 +437,7 @@ pub struct FeedForwardParams {
     /// reference case's 5 seeds it made the radial error worse (max 314 → 353 mm), so the default is 0 —
     /// the HMC's COG-shift PI on the gyroscope angle carries the slow moment (docs/STUDY.md).
     pub cog_gain: f64,
-    /// Time constant of the low-pass LP of the roll moment carried by the counterweight [s]. Slow, like
+    /// Time constant of the low-pass LP of the roll moment carried by the counterweight \[s\]. Slow, like
     /// the study's slowed-down COG loop (§4.4.5): a fast counterweight excites the pendulum in y.
     pub cog_time_constant: f64,
     /// Smallest cos θ_gy the feed-forward divides by [-] (keeps it finite towards the 90° saturation).
@@ -487,7 +487,7 @@ impl FeedForwardParams {
 ///   eq. 4.65), so the roll loop's gain does not fall with the angle; 0 = off (the HMC's constant gain).
 /// - **Yaw compensation of the x^h table loop** (`yaw_gain`, `yaw_rate_gain`): the root's displacement by the
 ///   measured blade yaw γ, ℓ sin γ along x (ℓ = `root_lever_arm`; 1° moves the root 0.5 m), is added to the
-///   x^h stroke reference with gain k_γ, and its rate ℓ γ̇ cos γ with k_γ̇ [s]: the yaw part of the error is
+///   x^h stroke reference with gain k_γ, and its rate ℓ γ̇ cos γ with k_γ̇ \[s\]: the yaw part of the error is
 ///   cancelled kinematically, without the x loop's integral that excites the yaw/x oscillation.
 /// - **Gyroscope feed-forward** (`feedforward`): the gyroscope share of `[controller.feedforward]`.
 /// - **Soft angle guard** (`soft_guard_angle`, `soft_guard_gain`): see the fields.
@@ -501,23 +501,23 @@ impl FeedForwardParams {
 pub struct SchedulingParams {
     /// Use the scheduled HMC (with `kind = "hmc"`).
     pub enabled: bool,
-    /// Largest parking angle of the gyroscopes, reached at the counterweight's stroke limit [rad]; 0 = off.
+    /// Largest parking angle of the gyroscopes, reached at the counterweight's stroke limit \[rad\]; 0 = off.
     pub park_angle: f64,
-    /// Counterweight stroke |s| from which the parking angle ramps up [m] (below: θ_park = 0, the HMC).
+    /// Counterweight stroke |s| from which the parking angle ramps up \[m\] (below: θ_park = 0, the HMC).
     pub park_start: f64,
     /// Smallest cos θ the gyroscope gain scheduling divides by [-]; 0 = no scheduling.
     pub gyro_min_cos: f64,
     /// Gain k_γ on the yaw displacement of the root added to the x^h stroke reference [-]; 0 = off.
     pub yaw_gain: f64,
-    /// Gain k_γ̇ on the yaw velocity of the root, ℓ γ̇ cos γ, added to the x^h stroke reference [s]; 0 = off.
+    /// Gain k_γ̇ on the yaw velocity of the root, ℓ γ̇ cos γ, added to the x^h stroke reference \[s\]; 0 = off.
     pub yaw_rate_gain: f64,
-    /// Largest magnitude of the yaw compensation along x^h [m]; 0 = no cap (it is always within the stroke).
+    /// Largest magnitude of the yaw compensation along x^h \[m\]; 0 = no cap (it is always within the stroke).
     pub yaw_limit: f64,
     /// Add the gyroscope share of the wind-moment feed-forward of `[controller.feedforward]` (its `gyro_gain`,
     /// `gyro_lead`, `gyro_lead_ratio`, `cog_time_constant`; the counterweight share stays with the COG PI) to
     /// the scheduled gyroscope loop, in the same moment-equivalent rate. False = off.
     pub feedforward: bool,
-    /// Soft angle guard: beyond |θ| = `soft_guard_angle` [rad] the gyroscope loop's roll error becomes
+    /// Soft angle guard: beyond |θ| = `soft_guard_angle` \[rad\] the gyroscope loop's roll error becomes
     /// e_φ − k_s sign(θ)(|θ| − θ_s), so that a roll moment the counterweight cannot carry leaves a root error
     /// (k_s ℓ per rad beyond θ_s) instead of driving the pair into the hard guard, where it has no authority
     /// left in that direction; 0 = off.

@@ -23,20 +23,20 @@ pub enum CylinderId {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct FaultParams {
-    /// Time at which a tugger line is cut (tension 0 from then on) [s]; absent = never.
+    /// Time at which a tugger line is cut (tension 0 from then on) \[s\]; absent = never.
     pub tugger_cut_time: Option<f64>,
     /// Which tugger is cut: 0 = +y line, 1 = −y line [-].
     pub tugger_cut_line: u8,
     /// UQC slip model on: when |moment about z^h| exceeds m_slip (eq. 2.4) the joint slips about z^h with
     /// Coulomb friction m_slip instead of staying locked. Off = locked (the study's model; only flagged).
     pub uqc_slip: bool,
-    /// Time at which a cylinder sticks at its current stroke [s]; absent = never.
+    /// Time at which a cylinder sticks at its current stroke \[s\]; absent = never.
     pub cylinder_stuck_time: Option<f64>,
     /// Which cylinder sticks.
     pub cylinder_stuck: CylinderId,
-    /// Time at which the gyroscope spin motors fail [s]; absent = never.
+    /// Time at which the gyroscope spin motors fail \[s\]; absent = never.
     pub gyro_spin_failure_time: Option<f64>,
-    /// Spin run-down time constant after a spin-motor failure [s] (choice: bearing/air friction, 120 s).
+    /// Spin run-down time constant after a spin-motor failure \[s\] (choice: bearing/air friction, 120 s).
     pub gyro_spin_down_time_constant: f64,
 }
 

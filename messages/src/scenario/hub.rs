@@ -21,7 +21,7 @@ use super::{check_range, ScenarioError};
 /// uses the value the DNV steepness limit is written with).
 pub const STEEPNESS_GRAVITY: f64 = 9.80665;
 
-/// Limiting average wave steepness S_p = 2π·H_s/(g·T_p²) of a sea state with peak period `tp` [s], DNV-RP-C205
+/// Limiting average wave steepness S_p = 2π·H_s/(g·T_p²) of a sea state with peak period `tp` \[s\], DNV-RP-C205
 /// (2010) §3.5.5.4: 1/15 for T_p ≤ 8 s, 1/25 for T_p ≥ 15 s, linear interpolation in between.
 pub fn limiting_steepness(tp: f64) -> f64 {
     const T_SHORT: f64 = 8.0;
@@ -61,13 +61,13 @@ pub enum HubSource {
 pub struct HubParams {
     /// `none` (fixed hub, the study), `tower` or `file`.
     pub source: HubSource,
-    /// Significant wave height H_s [m] (source `tower`).
+    /// Significant wave height H_s \[m\] (source `tower`).
     pub significant_wave_height: f64,
-    /// Spectral peak period T_p [s] (source `tower`).
+    /// Spectral peak period T_p \[s\] (source `tower`).
     pub peak_period: f64,
     /// JONSWAP peak-enhancement factor γ [-] (3.3: the JONSWAP mean; 1: Pierson–Moskowitz).
     pub peak_enhancement: f64,
-    /// Wave heading: direction the waves travel to, from G x (the rotor axis, fore-aft) towards G y [rad].
+    /// Wave heading: direction the waves travel to, from G x (the rotor axis, fore-aft) towards G y \[rad\].
     pub wave_direction: f64,
     /// Number of wave components of the irregular sea [-] (equal frequency spacing up to `wave_cutoff_factor`·ω_p).
     pub wave_components: u32,
@@ -76,7 +76,7 @@ pub struct HubParams {
     /// Added to `run.seed` for the wave phases (so waves and turbulence are independent) [-].
     pub wave_seed_offset: u64,
     /// Time over which the wave excitation ramps in from zero (cosine ramp), so the tower starts at rest
-    /// without a start-up transient [s].
+    /// without a start-up transient \[s\].
     pub ramp_time: f64,
     /// Include the wind drag on tower, nacelle and the parked rotor (source `tower`).
     pub wind_drag: bool,
@@ -170,7 +170,7 @@ pub struct HubTrackingParams {
     /// Feed-forward gain of the measured hub motion onto the XY-table stroke references [-] (0 = off): the
     /// table is moved by gain·(d̂_hub + lead·v̂_hub) in the hook frame, d̂_hub = ê₁ + p̂_root − p_hub,0.
     pub feedforward_gain: f64,
-    /// Lead time of the feed-forward on the measured hub velocity [s] (compensates the servo and PID lag).
+    /// Lead time of the feed-forward on the measured hub velocity \[s\] (compensates the servo and PID lag).
     pub feedforward_lead: f64,
     /// Which axes of G follow the hub when `enabled`: `[x, y, z]` (x fore-aft along the rotor axis, y
     /// side-side along the blade, z up). An axis set to false acts on its error against the nominal hub and

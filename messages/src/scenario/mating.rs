@@ -20,11 +20,11 @@ use super::{check_range, ScenarioError};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct MatingParams {
-    /// Continuous time with both errors within tolerance that makes a mating window [s].
+    /// Continuous time with both errors within tolerance that makes a mating window \[s\].
     pub window: f64,
-    /// Radial root error e_rad allowed during the window [m] (the study's pin accuracy, 60 mm).
+    /// Radial root error e_rad allowed during the window \[m\] (the study's pin accuracy, 60 mm).
     pub radial_tolerance: f64,
-    /// Axial root error e_ax allowed during the window [m] (no figure in the study: the pin accuracy).
+    /// Axial root error e_ax allowed during the window \[m\] (no figure in the study: the pin accuracy).
     pub axial_tolerance: f64,
     /// Window probability per run at which a wind speed still counts as workable [-] (limiting wind speed).
     pub target_probability: f64,

@@ -84,20 +84,20 @@ impl Configuration {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MassSet {
-    /// Blade + yoke mass M_b [kg] (table E.2; includes vanes/gyroscopes where the study put them on the yoke).
+    /// Blade + yoke mass M_b \[kg\] (table E.2; includes vanes/gyroscopes where the study put them on the yoke).
     pub blade_mass: f64,
     /// Blade + yoke inertia about its COG, B axes `[I_x, I_y, I_z]` [kg m²] (table E.2).
     pub blade_inertia: [f64; 3],
-    /// Lower block (+ XY frame, gyroscopes, COG-shift rail) mass M_h [kg] (table E.2).
+    /// Lower block (+ XY frame, gyroscopes, COG-shift rail) mass M_h \[kg\] (table E.2).
     pub lower_block_mass: f64,
     /// Lower block inertia about its COG, H axes [kg m²] (table E.2).
     pub lower_block_inertia: [f64; 3],
-    /// XY-table counterweight mass M_cw [kg] (table E.2; 0 = no such body).
+    /// XY-table counterweight mass M_cw \[kg\] (table E.2; 0 = no such body).
     pub xy_counterweight_mass: f64,
-    /// COG-shifting counterweight mass [kg] (table E.2 M_cw.2 for HMC; for AM5.B the study lists its 125 t
+    /// COG-shifting counterweight mass \[kg\] (table E.2 M_cw.2 for HMC; for AM5.B the study lists its 125 t
     /// under M_cw, here it is the COG counterweight because it is the one shifted along y^h). 0 = no such body.
     pub cog_counterweight_mass: f64,
-    /// Main hoist length L_mh between crane tip and lower-block COG [m] (table E.2).
+    /// Main hoist length L_mh between crane tip and lower-block COG \[m\] (table E.2).
     pub hoist_length: f64,
 }
 
@@ -205,29 +205,29 @@ pub enum GeometryReading {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct Geometry {
-    /// Crane tip (centre) nominal position in G [m] (table E.3: (41.87, 0, 193.34)).
+    /// Crane tip (centre) nominal position in G \[m\] (table E.3: (41.87, 0, 193.34)).
     pub crane_tip: [f64; 3],
-    /// Blade+yoke COG nominal position in G [m] (table E.3: (41.87, 0, 150.00), hub height).
+    /// Blade+yoke COG nominal position in G \[m\] (table E.3: (41.87, 0, 150.00), hub height).
     /// **(choice)** The blade COG is at hub height in every configuration; the lower block sits L_mh below the
     /// crane tip, so the LB–yoke offset is L_cog = 193.34 − L_mh − 150 (9.45 m for L_mh = 33.89 m as in
     /// table E.1; 5.0 m for the 38.34 m hoist of the configurations without XY frame).
     pub blade_cog: [f64; 3],
-    /// Lower-block COG nominal position in G [m] (table E.3: (41.87, 0, 159.45), so L_mh = 33.89 m and
+    /// Lower-block COG nominal position in G \[m\] (table E.3: (41.87, 0, 159.45), so L_mh = 33.89 m and
     /// L_cog = 9.45 m as table E.1 lists). Used by the `table_e3` reading (`reading`).
     pub lower_block: [f64; 3],
     /// Which table sets the lower-block position of each configuration (issue #13 item 2).
     pub reading: GeometryReading,
-    /// Blade root (guide pin) in B [m] (MODEL.md §2: y^b = −28.62 m; root target p_hub = (41.87, −28.62, 150)).
+    /// Blade root (guide pin) in B \[m\] (MODEL.md §2: y^b = −28.62 m; root target p_hub = (41.87, −28.62, 150)).
     pub blade_root: [f64; 3],
-    /// Blade tip in B [m] (117.18 m blade: y^b = +88.56 m).
+    /// Blade tip in B \[m\] (117.18 m blade: y^b = +88.56 m).
     pub blade_tip: [f64; 3],
-    /// Lower block width W_lb [m] (table E.1); hoist and tugger mountings at ±W_lb/2 along y^h.
+    /// Lower block width W_lb \[m\] (table E.1); hoist and tugger mountings at ±W_lb/2 along y^h.
     pub lower_block_width: f64,
-    /// Height of the main-hoist mounting above the LB COG along z^h [m] (table E.3: (0, ±5, 2)^h).
+    /// Height of the main-hoist mounting above the LB COG along z^h \[m\] (table E.3: (0, ±5, 2)^h).
     pub hoist_mount_height: f64,
-    /// XY counterweight COG below the LB COG along −z^h [m] (table E.3: 159.45 − 154.73).
+    /// XY counterweight COG below the LB COG along −z^h \[m\] (table E.3: 159.45 − 154.73).
     pub xy_counterweight_drop: f64,
-    /// COG counterweight COG below the LB COG along −z^h [m], HMC (table E.3: 159.45 − 157.09).
+    /// COG counterweight COG below the LB COG along −z^h \[m\], HMC (table E.3: 159.45 − 157.09).
     pub cog_counterweight_drop: f64,
     /// AM5.B (`cog_shift_counterweight`): its counterweight COG below the LB COG as a fraction of L_cog [-]
     /// (appendix F.3: "for the situation with a counterweight, it is given as L_cog/2", figure D.12).
@@ -284,7 +284,7 @@ pub struct HoistParams {
     /// Axial stiffness of one bundle k_mh [N/m] at `reference_length` (table E.1). Eq. 3.62,
     /// k_mh = N_falls·k_ax/L_mh, scales it to each configuration's hoist length: k = stiffness·L_ref/L_mh.
     pub stiffness: f64,
-    /// Hoist length at which `stiffness` holds [m] (33.89 m: table C.1's k_l = W_lb²·k_mh/2 gives k_mh =
+    /// Hoist length at which `stiffness` holds \[m\] (33.89 m: table C.1's k_l = W_lb²·k_mh/2 gives k_mh =
     /// 8.04e6 N/m in its 33.89 m column and 7.12e6 N/m in its 38.34 m column).
     pub reference_length: f64,
     /// Axial damping of one bundle c_mh [N s/m] (table E.1; the study gives no length dependence).
@@ -307,19 +307,19 @@ pub struct TuggerParams {
     pub stiffness: f64,
     /// Axial damping of one line c_t [N s/m] (table E.1).
     pub damping: f64,
-    /// Static pretension of each line at the start F_pre [N] (section 2.2.3: 40 kN; the winch then holds
+    /// Static pretension of each line at the start F_pre \[N\] (section 2.2.3: 40 kN; the winch then holds
     /// the length, so the tension varies). 0 = lines just taut.
     pub pretension: f64,
-    /// x of the crane-side mounting in G [m] at table E.3's geometry (33.42 at the LB height 159.45 m); its
+    /// x of the crane-side mounting in G \[m\] at table E.3's geometry (33.42 at the LB height 159.45 m); its
     /// height follows the LB COG (horizontal line). The mounting is on the boom: for another hoist length
     /// it moves along the boom line from the hinge to the tip, x = x_hinge + φ_t·(x_tip − x_hinge), with
     /// x_hinge back-computed from this value and φ_t of table E.3 (eq. 4.29–4.30).
     pub crane_mount_x: f64,
-    /// Width between the two crane-side mountings W_c [m] (table E.1: 10; sensitivity S5: 20).
+    /// Width between the two crane-side mountings W_c \[m\] (table E.1: 10; sensitivity S5: 20).
     pub crane_width: f64,
-    /// Crane height above the hinge H_c [m] (table E.1), for φ_t (eq. 4.29).
+    /// Crane height above the hinge H_c \[m\] (table E.1), for φ_t (eq. 4.29).
     pub crane_height: f64,
-    /// Pedestal height H_pd [m] (table E.1), for φ_t (eq. 4.29).
+    /// Pedestal height H_pd \[m\] (table E.1), for φ_t (eq. 4.29).
     pub pedestal_height: f64,
 }
 
@@ -373,13 +373,13 @@ pub struct UqcParams {
     pub damping: f64,
     /// Friction coefficient of the slip coupling μ [-] (eq. 2.4, MODEL.md §7).
     pub friction: f64,
-    /// Effective slip radius r_slip [m] (back-computed from table 5.2, MODEL.md §7).
+    /// Effective slip radius r_slip \[m\] (back-computed from table 5.2, MODEL.md §7).
     pub slip_radius: f64,
     /// Which mass the slip limit of eq. 2.4 counts (issue #13 item 7): `below_pin` (default, what the pin's
     /// friction carries: the suspended mass less `lower_block_mass_above_pin`) or `suspended` (the study's
     /// M_tot, with the lower block). Both are published (`uqc.slip_limit`, `uqc.slip_limit_suspended`).
     pub slip_mass: SlipMass,
-    /// Mass of the lower block proper, which hangs from the hoist above the UQC pin [kg] (table E.2's
+    /// Mass of the lower block proper, which hangs from the hoist above the UQC pin \[kg\] (table E.2's
     /// baseline M_h = 147 t; the other columns add the XY frame, gyroscopes and rails, which hang below it).
     pub lower_block_mass_above_pin: f64,
     /// Frame of the relative position of every lower-block joint (UQC, XY table, COG rail, counterweights):
@@ -409,11 +409,11 @@ pub struct CylinderParams {
     pub stiffness: f64,
     /// Cylinder damping c_h [N s/m] (table E.1).
     pub damping: f64,
-    /// Servo-valve + inner-loop bandwidth [Hz]; first order d/d_ref = 1/(τs+1), τ = 1/(2π f) (section 3.3.1).
+    /// Servo-valve + inner-loop bandwidth \[Hz\]; first order d/d_ref = 1/(τs+1), τ = 1/(2π f) (section 3.3.1).
     pub bandwidth: f64,
-    /// Stroke limit ±d_max about neutral [m] (table 2.6: 0.5 m for the XY table).
+    /// Stroke limit ±d_max about neutral \[m\] (table 2.6: 0.5 m for the XY table).
     pub stroke_limit: f64,
-    /// Force limit ±F_max [N] (section 3.3.1: 100 kN). Above it the relief valve lets the piston yield.
+    /// Force limit ±F_max \[N\] (section 3.3.1: 100 kN). Above it the relief valve lets the piston yield.
     pub force_limit: f64,
 }
 
@@ -457,11 +457,11 @@ pub struct GyroParams {
     pub gearbox_stiffness: f64,
     /// Gearbox damping c_gb,gy [N m s/rad] (table E.1).
     pub gearbox_damping: f64,
-    /// Motor speed-loop time constant τ [s] (table B.2: 0.098 s).
+    /// Motor speed-loop time constant τ \[s\] (table B.2: 0.098 s).
     pub speed_loop_time_constant: f64,
     /// Precession-rate reference limit [rad/s] (choice: 1 rad/s ≈ 57°/s, above what the study's runs used).
     pub rate_limit: f64,
-    /// Precession angle beyond which `flags.gyro_saturated` is raised [rad] (choice: 85°; the moment
+    /// Precession angle beyond which `flags.gyro_saturated` is raised \[rad\] (choice: 85°; the moment
     /// n·H_s·θ̇·cos θ itself falls to 0 at 90° — that saturation is physical and always on).
     pub saturation_angle: f64,
     /// Include the moment of the pair's net angular momentum when the body carrying it rotates (issue #13
@@ -500,7 +500,7 @@ impl Default for GyroParams {
 pub enum DriveLoop {
     /// Position loop θ_m/θ_m^ref = 1/(τ s + 1) (eq. 3.23; appendix B.2: a P position loop around the motor
     /// speed loop, whose closed-loop step response gives table B.3's τ = 39.6 s for the swivel and 0.896 s for
-    /// the vanes). The swivel then follows `Command.power_swivel_angle` [rad].
+    /// the vanes). The swivel then follows `Command.power_swivel_angle` \[rad\].
     #[default]
     Position,
     /// Speed loop θ̇_m/θ̇_m^ref = 1/(τ s + 1), θ_m integrated (the gyroscopes' form, eq. 3.23 on the rate);
@@ -522,10 +522,10 @@ pub struct DriveParams {
     pub gearbox_damping: f64,
     /// Inertia of the driven part (vanes I_v, table E.1) [kg m²]; unused for the swivel (the yoke is driven).
     pub inertia: f64,
-    /// Inner-loop time constant τ [s] (table B.3: 39.6 s swivel, 0.896 s vanes, both the closed position
+    /// Inner-loop time constant τ \[s\] (table B.3: 39.6 s swivel, 0.896 s vanes, both the closed position
     /// loop's step response, appendix B.2).
     pub time_constant: f64,
-    /// Reference limit: angle [rad] with the position loop, rate [rad/s] with the speed loop.
+    /// Reference limit: angle \[rad\] with the position loop, rate [rad/s] with the speed loop.
     pub reference_limit: f64,
 }
 
@@ -657,7 +657,7 @@ impl PlantParams {
         }
     }
 
-    /// Main-hoist length L_mh between crane tip and lower-block COG of the configuration [m]
+    /// Main-hoist length L_mh between crane tip and lower-block COG of the configuration \[m\]
     /// (table E.3: 193.34 − 159.45 = 33.89; table E.2: its column).
     pub fn hoist_length(&self) -> f64 {
         match self.effective_reading() {
@@ -666,7 +666,7 @@ impl PlantParams {
         }
     }
 
-    /// Offset L_cog between lower-block COG and blade COG along z^h at t = 0 [m] (9.45 m with table E.3;
+    /// Offset L_cog between lower-block COG and blade COG along z^h at t = 0 \[m\] (9.45 m with table E.3;
     /// blade COG at hub height in every reading).
     pub fn lower_block_to_blade(&self) -> f64 {
         self.geometry.crane_tip[2] - self.hoist_length() - self.geometry.blade_cog[2]
@@ -688,7 +688,7 @@ impl PlantParams {
         self.tugger_ratio_at(self.hoist_length())
     }
 
-    /// x of the tugger mounting on the boom [m]: on the boom line through the hinge and the tip,
+    /// x of the tugger mounting on the boom \[m\]: on the boom line through the hinge and the tip,
     /// x = x_hinge + φ_t (x_tip − x_hinge) (eq. 4.30), the hinge back-computed from `tugger.crane_mount_x` at
     /// table E.3's geometry (x_hinge = 8.0 m for the defaults), so table E.3's 33.42 m is reproduced there.
     pub fn tugger_mount_x(&self) -> f64 {
@@ -698,7 +698,7 @@ impl PlantParams {
         hinge_x + self.tugger_ratio() * (tip_x - hinge_x)
     }
 
-    /// COG-counterweight drop below the lower-block COG [m]: table E.3's for the HMC, L_cog/2 for AM5.B
+    /// COG-counterweight drop below the lower-block COG \[m\]: table E.3's for the HMC, L_cog/2 for AM5.B
     /// (appendix F.3).
     pub fn cog_counterweight_drop(&self) -> f64 {
         match self.configuration {

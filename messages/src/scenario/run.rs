@@ -23,7 +23,7 @@ pub enum OnNodeLoss {
 pub struct RunParams {
     /// Run name; also the default run id in topic keys (`hmc/<name>/...`) and the recording file name.
     pub name: String,
-    /// Simulated duration [s]. Study: 600 s (10 min, table 5.2).
+    /// Simulated duration \[s\]. Study: 600 s (10 min, table 5.2).
     pub duration: f64,
     /// Master seed: turbulence, sensor noise. Same scenario + seed ⇒ byte-identical plant states (lockstep).
     pub seed: u64,
@@ -31,17 +31,17 @@ pub struct RunParams {
     pub pacing: Pacing,
     /// Real-time factor for `real_time` pacing (sim seconds per wall second), e.g. 0.5 or 2.
     pub real_time_factor: f64,
-    /// Plant integration step [s].
+    /// Plant integration step \[s\].
     pub plant_step: f64,
-    /// Communication interval between exchanges [s] (default 0.01 s = 100 Hz). A whole multiple of `plant_step`.
+    /// Communication interval between exchanges \[s\] (default 0.01 s = 100 Hz). A whole multiple of `plant_step`.
     pub exchange_interval: f64,
-    /// Lockstep: time to wait for a node's answer before `on_node_loss` applies [s].
+    /// Lockstep: time to wait for a node's answer before `on_node_loss` applies \[s\].
     pub lockstep_timeout: f64,
     /// Lockstep: what to do when a node does not answer in time.
     pub on_node_loss: OnNodeLoss,
-    /// Watchdog: no valid command for this long ⇒ actuators go to the safe state [s].
+    /// Watchdog: no valid command for this long ⇒ actuators go to the safe state \[s\].
     pub watchdog_timeout: f64,
-    /// Time to wait at start for the other nodes' liveliness tokens [s].
+    /// Time to wait at start for the other nodes' liveliness tokens \[s\].
     pub startup_timeout: f64,
     /// Real time: SCHED_FIFO priority (1–49) of every thread of sim-server, wind-node and controller-node
     /// (their receive paths: Zenoh's I/O threads and the node's own), below sim-server's stepping thread at

@@ -17,28 +17,28 @@ use super::{check_range, ScenarioError};
 pub struct SensorParams {
     /// Sensor model on (false ⇒ measurement = truth, no delay).
     pub enabled: bool,
-    /// Measurement delay [s], rounded to whole exchange intervals (0 = none).
+    /// Measurement delay \[s\], rounded to whole exchange intervals (0 = none).
     pub delay: f64,
-    /// Noise standard deviation of the blade-root position, each G axis [m].
+    /// Noise standard deviation of the blade-root position, each G axis \[m\].
     pub root_position_noise: f64,
     /// Noise standard deviation of the blade-root velocity, each G axis [m/s].
     pub root_velocity_noise: f64,
-    /// Noise standard deviation of every cylinder stroke [m].
+    /// Noise standard deviation of every cylinder stroke \[m\].
     pub stroke_noise: f64,
-    /// Noise standard deviation of the gyroscope precession angle [rad].
+    /// Noise standard deviation of the gyroscope precession angle \[rad\].
     pub gyro_angle_noise: f64,
     /// Noise standard deviation of the gyroscope precession rate [rad/s].
     pub gyro_rate_noise: f64,
-    /// Noise standard deviation of the blade yaw [rad].
+    /// Noise standard deviation of the blade yaw \[rad\].
     pub yaw_noise: f64,
     /// Noise standard deviation of the blade yaw rate [rad/s].
     pub yaw_rate_noise: f64,
     /// Added to `run.seed` for the sensor-noise stream (so noise and turbulence are independent) [-].
     pub seed_offset: u64,
-    /// Sensor dropout (fault): start time [s] of an interval during which no new measurement arrives and the
+    /// Sensor dropout (fault): start time \[s\] of an interval during which no new measurement arrives and the
     /// controller keeps seeing the last one (`flags.sensor_dropout` set). Works with `enabled = false` too.
     pub dropout_start: f64,
-    /// Length of the dropout interval [s] (0 = no dropout).
+    /// Length of the dropout interval \[s\] (0 = no dropout).
     pub dropout_duration: f64,
 }
 

@@ -106,27 +106,27 @@ pub struct WindParams {
     pub turbulence_class: TurbulenceClass,
     /// Explicit turbulence intensity σ_u / U [-], used when `turbulence_class = "explicit"`. Study: 0.18.
     pub ti: f64,
-    /// Direction the wind blows towards, in the horizontal plane of G, from +x towards +y [rad].
+    /// Direction the wind blows towards, in the horizontal plane of G, from +x towards +y \[rad\].
     /// 0 = along +x (from behind the crane, the study's reference case); π/2 = along +y (study S2, 90°).
     pub direction: f64,
     /// Power-law shear exponent of the mean profile U(z) = U (z/z_hub)^α of the `kaimal` box [-]
     /// (IEC 61400-1 normal wind profile, 0.2; TurbSim's default for IEC models). Steady and step flows are uniform.
     pub shear_exponent: f64,
-    /// Centre of the turbulence grid, in G [m]. Its z is the hub height z_hub (study: 150 m). The grid lies in
+    /// Centre of the turbulence grid, in G \[m\]. Its z is the hub height z_hub (study: 150 m). The grid lies in
     /// the vertical plane through this point normal to `direction`; the default covers the blade span
     /// (COG at (41.87, 0, 150), root at y = −28.62, tip at y = +88.56, MODEL.md §2) with margins.
     pub box_center: [f64; 3],
-    /// Lateral width of the turbulence grid (normal to the wind, horizontal) [m].
+    /// Lateral width of the turbulence grid (normal to the wind, horizontal) \[m\].
     pub grid_width: f64,
-    /// Height of the turbulence grid [m].
+    /// Height of the turbulence grid \[m\].
     pub grid_height: f64,
     /// Grid points across the width [-] (spacing `grid_width / (grid_ny − 1)`; default 10 m).
     pub grid_ny: u32,
     /// Grid points over the height [-] (default 10 m spacing: 130…170 m).
     pub grid_nz: u32,
-    /// Time step of the turbulence box [s] (20 Hz, the study's TurbSim input, appendix G).
+    /// Time step of the turbulence box \[s\] (20 Hz, the study's TurbSim input, appendix G).
     pub time_step: f64,
-    /// Length of the turbulence box [s]; 0 = the run duration (at least 60 s). The box is periodic in time,
+    /// Length of the turbulence box \[s\]; 0 = the run duration (at least 60 s). The box is periodic in time,
     /// so a run longer than the box repeats it.
     pub box_duration: f64,
     /// Added to `run.seed` to seed the turbulence generator (different realisations with one master seed) [-].
@@ -142,13 +142,13 @@ pub struct WindParams {
     pub scale_iec: ScaleIec,
     /// TurbSim full-field binary file (`model = "bts"`), path relative to the working directory.
     pub bts_file: String,
-    /// `step` model: time of the step [s].
+    /// `step` model: time of the step \[s\].
     pub step_time: f64,
     /// `step` model: change of the wind speed at the step [m/s] (negative for a lull).
     pub step_delta: f64,
-    /// `step` model: rise time of the step (linear ramp; 0 = a true step) [s].
+    /// `step` model: rise time of the step (linear ramp; 0 = a true step) \[s\].
     pub step_rise_time: f64,
-    /// Static blade pitch in the yoke β₀ [rad] (study section 2.2.2: 7° = 0.12217 rad; figure 5.17 sweeps it).
+    /// Static blade pitch in the yoke β₀ \[rad\] (study section 2.2.2: 7° = 0.12217 rad; figure 5.17 sweeps it).
     /// Applied by the aero model: the plant's blade frame is the yoke frame (zero rotation at rest).
     pub static_pitch: f64,
     /// Sign convention of the blade twist θ_z in α = θ_z + β₀ + γ (study eq. 4.55) [-]: `hawc2` (default:
@@ -160,21 +160,21 @@ pub struct WindParams {
     pub air_density: f64,
     /// Number of strip-theory sections along the blade [-] (study: MarIn nodes; at least 30).
     pub aero_sections: u32,
-    /// Blade root position along y^b from the blade+yoke COG [m] (MODEL.md §2: −28.62 m). Must equal the
+    /// Blade root position along y^b from the blade+yoke COG \[m\] (MODEL.md §2: −28.62 m). Must equal the
     /// plant's (`plant.geometry.blade_root`; the aero model refuses a mismatch). The blade extends
     /// `blade_length` from here towards +y^b.
     pub blade_root_y: f64,
-    /// Blade length from root to tip [m] (MODEL.md §2, study E.3: 117.18 m); must equal
+    /// Blade length from root to tip \[m\] (MODEL.md §2, study E.3: 117.18 m); must equal
     /// `plant.geometry` blade_tip y − blade_root y.
     pub blade_length: f64,
     /// Number of wind vanes [-] (study table 2.7 / section 2.4.3: two, rotated by ±θ_v).
     pub vane_count: u32,
-    /// Vane width (chord, horizontal) W_v [m] (study table 2.7: 7 m).
+    /// Vane width (chord, horizontal) W_v \[m\] (study table 2.7: 7 m).
     pub vane_width: f64,
-    /// Vane height (span, along z^h) H_v [m] (study table 2.7: 6 m).
+    /// Vane height (span, along z^h) H_v \[m\] (study table 2.7: 6 m).
     pub vane_height: f64,
     /// Centre of the vanes' rotation axis in the blade/yoke frame B (from the blade+yoke COG; the vanes are on
-    /// the yoke, study section 4.1.4) [m]. Default: r_v = 20 m (study table 2.7, "from blade COG") on the tip
+    /// the yoke, study section 4.1.4) \[m\]. Default: r_v = 20 m (study table 2.7, "from blade COG") on the tip
     /// side (+y^b), at the COG height: the vanes' drag can only push one way, and section 2.4.3 puts them there
     /// "to counteract" the blade's wind moment about z, which at the reference case is +52 kN m (the root's
     /// drag dominates: the cylinder-like root against thin airfoils at low angle of attack); drag along +x at
@@ -233,7 +233,7 @@ impl WindParams {
         }
     }
 
-    /// Length of the turbulence box for a run of `run_duration` seconds [s].
+    /// Length of the turbulence box for a run of `run_duration` seconds \[s\].
     pub fn box_length(&self, run_duration: f64) -> f64 {
         if self.box_duration > 0.0 {
             self.box_duration

@@ -43,12 +43,12 @@ pub enum ServerEvent {
     Message {
         /// Subscription id chosen by the client.
         subscription: u32,
-        /// Log time [ns] (the bridge: simulation time).
+        /// Log time \[ns\] (the bridge: simulation time).
         log_time: u64,
         /// Payload (JSON text).
         payload: Vec<u8>,
     },
-    /// Server time [ns] (the bridge: simulation time).
+    /// Server time \[ns\] (the bridge: simulation time).
     Time(u64),
     /// A JSON control message (advertisements are also recorded in [`FoxgloveClient::channels`]).
     Json(Value),

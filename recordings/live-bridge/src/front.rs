@@ -26,9 +26,9 @@ pub const LEGACY_SUBPROTOCOL: &str = "foxglove.websocket.v1";
 /// Both names the live view accepts, as a client offers them.
 pub const ACCEPTED_SUBPROTOCOLS: [&str; 2] = [SDK_SUBPROTOCOL, LEGACY_SUBPROTOCOL];
 
-/// Largest HTTP head (request or response) the front door reads before giving up on a connection [bytes].
+/// Largest HTTP head (request or response) the front door reads before giving up on a connection \[bytes\].
 pub const MAX_HEAD: usize = 16 * 1024;
-/// How long a client may take to send its HTTP request [s].
+/// How long a client may take to send its HTTP request \[s\].
 pub const HEAD_TIMEOUT_S: u64 = 10;
 
 /// The front door's task; stops (and releases the port) when dropped.
@@ -206,8 +206,8 @@ mod tests {
             assert_eq!(offer_sdk_name(req.as_bytes()), (req.clone().into_bytes(), false), "{p}");
         }
         let req = format!("{REQ}\r\n");
-        assert_eq!(offer_sdk_name(req.as_bytes()).1, false);
+        assert!(!offer_sdk_name(req.as_bytes()).1);
         let req = format!("{REQ}Sec-WebSocket-Protocol: something.else\r\n\r\n");
-        assert_eq!(offer_sdk_name(req.as_bytes()).1, false, "an unknown offer is refused by the SDK, not here");
+        assert!(!offer_sdk_name(req.as_bytes()).1, "an unknown offer is refused by the SDK, not here");
     }
 }

@@ -5,7 +5,7 @@
 //! `127.0.0.1:<port>` (default 8765, never another address), in one of two ways sharing the same core
 //! ([`view::LiveView`]):
 //!
-//! - **inside the recorder** ([`recorder`], `hmc recorder --live`, what `hmc run --live` starts): the recorder
+//! - **inside the recorder** ([`mod@recorder`], `hmc recorder --live`, what `hmc run --live` starts): the recorder
 //!   already receives every topic, so the live view costs no extra Zenoh subscriber, and the scene is written
 //!   straight into the MCAP (no Zenoh round trip). This is the way that does not slow a lockstep run
 //!   (docs/BENCHMARKS.md, "Live view");
@@ -32,6 +32,11 @@ pub mod front;
 pub mod recorder;
 pub mod scene;
 pub mod view;
+
+/// The JSON-Schema validator of the tests (the scene's and the view's unit tests, and tests/bridge_e2e.rs).
+#[cfg(test)]
+#[path = "../tests/support/foxglove_schema.rs"]
+mod foxglove_schema;
 
 pub use recorder::{record_with_live, recorder, LiveArgs};
 pub use view::{
@@ -68,7 +73,7 @@ pub struct BridgeArgs {
     /// WebSocket port on 127.0.0.1 (0: any free port, printed at start).
     #[arg(long, env = "HMC_BRIDGE_PORT", default_value_t = DEFAULT_PORT)]
     pub port: u16,
-    /// Simulation-time interval between two 3D scenes (transforms + scene entities) [s]: a scene is built
+    /// Simulation-time interval between two 3D scenes (transforms + scene entities) \[s\]: a scene is built
     /// for the first plant state at or after each multiple. 0: every plant state. The default 0.05 s (20 Hz
     /// of sim time, every 5th exchange at 100 Hz) is smooth in Foxglove and keeps the bridge's CPU share small
     /// (see docs/BENCHMARKS.md, "Live view").

@@ -34,7 +34,7 @@ pub struct LiveArgs {
     /// Maximum rate of the messages of one topic forwarded to the viewers [Hz of wall time] (0: every one).
     #[arg(long, default_value_t = DEFAULT_SCENE_RATE)]
     pub live_rate: f64,
-    /// Simulation-time interval between two recorded 3D scenes [s] (0: every plant state). The default 0.1 s
+    /// Simulation-time interval between two recorded 3D scenes \[s\] (0: every plant state). The default 0.1 s
     /// (10 Hz of sim time) keeps the recorder's extra work at a few per cent of a lockstep run.
     #[arg(long, default_value_t = DEFAULT_RECORDED_VIZ_INTERVAL)]
     pub live_viz_interval: f64,

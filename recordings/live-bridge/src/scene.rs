@@ -48,15 +48,15 @@ pub const WORLD_FRAME: &str = "world";
 /// Display sizes of the scene. These are drawing choices only; the physics never reads them.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SceneStyle {
-    /// Blade box chord (x^b) [m]: 5.77 m, the IEA 15 MW maximum chord (reference/iea15mw).
+    /// Blade box chord (x^b) \[m\]: 5.77 m, the IEA 15 MW maximum chord (reference/iea15mw).
     pub blade_chord: f64,
-    /// Blade box thickness (z^b) [m]: a display choice, about the root diameter's half.
+    /// Blade box thickness (z^b) \[m\]: a display choice, about the root diameter's half.
     pub blade_thickness: f64,
-    /// Lower block box size along x^h, z^h [m] (its y^h size is the hoist width W_lb).
+    /// Lower block box size along x^h, z^h \[m\] (its y^h size is the hoist width W_lb).
     pub lower_block_size: [f64; 2],
-    /// Diameter of the root and target spheres [m].
+    /// Diameter of the root and target spheres \[m\].
     pub marker_diameter: f64,
-    /// Line thickness of cables and the circle [m] (world units, not scale invariant).
+    /// Line thickness of cables and the circle \[m\] (world units, not scale invariant).
     pub line_thickness: f64,
     /// Number of vertices of the accuracy circle [-].
     pub circle_segments: usize,
@@ -79,22 +79,22 @@ impl Default for SceneStyle {
 /// points the plant's forces act between.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SceneGeometry {
-    /// Blade root (guide pin) in B [m].
+    /// Blade root (guide pin) in B \[m\].
     pub blade_root: Vec3,
-    /// Blade tip in B [m].
+    /// Blade tip in B \[m\].
     pub blade_tip: Vec3,
-    /// Main-hoist mountings `[+y, −y]` on the crane tip, C axes [m].
+    /// Main-hoist mountings `[+y, −y]` on the crane tip, C axes \[m\].
     pub hoist_crane_points: [Vec3; 2],
-    /// Main-hoist mountings `[+y, −y]` on the lower block, H axes [m].
+    /// Main-hoist mountings `[+y, −y]` on the lower block, H axes \[m\].
     pub hoist_block_points: [Vec3; 2],
     /// The tugger lines as the plant has them; `None` when the scenario has none.
     pub tuggers: Option<hmc_plant::couplings::tugger::Tuggers>,
-    /// Lower block width W_lb along y^h (the distance between the hoist mountings) [m].
+    /// Lower block width W_lb along y^h (the distance between the hoist mountings) \[m\].
     pub lower_block_width: f64,
-    /// Side of the XY counterweight cube [m] (0: none): a steel cube of its mass, as the plant models its
+    /// Side of the XY counterweight cube \[m\] (0: none): a steel cube of its mass, as the plant models its
     /// inertia.
     pub xy_counterweight_side: f64,
-    /// Side of the COG counterweight cube [m] (0: none).
+    /// Side of the COG counterweight cube \[m\] (0: none).
     pub cog_counterweight_side: f64,
     /// Display sizes.
     pub style: SceneStyle,
@@ -127,13 +127,13 @@ impl SceneGeometry {
     }
 }
 
-/// Foxglove `time` of a simulation time [s]: `{sec, nsec}`, clamped to ≥ 0 (non-finite → 0).
+/// Foxglove `time` of a simulation time \[s\]: `{sec, nsec}`, clamped to ≥ 0 (non-finite → 0).
 pub fn foxglove_time(sim_time: f64) -> Value {
     let ns = sim_time_nanos(sim_time);
     json!({ "sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000 })
 }
 
-/// Simulation time [s] in integer nanoseconds, rounded, clamped to ≥ 0 (non-finite → 0). This is the
+/// Simulation time \[s\] in integer nanoseconds, rounded, clamped to ≥ 0 (non-finite → 0). This is the
 /// log time the bridge and the recorder stamp messages with.
 pub fn sim_time_nanos(sim_time: f64) -> u64 {
     if sim_time.is_finite() && sim_time > 0.0 {
@@ -491,16 +491,10 @@ pub fn hub_entity(state: &PlantState, stamp: &Value) -> Option<Value> {
     ))
 }
 
-// ------------------------------------------------------------------------------------------------
-// A validator for the JSON Schema subset the Foxglove schemas use
-#[cfg(test)]
-#[path = "../tests/support/foxglove_schema.rs"]
-mod foxglove_schema;
-
 #[cfg(test)]
 mod tests {
-    use super::foxglove_schema::validate_foxglove;
     use super::*;
+    use crate::foxglove_schema::validate_foxglove;
     use hmc_messages::foxglove::{FRAME_TRANSFORMS_SCHEMA, SCENE_UPDATE_SCHEMA};
     use hmc_messages::BodyState;
 

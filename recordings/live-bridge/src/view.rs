@@ -33,10 +33,10 @@ use crate::BridgeCounters;
 /// Messages the Foxglove server buffers per viewer before it drops the oldest (≈ 5 s of a run at 100 Hz
 /// exchanges with ~8 topics per exchange).
 pub const VIEWER_BACKLOG: usize = 4096;
-/// Default simulation-time interval between two recorded (or bus-published) scenes [s]: 20 Hz of sim time,
+/// Default simulation-time interval between two recorded (or bus-published) scenes \[s\]: 20 Hz of sim time,
 /// every 5th exchange at 100 Hz.
 pub const DEFAULT_VIZ_INTERVAL: f64 = 0.05;
-/// Default simulation-time interval between two scenes the recorder's live view writes into the MCAP [s]:
+/// Default simulation-time interval between two scenes the recorder's live view writes into the MCAP \[s\]:
 /// 10 Hz of sim time, every 10th exchange. Half the stand-alone bridge's rate, because the recorded scene is
 /// the one part of the live view that costs a lockstep run measurably (docs/BENCHMARKS.md, "Live view").
 pub const DEFAULT_RECORDED_VIZ_INTERVAL: f64 = 0.1;
@@ -46,7 +46,7 @@ pub const DEFAULT_SCENE_RATE: f64 = 30.0;
 /// What the live view does besides forwarding the bus.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LiveViewOptions {
-    /// Simulation-time interval between two scenes returned for recording/publishing [s]: a scene is built for
+    /// Simulation-time interval between two scenes returned for recording/publishing \[s\]: a scene is built for
     /// the first plant state at or after each multiple. 0: every plant state. `None`: never (viewers only).
     pub viz_interval: Option<f64>,
     /// Maximum rate of scenes and time messages to the viewers [Hz of wall time]; 0 or less: no limit.
@@ -478,7 +478,7 @@ impl LiveView {
     }
 
     /// The recorded scenes of the states kept during the run ([`LiveViewOptions::defer_recorded`]), with the
-    /// log times of their states: (full key, JSON, log time [ns]). Call once, after the last message.
+    /// log times of their states: (full key, JSON, log time \[ns\]). Call once, after the last message.
     pub fn finish(&mut self) -> Vec<(String, Vec<u8>, u64)> {
         let mut out = Vec::with_capacity(2 * self.deferred.len());
         for (bytes, log_time) in std::mem::take(&mut self.deferred) {
@@ -502,10 +502,6 @@ impl LiveView {
         out
     }
 }
-
-#[cfg(test)]
-#[path = "../tests/support/foxglove_schema.rs"]
-mod foxglove_schema;
 
 #[cfg(test)]
 mod tests {
@@ -593,7 +589,7 @@ mod tests {
                 assert_eq!(tf.0, topics.viz("tf"));
                 assert_eq!(scene.0, topics.viz("scene"));
                 let v: serde_json::Value = serde_json::from_slice(&scene.1).expect("JSON");
-                super::foxglove_schema::validate_foxglove(hmc_messages::foxglove::SCENE_UPDATE_SCHEMA, &v)
+                crate::foxglove_schema::validate_foxglove(hmc_messages::foxglove::SCENE_UPDATE_SCHEMA, &v)
                     .expect("valid scene");
                 at.push(k);
             }
@@ -605,8 +601,7 @@ mod tests {
         let s = counters.summary();
         assert_eq!((s.logged, s.scenes, s.rejected), (0, 21, 0), "no viewer: nothing logged to the server");
         // No recording grid (viewers only) and no viewer: no scene is built at all.
-        let mut opts = LiveViewOptions::default();
-        opts.viz_interval = None;
+        let opts = LiveViewOptions { viz_interval: None, ..Default::default() };
         let c2 = Arc::new(BridgeCounters::default());
         let ctx2 = Context::new();
         let live2 = start_server(&ctx2, 0, "test2").await.expect("server");

@@ -28,7 +28,7 @@ pub struct TopicInfo {
     pub schema: Option<String>,
     /// Messages.
     pub count: u64,
-    /// Receive-time span first → last message [s].
+    /// Receive-time span first → last message \[s\].
     pub span: f64,
     /// Mean rate over the span [1/s] (count − 1)/span; 0 for fewer than two messages.
     pub rate: f64,
@@ -39,13 +39,13 @@ pub struct TopicInfo {
 /// What `info` finds in a recording.
 #[derive(Debug, Clone)]
 pub struct RecordingInfo {
-    /// File size [bytes].
+    /// File size \[bytes\].
     pub file_bytes: u64,
     /// Total messages.
     pub messages: u64,
-    /// Receive-time span of the whole file [s].
+    /// Receive-time span of the whole file \[s\].
     pub duration: f64,
-    /// Simulation time of the last plant state [s], if any.
+    /// Simulation time of the last plant state \[s\], if any.
     pub sim_duration: Option<f64>,
     /// Per topic, sorted by topic.
     pub topics: Vec<TopicInfo>,

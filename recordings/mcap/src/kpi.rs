@@ -31,11 +31,11 @@ use hmc_messages::scenario::MatingParams;
 use hmc_messages::{PlantState, WindLoads};
 use serde::{Deserialize, Serialize};
 
-/// Start-up transient dropped before the KPIs are taken [s]: the study simulates 10 min and omits the first
+/// Start-up transient dropped before the KPIs are taken \[s\]: the study simulates 10 min and omits the first
 /// 400 s (section 5.4.2, table 5.2).
 pub const STUDY_TRANSIENT_SKIP: f64 = 400.0;
 
-/// Required pin accuracy: the root must stay within this radius of the hub [m] (section 2.5, MODEL.md §7).
+/// Required pin accuracy: the root must stay within this radius of the hub \[m\] (section 2.5, MODEL.md §7).
 pub const PIN_ACCURACY: f64 = 0.060;
 
 /// Impact speed above which the root laminate is damaged [m/s] (section 2.5, MODEL.md §7).
@@ -124,51 +124,51 @@ pub struct FlagCounts {
 /// study's display units (mm, kN, kW, deg).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Kpis {
-    /// Transient skipped: states with `sim_time + 1e-9 < skip_before` are ignored [s].
+    /// Transient skipped: states with `sim_time + 1e-9 < skip_before` are ignored \[s\].
     pub skip_before: f64,
     /// Number of states the KPIs are taken over.
     pub samples: u64,
-    /// Simulation time of the first state used [s] (NaN when no state was used).
+    /// Simulation time of the first state used \[s\] (NaN when no state was used).
     pub t_start: f64,
-    /// Simulation time of the last state used [s].
+    /// Simulation time of the last state used \[s\].
     pub t_end: f64,
     /// Configuration name of the run (from the states).
     pub configuration: String,
-    /// Radial root error e_rad (eq. 2.8) [m].
+    /// Radial root error e_rad (eq. 2.8) \[m\].
     pub radial_error: Stat,
-    /// Axial root error e_ax (eq. 2.9) [m].
+    /// Axial root error e_ax (eq. 2.9) \[m\].
     pub axial_error: Stat,
     /// Root speed e_v = |ṗ_root| in G (eq. 2.10) [m/s].
     pub root_speed: Stat,
-    /// Blade angle error e_∠ (eq. 2.11–2.12) [rad].
+    /// Blade angle error e_∠ (eq. 2.11–2.12) \[rad\].
     pub angle_error: Stat,
-    /// Strokes of the XY-table cylinders `[x^h, y^h]` [m]; Δd = `range()` (eq. 4.70).
+    /// Strokes of the XY-table cylinders `[x^h, y^h]` \[m\]; Δd = `range()` (eq. 4.70).
     pub xy_stroke: [Stat; 2],
-    /// Stroke of the COG-shifting cylinder [m].
+    /// Stroke of the COG-shifting cylinder \[m\].
     pub cog_stroke: Stat,
-    /// Power |P| of the XY table, both cylinders summed [W].
+    /// Power |P| of the XY table, both cylinders summed \[W\].
     pub xy_power: Stat,
-    /// Power |P| of the COG-shifting cylinder [W].
+    /// Power |P| of the COG-shifting cylinder \[W\].
     pub cog_power: Stat,
-    /// Power |P| of the gyroscope precession motor [W].
+    /// Power |P| of the gyroscope precession motor \[W\].
     pub gyro_power: Stat,
-    /// Total actuator power `actuators.total_power` (sum of |P|) [W].
+    /// Total actuator power `actuators.total_power` (sum of |P|) \[W\].
     pub total_power: Stat,
-    /// Effort of the XY table: max over both cylinders of |F| [N].
+    /// Effort of the XY table: max over both cylinders of |F| \[N\].
     pub xy_effort: Stat,
-    /// Effort of the COG-shifting cylinder |F| [N].
+    /// Effort of the COG-shifting cylinder |F| \[N\].
     pub cog_effort: Stat,
     /// Effort of the gyroscope precession motor |T| [N m].
     pub gyro_effort: Stat,
-    /// Tension of the least-loaded tugger, min over both lines per state [N].
+    /// Tension of the least-loaded tugger, min over both lines per state \[N\].
     pub tugger_tension: Stat,
     /// |UQC moment about z^h| [N m].
     pub uqc_moment_z: Stat,
     /// UQC slip limit m_slip (eq. 2.4) [N m] (constant for a run; min and max are kept).
     pub uqc_slip_limit: Stat,
-    /// |gyroscope precession angle θ_gy| [rad].
+    /// |gyroscope precession angle θ_gy| \[rad\].
     pub gyro_angle: Stat,
-    /// Power |P| of the yaw drives (power swivel and wind vanes, summed) [W].
+    /// Power |P| of the yaw drives (power swivel and wind vanes, summed) \[W\].
     pub drive_power: Stat,
     /// Effort of the yaw drives: max of |T| of the power swivel and of the wind vanes [N m].
     pub drive_effort: Stat,
@@ -176,7 +176,7 @@ pub struct Kpis {
     pub wind_roll_moment: Stat,
     /// Wind yaw moment about z (`moment[2]`, signed) [N m].
     pub wind_yaw_moment: Stat,
-    /// Wind drag force along x (`force[0]`, signed) [N].
+    /// Wind drag force along x (`force[0]`, signed) \[N\].
     pub wind_force_x: Stat,
     /// The mating window (scenario `[mating]`).
     pub mating: MatingWindow,
@@ -197,7 +197,7 @@ pub struct MatingWindow {
     pub params: MatingParams,
     /// States with e_rad ≤ `radial_tolerance` and e_ax ≤ `axial_tolerance`.
     pub within: u64,
-    /// The longest continuous stretch of such states, from its first to its last state [s].
+    /// The longest continuous stretch of such states, from its first to its last state \[s\].
     pub longest: f64,
     /// Start time of the current stretch, if the last state was within.
     #[serde(skip)]
@@ -484,31 +484,31 @@ impl Kpis {
 /// 0, not NaN).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct KpiRow {
-    /// Maximum radial root error e_rad [m] (eq. 2.8).
+    /// Maximum radial root error e_rad \[m\] (eq. 2.8).
     pub max_radial_error: f64,
-    /// RMS of e_rad about zero [m].
+    /// RMS of e_rad about zero \[m\].
     pub rms_radial_error: f64,
-    /// Maximum axial root error e_ax [m] (eq. 2.9).
+    /// Maximum axial root error e_ax \[m\] (eq. 2.9).
     pub max_axial_error: f64,
-    /// RMS of e_ax about zero [m].
+    /// RMS of e_ax about zero \[m\].
     pub rms_axial_error: f64,
     /// Maximum root speed |ṗ_root| [m/s] (eq. 2.10).
     pub max_root_speed: f64,
-    /// Maximum blade angle error e_∠ [rad] (eq. 2.11–2.12).
+    /// Maximum blade angle error e_∠ \[rad\] (eq. 2.11–2.12).
     pub max_angle_error: f64,
-    /// Mean |power| of the XY table (both cylinders) [W].
+    /// Mean |power| of the XY table (both cylinders) \[W\].
     pub mean_power_xy: f64,
-    /// Mean |power| of the COG-shift cylinder [W].
+    /// Mean |power| of the COG-shift cylinder \[W\].
     pub mean_power_cog: f64,
-    /// Mean |power| of the gyroscope motors [W].
+    /// Mean |power| of the gyroscope motors \[W\].
     pub mean_power_gyro: f64,
-    /// Mean |power| of power swivel and wind vanes [W].
+    /// Mean |power| of power swivel and wind vanes \[W\].
     pub mean_power_other: f64,
-    /// Mean of the plant's total actuator power Σ|P| [W].
+    /// Mean of the plant's total actuator power Σ|P| \[W\].
     pub mean_power_total: f64,
-    /// Maximum |force| of the XY cylinders [N].
+    /// Maximum |force| of the XY cylinders \[N\].
     pub max_force_xy: f64,
-    /// Maximum |force| of the COG-shift cylinder [N].
+    /// Maximum |force| of the COG-shift cylinder \[N\].
     pub max_force_cog: f64,
     /// Maximum |motor torque| of the gyroscopes [N m].
     pub max_torque_gyro: f64,
@@ -516,15 +516,15 @@ pub struct KpiRow {
     /// effort" of AM2/AM3).
     #[serde(default)]
     pub max_torque_drive: f64,
-    /// XY-table stroke range in x^h, d_max − d_min [m] (eq. 4.70).
+    /// XY-table stroke range in x^h, d_max − d_min \[m\] (eq. 4.70).
     pub stroke_xy_x: f64,
-    /// XY-table stroke range in y^h [m].
+    /// XY-table stroke range in y^h \[m\].
     pub stroke_xy_y: f64,
-    /// COG-shift stroke range [m].
+    /// COG-shift stroke range \[m\].
     pub stroke_cog: f64,
-    /// Maximum |gyroscope precession angle| [rad].
+    /// Maximum |gyroscope precession angle| \[rad\].
     pub max_gyro_angle: f64,
-    /// Minimum tension of either tugger line [N].
+    /// Minimum tension of either tugger line \[N\].
     pub min_tugger_tension: f64,
     /// Maximum |UQC moment about z^h| [N m].
     pub max_uqc_moment_z: f64,
@@ -542,11 +542,11 @@ pub struct KpiRow {
     pub max_wind_roll_moment: f64,
     /// Mean wind moment about z (yaw) on the blade COG [N m] (what the HMC cannot act on, §5.5.7).
     pub mean_wind_yaw_moment: f64,
-    /// Mean wind force along x on the blade [N].
+    /// Mean wind force along x on the blade \[N\].
     pub mean_wind_force_x: f64,
     /// Fraction of the analysed states with both root errors within the mating tolerances [-].
     pub within_tolerance_fraction: f64,
-    /// Longest continuous stretch with both errors within the mating tolerances [s].
+    /// Longest continuous stretch with both errors within the mating tolerances \[s\].
     pub longest_within_tolerance: f64,
     /// 1 when that stretch reaches `mating.window` (a mating window exists), else 0 [-].
     pub mating_window: f64,

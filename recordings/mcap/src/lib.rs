@@ -10,7 +10,7 @@
 //!   the sequence-gap bookkeeping ([`sink::GapCounter`]).
 //! - [`scan`]: the bounded streaming reader for hostile files (every allocation bounded by the file's sizes).
 //! - [`read`]: a recording opened: metadata (scenario, run, gaps), channels, decoded messages by topic.
-//! - [`info`]: topics, counts, rates, duration, gaps (`hmc info`).
+//! - [`mod@info`]: topics, counts, rates, duration, gaps (`hmc info`).
 //! - [`kpi`]: the study's key performance indicators (MODEL.md §7, table 5.2), the one implementation used by
 //!   `hmc report`, the studies' tables, the examples and the tests.
 

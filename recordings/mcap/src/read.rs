@@ -51,7 +51,7 @@ pub struct PayloadHeader {
     pub seq: Option<u64>,
     /// Exchange index k.
     pub step: Option<u64>,
-    /// Simulation time [s].
+    /// Simulation time \[s\].
     pub sim_time: Option<f64>,
 }
 
@@ -245,7 +245,7 @@ impl Recording {
         })
     }
 
-    /// Size of the file [bytes].
+    /// Size of the file \[bytes\].
     pub fn file_len(&self) -> u64 {
         self.file_len
     }

@@ -54,11 +54,11 @@ pub const MAX_COMPRESSION_RATIO: u64 = 32_768;
 /// Size limits of a read.
 #[derive(Debug, Clone, Copy)]
 pub struct Limits {
-    /// Largest record read into memory [bytes]. The recorder finishes a chunk at 4 MiB
+    /// Largest record read into memory \[bytes\]. The recorder finishes a chunk at 4 MiB
     /// (`sink::CHUNK_SIZE`) or 0.5 s; one oversized message makes one large chunk. 1 GiB admits any
     /// message the bus could carry while keeping a damaged length field from reserving the machine.
     pub max_record: u64,
-    /// Largest uncompressed chunk [bytes] (same reasoning).
+    /// Largest uncompressed chunk \[bytes\] (same reasoning).
     pub max_chunk_uncompressed: u64,
 }
 
@@ -388,7 +388,7 @@ impl Scanner {
         })
     }
 
-    /// File size [bytes].
+    /// File size \[bytes\].
     pub fn file_len(&self) -> u64 {
         self.len
     }

@@ -25,7 +25,7 @@ pub const MESSAGE_ENCODING: &str = "json";
 pub const SCHEMA_ENCODING: &str = "jsonschema";
 /// MCAP profile written in the header (empty = no ROS profile).
 pub const PROFILE: &str = "";
-/// Target chunk size before compression [bytes]; chunks are finished earlier by the flush interval.
+/// Target chunk size before compression \[bytes\]; chunks are finished earlier by the flush interval.
 pub const CHUNK_SIZE: u64 = 4 << 20;
 
 /// Schema of a visualisation topic `viz/<name>` (Foxglove well-known schemas), once the live bridge
@@ -46,13 +46,13 @@ pub fn viz_schema(_name: &str) -> Option<(String, String, Vec<u8>)> {
 pub struct GapCounter {
     /// Messages received.
     pub received: u64,
-    /// Messages never received: the sum of the jumps in `seq` within each sequence [count].
+    /// Messages never received: the sum of the jumps in `seq` within each sequence \[count\].
     pub lost: u64,
     /// Messages with the same `seq` as the last one of a sequence: the same message sent again (sim-server
-    /// re-sends state 0, same bytes and `seq`, until it is answered; docs/messages.md). Not a gap [count].
+    /// re-sends state 0, same bytes and `seq`, until it is answered; docs/messages.md). Not a gap \[count\].
     pub repeated: u64,
     /// Times a `seq` below every followed sequence arrived: a publisher that restarted from 0 (a controller
-    /// killed and started again), or a second publisher on the topic. It starts a new sequence [count].
+    /// killed and started again), or a second publisher on the topic. It starts a new sequence \[count\].
     pub restarts: u64,
     /// Number of separate gaps.
     pub gaps: u64,

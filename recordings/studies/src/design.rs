@@ -7,8 +7,8 @@
 //! cancellation of the wind roll moment M_x by input u needs u = −G_{z←M_x}(jω)/G_{z←u}(jω) · M_x, so the
 //! feed-forward gains relative to the closed-form model are
 //!
-//! - k_cog = Re[−G_{z←M_x}/G_{z←s}](jω_slow) · M_cw2 g (ω_slow: the low-pass corner 1/T_c),
-//! - k_gy  = Re[G_{z←M_x}/G_{z←θ̇}](jω_gust) · n H_s (ω_gust: 0.1 Hz, the turbulence's energetic band; the
+//! - k_cog = Re\[−G_{z←M_x}/G_{z←s}\](jω_slow) · M_cw2 g (ω_slow: the low-pass corner 1/T_c),
+//! - k_gy  = Re\[G_{z←M_x}/G_{z←θ̇}\](jω_gust) · n H_s (ω_gust: 0.1 Hz, the turbulence's energetic band; the
 //!   controller commands θ̇_ff = −k_gy m_w/(n H_s), hence the sign).
 //!
 //! `hmc-study --design-ff` prints them; the default k_gy of `[controller.feedforward]` is this number (k_cog
@@ -25,9 +25,9 @@ pub struct FeedForwardDesign {
     pub cog_gain: f64,
     /// k_gy [-]: the precession rate per wind roll moment that holds the root height, relative to 1/(n H_s).
     pub gyro_gain: f64,
-    /// Frequency of the COG design point [Hz].
+    /// Frequency of the COG design point \[Hz\].
     pub cog_frequency_hz: f64,
-    /// Frequency of the gyroscope design point [Hz].
+    /// Frequency of the gyroscope design point \[Hz\].
     pub gyro_frequency_hz: f64,
     /// |G_{z←M_x}| at the gust frequency [m/(N m)] (open loop, for the record).
     pub root_per_moment: f64,
@@ -74,7 +74,7 @@ pub fn feedforward_design(s: &Scenario) -> Result<FeedForwardDesign> {
     })
 }
 
-/// The two ratios over frequency: (f [Hz], k_cog(f), k_gy(f)) as complex magnitudes' real parts, for the
+/// The two ratios over frequency: (f \[Hz\], k_cog(f), k_gy(f)) as complex magnitudes' real parts, for the
 /// design report.
 pub fn feedforward_sweep(s: &Scenario, freqs: &[f64]) -> Result<Vec<(f64, f64, f64)>> {
     let model = hmc_plant::PlantModel::new(s).map_err(|e| anyhow!("plant: {e}"))?;

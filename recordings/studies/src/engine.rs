@@ -70,9 +70,9 @@ pub struct RunResult {
     pub fingerprint: String,
     /// Runner name.
     pub runner: String,
-    /// Wall time of the run [s].
+    /// Wall time of the run \[s\].
     pub wall_time: f64,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub sim_time: f64,
     /// Error that stopped the run, if any (the KPIs then cover the states before it).
     pub error: Option<String>,
@@ -135,7 +135,7 @@ pub struct ExecOptions {
     pub resume: bool,
     /// Draw a progress bar (stderr, only on a terminal).
     pub progress: bool,
-    /// Interval of the recorded CSV rows [s] (0: no recording).
+    /// Interval of the recorded CSV rows \[s\] (0: no recording).
     pub record_interval: f64,
     /// Which runs keep an MCAP recording.
     pub keep: Keep,

@@ -75,10 +75,10 @@ pub struct StudyArgs {
     /// Seeds to run, replacing the study's (comma-separated).
     #[arg(long, value_delimiter = ',')]
     pub seeds: Option<Vec<u64>>,
-    /// Run duration [s], replacing the study's.
+    /// Run duration \[s\], replacing the study's.
     #[arg(long)]
     pub duration: Option<f64>,
-    /// Warm-up dropped from the KPIs [s], replacing the study's.
+    /// Warm-up dropped from the KPIs \[s\], replacing the study's.
     #[arg(long)]
     pub warmup: Option<f64>,
     /// Scenario override for every case, `key=value` (repeatable), e.g. `--set run.plant_step=0.005`.
@@ -105,7 +105,7 @@ pub struct StudyArgs {
     /// Base Zenoh port of `--cosim` runs (each case gets its own port above it).
     #[arg(long, default_value_t = 17_500)]
     pub base_port: u16,
-    /// Interval of the per-run CSV recording [s]; 0 records nothing.
+    /// Interval of the per-run CSV recording \[s\]; 0 records nothing.
     #[arg(long, default_value_t = 0.1)]
     pub record_interval: f64,
     /// Exit with an error when an expectation of the study does not hold.

@@ -58,7 +58,7 @@ pub struct StudySpec {
     /// Turbulence seeds (`run.seed`); every case runs once per seed.
     #[serde(default = "default_seeds")]
     pub seeds: Vec<u64>,
-    /// Time dropped at the start of every run before the KPIs are taken [s] (study §5.4.2: 400 s of 600 s).
+    /// Time dropped at the start of every run before the KPIs are taken \[s\] (study §5.4.2: 400 s of 600 s).
     #[serde(default = "default_warmup")]
     pub warmup: f64,
     /// Explicit cases (run before the sweep's cases).
@@ -186,9 +186,9 @@ impl Axis {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Quick {
-    /// Run duration [s].
+    /// Run duration \[s\].
     pub duration: f64,
-    /// Warm-up dropped from the KPIs [s].
+    /// Warm-up dropped from the KPIs \[s\].
     pub warmup: f64,
     /// Seeds.
     #[serde(default = "one_seed")]
@@ -289,7 +289,7 @@ pub struct RunSpec {
     pub seed: u64,
     /// The complete, validated scenario.
     pub scenario: Scenario,
-    /// Warm-up dropped from the KPIs [s].
+    /// Warm-up dropped from the KPIs \[s\].
     pub warmup: f64,
 }
 
@@ -320,9 +320,9 @@ pub struct PlanOptions {
     pub quick: bool,
     /// Replace the seeds.
     pub seeds: Option<Vec<u64>>,
-    /// Replace the duration [s].
+    /// Replace the duration \[s\].
     pub duration: Option<f64>,
-    /// Replace the warm-up [s].
+    /// Replace the warm-up \[s\].
     pub warmup: Option<f64>,
     /// Extra overrides for every case (after everything else).
     pub set: Vec<String>,

@@ -103,7 +103,7 @@ impl PlantInstance {
         &self.model.scenario
     }
 
-    /// Exchange interval h [s]: every step is a whole number of these.
+    /// Exchange interval h \[s\]: every step is a whole number of these.
     pub fn exchange_interval(&self) -> f64 {
         self.h
     }
@@ -117,7 +117,7 @@ impl PlantInstance {
         Ok(())
     }
 
-    /// Current FMU time [s].
+    /// Current FMU time \[s\].
     pub fn time(&self) -> f64 {
         self.start_time + self.now.k as f64 * self.h
     }

@@ -12,7 +12,7 @@ use hmc_messages::{Command, PlantState, WindLoads};
 /// How a variable is read or written.
 #[derive(Clone, Copy)]
 pub enum Role {
-    /// The independent variable (simulation time) [s].
+    /// The independent variable (simulation time) \[s\].
     Independent,
     /// An input: the command field it sets. Start value 0 (neutral), continuous, held over each exchange.
     Input(fn(&mut Command) -> &mut f64),

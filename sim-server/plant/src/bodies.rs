@@ -37,7 +37,7 @@ pub type MatN = SMatrix<f64, NDOF, NDOF>;
 /// Mass properties of the bodies of one configuration.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BodySet {
-    /// Mass of each rigid body [kg] (index 0, the crane, uses `crane_mass`).
+    /// Mass of each rigid body \[kg\] (index 0, the crane, uses `crane_mass`).
     pub mass: [f64; NBODY],
     /// Principal inertia about the COG in body axes [kg m²].
     pub inertia: [Vector3<f64>; NBODY],
@@ -67,11 +67,11 @@ impl BodySet {
 /// Positions and velocities of all bodies (the mechanical part of the plant state).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mechanics {
-    /// Reference-point position in G [m] (crane: tip; others: COG).
+    /// Reference-point position in G \[m\] (crane: tip; others: COG).
     pub position: [Vector3<f64>; NBODY],
     /// Orientation body → G of the rigid bodies (index 0 unused: see `crane_angles`).
     pub attitude: [UnitQuaternion<f64>; NBODY],
-    /// Crane-tip rotation about its nominal pose as Euler angles `[α, β, γ]` [rad] (linear model).
+    /// Crane-tip rotation about its nominal pose as Euler angles `[α, β, γ]` \[rad\] (linear model).
     pub crane_angles: Vector3<f64>,
     /// Generalised velocities (see module doc) [m/s, rad/s].
     pub velocity: VecN,
@@ -120,7 +120,7 @@ pub fn small_rotation(r: &Matrix3<f64>) -> Vector3<f64> {
     Vector3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]) * 0.5
 }
 
-/// Rotation about z by `a` [rad].
+/// Rotation about z by `a` \[rad\].
 pub fn rot_z(a: f64) -> Matrix3<f64> {
     let (s, c) = a.sin_cos();
     Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)

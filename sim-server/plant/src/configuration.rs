@@ -54,7 +54,7 @@ pub struct PlantModel {
     pub crane_damping: [f64; 6],
     /// Static load the crane spring carries at its nominal pose (set by the equilibrium) [N, N m].
     pub crane_preload: [f64; 6],
-    /// Nominal crane-tip position in G [m].
+    /// Nominal crane-tip position in G \[m\].
     pub crane_nominal: Vector3<f64>,
     /// Lower block ↔ yoke joint.
     pub joint_blade: Bushing,
@@ -62,7 +62,7 @@ pub struct PlantModel {
     pub joint_xy_cw: Option<Bushing>,
     /// Lower block ↔ COG counterweight joint.
     pub joint_cog_cw: Option<Bushing>,
-    /// Offsets of every body's COG from the LB COG in H at the nominal pose [m] (inactive bodies ride along).
+    /// Offsets of every body's COG from the LB COG in H at the nominal pose \[m\] (inactive bodies ride along).
     pub body_offsets: [Vector3<f64>; NBODY],
     /// XY-table cylinders.
     pub xy_cylinder: Option<Cylinder>,
@@ -85,9 +85,9 @@ pub struct PlantModel {
     pub slip_limit_suspended: f64,
     /// The slip model (fault) is on.
     pub slip_enabled: bool,
-    /// Blade root in B [m].
+    /// Blade root in B \[m\].
     pub root_in_blade: Vector3<f64>,
-    /// Root target p_hub in G [m].
+    /// Root target p_hub in G \[m\].
     pub root_target: Vector3<f64>,
     /// Residual of the static equilibrium, max |generalised force| [N or N m].
     pub equilibrium_residual: f64,
@@ -400,7 +400,7 @@ impl PlantModel {
         crate::observe::observe(self, state)
     }
 
-    /// Total suspended mass (LB + yoke + active counterweights) [kg].
+    /// Total suspended mass (LB + yoke + active counterweights) \[kg\].
     pub fn suspended_mass(&self) -> f64 {
         (1..NBODY).filter(|&b| self.bodies.active[b]).map(|b| self.bodies.mass[b]).sum()
     }

@@ -39,26 +39,26 @@ use crate::{Inputs, PlantError, PlantModel};
 /// Every numerical setting of the step, with its default explained (Rapier's `IntegrationParameters`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct StepParameters {
-    /// Plant step h [s] (`run.plant_step`, default 0.002 s: the fastest non-stiff modes — gearbox–gyroscope
+    /// Plant step h \[s\] (`run.plant_step`, default 0.002 s: the fastest non-stiff modes — gearbox–gyroscope
     /// 31 rad/s, vane drive 37 rad/s, hoist 8 rad/s — are resolved with ω·h ≤ 0.08).
     pub plant_step: f64,
     /// Plant steps per exchange (`run.substeps()`).
     pub substeps: u32,
-    /// Exchange interval [s] (`run.exchange_interval`).
+    /// Exchange interval \[s\] (`run.exchange_interval`).
     pub exchange_interval: f64,
     /// Rebuild the implicit operator when a joint's relative rotation moved more than this since it was
-    /// built [rad] (default 2°: the frozen Jacobian is then within 3.5 % of the true one, far inside the
+    /// built \[rad\] (default 2°: the frozen Jacobian is then within 3.5 % of the true one, far inside the
     /// scheme's stability margin, which only needs it within 100 %).
     pub refresh_angle: f64,
     /// Rebuild the implicit operator when a joint's relative position (XY-table or COG-shift stroke) moved
-    /// more than this since it was built [m] (default 5 cm: the lever of the stiff joint loads changes by
+    /// more than this since it was built \[m\] (default 5 cm: the lever of the stiff joint loads changes by
     /// 0.5 % of L_cog; a 0.5 m stroke on an operator frozen at 0 was found to destabilise the pitch axis).
     pub refresh_offset: f64,
     /// Divergence: any body faster than this [m/s] is an error (default 50 m/s; the blade never exceeds 1).
     pub max_speed: f64,
     /// Divergence: any body rotating faster than this [rad/s] (default 10 rad/s).
     pub max_rate: f64,
-    /// Divergence: any body further than this from its start [m] (default 500 m).
+    /// Divergence: any body further than this from its start \[m\] (default 500 m).
     pub max_excursion: f64,
 }
 
@@ -89,7 +89,7 @@ pub struct ImplicitOperator {
     pub hi: usize,
     /// Relative rotations (LB⁻¹·body) at which it was built.
     pub reference: [UnitQuaternion<f64>; NBODY],
-    /// Relative positions (body COG − LB COG in H) at which it was built [m].
+    /// Relative positions (body COG − LB COG in H) at which it was built \[m\].
     pub reference_offset: [Vector3<f64>; NBODY],
     /// Number of rebuilds since the start (a counter for the status).
     pub rebuilds: u64,
@@ -98,9 +98,9 @@ pub struct ImplicitOperator {
 /// Loads and tensions of the last plant step (for the published state).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Report {
-    /// Hoist tensions `[+y, −y]` [N].
+    /// Hoist tensions `[+y, −y]` \[N\].
     pub hoist: [f64; 2],
-    /// Tugger tensions `[+y, −y]` [N].
+    /// Tugger tensions `[+y, −y]` \[N\].
     pub tugger: [f64; 2],
     /// LB ↔ yoke joint.
     pub blade: BushingOut,
@@ -137,7 +137,7 @@ pub struct PlantState {
     pub step: u64,
     /// Plant steps taken.
     pub substep: u64,
-    /// Simulation time [s].
+    /// Simulation time \[s\].
     pub time: f64,
     /// Bodies.
     pub mech: Mechanics,
@@ -163,7 +163,7 @@ pub struct PlantState {
 /// Hub displacement and velocity about the nominal target, in G.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct HubState {
-    /// p_hub − p_hub,0 [m].
+    /// p_hub − p_hub,0 \[m\].
     pub displacement: Vector3<f64>,
     /// ṗ_hub [m/s].
     pub velocity: Vector3<f64>,
@@ -179,11 +179,11 @@ impl HubState {
 /// External loads of one exchange, in G.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Environment {
-    /// Wind force on the blade COG [N].
+    /// Wind force on the blade COG \[N\].
     pub wind_force: Vector3<f64>,
     /// Wind moment about the blade COG [N m].
     pub wind_moment: Vector3<f64>,
-    /// Vane force at the LB COG [N].
+    /// Vane force at the LB COG \[N\].
     pub vane_force: Vector3<f64>,
     /// Vane moment about the LB COG [N m].
     pub vane_moment: Vector3<f64>,

@@ -64,7 +64,7 @@ pub enum PlantError {
     Diverged {
         /// Exchange index at which the divergence was detected.
         step: u64,
-        /// Simulation time [s].
+        /// Simulation time \[s\].
         time: f64,
         /// What was detected.
         detail: String,

@@ -41,7 +41,7 @@ pub struct LinearModel {
 /// One mode of the mechanical part (actuators held at their references).
 #[derive(Debug, Clone)]
 pub struct Mode {
-    /// Undamped natural frequency [Hz].
+    /// Undamped natural frequency \[Hz\].
     pub freq_hz: f64,
     /// Modal damping ratio φᵀCφ / (2ω) [-].
     pub damping: f64,

@@ -196,7 +196,7 @@ pub fn observe(model: &PlantModel, s: &PlantState) -> hmc_messages::PlantState {
     }
 }
 
-/// Mechanical energy of the plant [J]: kinetic energy of all bodies, gravity, crane spring (with its
+/// Mechanical energy of the plant \[J\]: kinetic energy of all bodies, gravity, crane spring (with its
 /// preload's potential), line stretch, joint deflections (½kx² per axis) and the gearbox/precession energy
 /// of the drives. Without wind and actuator work it can only decrease (dissipation); used by tests and as a
 /// divergence diagnostic. Absolute level is arbitrary (includes m·g·z): compare differences.

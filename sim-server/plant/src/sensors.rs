@@ -50,7 +50,7 @@ fn noise(rng: &mut ChaCha8Rng, sigma: f64) -> f64 {
     }
 }
 
-/// True when `time` [s] falls in the scenario's sensor-dropout interval `[dropout_start, dropout_start +
+/// True when `time` \[s\] falls in the scenario's sensor-dropout interval `[dropout_start, dropout_start +
 /// dropout_duration)`.
 pub fn in_dropout(p: &hmc_messages::scenario::SensorParams, time: f64) -> bool {
     p.dropout_duration > 0.0 && time >= p.dropout_start && time < p.dropout_start + p.dropout_duration

@@ -27,9 +27,9 @@ const NORMALISATION_LIMIT: f64 = 60.0;
 /// A JONSWAP spectrum.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Jonswap {
-    /// Significant wave height H_s [m].
+    /// Significant wave height H_s \[m\].
     pub hs: f64,
-    /// Peak period T_p [s].
+    /// Peak period T_p \[s\].
     pub tp: f64,
     /// Peak enhancement γ [-].
     pub gamma: f64,
@@ -122,13 +122,13 @@ pub fn wave_number(w: f64, depth: f64, g: f64) -> f64 {
 /// One wave component.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Component {
-    /// Amplitude a [m].
+    /// Amplitude a \[m\].
     pub amplitude: f64,
     /// Angular frequency ω [rad/s].
     pub omega: f64,
     /// Wave number k [rad/m].
     pub k: f64,
-    /// Phase ε [rad].
+    /// Phase ε \[rad\].
     pub phase: f64,
 }
 
@@ -137,7 +137,7 @@ pub struct Component {
 pub struct Sea {
     /// The components.
     pub components: Vec<Component>,
-    /// Water depth [m].
+    /// Water depth \[m\].
     pub depth: f64,
 }
 
@@ -157,7 +157,7 @@ impl Sea {
         Self { components, depth }
     }
 
-    /// Surface elevation η(t) at the monopile [m].
+    /// Surface elevation η(t) at the monopile \[m\].
     pub fn elevation(&self, t: f64) -> f64 {
         self.components.iter().map(|c| c.amplitude * (c.omega * t + c.phase).cos()).sum()
     }

@@ -71,7 +71,7 @@ pub fn tower_config(s: &Scenario) -> TowerConfig {
     }
 }
 
-/// The nominal hub p_hub,0 in G [m]: the blade root's target, blade COG + root offset (MODEL.md §2).
+/// The nominal hub p_hub,0 in G \[m\]: the blade root's target, blade COG + root offset (MODEL.md §2).
 pub fn nominal_hub(s: &Scenario) -> [f64; 3] {
     let (c, r) = (s.plant.geometry.blade_cog, s.plant.geometry.blade_root);
     [c[0] + r[0], c[1] + r[1], c[2] + r[2]]

@@ -14,7 +14,7 @@
 //! ```
 //!
 //! The hub's motion is read from ElastoDyn's tower-top displacement in the inertial frame, `TwrTpTDxi`,
-//! `TwrTpTDyi`, `TwrTpTDzi` [m] (add them to ElastoDyn's `OutList`). OpenFAST's inertial X points downwind
+//! `TwrTpTDyi`, `TwrTpTDzi` \[m\] (add them to ElastoDyn's `OutList`). OpenFAST's inertial X points downwind
 //! along the rotor axis at zero yaw, Z up and Y to complete a right-handed frame; G has the rotor axis along x
 //! and z up (docs/scenario.md `[hub]`), so the axes map one to one. The file's time-mean position of each
 //! axis is taken as the nominal hub p_hub,0 (the static deflection under the mean loads is part of the
@@ -23,6 +23,8 @@
 //! pitch times the ≈ 12 m from tower top to hub) is not added. Velocities are the slopes between rows.
 //! Binary output (`.outb`) is not read: write text output (`OutFileFmt = 1`) or convert it.
 
+// The sample output above is tab-separated, as OpenFAST writes it.
+#![allow(clippy::tabs_in_doc_comments)]
 use crate::trajectory::{Sample, MAX_DISPLACEMENT};
 use crate::HubError;
 

@@ -2,26 +2,28 @@
 //! IEA-15-240-RWT repository's (commit 6b3fd8ac, Apache-2.0; copies and provenance in
 //! `../shared/reference/iea15mw/README.md`). Values marked *assumed* are not in the reference data.
 
-/// Water depth = mudline below MSL [m]: SubDyn joint 1 at Z = −30 m, clamped (all six `RctTD*`/`RctRD*` = 1)
+// Every value keeps the digits of its source file (SubDyn, ElastoDyn, HydroDyn), beyond f64's.
+#![allow(clippy::excessive_precision)]
+/// Water depth = mudline below MSL \[m\]: SubDyn joint 1 at Z = −30 m, clamped (all six `RctTD*`/`RctRD*` = 1)
 /// (`IEA-15-240-RWT-Monopile_SubDyn.dat`).
 pub const WATER_DEPTH: f64 = 30.0;
-/// Top of the monopile / transition piece = tower base above MSL [m] (`TowerBsHt`, ElastoDyn; SubDyn joint 19).
+/// Top of the monopile / transition piece = tower base above MSL \[m\] (`TowerBsHt`, ElastoDyn; SubDyn joint 19).
 pub const TOWER_BASE_HEIGHT: f64 = 15.0;
-/// Tower top above MSL [m] (`TowerHt`, `IEA-15-240-RWT-Monopile_ElastoDyn.dat`).
+/// Tower top above MSL \[m\] (`TowerHt`, `IEA-15-240-RWT-Monopile_ElastoDyn.dat`).
 pub const TOWER_TOP_HEIGHT: f64 = 144.386;
-/// Monopile outer diameter [m] (`XsecD` of every SubDyn property set).
+/// Monopile outer diameter \[m\] (`XsecD` of every SubDyn property set).
 pub const MONOPILE_DIAMETER: f64 = 10.0;
-/// Monopile wall thickness of the nine 5 m segments from the mudline up (−30…15 m) [m] (`XsecT` of SubDyn
+/// Monopile wall thickness of the nine 5 m segments from the mudline up (−30…15 m) \[m\] (`XsecT` of SubDyn
 /// property sets 1–9).
 pub const MONOPILE_THICKNESS: [f64; 9] =
     [0.055341, 0.053449, 0.051509, 0.049527, 0.047517, 0.045517, 0.043527, 0.042242, 0.041058];
-/// Length of one monopile property segment [m] (SubDyn joints every 5 m).
+/// Length of one monopile property segment \[m\] (SubDyn joints every 5 m).
 pub const MONOPILE_SEGMENT: f64 = 5.0;
-/// Steel Young's modulus [Pa] (`YoungE`, SubDyn).
+/// Steel Young's modulus \[Pa\] (`YoungE`, SubDyn).
 pub const STEEL_E: f64 = 2.0e11;
 /// Steel density [kg/m³] (`MatDens`, SubDyn).
 pub const STEEL_DENSITY: f64 = 7800.0;
-/// Transition-piece mass at the top of the monopile [kg] and its rotary inertia about a horizontal axis
+/// Transition-piece mass at the top of the monopile \[kg\] and its rotary inertia about a horizontal axis
 /// [kg m²] (SubDyn concentrated mass at joint 19: `JMass`, `JMXX` = `JMYY`).
 pub const TRANSITION_PIECE_MASS: f64 = 100_000.0;
 /// See [`TRANSITION_PIECE_MASS`].
@@ -69,36 +71,36 @@ pub const TOWER_DIAMETER: [[f64; 2]; 10] = [
 /// Drag coefficient of the tower and monopile [-] (`drag_coefficient`, `IEA-15-240-RWT.yaml`).
 pub const TOWER_DRAG_COEFFICIENT: f64 = 0.5;
 
-/// Nacelle mass [kg] (`NacMass`, ElastoDyn) and its centre of mass from the tower top, downwind and up [m]
+/// Nacelle mass \[kg\] (`NacMass`, ElastoDyn) and its centre of mass from the tower top, downwind and up \[m\]
 /// (`NacCMxn` = −5.125, `NacCMzn` = 4.315).
 pub const NACELLE_MASS: f64 = 644_857.0;
 /// See [`NACELLE_MASS`].
 pub const NACELLE_CM: [f64; 2] = [-5.125, 4.315];
-/// Yaw-bearing mass at the tower top [kg] (`YawBrMass`, ElastoDyn).
+/// Yaw-bearing mass at the tower top \[kg\] (`YawBrMass`, ElastoDyn).
 pub const YAW_BEARING_MASS: f64 = 28_249.0;
-/// Hub mass [kg] (`HubMass`) and hub inertia about the rotor axis [kg m²] (`HubIner`, ElastoDyn).
+/// Hub mass \[kg\] (`HubMass`) and hub inertia about the rotor axis [kg m²] (`HubIner`, ElastoDyn).
 pub const HUB_MASS: f64 = 69_131.0;
 /// See [`HUB_MASS`].
 pub const HUB_INERTIA: f64 = 969_952.0;
-/// Rotor apex (hub centre) from the tower top, downwind and up [m]: `overhang` 12.0313 m upwind and
+/// Rotor apex (hub centre) from the tower top, downwind and up \[m\]: `overhang` 12.0313 m upwind and
 /// `distance_tt_hub` 5.614 m (`IEA-15-240-RWT.yaml`, nacelle drivetrain); 144.386 + 5.614 = 150.0 m, the
 /// study's hub height (MODEL.md §2).
 pub const HUB_OFFSET: [f64; 2] = [-12.0313, 5.614];
-/// Hub radius: rotor apex to blade root [m] (`HubRad`, ElastoDyn) and hub diameter 7.94 m (`hub.diameter`, yaml).
+/// Hub radius: rotor apex to blade root \[m\] (`HubRad`, ElastoDyn) and hub diameter 7.94 m (`hub.diameter`, yaml).
 pub const HUB_RADIUS: f64 = 3.97;
-/// Mass of one blade [kg] and its centre of mass from the root [m]: `BMassDen` of
+/// Mass of one blade \[kg\] and its centre of mass from the root \[m\]: `BMassDen` of
 /// `IEA-15-240-RWT_ElastoDyn_blade.dat` integrated over 117 m (68.5 t, CoG 27.5 m; reference README).
 pub const BLADE_MASS: f64 = 68_500.0;
 /// See [`BLADE_MASS`].
 pub const BLADE_CM_FROM_ROOT: f64 = 27.5;
-/// Planform area of one blade ∫c dr [m²] (`BlChord` of `IEA-15-240-RWT_AeroDyn15_blade.dat`, trapezoidal
+/// Planform area of one blade ∫c dr \[m²\] (`BlChord` of `IEA-15-240-RWT_AeroDyn15_blade.dat`, trapezoidal
 /// over its 50 stations: 476.5 m²).
 pub const BLADE_PLANFORM_AREA: f64 = 476.5;
 /// Drag coefficient of a parked, feathered blade on its planform area [-]. *Assumed*: feathered, the wind
 /// meets the blades near zero angle of attack (profile C_d ≈ 0.01 outboard) but the cylindrical root
 /// (C_d 0.35–0.5 in the polars) and the twist raise the average; 0.1 is taken.
 pub const BLADE_FEATHERED_DRAG_COEFFICIENT: f64 = 0.1;
-/// Frontal area [m²] and drag coefficient [-] of nacelle and hub together. *Assumed*: the reference data give
+/// Frontal area \[m²\] and drag coefficient [-] of nacelle and hub together. *Assumed*: the reference data give
 /// no nacelle outer shape; a bluff body of about 10 m × 10 m with C_d = 1.0.
 pub const NACELLE_FRONTAL_AREA: f64 = 100.0;
 /// See [`NACELLE_FRONTAL_AREA`].

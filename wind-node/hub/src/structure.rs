@@ -39,7 +39,7 @@ struct TopMass {
 /// A beam of elements with their properties.
 #[derive(Debug, Clone)]
 pub struct Beam {
-    /// Node heights above MSL, from the mudline up [m].
+    /// Node heights above MSL, from the mudline up \[m\].
     pub z: Vec<f64>,
     /// Per element: bending stiffness EI [N m²].
     pub ei: Vec<f64>,
@@ -47,7 +47,7 @@ pub struct Beam {
     pub mass_per_length: Vec<f64>,
     /// Per element: structural mass per length (steel and outfitting) [kg/m], for the weight it carries.
     pub weight_per_length: Vec<f64>,
-    /// Point masses at nodes: (node, mass [kg], rotary inertia [kg m²]).
+    /// Point masses at nodes: (node, mass \[kg\], rotary inertia [kg m²]).
     pub node_masses: Vec<(usize, f64, f64)>,
 }
 
@@ -58,18 +58,18 @@ pub struct Mode {
     pub plane: Plane,
     /// Natural frequency ω [rad/s].
     pub omega: f64,
-    /// Modal mass for the hub-displacement coordinate [kg].
+    /// Modal mass for the hub-displacement coordinate \[kg\].
     pub modal_mass: f64,
     /// Horizontal modal displacement at each node (1 at the hub) [-].
     pub shape: Vec<f64>,
-    /// Node heights [m] (same as the beam's).
+    /// Node heights \[m\] (same as the beam's).
     pub z: Vec<f64>,
     /// Hub vertical displacement per unit hub horizontal displacement [-] (tower-top rotation × overhang).
     pub hub_vertical: f64,
 }
 
 impl Mode {
-    /// Natural frequency [Hz].
+    /// Natural frequency \[Hz\].
     pub fn frequency_hz(&self) -> f64 {
         self.omega / (2.0 * std::f64::consts::PI)
     }
@@ -86,7 +86,7 @@ fn interp(table: &[[f64; 3]], x: f64, col: usize) -> f64 {
     a[col] + w * (b[col] - a[col])
 }
 
-/// Outer diameter of the structure at height `z` above MSL [m] (monopile below the tower base).
+/// Outer diameter of the structure at height `z` above MSL \[m\] (monopile below the tower base).
 pub fn diameter(z: f64) -> f64 {
     if z <= p::TOWER_BASE_HEIGHT {
         return p::MONOPILE_DIAMETER;

@@ -37,20 +37,20 @@ pub struct TowerConfig {
     pub installed_blades: u32,
     /// Structural damping ratio of both modes [-].
     pub structural_damping: f64,
-    /// Wave ramp-in time [s].
+    /// Wave ramp-in time \[s\].
     pub ramp_time: f64,
 }
 
 /// The waves.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SeaConfig {
-    /// Significant wave height [m].
+    /// Significant wave height \[m\].
     pub hs: f64,
-    /// Peak period [s].
+    /// Peak period \[s\].
     pub tp: f64,
     /// Peak enhancement [-].
     pub gamma: f64,
-    /// Heading the waves travel to, from G x towards G y [rad].
+    /// Heading the waves travel to, from G x towards G y \[rad\].
     pub direction: f64,
     /// Number of components [-].
     pub components: usize,
@@ -63,7 +63,7 @@ pub struct SeaConfig {
 /// Hub kinematics about the nominal position, in G.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct HubKinematics {
-    /// Displacement [m].
+    /// Displacement \[m\].
     pub displacement: [f64; 3],
     /// Velocity [m/s].
     pub velocity: [f64; 3],
@@ -174,7 +174,7 @@ impl Tower {
         &self.modes
     }
 
-    /// Static hub deflection under the mean wind, along x and y [m] (included in the nominal hub).
+    /// Static hub deflection under the mean wind, along x and y \[m\] (included in the nominal hub).
     pub fn static_offset(&self) -> [f64; 2] {
         self.static_offset
     }
@@ -185,7 +185,7 @@ impl Tower {
         self.qd = velocity;
     }
 
-    /// Simulation time of the state [s].
+    /// Simulation time of the state \[s\].
     pub fn time(&self) -> f64 {
         self.time
     }
@@ -267,7 +267,7 @@ impl Tower {
         acc
     }
 
-    /// Advance by `dt` [s] with the hub wind `wind` (G, [m/s]) held over the interval; returns the hub's
+    /// Advance by `dt` \[s\] with the hub wind `wind` (G, [m/s]) held over the interval; returns the hub's
     /// kinematics about the nominal position at the new time.
     pub fn step(&mut self, dt: f64, wind: [f64; 3]) -> HubKinematics {
         let t0 = self.time;

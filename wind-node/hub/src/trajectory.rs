@@ -15,15 +15,15 @@
 
 use crate::HubError;
 
-/// Largest displacement component a trajectory may hold [m] (the contract's bound).
+/// Largest displacement component a trajectory may hold \[m\] (the contract's bound).
 pub const MAX_DISPLACEMENT: f64 = hmc_messages::bounds::MAX_HUB_DISPLACEMENT;
 
 /// One sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sample {
-    /// Time [s].
+    /// Time \[s\].
     pub time: f64,
-    /// Displacement in G [m].
+    /// Displacement in G \[m\].
     pub displacement: [f64; 3],
     /// Velocity in G [m/s], if the file gives it.
     pub velocity: Option<[f64; 3]>,

@@ -104,7 +104,7 @@ impl Polars {
         (k - 1, k, (tc - t[k - 1]) / (t[k] - t[k - 1]))
     }
 
-    /// `[Cl, Cd, Cm]` at angle of attack `alpha` [rad] for the bracket `(p0, p1, w)` of [`Polars::bracket`].
+    /// `[Cl, Cd, Cm]` at angle of attack `alpha` \[rad\] for the bracket `(p0, p1, w)` of [`Polars::bracket`].
     #[inline]
     pub fn lookup(&self, alpha: f64, (p0, p1, w): (usize, usize, f64)) -> [f64; 3] {
         let x = ((wrap_pi(alpha).to_degrees() + 180.0) / POLAR_STEP_DEG).clamp(0.0, (POLAR_POINTS - 1) as f64);
@@ -125,9 +125,9 @@ impl Polars {
 pub struct BladeStation {
     /// Position along the blade as a fraction of its length, 0 at the root [-].
     pub span_fraction: f64,
-    /// Chord [m].
+    /// Chord \[m\].
     pub chord: f64,
-    /// Aerodynamic twist [rad], AeroDyn's `BlTwist` as the table stores it (+15.59° at the root, positive
+    /// Aerodynamic twist \[rad\], AeroDyn's `BlTwist` as the table stores it (+15.59° at the root, positive
     /// towards feather); θ_z of eq. 4.55 is `TwistConvention::sign() · twist`.
     pub twist: f64,
     /// Relative thickness t/c [%].
@@ -211,7 +211,7 @@ pub struct Aero {
 /// Aerodynamic force and moment on one body, both in G.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct BodyLoads {
-    /// Force in G [N].
+    /// Force in G \[N\].
     pub force: Vec3,
     /// Moment about the body's reference point (blade: its COG), G axes [N m].
     pub moment: Vec3,
@@ -292,7 +292,7 @@ impl Aero {
         })
     }
 
-    /// Static pitch β₀ applied by this model [rad].
+    /// Static pitch β₀ applied by this model \[rad\].
     pub fn static_pitch(&self) -> f64 {
         self.static_pitch
     }
@@ -302,7 +302,7 @@ impl Aero {
         self.twist_convention
     }
 
-    /// Pitch φ_i = θ_z,i + β₀ of each section about +y^b, root first [rad]: the angle of attack in a wind
+    /// Pitch φ_i = θ_z,i + β₀ of each section about +y^b, root first \[rad\]: the angle of attack in a wind
     /// along +x^b (eq. 4.55 with γ = 0). φ > 0 is nose up (leading edge towards +z^b).
     pub fn section_pitches(&self) -> impl Iterator<Item = f64> + '_ {
         self.sections.iter().map(|s| s.phi)
@@ -313,7 +313,7 @@ impl Aero {
         self.sections.len()
     }
 
-    /// Total planform area of the blade Σ c·Δs [m²].
+    /// Total planform area of the blade Σ c·Δs \[m²\].
     pub fn blade_area(&self) -> f64 {
         self.sections.iter().map(|s| s.area).sum()
     }
@@ -352,7 +352,7 @@ impl Aero {
         }
     }
 
-    /// Aerodynamic loads on the blade in pose/velocity `body` (G) at time `t` [s].
+    /// Aerodynamic loads on the blade in pose/velocity `body` (G) at time `t` \[s\].
     pub fn blade_loads(&self, field: &WindField, t: f64, body: &BodyState) -> BodyLoads {
         let r = rotation(&body.quaternion);
         let half_rho = 0.5 * self.rho;
@@ -384,7 +384,7 @@ impl Aero {
     }
 
     /// Aerodynamic loads on the vanes, mounted on the yoke (study section 4.1.4: they move with the blade
-    /// body `blade`, G) at vane angle `vane_angle` [rad] about z^b (= z^h, UQC locked); the moment is about
+    /// body `blade`, G) at vane angle `vane_angle` \[rad\] about z^b (= z^h, UQC locked); the moment is about
     /// the lower-block COG `lb_position` (G) as `VaneLoads` requires. `None` when the scenario has no vanes.
     pub fn vane_loads(
         &self,
@@ -447,7 +447,7 @@ fn interp_station(table: &[BladeStation], s: f64) -> BladeStation {
     }
 }
 
-/// Wrap an angle to [−π, π) [rad].
+/// Wrap an angle to [−π, π) \[rad\].
 #[inline]
 pub fn wrap_pi(a: f64) -> f64 {
     use std::f64::consts::{PI, TAU};

@@ -6,7 +6,7 @@ use rustfft::FftPlanner;
 /// Welch estimate: Hann window, 50 % overlap, mean removed per segment.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Welch {
-    /// Frequencies [Hz], k/(nseg·dt) for k = 0 … nseg/2.
+    /// Frequencies \[Hz\], k/(nseg·dt) for k = 0 … nseg/2.
     pub freq: Vec<f64>,
     /// One-sided auto-spectrum of x [unit²/Hz].
     pub pxx: Vec<f64>,

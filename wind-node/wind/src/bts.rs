@@ -5,7 +5,7 @@
 //! |---|---|
 //! | id (7 = periodic, 8 = not periodic) | int16 |
 //! | NZ, NY, NTwr, NT | 4 × int32 |
-//! | dz, dy, dt [m, m, s], U_hub [m/s], z_hub, z_bottom [m] | 6 × float32 |
+//! | dz, dy, dt [m, m, s], U_hub [m/s], z_hub, z_bottom \[m\] | 6 × float32 |
 //! | Vslope_u, Voffset_u, Vslope_v, Voffset_v, Vslope_w, Voffset_w | 6 × float32 |
 //! | nchar, then nchar bytes of description (ASCII) | int32 + bytes |
 //! | for each time step: grid (z outer, then y, then component u, v, w fastest), then the NTwr tower points (3 components each) | int16 |
@@ -31,17 +31,17 @@ pub struct BtsBox {
     pub ntwr: usize,
     /// Time steps [-].
     pub nt: usize,
-    /// Vertical spacing [m].
+    /// Vertical spacing \[m\].
     pub dz: f32,
-    /// Lateral spacing [m].
+    /// Lateral spacing \[m\].
     pub dy: f32,
-    /// Time step [s].
+    /// Time step \[s\].
     pub dt: f32,
     /// Mean hub-height wind speed [m/s].
     pub u_hub: f32,
-    /// Hub height [m].
+    /// Hub height \[m\].
     pub z_hub: f32,
-    /// Height of the lowest grid row [m].
+    /// Height of the lowest grid row \[m\].
     pub z_bottom: f32,
     /// Free-text description.
     pub description: String,
@@ -49,7 +49,7 @@ pub struct BtsBox {
     pub grid: Vec<f32>,
     /// Tower velocities [m/s], index `(it · ntwr + i) · 3 + c`.
     pub tower: Vec<f32>,
-    /// Quantisation `[(slope, offset); 3]` read from a file; `None` lets [`write`] choose it from the data
+    /// Quantisation `[(slope, offset); 3]` read from a file; `None` lets [`write()`] choose it from the data
     /// range as TurbSim does. Kept so that a file read and written back is byte-identical.
     pub scaling: Option<[(f32, f32); 3]>,
 }

@@ -58,7 +58,7 @@ impl WindField {
         Self::with_kind(Kind::Step { speed, delta, t0, rise: rise.max(0.0) }, speed, [0.0; 3], direction)
     }
 
-    /// Frozen turbulence from a box whose centre line passes through `center` (G, [m]); the box's
+    /// Frozen turbulence from a box whose centre line passes through `center` (G, \[m\]); the box's
     /// heights are absolute, its lateral coordinate is measured from `center` along e_z × e_wind.
     pub fn from_box(b: FlowBox, center: [f64; 3], direction: f64) -> Self {
         let u = b.advection_speed;
@@ -88,7 +88,7 @@ impl WindField {
         }
     }
 
-    /// Undisturbed wind velocity at time `t` [s] and point `p_global` (G, [m]), in G [m/s].
+    /// Undisturbed wind velocity at time `t` \[s\] and point `p_global` (G, \[m\]), in G [m/s].
     ///
     /// Frozen turbulence (Taylor): a point a distance s downstream of the box plane sees at time t what passed
     /// the plane at t − s/U. The box is periodic in time.

@@ -11,15 +11,15 @@ pub struct FlowBox {
     pub nz: usize,
     /// Time steps [-]. The box is periodic with period `nt · dt`.
     pub nt: usize,
-    /// Lateral spacing [m].
+    /// Lateral spacing \[m\].
     pub dy: f64,
-    /// Vertical spacing [m].
+    /// Vertical spacing \[m\].
     pub dz: f64,
-    /// Time step [s].
+    /// Time step \[s\].
     pub dt: f64,
-    /// Lateral coordinate of column 0, relative to the box centre line [m].
+    /// Lateral coordinate of column 0, relative to the box centre line \[m\].
     pub y_first: f64,
-    /// Height above sea level of row 0 [m].
+    /// Height above sea level of row 0 \[m\].
     pub z_first: f64,
     /// Mean (hub) wind speed that advects the frozen field [m/s].
     pub advection_speed: f64,
@@ -34,13 +34,13 @@ impl FlowBox {
         ((it * self.nz + iz) * self.ny + iy) * 3 + c
     }
 
-    /// Period of the box [s].
+    /// Period of the box \[s\].
     pub fn period(&self) -> f64 {
         self.nt as f64 * self.dt
     }
 
-    /// Velocity `[u, v, w]` in the box frame [m/s] at box time `tau` [s] (wrapped into the period), lateral
-    /// coordinate `y` and height `z` [m]. Trilinear interpolation; points outside the grid take the value at
+    /// Velocity `[u, v, w]` in the box frame [m/s] at box time `tau` \[s\] (wrapped into the period), lateral
+    /// coordinate `y` and height `z` \[m\]. Trilinear interpolation; points outside the grid take the value at
     /// the nearest edge (clamped).
     #[inline]
     pub fn sample(&self, tau: f64, y: f64, z: f64) -> [f64; 3] {
@@ -80,7 +80,7 @@ impl FlowBox {
         (0..self.nt).map(|it| self.data[self.index(it, iz, iy, c)] as f64).collect()
     }
 
-    /// Grid point nearest the box centre (lateral 0) at height `z` [m]: `(iz, iy)`.
+    /// Grid point nearest the box centre (lateral 0) at height `z` \[m\]: `(iz, iy)`.
     pub fn nearest_point(&self, y: f64, z: f64) -> (usize, usize) {
         let iy = ((y - self.y_first) / self.dy).round().clamp(0.0, (self.ny - 1) as f64) as usize;
         let iz = ((z - self.z_first) / self.dz).round().clamp(0.0, (self.nz - 1) as f64) as usize;

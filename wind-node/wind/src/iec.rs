@@ -14,7 +14,7 @@ pub const COHERENCE_OFFSET: f64 = 0.12;
 /// Coherence scale L_c = 8.1 Λ₁ (IEC 61400-1 Ed. 3 eq. B.2) [-].
 pub const COHERENCE_LENGTH_FACTOR: f64 = 8.1;
 
-/// Longitudinal turbulence scale parameter Λ₁ = 0.7 min(z_hub, 60 m) [m] (IEC 61400-1 Ed. 3 eq. 5).
+/// Longitudinal turbulence scale parameter Λ₁ = 0.7 min(z_hub, 60 m) \[m\] (IEC 61400-1 Ed. 3 eq. 5).
 pub fn turbulence_scale(z_hub: f64) -> f64 {
     0.7 * z_hub.min(60.0)
 }
@@ -30,7 +30,7 @@ pub fn sigmas(sigma_u: f64) -> [f64; 3] {
     [sigma_u, SIGMA_V_RATIO * sigma_u, SIGMA_W_RATIO * sigma_u]
 }
 
-/// Kaimal integral length scales (L_u, L_v, L_w) [m] at hub height `z_hub`.
+/// Kaimal integral length scales (L_u, L_v, L_w) \[m\] at hub height `z_hub`.
 pub fn kaimal_lengths(z_hub: f64) -> [f64; 3] {
     let lambda = turbulence_scale(z_hub);
     KAIMAL_LENGTH_FACTORS.map(|k| k * lambda)

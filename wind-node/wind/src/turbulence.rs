@@ -24,21 +24,21 @@ pub struct TurbulenceSpec {
     pub mean_speed: f64,
     /// Standard deviation of u (NTM or explicit TI) [m/s]; σ_v = 0.8 σ_u, σ_w = 0.5 σ_u.
     pub sigma_u: f64,
-    /// Hub height, the height of the grid centre [m].
+    /// Hub height, the height of the grid centre \[m\].
     pub z_hub: f64,
     /// Power-law shear exponent of the mean profile [-].
     pub shear_exponent: f64,
-    /// Lateral grid width [m].
+    /// Lateral grid width \[m\].
     pub grid_width: f64,
-    /// Grid height [m].
+    /// Grid height \[m\].
     pub grid_height: f64,
     /// Grid points across [-].
     pub ny: usize,
     /// Grid points over the height [-].
     pub nz: usize,
-    /// Time step [s].
+    /// Time step \[s\].
     pub dt: f64,
-    /// Box length [s] (rounded up to an even number of steps).
+    /// Box length \[s\] (rounded up to an even number of steps).
     pub duration: f64,
     /// Seed of the phase generator [-].
     pub seed: u64,
@@ -49,7 +49,7 @@ pub struct TurbulenceSpec {
 }
 
 impl TurbulenceSpec {
-    /// The generator settings of a `[wind]` section for a run of `run_duration` [s] with master seed `seed`.
+    /// The generator settings of a `[wind]` section for a run of `run_duration` \[s\] with master seed `seed`.
     pub fn from_params(w: &WindParams, run_duration: f64, seed: u64) -> Self {
         Self {
             mean_speed: w.mean_speed,

@@ -15,9 +15,9 @@ use super::models::{LinearParams, ModelKind};
 use super::{LoopAnalysis, PidGains, StateSpace};
 use crate::ControlError;
 
-/// Gain-margin tolerance of the comparison [dB] (issue #13).
+/// Gain-margin tolerance of the comparison \[dB\] (issue #13).
 pub const GM_TOLERANCE_DB: f64 = 2.0;
-/// Phase-margin tolerance of the comparison [deg] (issue #13).
+/// Phase-margin tolerance of the comparison \[deg\] (issue #13).
 pub const PM_TOLERANCE_DEG: f64 = 5.0;
 /// Relative tolerance on the crossover frequency [-]: the study prints two or three digits, and 5 % is the
 /// spread the XY table's own text has (3.67 Hz in table 3.5, "3.76 Hz" in §3.5.1).
@@ -61,7 +61,7 @@ pub struct Evaluation {
     pub reading: Reading,
     /// Loop analysis (MATLAB margin convention).
     pub analysis: LoopAnalysis,
-    /// The study's (GM [dB] or None = ∞, PM [deg], BW [Hz]).
+    /// The study's (GM \[dB\] or None = ∞, PM \[deg\], BW \[Hz\]).
     pub study: (Option<f64>, f64, f64),
     /// GM within ±2 dB (or both ∞).
     pub gm_ok: bool,

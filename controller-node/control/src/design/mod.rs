@@ -40,7 +40,7 @@ pub struct Pole {
     pub value: C64,
     /// Damping ratio ζ = −Re λ/|λ| [-] (1 for a real pole, 0 for λ = 0).
     pub damping: f64,
-    /// Natural frequency |λ|/(2π) [Hz] (the study's tables list this "f").
+    /// Natural frequency |λ|/(2π) \[Hz\] (the study's tables list this "f").
     pub frequency_hz: f64,
 }
 
@@ -60,7 +60,7 @@ impl Pole {
 pub struct Mode {
     /// The pole.
     pub pole: Pole,
-    /// Natural period 2π/|Im λ| for an oscillatory mode, 1/|λ| time constant for a real one [s].
+    /// Natural period 2π/|Im λ| for an oscillatory mode, 1/|λ| time constant for a real one \[s\].
     pub period: f64,
     /// |v_i| / max |v_j| over the listed coordinates (name, amplitude) — the study's tables 3.3, 3.6, ....
     pub amplitudes: Vec<(String, f64)>,
@@ -85,13 +85,16 @@ pub struct Hautus {
 pub struct PidGains {
     /// K_p [output unit / error unit].
     pub kp: f64,
-    /// T_i [s].
+    /// T_i \[s\].
     pub ti: f64,
-    /// T_d [s].
+    /// T_d \[s\].
     pub td: f64,
     /// Derivative filter ratio N [-].
     pub n: f64,
 }
+
+/// A PID's state-space realisation (A_c, B_c, C_c, D_c).
+type Realisation = (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, f64);
 
 impl PidGains {
     /// C(jω), ω in rad/s.
@@ -100,7 +103,7 @@ impl PidGains {
     }
 
     /// A state-space realisation (A_c, B_c, C_c, D_c) of the PID (proper only with a finite N).
-    fn realisation(&self) -> Result<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, f64), ControlError> {
+    fn realisation(&self) -> Result<Realisation, ControlError> {
         // u = K_p e + (K_p/T_i) x_i + K_p N (e − x_d), ẋ_i = e, ẋ_d = (e − x_d)/τ, τ = T_d/N.
         let mut ac = Vec::new();
         let mut bc = Vec::new();
@@ -135,27 +138,27 @@ impl PidGains {
 /// One frequency of a Bode analysis.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BodePoint {
-    /// Frequency [Hz].
+    /// Frequency \[Hz\].
     pub frequency_hz: f64,
-    /// Plant |G| [dB].
+    /// Plant |G| \[dB\].
     pub plant_db: f64,
-    /// Plant ∠G, unwrapped [deg].
+    /// Plant ∠G, unwrapped \[deg\].
     pub plant_deg: f64,
-    /// Open loop |L| = |C G| [dB].
+    /// Open loop |L| = |C G| \[dB\].
     pub loop_db: f64,
-    /// Open loop ∠L, unwrapped [deg].
+    /// Open loop ∠L, unwrapped \[deg\].
     pub loop_deg: f64,
-    /// Closed loop |T| = |L/(1 + L)| [dB].
+    /// Closed loop |T| = |L/(1 + L)| \[dB\].
     pub closed_db: f64,
 }
 
-/// One crossover of the open loop L = C G: a gain margin [dB] at a phase crossover (∠L = −180° mod 360°), or a
-/// phase margin [deg] at a gain crossover (|L| = 1).
+/// One crossover of the open loop L = C G: a gain margin \[dB\] at a phase crossover (∠L = −180° mod 360°), or a
+/// phase margin \[deg\] at a gain crossover (|L| = 1).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Crossover {
-    /// Gain margin −20 log₁₀|L| [dB], or phase margin 180° + ∠L wrapped into (−180°, 180°] [deg].
+    /// Gain margin −20 log₁₀|L| \[dB\], or phase margin 180° + ∠L wrapped into (−180°, 180°] \[deg\].
     pub margin: f64,
-    /// Frequency [Hz].
+    /// Frequency \[Hz\].
     pub frequency_hz: f64,
 }
 
@@ -168,19 +171,19 @@ pub struct Crossover {
 /// the closed-loop poles, not from the margins.
 #[derive(Debug, Clone)]
 pub struct LoopAnalysis {
-    /// Gain margin nearest 0 dB over all phase crossovers [dB]; None = no phase crossover (∞).
+    /// Gain margin nearest 0 dB over all phase crossovers \[dB\]; None = no phase crossover (∞).
     pub gain_margin_db: Option<f64>,
-    /// Frequency of that phase crossover [Hz].
+    /// Frequency of that phase crossover \[Hz\].
     pub phase_crossover_hz: Option<f64>,
-    /// Phase margin nearest 0° over all gain crossovers [deg]; None = no gain crossover.
+    /// Phase margin nearest 0° over all gain crossovers \[deg\]; None = no gain crossover.
     pub phase_margin_deg: Option<f64>,
-    /// Frequency of that gain crossover [Hz] (the study's "BW", see docs/controller-design.md).
+    /// Frequency of that gain crossover \[Hz\] (the study's "BW", see docs/controller-design.md).
     pub gain_crossover_hz: Option<f64>,
     /// Every phase crossover on the grid with its gain margin, in frequency order.
     pub gain_margins: Vec<Crossover>,
     /// Every gain crossover on the grid with its phase margin, in frequency order.
     pub phase_margins: Vec<Crossover>,
-    /// Closed-loop bandwidth: first frequency where |T| falls below −3 dB [Hz] (None if never on the grid).
+    /// Closed-loop bandwidth: first frequency where |T| falls below −3 dB \[Hz\] (None if never on the grid).
     pub bandwidth_hz: Option<f64>,
     /// All closed-loop poles strictly in the left half plane (Re λ < −1e-9·max|λ|).
     pub stable: bool,
@@ -367,7 +370,7 @@ impl StateSpace {
     }
 
     /// Bode data, margins, bandwidth and closed-loop stability of this plant × `pid` from `input` to
-    /// `output`, on `points_per_decade` log-spaced frequencies between `f_min` and `f_max` [Hz].
+    /// `output`, on `points_per_decade` log-spaced frequencies between `f_min` and `f_max` \[Hz\].
     pub fn analyse_loop(
         &self,
         input: usize,

@@ -141,7 +141,7 @@ impl ModelKind {
         }
     }
 
-    /// The study's margins for its PID: (GM [dB] or None = ∞, PM [deg], BW [Hz]).
+    /// The study's margins for its PID: (GM \[dB\] or None = ∞, PM \[deg\], BW \[Hz\]).
     pub fn study_margins(&self) -> (Option<f64>, f64, f64) {
         match self.base() {
             ModelKind::XyTable => (None, 60.0, 3.67),
@@ -200,7 +200,7 @@ impl ModelKind {
 /// models masses are inertias [kg m²], stiffnesses [N m/rad], dampings [N m s/rad].
 #[derive(Debug, Clone, PartialEq)]
 pub struct LinearParams {
-    /// XY table (column "XY table" of table C.1): M_c, M_b*, M_lb, M_cw [kg].
+    /// XY table (column "XY table" of table C.1): M_c, M_b*, M_lb, M_cw \[kg\].
     pub xy_masses: [f64; 4],
     /// XY table: k_c, k_l, k_t, k_h [N/m].
     pub xy_stiffness: [f64; 4],
@@ -224,32 +224,32 @@ pub struct LinearParams {
     pub gyro_stiffness: [f64; 4],
     /// Gyroscopes: c_c, c_l, c_gb [N m s/rad].
     pub gyro_damping: [f64; 3],
-    /// COG shifting (table C.1): I_c, I_b*+I_lb [kg m²]; M_bm (the "M_c" entry), M_b*, M_lb [kg].
+    /// COG shifting (table C.1): I_c, I_b*+I_lb [kg m²]; M_bm (the "M_c" entry), M_b*, M_lb \[kg\].
     pub cog_masses: [f64; 5],
     /// COG shifting: k_c, k_l, k_g [N m/rad]; k_h, k_bm, k_p [N/m].
     pub cog_stiffness: [f64; 6],
     /// COG shifting: c_c, c_l [N m s/rad]; c_h, c_bm, c_p [N s/m].
     pub cog_damping: [f64; 5],
-    /// Vertical offset between LB and blade COG, L_cog [m] (MODEL.md §3: 9.45 m).
+    /// Vertical offset between LB and blade COG, L_cog \[m\] (MODEL.md §3: 9.45 m).
     pub l_cog: f64,
-    /// Crane tip height H_c [m] (eq. 4.29–4.31, MODEL.md §3: 168.34 m).
+    /// Crane tip height H_c \[m\] (eq. 4.29–4.31, MODEL.md §3: 168.34 m).
     pub crane_tip_height: f64,
-    /// Tugger pad-eye height H_pd [m] (MODEL.md §3: 32.5 m).
+    /// Tugger pad-eye height H_pd \[m\] (MODEL.md §3: 32.5 m).
     pub tugger_height: f64,
-    /// Main hoist length L_mh [m] (MODEL.md §3: 33.89 m).
+    /// Main hoist length L_mh \[m\] (MODEL.md §3: 33.89 m).
     pub hoist_length: f64,
     /// Motor-gearbox rotational inertia at the output J_gb = 2 J_m N² [kg m²] (eq. 3.26, MODEL.md §4: 5.4e3).
     pub gearbox_inertia: f64,
-    /// Servo-valve inner-loop bandwidth [Hz] (§3.3.1: 5 Hz ⇒ τ = 1/(2π·5)).
+    /// Servo-valve inner-loop bandwidth \[Hz\] (§3.3.1: 5 Hz ⇒ τ = 1/(2π·5)).
     pub valve_bandwidth_hz: f64,
-    /// Inner-loop time constants of the motor drives [s]: power swivel 39.6, vanes 0.896, gyroscope 0.098
+    /// Inner-loop time constants of the motor drives \[s\]: power swivel 39.6, vanes 0.896, gyroscope 0.098
     /// (tables B.2, B.3).
     pub drive_time_constants: [f64; 3],
     /// Gyroscopes: number n and spin momentum H_s per wheel [N m s] (MODEL.md §4: 2, 5.92e6; K_gy = n H_s).
     pub gyro_count: f64,
     /// Spin momentum of one gyroscope H_s [N m s].
     pub gyro_spin_momentum: f64,
-    /// Wind vanes: count n, height H_v [m], width W_v [m], arm r_v [m] (MODEL.md §4: 2, 7, 6, 20).
+    /// Wind vanes: count n, height H_v \[m\], width W_v \[m\], arm r_v \[m\] (MODEL.md §4: 2, 7, 6, 20).
     pub vane_geometry: [f64; 4],
     /// Air density ρ [kg/m³] (1.225) and mean wind U [m/s] (15) for the vane gain K_v (eq. 3.60).
     pub air_density: f64,
@@ -258,7 +258,7 @@ pub struct LinearParams {
     /// Put the actuator inner loops (valve, motor drives) in series with the control input (§3.3; the study's
     /// pole tables list them). `false` closes the loop on the actuator position itself (a reading of the audit).
     pub actuator_lag: bool,
-    /// Crane equivalent mass along x, M_c,x [kg] (E.3: M_c = diag{3.65e5, …}; eq. 3.7). Table C.1's XY column
+    /// Crane equivalent mass along x, M_c,x \[kg\] (E.3: M_c = diag{3.65e5, …}; eq. 3.7). Table C.1's XY column
     /// lists 2.86e5, the y-direction value (E.3's second entry, eq. 3.11); used by `xy_table_t34`.
     pub crane_mass_x: f64,
     /// Number of tugger lines acting in parallel along x [-] (E.3: two lines at y = ±5 m). Table C.1's k_t is
@@ -323,7 +323,7 @@ impl LinearParams {
         let l1 = self.crane_tip_height - self.tugger_height - self.hoist_length;
         l1 / (l1 + self.hoist_length)
     }
-    /// Servo-valve time constant τ = 1/(2π f_bw) [s].
+    /// Servo-valve time constant τ = 1/(2π f_bw) \[s\].
     pub fn valve_tau(&self) -> f64 {
         1.0 / (2.0 * std::f64::consts::PI * self.valve_bandwidth_hz)
     }

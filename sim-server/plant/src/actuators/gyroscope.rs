@@ -27,11 +27,11 @@ pub struct Gyroscope {
     pub stiffness: f64,
     /// Gearbox damping [N m s/rad].
     pub damping: f64,
-    /// Speed-loop time constant [s].
+    /// Speed-loop time constant \[s\].
     pub time_constant: f64,
     /// Rate reference limit [rad/s].
     pub rate_limit: f64,
-    /// Flag angle [rad].
+    /// Flag angle \[rad\].
     pub saturation_angle: f64,
     /// Include −ω × h (see the module doc).
     pub body_rotation_moment: bool,
@@ -45,11 +45,11 @@ pub struct Gyroscope {
 /// State of the pair.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct GyroscopeState {
-    /// Precession angle θ_gy [rad].
+    /// Precession angle θ_gy \[rad\].
     pub angle: f64,
     /// Precession rate θ̇_gy [rad/s].
     pub rate: f64,
-    /// Motor angle θ_m [rad].
+    /// Motor angle θ_m \[rad\].
     pub motor_angle: f64,
     /// Motor rate θ̇_m [rad/s].
     pub motor_rate: f64,
@@ -105,7 +105,7 @@ impl Gyroscope {
         s.angle += h * s.rate;
     }
 
-    /// Motor power of the pair n·T·θ̇_m [W].
+    /// Motor power of the pair n·T·θ̇_m \[W\].
     pub fn power(&self, s: &GyroscopeState) -> f64 {
         self.count * s.torque * s.motor_rate
     }

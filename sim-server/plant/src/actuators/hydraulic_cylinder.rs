@@ -8,17 +8,17 @@
 /// Fixed parameters of one cylinder set.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Cylinder {
-    /// Time constant τ = 1/(2π f_bw) [s].
+    /// Time constant τ = 1/(2π f_bw) \[s\].
     pub time_constant: f64,
-    /// Stroke limit ±d_max [m].
+    /// Stroke limit ±d_max \[m\].
     pub stroke_limit: f64,
-    /// Force limit ±F_max [N].
+    /// Force limit ±F_max \[N\].
     pub force_limit: f64,
     /// Oil-column stiffness k_h [N/m].
     pub stiffness: f64,
     /// Damping c_h [N s/m].
     pub damping: f64,
-    /// The plant step h the lag factor is cached for [s], and e^(−h/τ).
+    /// The plant step h the lag factor is cached for \[s\], and e^(−h/τ).
     pub cached_step: (f64, f64),
 }
 
@@ -34,15 +34,15 @@ pub fn lag_factor(cache: (f64, f64), h: f64, tau: f64) -> f64 {
 /// State of one piston.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct CylinderServo {
-    /// Piston position d (stroke from neutral) [m].
+    /// Piston position d (stroke from neutral) \[m\].
     pub stroke: f64,
     /// Piston velocity over the last step [m/s].
     pub velocity: f64,
-    /// Reference after clamping [m].
+    /// Reference after clamping \[m\].
     pub reference: f64,
-    /// Force on the driven body along the cylinder axis [N] (last step).
+    /// Force on the driven body along the cylinder axis \[N\] (last step).
     pub force: f64,
-    /// Mechanical power delivered by the piston(s) [W] (last step).
+    /// Mechanical power delivered by the piston(s) \[W\] (last step).
     pub power: f64,
     /// The stroke or force limit was active during the last exchange.
     pub limited: bool,
@@ -51,7 +51,7 @@ pub struct CylinderServo {
 }
 
 impl Cylinder {
-    /// With bandwidth `f_bw` [Hz].
+    /// With bandwidth `f_bw` \[Hz\].
     pub fn new(f_bw: f64, stroke_limit: f64, force_limit: f64, stiffness: f64, damping: f64) -> Self {
         Self {
             time_constant: 1.0 / (2.0 * std::f64::consts::PI * f_bw),

@@ -24,6 +24,6 @@ pub struct ActuatorState {
     pub swivel: DriveState,
     /// Wind vanes.
     pub vane: VaneState,
-    /// Accumulated UQC slip about z^h [rad].
+    /// Accumulated UQC slip about z^h \[rad\].
     pub slip_angle: f64,
 }

@@ -12,9 +12,9 @@ pub struct MotorGearbox {
     pub damping: f64,
     /// Driven inertia [kg m²] (vanes; the swivel drives the yoke through the UQC joint).
     pub inertia: f64,
-    /// Inner-loop time constant τ [s].
+    /// Inner-loop time constant τ \[s\].
     pub time_constant: f64,
-    /// Reference limit (rate [rad/s] or angle [rad]).
+    /// Reference limit (rate [rad/s] or angle \[rad\]).
     pub reference_limit: f64,
     /// The inner loop follows an angle reference (eq. 3.23 on θ_m) rather than a rate reference.
     pub position_loop: bool,
@@ -25,11 +25,11 @@ pub struct MotorGearbox {
 /// Power-swivel motor: motor angle θ_m and rate.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct DriveState {
-    /// Motor angle after the gearbox θ_m [rad] (the joint's rest angle).
+    /// Motor angle after the gearbox θ_m \[rad\] (the joint's rest angle).
     pub motor_angle: f64,
     /// Motor rate θ̇_m [rad/s].
     pub motor_rate: f64,
-    /// Reference after clamping: angle [rad] (position loop) or rate [rad/s] (speed loop).
+    /// Reference after clamping: angle \[rad\] (position loop) or rate [rad/s] (speed loop).
     pub reference: f64,
     /// Gearbox torque on the yoke about z^h [N m] (last step).
     pub torque: f64,
@@ -38,15 +38,15 @@ pub struct DriveState {
 /// Wind-vane drive (position loop) and vane angle.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct VaneState {
-    /// Motor angle θ_m [rad].
+    /// Motor angle θ_m \[rad\].
     pub motor_angle: f64,
     /// Motor rate [rad/s].
     pub motor_rate: f64,
-    /// Vane angle about z^h θ_v [rad].
+    /// Vane angle about z^h θ_v \[rad\].
     pub angle: f64,
     /// Vane rate [rad/s].
     pub rate: f64,
-    /// Angle reference after clamping [rad].
+    /// Angle reference after clamping \[rad\].
     pub reference: f64,
     /// Gearbox torque on the vanes [N m] (reaction −torque on the lower block).
     pub torque: f64,

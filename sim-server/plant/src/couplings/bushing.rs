@@ -39,7 +39,7 @@ pub struct Bushing {
     pub stiff: [bool; 6],
     /// Load limit per axis [N, N m] (∞ = none).
     pub limit: [f64; 6],
-    /// Static rest offset δ₀ of B's COG from A's COG [m] (eq. 4.41; H and B are aligned at rest).
+    /// Static rest offset δ₀ of B's COG from A's COG \[m\] (eq. 4.41; H and B are aligned at rest).
     pub offset: Vector3<f64>,
     /// The frame the relative position is formed in (eq. 4.39: B's own).
     pub frame: DeflectionFrame,
@@ -48,9 +48,9 @@ pub struct Bushing {
 /// The moving part of the rest pose (actuator outputs).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Rest {
-    /// Added to the rest offset, H axes [m] (cylinder strokes u_h).
+    /// Added to the rest offset, H axes \[m\] (cylinder strokes u_h).
     pub offset: Vector3<f64>,
-    /// Rest rotation about z^h [rad] (swivel motor angle θ_m, accumulated slip).
+    /// Rest rotation about z^h \[rad\] (swivel motor angle θ_m, accumulated slip).
     pub angle_z: f64,
     /// Its rate [rad/s] (eq. 4.42 damping acts on u̇ − δ̇).
     pub rate_z: f64,
@@ -63,7 +63,7 @@ pub struct Rest {
 /// What one joint did in one evaluation.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct BushingOut {
-    /// Force on B along the joint's axes, in the deflection frame (the cylinder loads, after clamping) [N].
+    /// Force on B along the joint's axes, in the deflection frame (the cylinder loads, after clamping) \[N\].
     pub force: Vector3<f64>,
     /// Moment on B about its COG, H axes [N m].
     pub moment: Vector3<f64>,
@@ -71,11 +71,11 @@ pub struct BushingOut {
     pub unclamped: [f64; 6],
     /// Axes at their limit.
     pub limited: [bool; 6],
-    /// Relative position δ − δ₀ (without the actuator part), deflection frame [m].
+    /// Relative position δ − δ₀ (without the actuator part), deflection frame \[m\].
     pub deflection: Vector3<f64>,
     /// Relative velocity δ̇, deflection frame [m/s].
     pub rate: Vector3<f64>,
-    /// Relative rotation about z^h (without rest angle) [rad], and its rate [rad/s].
+    /// Relative rotation about z^h (without rest angle) \[rad\], and its rate [rad/s].
     pub yaw: f64,
     /// Relative yaw rate [rad/s].
     pub yaw_rate: f64,

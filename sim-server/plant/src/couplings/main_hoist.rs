@@ -15,21 +15,21 @@ pub struct MainHoist {
     pub stiffness: f64,
     /// Damping per bundle c_mh [N s/m].
     pub damping: f64,
-    /// Unstretched length per bundle l₀ [m] (`[+y, −y]`).
+    /// Unstretched length per bundle l₀ \[m\] (`[+y, −y]`).
     pub rest_length: [f64; 2],
-    /// Mountings on the crane tip, C axes [m].
+    /// Mountings on the crane tip, C axes \[m\].
     pub crane_points: [Vector3<f64>; 2],
-    /// Mountings on the lower block, H axes [m].
+    /// Mountings on the lower block, H axes \[m\].
     pub block_points: [Vector3<f64>; 2],
 }
 
 impl MainHoist {
-    /// Length |l_AB| of bundle `i` [m] (eq. 4.21).
+    /// Length |l_AB| of bundle `i` \[m\] (eq. 4.21).
     pub fn length(&self, m: &Mechanics, kin: &Kinematics, i: usize) -> f64 {
         (kin.point(m, CRANE, &self.crane_points[i]) - kin.point(m, LB, &self.block_points[i])).norm()
     }
 
-    /// Add the loads on crane tip and lower block; returns the tensions `[+y, −y]` [N].
+    /// Add the loads on crane tip and lower block; returns the tensions `[+y, −y]` \[N\].
     pub fn apply(&self, m: &Mechanics, kin: &Kinematics, gen: &mut VecN) -> [f64; 2] {
         let mut t = [0.0; 2];
         for i in 0..2 {

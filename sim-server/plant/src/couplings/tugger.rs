@@ -19,17 +19,17 @@ pub struct Tuggers {
     pub stiffness: f64,
     /// Damping per line c_t [N s/m].
     pub damping: f64,
-    /// Unstretched length per line [m] (`[+y, −y]`).
+    /// Unstretched length per line \[m\] (`[+y, −y]`).
     pub rest_length: [f64; 2],
     /// φ_t (eq. 4.29) [-].
     pub phi: f64,
-    /// Nominal crane-side mountings in G [m] (centre ± W_c/2 along y).
+    /// Nominal crane-side mountings in G \[m\] (centre ± W_c/2 along y).
     pub crane_centre: Vector3<f64>,
-    /// Half width W_c/2 [m].
+    /// Half width W_c/2 \[m\].
     pub crane_half_width: f64,
-    /// Nominal crane-tip position in G [m] (Δp_c is measured from it).
+    /// Nominal crane-tip position in G \[m\] (Δp_c is measured from it).
     pub crane_tip_nominal: Vector3<f64>,
-    /// Mountings on the lower block, H axes [m] (eq. 4.33).
+    /// Mountings on the lower block, H axes \[m\] (eq. 4.33).
     pub block_points: [Vector3<f64>; 2],
 }
 
@@ -38,7 +38,7 @@ pub struct Tuggers {
 pub enum TuggerLaw {
     /// Elastic tension-only spring (normal operation).
     Elastic,
-    /// Constant tension (the winch pretensioning, used while solving the initial equilibrium) [N].
+    /// Constant tension (the winch pretensioning, used while solving the initial equilibrium) \[N\].
     Constant(f64),
 }
 
@@ -66,19 +66,19 @@ impl Tuggers {
         (self.crane_centre + (tip - self.crane_tip_nominal) * self.phi + r, r) // eq. 4.30
     }
 
-    /// Crane-side mounting of line `i` (`0`: +y, `1`: −y) in G [m] for a crane tip at `tip` [m] with Euler
-    /// angles `angles` [rad] (a published state's `bodies.crane_tip`): what the line's force acts between, for
+    /// Crane-side mounting of line `i` (`0`: +y, `1`: −y) in G \[m\] for a crane tip at `tip` \[m\] with Euler
+    /// angles `angles` \[rad\] (a published state's `bodies.crane_tip`): what the line's force acts between, for
     /// anyone drawing or checking the lines (eq. 4.30–4.32).
     pub fn crane_mount(&self, tip: &Vector3<f64>, angles: &Vector3<f64>, i: usize) -> Vector3<f64> {
         self.mount(&euler_to_matrix(&(angles * self.phi)), tip, i).0
     }
 
-    /// Length of line `i` [m].
+    /// Length of line `i` \[m\].
     pub fn length(&self, m: &Mechanics, kin: &Kinematics, i: usize) -> f64 {
         (self.crane_point(m, i).0 - kin.point(m, LB, &self.block_points[i])).norm()
     }
 
-    /// Add the loads; `cut[i]` removes line i (fault). Returns the tensions `[+y, −y]` [N].
+    /// Add the loads; `cut[i]` removes line i (fault). Returns the tensions `[+y, −y]` \[N\].
     pub fn apply(&self, m: &Mechanics, kin: &Kinematics, law: TuggerLaw, cut: [bool; 2], gen: &mut VecN) -> [f64; 2] {
         let mut t = [0.0; 2];
         if !self.enabled {

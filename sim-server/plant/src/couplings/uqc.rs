@@ -8,7 +8,7 @@ use nalgebra::Vector3;
 use super::bushing::{Bushing, DeflectionFrame};
 use crate::bodies::{BLADE, LB};
 
-/// The locked UQC between lower block and yoke, `offset` = δ₀ in H [m].
+/// The locked UQC between lower block and yoke, `offset` = δ₀ in H \[m\].
 pub fn locked(k: f64, c: f64, offset: Vector3<f64>) -> Bushing {
     Bushing {
         a: LB,
@@ -22,12 +22,12 @@ pub fn locked(k: f64, c: f64, offset: Vector3<f64>) -> Bushing {
     }
 }
 
-/// Slip limit m_slip = r_slip·μ·M_tot·g·√2 [N m] (eq. 2.4), M_tot the suspended mass [kg].
+/// Slip limit m_slip = r_slip·μ·M_tot·g·√2 [N m] (eq. 2.4), M_tot the suspended mass \[kg\].
 pub fn slip_limit(r_slip: f64, mu: f64, m_tot: f64, g: f64) -> f64 {
     r_slip * mu * m_tot * g * std::f64::consts::SQRT_2
 }
 
-/// Mass hanging from the UQC pin [kg]: the suspended mass `m_tot` less the lower block above the pin
+/// Mass hanging from the UQC pin \[kg\]: the suspended mass `m_tot` less the lower block above the pin
 /// (issue #13 item 7: the lower block hangs from the hoist, not from the pin).
 pub fn mass_below_pin(m_tot: f64, lower_block_above_pin: f64) -> f64 {
     (m_tot - lower_block_above_pin).max(0.0)
