@@ -574,6 +574,33 @@ pub fn contradiction(st: &hmc_messages::Status) -> Option<String> {
         .then(|| format!("\"finished\" at t = {:.3} s (step {}) of a {:.3} s run", st.sim_time, st.step, st.duration))
 }
 
+/// Ask sim-server for the scenario in force (`sim/control` `get_scenario`); `None` when nobody answers within
+/// `timeout`. A reply whose scenario does not parse is warned about (naming `who`, whose own arguments are
+/// then used) and skipped. Used by the recorder and the live bridge.
+pub async fn scenario_from_server(
+    session: &zenoh::Session,
+    topics: &Topics,
+    timeout: Duration,
+    who: &str,
+) -> Option<Scenario> {
+    let request = hmc_messages::encode(&hmc_messages::ControlRequest::GetScenario);
+    let replies = session.get(topics.control()).payload(request).timeout(timeout).await.ok()?;
+    let deadline = tokio::time::Instant::now() + timeout;
+    while let Ok(Ok(reply)) = tokio::time::timeout_at(deadline, replies.recv_async()).await {
+        let Ok(sample) = reply.result() else { continue };
+        let Ok(r) = hmc_messages::decode::<hmc_messages::ControlReply>(&sample.payload().to_bytes()) else {
+            continue;
+        };
+        if let Some(v) = r.scenario {
+            match serde_json::from_value::<Scenario>(v) {
+                Ok(s) => return Some(s),
+                Err(e) => tracing::warn!("sim-server's scenario does not parse ({e}); using the {who}'s arguments"),
+            }
+        }
+    }
+    None
+}
+
 /// Wait until the run ends, or until `shutdown_signal`. Nodes use it to exit with the run.
 ///
 /// The end of a run is a terminal state (finished, stopped, failed) on `sim/status` **confirmed** by the

@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use anyhow::{anyhow, Context, Result};
 use hmc_bus::{CommonArgs, Mode, NodeHandle};
 use hmc_messages::scenario::Scenario;
-use hmc_messages::{ControlReply, ControlRequest, RunState, Status, Topics};
+use hmc_messages::{RunState, Status, Topics};
 
 use crate::sink::{format_gaps, wall_ns, Existing, GapReport, McapSink, RunInfo};
 
@@ -114,24 +114,6 @@ pub fn run_id(topics: &Topics) -> String {
     id.replace('/', "_")
 }
 
-/// Ask sim-server for the scenario in force (`sim/control` `get_scenario`).
-async fn scenario_from_server(session: &zenoh::Session, topics: &Topics, timeout: Duration) -> Option<Scenario> {
-    let request = hmc_messages::encode(&ControlRequest::GetScenario);
-    let replies = session.get(topics.control()).payload(request).timeout(timeout).await.ok()?;
-    let deadline = tokio::time::Instant::now() + timeout;
-    while let Ok(Ok(reply)) = tokio::time::timeout_at(deadline, replies.recv_async()).await {
-        let Ok(sample) = reply.result() else { continue };
-        let Ok(r) = hmc_messages::decode::<ControlReply>(&sample.payload().to_bytes()) else { continue };
-        if let Some(v) = r.scenario {
-            match serde_json::from_value::<Scenario>(v) {
-                Ok(s) => return Some(s),
-                Err(e) => tracing::warn!("sim-server's scenario does not parse ({e}); using the recorder's arguments"),
-            }
-        }
-    }
-    None
-}
-
 /// `hmc recorder`: record until Ctrl-C / SIGTERM, or until sim/status reports a terminal state (then after
 /// `--drain`). Always closes the file properly (summary and footer) on these paths.
 pub async fn record(args: RecordArgs) -> Result<()> {
@@ -165,17 +147,23 @@ pub async fn record_run_with(args: RecordArgs, tap: Option<Box<dyn RecordTap>>) 
         .await
         .map_err(|e| anyhow!("cannot subscribe to {}: {e}", topics.all()))?;
     let node = NodeHandle::declare(&session, &topics, NODE_NAME).await?;
-    let (scenario, source) =
-        match scenario_from_server(&session, &topics, Duration::from_secs_f64(args.scenario_timeout.max(0.0))).await {
-            Some(s) => (s, "sim-server"),
-            None => {
-                tracing::info!(
-                    "no scenario from sim-server within {} s; recording the recorder's own scenario arguments",
-                    args.scenario_timeout
-                );
-                (own_scenario, "args")
-            }
-        };
+    let (scenario, source) = match hmc_bus::scenario_from_server(
+        &session,
+        &topics,
+        Duration::from_secs_f64(args.scenario_timeout.max(0.0)),
+        "recorder",
+    )
+    .await
+    {
+        Some(s) => (s, "sim-server"),
+        None => {
+            tracing::info!(
+                "no scenario from sim-server within {} s; recording the recorder's own scenario arguments",
+                args.scenario_timeout
+            );
+            (own_scenario, "args")
+        }
+    };
     let id = run_id(&topics);
     let path = args.output.clone().unwrap_or_else(|| args.dir.join(format!("{id}.mcap")));
     let existing = if args.overwrite { Existing::Replace } else { Existing::Refuse };

@@ -52,8 +52,7 @@ use crate::scene::SceneGeometry;
 use anyhow::{anyhow, Context as _, Result};
 use foxglove::Context;
 use hmc_bus::{CommonArgs, Mode, NodeHandle};
-use hmc_messages::scenario::Scenario;
-use hmc_messages::{ControlReply, ControlRequest, RunState, Status, Topics};
+use hmc_messages::{RunState, Status, Topics};
 
 /// Name of the bridge on the bus (liveliness token, heartbeat, status).
 pub const NODE_NAME: &str = "live-bridge";
@@ -212,24 +211,6 @@ pub async fn run(args: BridgeArgs) -> Result<()> {
     Ok(())
 }
 
-/// Ask sim-server for the scenario in force (`sim/control` `get_scenario`); `None` when nobody answers.
-async fn scenario_from_server(session: &zenoh::Session, topics: &Topics, timeout: Duration) -> Option<Scenario> {
-    let request = hmc_messages::encode(&ControlRequest::GetScenario);
-    let replies = session.get(topics.control()).payload(request).timeout(timeout).await.ok()?;
-    let deadline = tokio::time::Instant::now() + timeout;
-    while let Ok(Ok(reply)) = tokio::time::timeout_at(deadline, replies.recv_async()).await {
-        let Ok(sample) = reply.result() else { continue };
-        let Ok(r) = hmc_messages::decode::<ControlReply>(&sample.payload().to_bytes()) else { continue };
-        if let Some(v) = r.scenario {
-            match serde_json::from_value::<Scenario>(v) {
-                Ok(s) => return Some(s),
-                Err(e) => tracing::warn!("sim-server's scenario does not parse ({e}); using the bridge's arguments"),
-            }
-        }
-    }
-    None
-}
-
 /// Start a bridge: open the Zenoh session, bind the WebSocket server, subscribe, and serve in a task.
 pub async fn start(args: BridgeArgs) -> Result<RunningBridge> {
     let own = args.common.scenario()?;
@@ -282,7 +263,14 @@ pub async fn start(args: BridgeArgs) -> Result<RunningBridge> {
     let scenario = if explicit {
         own
     } else {
-        match scenario_from_server(&session, &topics, Duration::from_secs_f64(args.scenario_timeout.max(0.0))).await {
+        match hmc_bus::scenario_from_server(
+            &session,
+            &topics,
+            Duration::from_secs_f64(args.scenario_timeout.max(0.0)),
+            "bridge",
+        )
+        .await
+        {
             Some(s) => s,
             None => {
                 tracing::info!(
