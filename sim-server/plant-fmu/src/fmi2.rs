@@ -11,109 +11,55 @@
 #![allow(clippy::missing_safety_doc)] // the safety contract is the FMI 2.0 standard's, for every function
 
 use std::ffi::{c_char, c_void, CString};
-use std::fmt::Display;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 
-use crate::fmi3::{slice, slice_mut, text};
-use crate::instance::{PlantInstance, Snapshot};
+pub use crate::component::Status;
+use crate::component::{self, text, unsupported, Component, Mode, Vr};
+use crate::component::{ERROR, FATAL, OK};
+use crate::instance::PlantInstance;
 
-/// `fmi2Status`.
-pub type Status = i32;
-const OK: Status = 0;
-const ERROR: Status = 3;
-const FATAL: Status = 4;
 /// `fmi2CoSimulation` (`fmi2Type`).
 const CO_SIMULATION: i32 = 1;
 
-type Component = *mut c_void;
-type Vr = u32;
+type Fmi2Component = *mut c_void;
 /// `fmi2CallbackLogger` (variadic: the message is a printf format).
-type Logger = Option<unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char, ...)>;
+type LoggerFn = Option<unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char, ...)>;
 
 /// `fmi2CallbackFunctions`.
 #[repr(C)]
 pub struct CallbackFunctions {
-    logger: Logger,
+    logger: LoggerFn,
     allocate_memory: *const c_void,
     free_memory: *const c_void,
     step_finished: *const c_void,
     component_environment: *mut c_void,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Mode {
-    Instantiated,
-    Initialization,
-    Step,
-    Terminated,
-    Failed,
-}
-
-struct Plant {
+/// The FMI 2.0 logger: the instance name goes as its own argument, the message through "%s".
+struct Logger {
     name: CString,
     env: *mut c_void,
-    log: Logger,
-    logging_on: bool,
-    mode: Mode,
-    plant: PlantInstance,
+    log: LoggerFn,
 }
 
-fn emit(log: Logger, env: *mut c_void, name: &CString, status: Status, category: &str, message: &str) {
-    if let Some(f) = log {
-        let c = CString::new(category).unwrap_or_default();
-        let m = CString::new(message.replace('\0', " ")).unwrap_or_default();
-        // SAFETY: the importer's logger; the message goes through "%s", never as a format.
-        unsafe { f(env, name.as_ptr(), status, c.as_ptr(), c"%s".as_ptr(), m.as_ptr()) };
-    }
-}
+impl component::Log for Logger {
+    const STATE_MACHINE: &'static str = "FMI 2.0 section 4.2.4";
+    const REAL_TYPE: &'static str = "Real";
 
-impl Plant {
-    fn info(&self, message: &str) {
-        if self.logging_on {
-            emit(self.log, self.env, &self.name, OK, "logEvents", message);
-        }
-    }
-
-    fn fail(&mut self, call: &str, e: impl Display) -> Status {
-        emit(self.log, self.env, &self.name, ERROR, "logStatusError", &format!("{call}: {e}"));
-        self.mode = Mode::Failed;
-        ERROR
-    }
-
-    fn require(&mut self, call: &str, allowed: &[Mode]) -> Result<(), Status> {
-        if allowed.contains(&self.mode) {
-            Ok(())
-        } else {
-            let m = self.mode;
-            Err(self.fail(call, format!("not allowed in state {m:?} (allowed in {allowed:?}; FMI 2.0 section 4.2.4)")))
+    fn emit(&self, status: Status, category: &str, message: &str) {
+        if let Some(f) = self.log {
+            let c = CString::new(category).unwrap_or_default();
+            let m = CString::new(message.replace('\0', " ")).unwrap_or_default();
+            // SAFETY: the importer's logger; the message goes through "%s", never as a format.
+            unsafe { f(self.env, self.name.as_ptr(), status, c.as_ptr(), c"%s".as_ptr(), m.as_ptr()) };
         }
     }
 }
 
-fn with(c: Component, call: &str, f: impl FnOnce(&mut Plant) -> Status) -> Status {
-    if c.is_null() {
-        return ERROR;
-    }
-    let p = c as *mut Plant;
-    // SAFETY: a non-null component is one fmi2Instantiate returned and fmi2FreeInstance has not freed.
-    match catch_unwind(AssertUnwindSafe(|| f(unsafe { &mut *p }))) {
-        Ok(s) => s,
-        Err(_) => {
-            // SAFETY: as above; the closure's borrow ended with the panic.
-            let plant = unsafe { &mut *p };
-            emit(
-                plant.log,
-                plant.env,
-                &plant.name,
-                FATAL,
-                "logStatusError",
-                &format!("{call}: internal error (panic)"),
-            );
-            plant.mode = Mode::Failed;
-            FATAL
-        }
-    }
+/// Run `f` on the instance behind `c`, catching panics ([`component::with`]).
+unsafe fn with(c: Fmi2Component, call: &str, f: impl FnOnce(&mut Component<Logger>) -> Status) -> Status {
+    component::with(c, call, f)
 }
 
 /// A `file:` URI (FMI 2.0's `fmuResourceLocation`) as a path, percent-escapes decoded.
@@ -152,23 +98,12 @@ pub extern "C" fn fmi2GetVersion() -> *const c_char {
 /// `fmi2SetDebugLogging`.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetDebugLogging(
-    c: Component,
+    c: Fmi2Component,
     on: i32,
     n: usize,
     categories: *const *const c_char,
 ) -> Status {
-    const CALL: &str = "fmi2SetDebugLogging";
-    with(c, CALL, |p| {
-        let Some(cats) = slice(categories, n) else { return p.fail(CALL, "categories is NULL") };
-        for &cat in cats {
-            let name = text(cat).unwrap_or_default();
-            if !crate::LOG_CATEGORIES.iter().any(|(n, _)| *n == name) {
-                return p.fail(CALL, format!("unknown log category \"{name}\""));
-            }
-        }
-        p.logging_on = on != 0;
-        OK
-    })
+    with(c, "fmi2SetDebugLogging", |p| p.set_debug_logging("fmi2SetDebugLogging", on != 0, categories, n))
 }
 
 /// `fmi2Instantiate`: co-simulation only; the scenario from `fmuResourceLocation`/scenario.toml.
@@ -181,7 +116,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
     functions: *const CallbackFunctions,
     _visible: i32,
     logging_on: i32,
-) -> Component {
+) -> Fmi2Component {
     let name = CString::new(text(instance_name).unwrap_or_else(|| crate::MODEL_NAME.into())).unwrap_or_default();
     let (log, env) = if functions.is_null() {
         (None, std::ptr::null_mut())
@@ -205,39 +140,31 @@ pub unsafe extern "C" fn fmi2Instantiate(
         let dir = path_of_uri(&loc).unwrap_or_else(|| PathBuf::from(&loc));
         PlantInstance::from_resources(&dir).map_err(|e| e.to_string())
     }));
+    let log = Logger { name, env, log };
     let plant = match r {
         Ok(Ok(p)) => p,
         Ok(Err(why)) => {
-            emit(log, env, &name, ERROR, "logStatusError", &format!("fmi2Instantiate: {why}"));
+            component::Log::emit(&log, ERROR, "logStatusError", &format!("fmi2Instantiate: {why}"));
             return std::ptr::null_mut();
         }
         Err(_) => {
-            emit(log, env, &name, FATAL, "logStatusError", "fmi2Instantiate: internal error (panic)");
+            component::Log::emit(&log, FATAL, "logStatusError", "fmi2Instantiate: internal error (panic)");
             return std::ptr::null_mut();
         }
     };
-    let p = Plant { name, env, log, logging_on: logging_on != 0, mode: Mode::Instantiated, plant };
-    p.info(&format!(
-        "plant of scenario '{}', exchange interval {} s",
-        p.plant.scenario().run.name,
-        p.plant.exchange_interval()
-    ));
-    Box::into_raw(Box::new(p)) as Component
+    component::into_raw(Component::new(log, logging_on != 0, plant))
 }
 
 /// `fmi2FreeInstance`.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2FreeInstance(c: Component) {
-    if !c.is_null() {
-        // SAFETY: made by Box::into_raw in fmi2Instantiate, freed once.
-        drop(Box::from_raw(c as *mut Plant));
-    }
+pub unsafe extern "C" fn fmi2FreeInstance(c: Fmi2Component) {
+    component::free::<Logger>(c)
 }
 
 /// `fmi2SetupExperiment`: the start time is the time of exchange 0.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetupExperiment(
-    c: Component,
+    c: Fmi2Component,
     _tolerance_defined: i32,
     _tolerance: f64,
     start_time: f64,
@@ -258,115 +185,60 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 
 /// `fmi2EnterInitializationMode`.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Component) -> Status {
+pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Status {
     const CALL: &str = "fmi2EnterInitializationMode";
-    with(c, CALL, |p| {
-        if let Err(s) = p.require(CALL, &[Mode::Instantiated]) {
-            return s;
-        }
-        p.mode = Mode::Initialization;
-        OK
-    })
+    with(c, CALL, |p| p.enter(CALL, &[Mode::Instantiated], Mode::Initialization))
 }
 
 /// `fmi2ExitInitializationMode`: step mode.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Component) -> Status {
+pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> Status {
     const CALL: &str = "fmi2ExitInitializationMode";
-    with(c, CALL, |p| {
-        if let Err(s) = p.require(CALL, &[Mode::Initialization]) {
-            return s;
-        }
-        p.mode = Mode::Step;
-        OK
-    })
+    with(c, CALL, |p| p.enter(CALL, &[Mode::Initialization], Mode::Step))
 }
 
 /// `fmi2Terminate`.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2Terminate(c: Component) -> Status {
+pub unsafe extern "C" fn fmi2Terminate(c: Fmi2Component) -> Status {
     const CALL: &str = "fmi2Terminate";
-    with(c, CALL, |p| {
-        if let Err(s) = p.require(CALL, &[Mode::Step, Mode::Failed]) {
-            return s;
-        }
-        p.mode = Mode::Terminated;
-        OK
-    })
+    with(c, CALL, |p| p.terminate(CALL, &[Mode::Step, Mode::Failed]))
 }
 
 /// `fmi2Reset`: back to the equilibrium, inputs 0.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2Reset(c: Component) -> Status {
-    with(c, "fmi2Reset", |p| {
-        p.plant.reset();
-        let _ = p.plant.set_start_time(0.0);
-        p.mode = Mode::Instantiated;
-        OK
-    })
+pub unsafe extern "C" fn fmi2Reset(c: Fmi2Component) -> Status {
+    with(c, "fmi2Reset", |p| p.reset())
 }
 
 /// `fmi2GetReal`.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetReal(c: Component, vr: *const Vr, n: usize, values: *mut f64) -> Status {
-    const CALL: &str = "fmi2GetReal";
-    with(c, CALL, |p| {
-        let (Some(vrs), Some(out)) = (slice(vr, n), slice_mut(values, n)) else {
-            return p.fail(CALL, "vr or value is NULL");
-        };
-        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            match p.plant.get(*vr) {
-                Ok(v) => *o = v,
-                Err(e) => return p.fail(CALL, e),
-            }
-        }
-        OK
-    })
+pub unsafe extern "C" fn fmi2GetReal(c: Fmi2Component, vr: *const Vr, n: usize, values: *mut f64) -> Status {
+    with(c, "fmi2GetReal", |p| p.get_reals("fmi2GetReal", vr, n, values))
 }
 
 /// `fmi2SetReal`: inputs.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SetReal(c: Component, vr: *const Vr, n: usize, values: *const f64) -> Status {
-    const CALL: &str = "fmi2SetReal";
-    with(c, CALL, |p| {
-        if let Err(s) = p.require(CALL, &[Mode::Instantiated, Mode::Initialization, Mode::Step]) {
-            return s;
-        }
-        let (Some(vrs), Some(vals)) = (slice(vr, n), slice(values, n)) else {
-            return p.fail(CALL, "vr or value is NULL");
-        };
-        for (vr, v) in vrs.iter().zip(vals) {
-            if let Err(e) = p.plant.set(*vr, *v) {
-                return p.fail(CALL, e);
-            }
-        }
-        OK
-    })
+pub unsafe extern "C" fn fmi2SetReal(c: Fmi2Component, vr: *const Vr, n: usize, values: *const f64) -> Status {
+    with(c, "fmi2SetReal", |p| p.set_reals("fmi2SetReal", vr, n, values))
 }
 
 macro_rules! no_variables_of_type {
     ($get:ident, $set:ident, $t:ty, $type_name:literal) => {
         #[doc = concat!("`", stringify!($get), "`: the plant FMU has no ", $type_name, " variables.")]
         #[no_mangle]
-        pub unsafe extern "C" fn $get(c: Component, _vr: *const Vr, n: usize, _value: *mut $t) -> Status {
+        pub unsafe extern "C" fn $get(c: Fmi2Component, _vr: *const Vr, n: usize, _value: *mut $t) -> Status {
             no_such_type(c, stringify!($get), $type_name, n)
         }
         #[doc = concat!("`", stringify!($set), "`: the plant FMU has no ", $type_name, " variables.")]
         #[no_mangle]
-        pub unsafe extern "C" fn $set(c: Component, _vr: *const Vr, n: usize, _value: *const $t) -> Status {
+        pub unsafe extern "C" fn $set(c: Fmi2Component, _vr: *const Vr, n: usize, _value: *const $t) -> Status {
             no_such_type(c, stringify!($set), $type_name, n)
         }
     };
 }
 
-fn no_such_type(c: Component, call: &str, type_name: &str, n: usize) -> Status {
-    with(c, call, |p| {
-        if n == 0 {
-            OK
-        } else {
-            p.fail(call, format!("the plant FMU has no {type_name} variables (all its variables are Real)"))
-        }
-    })
+unsafe fn no_such_type(c: Fmi2Component, call: &str, type_name: &str, n: usize) -> Status {
+    with(c, call, |p| p.no_such_type(call, type_name, n))
 }
 
 no_variables_of_type!(fmi2GetInteger, fmi2SetInteger, i32, "Integer");
@@ -375,62 +247,20 @@ no_variables_of_type!(fmi2GetString, fmi2SetString, *const c_char, "String");
 
 /// `fmi2GetFMUstate`.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetFMUstate(c: Component, state: *mut *mut c_void) -> Status {
-    const CALL: &str = "fmi2GetFMUstate";
-    with(c, CALL, |p| {
-        if state.is_null() {
-            return p.fail(CALL, "FMUstate is NULL");
-        }
-        let snap = p.plant.snapshot();
-        if (*state).is_null() {
-            *state = Box::into_raw(Box::new(snap)) as *mut c_void;
-        } else {
-            // SAFETY: a non-null *state is one this function made and fmi2FreeFMUstate has not freed.
-            *(*state as *mut Snapshot) = snap;
-        }
-        OK
-    })
+pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut *mut c_void) -> Status {
+    with(c, "fmi2GetFMUstate", |p| p.get_state("fmi2GetFMUstate", state))
 }
 
 /// `fmi2SetFMUstate`.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SetFMUstate(c: Component, state: *mut c_void) -> Status {
-    const CALL: &str = "fmi2SetFMUstate";
-    with(c, CALL, |p| {
-        if state.is_null() {
-            return p.fail(CALL, "FMUstate is NULL");
-        }
-        // SAFETY: made by fmi2GetFMUstate.
-        p.plant.restore(&*(state as *const Snapshot));
-        if p.mode == Mode::Failed {
-            p.mode = Mode::Step;
-        }
-        OK
-    })
+pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, state: *mut c_void) -> Status {
+    with(c, "fmi2SetFMUstate", |p| p.set_state("fmi2SetFMUstate", state))
 }
 
 /// `fmi2FreeFMUstate`.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2FreeFMUstate(c: Component, state: *mut *mut c_void) -> Status {
-    with(c, "fmi2FreeFMUstate", |_| {
-        if !state.is_null() && !(*state).is_null() {
-            // SAFETY: made by fmi2GetFMUstate, freed once.
-            drop(Box::from_raw(*state as *mut Snapshot));
-            *state = std::ptr::null_mut();
-        }
-        OK
-    })
-}
-
-macro_rules! unsupported {
-    ($(#[doc = $doc:literal])* $name:ident ( $($arg:ident : $ty:ty),* ) $why:literal) => {
-        $(#[doc = $doc])*
-        #[no_mangle]
-        pub unsafe extern "C" fn $name(c: Component, $($arg: $ty),*) -> Status {
-            $(let _ = $arg;)*
-            with(c, stringify!($name), |p| p.fail(stringify!($name), $why))
-        }
-    };
+pub unsafe extern "C" fn fmi2FreeFMUstate(c: Fmi2Component, state: *mut *mut c_void) -> Status {
+    with(c, "fmi2FreeFMUstate", |_| component::free_state(state))
 }
 
 unsupported!(
@@ -536,7 +366,7 @@ unsupported!(
 
 /// `fmi2GetRealStatus`: `fmi2LastSuccessfulTime` is the current time.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetRealStatus(c: Component, kind: i32, value: *mut f64) -> Status {
+pub unsafe extern "C" fn fmi2GetRealStatus(c: Fmi2Component, kind: i32, value: *mut f64) -> Status {
     const CALL: &str = "fmi2GetRealStatus";
     const LAST_SUCCESSFUL_TIME: i32 = 2;
     with(c, CALL, |p| {
@@ -550,7 +380,7 @@ pub unsafe extern "C" fn fmi2GetRealStatus(c: Component, kind: i32, value: *mut 
 
 /// `fmi2GetBooleanStatus`: `fmi2Terminated` is false (the plant never ends a simulation itself).
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetBooleanStatus(c: Component, kind: i32, value: *mut i32) -> Status {
+pub unsafe extern "C" fn fmi2GetBooleanStatus(c: Fmi2Component, kind: i32, value: *mut i32) -> Status {
     const CALL: &str = "fmi2GetBooleanStatus";
     const TERMINATED: i32 = 3;
     with(c, CALL, |p| {
@@ -564,17 +394,9 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(c: Component, kind: i32, value: *m
 
 /// `fmi2DoStep`: whole exchange intervals, inputs held.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2DoStep(c: Component, t: f64, dt: f64, _no_set_prior: i32) -> Status {
+pub unsafe extern "C" fn fmi2DoStep(c: Fmi2Component, t: f64, dt: f64, _no_set_prior: i32) -> Status {
     const CALL: &str = "fmi2DoStep";
-    with(c, CALL, |p| {
-        if let Err(s) = p.require(CALL, &[Mode::Step]) {
-            return s;
-        }
-        match p.plant.do_step(t, dt) {
-            Ok(_) => OK,
-            Err(e) => p.fail(CALL, e),
-        }
-    })
+    with(c, CALL, |p| p.do_step(CALL, t, dt))
 }
 
 #[cfg(test)]

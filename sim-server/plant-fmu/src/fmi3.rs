@@ -15,51 +15,36 @@
 
 #![allow(clippy::missing_safety_doc)] // the safety contract is the FMI 3.0 standard's, for every function
 
-use std::ffi::{c_char, c_void, CStr, CString};
-use std::fmt::Display;
+use std::ffi::{c_char, c_void, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 
 use hmc_messages::scenario::wind::WindModel;
 
-use crate::instance::{PlantInstance, Snapshot};
+use crate::component::{self, text, unsupported, Component, Mode, Vr};
+pub use crate::component::{Status, ERROR, FATAL, OK, WARNING};
+use crate::instance::PlantInstance;
 use crate::variables::{by_vr, Role};
 
-/// `fmi3Status`.
-pub type Status = i32;
-/// `fmi3OK`.
-pub const OK: Status = 0;
-/// `fmi3Warning`.
-pub const WARNING: Status = 1;
-/// `fmi3Error`.
-pub const ERROR: Status = 3;
-/// `fmi3Fatal`.
-pub const FATAL: Status = 4;
-
 type Instance = *mut c_void;
-type Vr = u32;
 /// `fmi3LogMessageCallback`.
 pub type LogMessage = Option<unsafe extern "C" fn(*mut c_void, Status, *const c_char, *const c_char)>;
 
-/// The FMI 3.0 states this FMU goes through (co-simulation, no event mode).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Mode {
-    Instantiated,
-    Initialization,
-    Step,
-    Terminated,
-    /// A call returned fmi3Error: SetFMUState, Reset, Terminate, getters and FreeInstance only.
-    Failed,
-}
-
-/// One instance behind an `fmi3Instance` pointer.
-struct Plant {
+/// The FMI 3.0 logger: the instance environment and `logMessage` of `fmi3InstantiateCoSimulation`; every
+/// message starts with `[instanceName]`.
+struct Logger {
     name: String,
     env: *mut c_void,
     log: LogMessage,
-    logging_on: bool,
-    mode: Mode,
-    plant: PlantInstance,
+}
+
+impl component::Log for Logger {
+    const STATE_MACHINE: &'static str = "FMI 3.0 section 4.2";
+    const REAL_TYPE: &'static str = "Float64";
+
+    fn emit(&self, status: Status, category: &str, message: &str) {
+        emit(self.log, self.env, status, category, &format!("[{}] {message}", self.name));
+    }
 }
 
 fn emit(log: LogMessage, env: *mut c_void, status: Status, category: &str, message: &str) {
@@ -71,93 +56,9 @@ fn emit(log: LogMessage, env: *mut c_void, status: Status, category: &str, messa
     }
 }
 
-impl Plant {
-    fn info(&self, message: &str) {
-        if self.logging_on {
-            emit(self.log, self.env, OK, "logEvents", &format!("[{}] {message}", self.name));
-        }
-    }
-
-    fn warn(&self, message: &str) {
-        emit(self.log, self.env, WARNING, "logStatusWarning", &format!("[{}] {message}", self.name));
-    }
-
-    /// Log an error of `call`, enter the error state, return fmi3Error.
-    fn fail(&mut self, call: &str, e: impl Display) -> Status {
-        emit(self.log, self.env, ERROR, "logStatusError", &format!("[{}] {call}: {e}", self.name));
-        self.mode = Mode::Failed;
-        ERROR
-    }
-
-    /// `Ok` when the instance is in one of `allowed`, else the error status (logged).
-    fn require(&mut self, call: &str, allowed: &[Mode]) -> Result<(), Status> {
-        if allowed.contains(&self.mode) {
-            Ok(())
-        } else {
-            let m = self.mode;
-            Err(self.fail(call, format!("not allowed in state {m:?} (allowed in {allowed:?}; FMI 3.0 section 4.2)")))
-        }
-    }
-}
-
-/// Run `f` on the instance behind `instance`, catching panics.
-fn with(instance: Instance, call: &str, f: impl FnOnce(&mut Plant) -> Status) -> Status {
-    if instance.is_null() {
-        return ERROR;
-    }
-    let p = instance as *mut Plant;
-    // SAFETY: a non-null instance is one fmi3InstantiateCoSimulation returned and fmi3FreeInstance has not
-    // freed (the importer's side of the FMI contract); calls on one instance are not concurrent.
-    match catch_unwind(AssertUnwindSafe(|| f(unsafe { &mut *p }))) {
-        Ok(s) => s,
-        Err(e) => {
-            let what = e
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_default();
-            // SAFETY: as above; the closure's borrow ended with the panic.
-            let plant = unsafe { &mut *p };
-            emit(
-                plant.log,
-                plant.env,
-                FATAL,
-                "logStatusError",
-                &format!("[{}] {call}: internal error (panic): {what}", plant.name),
-            );
-            plant.mode = Mode::Failed;
-            FATAL
-        }
-    }
-}
-
-/// The `n` elements at `p` (an empty slice for n = 0); `None` for a null pointer with n > 0.
-pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
-    if n == 0 {
-        Some(&[])
-    } else if p.is_null() {
-        None
-    } else {
-        Some(std::slice::from_raw_parts(p, n))
-    }
-}
-
-pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
-    if n == 0 {
-        Some(&mut [])
-    } else if p.is_null() {
-        None
-    } else {
-        Some(std::slice::from_raw_parts_mut(p, n))
-    }
-}
-
-pub(crate) unsafe fn text(p: *const c_char) -> Option<String> {
-    if p.is_null() {
-        None
-    } else {
-        Some(CStr::from_ptr(p).to_string_lossy().into_owned())
-    }
+/// Run `f` on the instance behind `instance`, catching panics ([`component::with`]).
+unsafe fn with(instance: Instance, call: &str, f: impl FnOnce(&mut Component<Logger>) -> Status) -> Status {
+    component::with(instance, call, f)
 }
 
 // ------------------------------------------------------------------------------------------------
@@ -179,18 +80,7 @@ pub unsafe extern "C" fn fmi3SetDebugLogging(
     categories: *const *const c_char,
 ) -> Status {
     with(instance, "fmi3SetDebugLogging", |p| {
-        let Some(cats) = slice(categories, n_categories) else {
-            return p.fail("fmi3SetDebugLogging", "categories is NULL");
-        };
-        for &c in cats {
-            let name = text(c).unwrap_or_default();
-            if !crate::LOG_CATEGORIES.iter().any(|(n, _)| *n == name) {
-                let known: Vec<_> = crate::LOG_CATEGORIES.iter().map(|(n, _)| *n).collect();
-                return p.fail("fmi3SetDebugLogging", format!("unknown log category \"{name}\" (known: {known:?})"));
-            }
-        }
-        p.logging_on = logging_on;
-        OK
+        p.set_debug_logging("fmi3SetDebugLogging", logging_on, categories, n_categories)
     })
 }
 
@@ -245,14 +135,7 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
         Ok(Err(why)) => return refuse(why),
         Err(_) => return refuse("internal error (panic) while building the plant".into()),
     };
-    let p = Plant { name: name.clone(), env, log: log_message, logging_on, mode: Mode::Instantiated, plant };
-    p.info(&format!(
-        "plant of scenario '{}' ({}), exchange interval {} s",
-        p.plant.scenario().run.name,
-        p.plant.scenario().plant.configuration.name(),
-        p.plant.exchange_interval()
-    ));
-    Box::into_raw(Box::new(p)) as Instance
+    component::into_raw(Component::new(Logger { name, env, log: log_message }, logging_on, plant))
 }
 
 /// `fmi3InstantiateModelExchange`: not supported (NULL).
@@ -305,10 +188,7 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
 /// `fmi3FreeInstance`.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3FreeInstance(instance: Instance) {
-    if !instance.is_null() {
-        // SAFETY: made by Box::into_raw in fmi3InstantiateCoSimulation, freed once (the importer's contract).
-        drop(Box::from_raw(instance as *mut Plant));
-    }
+    component::free::<Logger>(instance)
 }
 
 // ------------------------------------------------------------------------------------------------
@@ -356,12 +236,11 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
 pub unsafe extern "C" fn fmi3ExitInitializationMode(instance: Instance) -> Status {
     const CALL: &str = "fmi3ExitInitializationMode";
     with(instance, CALL, |p| {
-        if let Err(s) = p.require(CALL, &[Mode::Initialization]) {
-            return s;
+        let s = p.enter(CALL, &[Mode::Initialization], Mode::Step);
+        if s == OK {
+            p.info(&format!("step mode at t = {} s", p.plant.time()));
         }
-        p.mode = Mode::Step;
-        p.info(&format!("step mode at t = {} s", p.plant.time()));
-        OK
+        s
     })
 }
 
@@ -369,25 +248,13 @@ pub unsafe extern "C" fn fmi3ExitInitializationMode(instance: Instance) -> Statu
 #[no_mangle]
 pub unsafe extern "C" fn fmi3Terminate(instance: Instance) -> Status {
     const CALL: &str = "fmi3Terminate";
-    with(instance, CALL, |p| {
-        if let Err(s) = p.require(CALL, &[Mode::Initialization, Mode::Step, Mode::Failed]) {
-            return s;
-        }
-        p.info(&format!("terminated at t = {} s after {} exchanges", p.plant.time(), p.plant.exchanges()));
-        p.mode = Mode::Terminated;
-        OK
-    })
+    with(instance, CALL, |p| p.terminate(CALL, &[Mode::Initialization, Mode::Step, Mode::Failed]))
 }
 
 /// `fmi3Reset`: back to the equilibrium, inputs 0, state Instantiated.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3Reset(instance: Instance) -> Status {
-    with(instance, "fmi3Reset", |p| {
-        p.plant.reset();
-        let _ = p.plant.set_start_time(0.0);
-        p.mode = Mode::Instantiated;
-        OK
-    })
+    with(instance, "fmi3Reset", |p| p.reset())
 }
 
 // ------------------------------------------------------------------------------------------------
@@ -411,16 +278,7 @@ pub unsafe extern "C" fn fmi3GetFloat64(
                 format!("nValues = {n_values} ≠ nValueReferences = {n_value_references} (all variables are scalars)"),
             );
         }
-        let (Some(vrs), Some(out)) = (slice(value_references, n_value_references), slice_mut(values, n_values)) else {
-            return p.fail(CALL, "valueReferences or values is NULL");
-        };
-        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            match p.plant.get(*vr) {
-                Ok(v) => *o = v,
-                Err(e) => return p.fail(CALL, e),
-            }
-        }
-        OK
+        p.get_reals(CALL, value_references, n_values, values)
     })
 }
 
@@ -435,24 +293,13 @@ pub unsafe extern "C" fn fmi3SetFloat64(
 ) -> Status {
     const CALL: &str = "fmi3SetFloat64";
     with(instance, CALL, |p| {
-        if let Err(s) = p.require(CALL, &[Mode::Instantiated, Mode::Initialization, Mode::Step]) {
-            return s;
-        }
         if n_values != n_value_references {
             return p.fail(
                 CALL,
                 format!("nValues = {n_values} ≠ nValueReferences = {n_value_references} (all variables are scalars)"),
             );
         }
-        let (Some(vrs), Some(vals)) = (slice(value_references, n_value_references), slice(values, n_values)) else {
-            return p.fail(CALL, "valueReferences or values is NULL");
-        };
-        for (vr, v) in vrs.iter().zip(vals) {
-            if let Err(e) = p.plant.set(*vr, *v) {
-                return p.fail(CALL, e);
-            }
-        }
-        OK
+        p.set_reals(CALL, value_references, n_values, values)
     })
 }
 
@@ -485,14 +332,8 @@ macro_rules! no_variables_of_type {
     };
 }
 
-fn no_such_type(instance: Instance, call: &str, type_name: &str, n: usize) -> Status {
-    with(instance, call, |p| {
-        if n == 0 {
-            OK
-        } else {
-            p.fail(call, format!("the plant FMU has no {type_name} variables (all its variables are Float64)"))
-        }
-    })
+unsafe fn no_such_type(instance: Instance, call: &str, type_name: &str, n: usize) -> Status {
+    with(instance, call, |p| p.no_such_type(call, type_name, n))
 }
 
 no_variables_of_type!(fmi3GetFloat32, fmi3SetFloat32, f32, "Float32");
@@ -590,62 +431,19 @@ pub unsafe extern "C" fn fmi3GetVariableDependencies(
 /// `fmi3GetFMUState`: a copy of everything that changes (reuses `*state` when it is one of ours).
 #[no_mangle]
 pub unsafe extern "C" fn fmi3GetFMUState(instance: Instance, state: *mut *mut c_void) -> Status {
-    const CALL: &str = "fmi3GetFMUState";
-    with(instance, CALL, |p| {
-        if state.is_null() {
-            return p.fail(CALL, "FMUState is NULL");
-        }
-        let snap = p.plant.snapshot();
-        if (*state).is_null() {
-            *state = Box::into_raw(Box::new(snap)) as *mut c_void;
-        } else {
-            // SAFETY: a non-null *state is one this function made and fmi3FreeFMUState has not freed.
-            *(*state as *mut Snapshot) = snap;
-        }
-        OK
-    })
+    with(instance, "fmi3GetFMUState", |p| p.get_state("fmi3GetFMUState", state))
 }
 
 /// `fmi3SetFMUState`: restore a state saved with `fmi3GetFMUState` (also after an fmi3Error).
 #[no_mangle]
 pub unsafe extern "C" fn fmi3SetFMUState(instance: Instance, state: *mut c_void) -> Status {
-    const CALL: &str = "fmi3SetFMUState";
-    with(instance, CALL, |p| {
-        if state.is_null() {
-            return p.fail(CALL, "FMUState is NULL");
-        }
-        // SAFETY: made by fmi3GetFMUState (the importer's contract).
-        p.plant.restore(&*(state as *const Snapshot));
-        if p.mode == Mode::Failed {
-            p.mode = Mode::Step;
-        }
-        OK
-    })
+    with(instance, "fmi3SetFMUState", |p| p.set_state("fmi3SetFMUState", state))
 }
 
 /// `fmi3FreeFMUState`.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3FreeFMUState(instance: Instance, state: *mut *mut c_void) -> Status {
-    with(instance, "fmi3FreeFMUState", |_| {
-        if !state.is_null() && !(*state).is_null() {
-            // SAFETY: made by fmi3GetFMUState, freed once.
-            drop(Box::from_raw(*state as *mut Snapshot));
-            *state = std::ptr::null_mut();
-        }
-        OK
-    })
-}
-
-/// Functions of capabilities the FMU does not have: log and return fmi3Error.
-macro_rules! unsupported {
-    ($(#[doc = $doc:literal])* $name:ident ( $($arg:ident : $ty:ty),* ) $why:literal) => {
-        $(#[doc = $doc])*
-        #[no_mangle]
-        pub unsafe extern "C" fn $name(instance: Instance, $($arg: $ty),*) -> Status {
-            $(let _ = $arg;)*
-            with(instance, stringify!($name), |p| p.fail(stringify!($name), $why))
-        }
-    };
+    with(instance, "fmi3FreeFMUState", |_| component::free_state(state))
 }
 
 unsupported!(
@@ -828,16 +626,10 @@ pub unsafe extern "C" fn fmi3DoStep(
                 *b = false;
             }
         }
-        if let Err(s) = p.require(CALL, &[Mode::Step]) {
-            return s;
-        }
-        let r = p.plant.do_step(current_communication_point, communication_step_size);
+        let s = p.do_step(CALL, current_communication_point, communication_step_size);
         if !last_successful_time.is_null() {
             *last_successful_time = p.plant.time();
         }
-        match r {
-            Ok(_) => OK,
-            Err(e) => p.fail(CALL, e),
-        }
+        s
     })
 }

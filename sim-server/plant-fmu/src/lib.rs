@@ -14,12 +14,16 @@
 //!   `plant/state` and `wind/loads`), value references, units.
 //! - [`instance`]: one instance as plain Rust: `hmc_plant` and `hmc_wind` stepping exactly as the lockstep
 //!   co-simulation does (state k → wind loads k and command k → step to k + 1).
+//! - `component`: what both C APIs share (the instance behind the importer's pointer, its state machine,
+//!   logging, panic catching, the Float64 getters and setters, FMU states); [`fmi2`] and [`fmi3`] are the two
+//!   standards' signatures and loggers around it.
 //! - [`fmi2`]: the FMI 2.0 C functions on the same instance (`hmc export-fmu --fmi-version 2`, for importers
 //!   without FMI 3.0 such as libcosim).
 //! - [`fmi3`]: the FMI 3.0 C functions (every function of `fmi3Functions.h`; what the FMU does not support —
 //!   model exchange, scheduled execution, event mode, other variable types, serialised states, derivatives —
 //!   returns `fmi3Error` with a log message).
 
+mod component;
 pub mod description;
 pub mod fmi2;
 pub mod fmi3;
