@@ -494,6 +494,18 @@ impl Default for GyroParams {
     }
 }
 
+impl GyroParams {
+    /// Spin momentum of one wheel H_s = I_s·ω_s [N m s] (table E.1: 5.92e6).
+    pub fn spin_momentum(&self) -> f64 {
+        self.spin_inertia * self.spin_speed
+    }
+
+    /// Spin momentum of the set n·H_s [N m s]: the moment per unit precession rate at θ = 0 (eq. 4.65).
+    pub fn pair_momentum(&self) -> f64 {
+        self.count as f64 * self.spin_momentum()
+    }
+}
+
 /// What a motor-gearbox drive's inner loop follows (`plant.power_swivel.inner_loop`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
@@ -675,6 +687,12 @@ impl PlantParams {
     /// Axial stiffness of one hoist bundle at this configuration's hoist length [N/m] (eq. 3.62).
     pub fn hoist_stiffness(&self) -> f64 {
         self.hoist.stiffness * self.hoist.reference_length / self.hoist_length()
+    }
+
+    /// Weight M_cw2·g of this configuration's COG counterweight \[N\]: its moment about x^h per metre of
+    /// stroke along y^h.
+    pub fn cog_counterweight_weight(&self) -> f64 {
+        self.masses.get(self.configuration).cog_counterweight_mass * self.gravity
     }
 
     /// Tugger follow ratio φ_t = (H_c − H_pd − L_mh)/(H_c − H_pd) (eq. 4.29) at length `l_mh` [-].

@@ -59,9 +59,8 @@ pub fn feedforward_design(s: &Scenario) -> Result<FeedForwardDesign> {
     let f_gust = 0.1;
     let w = |f: f64| 2.0 * std::f64::consts::PI * f;
     let resp = |input: usize, f: f64| ss.response(input, z, w(f)).map_err(|e| anyhow!("{e}"));
-    let m_cw_g = s.plant.masses.get(s.plant.configuration).cog_counterweight_mass * s.plant.gravity;
-    let gy = &s.plant.gyroscope;
-    let nh = gy.count as f64 * gy.spin_inertia * gy.spin_speed;
+    let m_cw_g = s.plant.cog_counterweight_weight();
+    let nh = s.plant.gyroscope.pair_momentum();
     let cog_gain = (-resp(mx, f_slow)? / resp(cog, f_slow)?).re * m_cw_g;
     // The controller commands θ̇_ff = −k_gy m_w/(n H_s): cancellation θ̇ = −(G_{z←M_x}/G_{z←θ̇}) M_x.
     let gyro_gain = (resp(mx, f_gust)? / resp(gyro, f_gust)?).re * nh;
@@ -92,9 +91,8 @@ pub fn feedforward_sweep(s: &Scenario, freqs: &[f64]) -> Result<Vec<(f64, f64, f
     let mx = index(&lin.input_names, "wind moment x")?;
     let cog = index(&lin.input_names, "cog_shift ref")?;
     let gyro = index(&lin.input_names, "gyro_rate ref")?;
-    let m_cw_g = s.plant.masses.get(s.plant.configuration).cog_counterweight_mass * s.plant.gravity;
-    let gy = &s.plant.gyroscope;
-    let nh = gy.count as f64 * gy.spin_inertia * gy.spin_speed;
+    let m_cw_g = s.plant.cog_counterweight_weight();
+    let nh = s.plant.gyroscope.pair_momentum();
     freqs
         .iter()
         .map(|&f| {

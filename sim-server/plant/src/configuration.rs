@@ -274,7 +274,7 @@ impl PlantModel {
         let gy = &p.gyroscope;
         let gyroscope = cfg.has_gyroscopes().then(|| Gyroscope {
             count: gy.count as f64,
-            spin_momentum: gy.spin_inertia * gy.spin_speed,
+            spin_momentum: gy.spin_momentum(),
             precession_inertia: gy.precession_inertia + gy.gearbox_inertia,
             stiffness: gy.gearbox_stiffness,
             damping: gy.gearbox_damping,
