@@ -29,6 +29,7 @@ use hmc_messages::scenario::Scenario;
 use hmc_messages::{Command, PlantState, WindLoads};
 
 use crate::filters::Tustin;
+use crate::step_guard::{Exchange, StepGuard};
 use crate::{ControlError, Controller, HmcController};
 
 /// The HMC with wind-moment feed-forward to the gyroscopes and the COG counterweight.
@@ -50,7 +51,7 @@ pub struct FeedForwardController {
     lead: Tustin,
     low_pass: Tustin,
     loads: Option<WindLoads>,
-    last: Option<(u64, Command)>,
+    steps: StepGuard,
     /// Last feed-forward terms (θ̇_ff [rad/s], s_ff [m]), for inspection.
     terms: (f64, f64),
 }
@@ -63,9 +64,8 @@ impl FeedForwardController {
         let p = c.feedforward.clone();
         p.validate().map_err(|e| ControlError::Parameter(e.to_string()))?;
         let h = s.run.exchange_interval;
-        let gy = &s.plant.gyroscope;
-        let gyro_momentum = gy.count as f64 * gy.spin_inertia * gy.spin_speed;
-        let cog_weight = s.plant.masses.get(s.plant.configuration).cog_counterweight_mass * s.plant.gravity;
+        let gyro_momentum = s.plant.gyroscope.pair_momentum();
+        let cog_weight = s.plant.cog_counterweight_weight();
         if !(gyro_momentum > 0.0 && cog_weight > 0.0) {
             return Err(ControlError::Parameter(format!(
                 "controller.feedforward needs gyroscopes and a COG counterweight (n H_s = {gyro_momentum} N m s, M_cw2 g = {cog_weight} N)"
@@ -90,7 +90,7 @@ impl FeedForwardController {
             low_pass: Tustin::new(0.0, p.cog_time_constant, h),
             p,
             loads: None,
-            last: None,
+            steps: StepGuard::new(h),
             terms: (0.0, 0.0),
         })
     }
@@ -118,7 +118,7 @@ impl Controller for FeedForwardController {
         self.lead.reset();
         self.low_pass.reset();
         self.loads = None;
-        self.last = None;
+        self.steps.reset();
         self.terms = (0.0, 0.0);
     }
 
@@ -131,13 +131,10 @@ impl Controller for FeedForwardController {
         if let Some(l) = loads {
             self.loads = Some(l.clone());
         }
-        if let Some((k, cmd)) = &self.last {
-            if *k == state.step {
-                return Some(cmd.clone());
-            }
-            if state.step < *k {
-                self.reset();
-            }
+        // A re-delivered state: the same command; a step from the past (a plant reset): start again bumpless.
+        let Exchange::Step { restart, .. } = self.steps.begin(state.step) else { return self.steps.repeat() };
+        if restart {
+            self.reset();
         }
         let mut cmd = self.hmc.update(state, None)?;
         let m = &state.measurement;
@@ -155,8 +152,8 @@ impl Controller for FeedForwardController {
             let rate_ff = self.p.gyro_gain * need / (self.gyro_momentum * cos);
             // The sums keep the PIDs' output and rate limits (a 100 t counterweight moved faster than the
             // COG loop's rate limit needs more than the cylinder's 100 kN).
-            let (prev_rate, prev_shift) = match &self.last {
-                Some((_, c)) => (c.gyro_rate, c.cog_shift),
+            let (prev_rate, prev_shift) = match self.steps.last_command() {
+                Some(c) => (c.gyro_rate, c.cog_shift),
                 None => (m.gyro_rate, m.cog_shift_stroke),
             };
             let (dr, ds) = (self.gyro_rate_limit * self.h, self.cog_rate_limit * self.h);
@@ -171,7 +168,7 @@ impl Controller for FeedForwardController {
             cmd.gyro_rate = rate;
             self.terms = (rate_ff, s_ff);
         }
-        self.last = Some((state.step, cmd.clone()));
+        self.steps.answered(state.step, &cmd);
         Some(cmd)
     }
 }

@@ -17,6 +17,7 @@
 //!   anti-windup sees it as a limit).
 
 use hmc_messages::scenario::controller::{CogShiftInput, ControllerParams};
+use hmc_messages::scenario::Scenario;
 use hmc_messages::{Command, PlantState, WindLoads, SCHEMA_VERSION};
 
 use crate::step_guard::{Exchange, StepGuard};
@@ -25,16 +26,7 @@ use crate::{ControlError, Controller, Pid};
 /// The HMC controller: XY-table PIDs, gyroscope PID, COG-shift PI.
 #[derive(Debug, Clone)]
 pub struct HmcController {
-    id: String,
-    lever_arm: f64,
-    angle_guard: f64,
-    hook_frame: bool,
-    cog_input: CogShiftInput,
-    xy: [Pid; 2],
-    gyro: Pid,
-    cog: Pid,
-    yaw: YawDecoupling,
-    hub: crate::HubTracking,
+    loops: HmcLoops,
     steps: StepGuard,
     seq: u64,
 }
@@ -42,6 +34,119 @@ pub struct HmcController {
 impl HmcController {
     /// Build from the `[controller]` section, stepping every `exchange_interval` \[s\].
     pub fn new(p: &ControllerParams, exchange_interval: f64) -> Result<Self, ControlError> {
+        Ok(Self { loops: HmcLoops::new(p, exchange_interval)?, steps: StepGuard::new(exchange_interval), seq: 0 })
+    }
+
+    /// Build from a whole scenario: the `[controller]` gains with every output limit clipped to the
+    /// actuator limit the plant declares (`plant.xy_table.stroke_limit`, `plant.cog_shift.stroke_limit`,
+    /// `plant.gyroscope.rate_limit`), so the controller never asks for what the plant would clamp.
+    pub fn from_scenario(s: &Scenario) -> Result<Self, ControlError> {
+        Self::new(&clipped_to_the_plant(s), s.run.exchange_interval)
+    }
+
+    /// The loop errors for a state: ([e_x^h, e_y^h] \[m\], e_φ \[rad\], e₂ \[rad\]).
+    pub fn errors(&self, state: &PlantState) -> ([f64; 2], f64, f64) {
+        self.loops.errors(state)
+    }
+
+    /// The PIDs (x, y, gyroscope, COG shift), for inspection.
+    pub fn loops(&self) -> (&[Pid; 2], &Pid, &Pid) {
+        (&self.loops.xy, &self.loops.gyro, &self.loops.cog)
+    }
+}
+
+/// The `[controller]` section of `s` with every output limit clipped to the plant's actuator limit.
+pub(crate) fn clipped_to_the_plant(s: &Scenario) -> ControllerParams {
+    let mut c = s.controller.clone();
+    c.xy_table.output_limit = c.xy_table.output_limit.min(s.plant.xy_table.stroke_limit);
+    c.xy_table_y.output_limit = c.xy_table_y.output_limit.min(s.plant.xy_table.stroke_limit);
+    c.cog_shift.output_limit = c.cog_shift.output_limit.min(s.plant.cog_shift.stroke_limit);
+    c.gyroscope.output_limit = c.gyroscope.output_limit.min(s.plant.gyroscope.rate_limit);
+    c
+}
+
+impl Controller for HmcController {
+    fn id(&self) -> &str {
+        &self.loops.id
+    }
+
+    fn reset(&mut self) {
+        self.loops.reset();
+        self.steps.reset();
+    }
+
+    fn update(&mut self, state: &PlantState, _loads: Option<&WindLoads>) -> Option<Command> {
+        // A re-delivered state: the same command; a step from the past (a plant reset): start again bumpless.
+        let Exchange::Step { dt, first, restart } = self.steps.begin(state.step) else { return self.steps.repeat() };
+        if restart {
+            self.reset();
+        }
+        let out = self.loops.step(state, dt, first, &Adjust::NONE);
+        let cmd = hmc_command(&self.loops.id, self.seq, state.step, out.xy_table, out.gyro_rate, out.cog_shift);
+        self.seq += 1;
+        self.steps.answered(state.step, &cmd);
+        Some(cmd)
+    }
+}
+
+/// The HMC's four loops and their errors, without the step bookkeeping: what [`HmcController`] and the
+/// controllers built on it ([`crate::ScheduledHmcController`]) step once per answered state.
+#[derive(Debug, Clone)]
+pub(crate) struct HmcLoops {
+    pub(crate) id: String,
+    pub(crate) lever_arm: f64,
+    pub(crate) angle_guard: f64,
+    hook_frame: bool,
+    cog_input: CogShiftInput,
+    /// Output limits of the x^h, y^h stroke references \[m\] (the PIDs').
+    pub(crate) xy_limits: [f64; 2],
+    /// Output limit of the precession-rate reference \[rad/s\] (the gyroscope PID's).
+    pub(crate) gyro_limit: f64,
+    /// Output limit of the counterweight reference \[m\] (the COG-shift PI's).
+    pub(crate) cog_limit: f64,
+    xy: [Pid; 2],
+    gyro: Pid,
+    cog: Pid,
+    yaw: YawDecoupling,
+    hub: crate::HubTracking,
+}
+
+/// What a controller built on the HMC loops changes in one step; [`Adjust::NONE`] is the HMC itself.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Adjust {
+    /// Added to the roll error e_φ \[rad\] (the scheduled HMC's soft guard).
+    pub(crate) roll_error: f64,
+    /// Added to the COG-shift error e₂ \[rad\]: the precession angle the PI drives θ to (gyroscope parking).
+    pub(crate) park: f64,
+    /// c in θ̇ = u/c: the gyroscope PID works in the moment-equivalent rate u = θ̇ c (gain scheduling) [-].
+    pub(crate) gyro_cos: f64,
+    /// Added to the x^h, y^h stroke references after their PIDs, which are bounded so that the sums stay
+    /// within the limits \[m\] (yaw compensation).
+    pub(crate) xy_offset: [f64; 2],
+    /// Added to the gyroscope PID's output u, which is bounded so that the sum stays within the limits and
+    /// the angle guard \[rad/s\] (the scheduled HMC's feed-forward).
+    pub(crate) gyro_offset: f64,
+}
+
+impl Adjust {
+    /// No change: the study's HMC.
+    pub(crate) const NONE: Self =
+        Self { roll_error: 0.0, park: 0.0, gyro_cos: 1.0, xy_offset: [0.0; 2], gyro_offset: 0.0 };
+}
+
+/// The references of one step of the loops.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct LoopOutput {
+    /// x^h, y^h stroke references \[m\] (with the hub feed-forward; not clamped to the limits).
+    pub(crate) xy_table: [f64; 2],
+    /// Precession-rate reference \[rad/s\].
+    pub(crate) gyro_rate: f64,
+    /// Counterweight reference \[m\].
+    pub(crate) cog_shift: f64,
+}
+
+impl HmcLoops {
+    pub(crate) fn new(p: &ControllerParams, exchange_interval: f64) -> Result<Self, ControlError> {
         if p.id.is_empty() || p.id.len() > 128 {
             return Err(ControlError::Parameter("controller.id must be 1..=128 characters".into()));
         }
@@ -56,43 +161,45 @@ impl HmcController {
             angle_guard: p.gyro_angle_guard,
             hook_frame: p.error_in_hook_frame,
             cog_input: p.cog_shift_input,
+            xy_limits: [p.xy_table.output_limit, p.xy_table_y.output_limit],
+            gyro_limit: p.gyroscope.output_limit,
+            cog_limit: p.cog_shift.output_limit,
             xy: [
                 Pid::new(&p.xy_table, exchange_interval).map_err(ctx("xy_table"))?,
                 Pid::new(&p.xy_table_y, exchange_interval).map_err(ctx("xy_table_y"))?,
             ],
-
             gyro: Pid::new(&p.gyroscope, exchange_interval).map_err(ctx("gyroscope"))?,
             cog: Pid::new(&p.cog_shift, exchange_interval).map_err(ctx("cog_shift"))?,
             yaw: YawDecoupling::new(p.x_yaw_decoupling_corner, p.root_lever_arm),
             hub: crate::HubTracking::new(&p.hub_tracking),
-            steps: StepGuard::new(exchange_interval),
-            seq: 0,
         })
     }
 
-    /// Build from a whole scenario: the `[controller]` gains with every output limit clipped to the
-    /// actuator limit the plant declares (`plant.xy_table.stroke_limit`, `plant.cog_shift.stroke_limit`,
-    /// `plant.gyroscope.rate_limit`), so the controller never asks for what the plant would clamp.
-    pub fn from_scenario(s: &hmc_messages::scenario::Scenario) -> Result<Self, ControlError> {
-        let mut c = s.controller.clone();
-        c.xy_table.output_limit = c.xy_table.output_limit.min(s.plant.xy_table.stroke_limit);
-        c.xy_table_y.output_limit = c.xy_table_y.output_limit.min(s.plant.xy_table.stroke_limit);
-        c.cog_shift.output_limit = c.cog_shift.output_limit.min(s.plant.cog_shift.stroke_limit);
-        c.gyroscope.output_limit = c.gyroscope.output_limit.min(s.plant.gyroscope.rate_limit);
-        Self::new(&c, s.run.exchange_interval)
+    pub(crate) fn reset(&mut self) {
+        for p in self.xy.iter_mut() {
+            p.reset();
+        }
+        self.gyro.reset();
+        self.cog.reset();
+        self.yaw.reset();
+    }
+
+    /// G → H by the measured yaw γ (the study's passive R₃ of eq. 5.5), when `error_in_hook_frame`.
+    pub(crate) fn to_hook(&self, v: [f64; 2], yaw: f64) -> [f64; 2] {
+        if self.hook_frame {
+            let (s, c) = yaw.sin_cos();
+            [c * v[0] + s * v[1], -s * v[0] + c * v[1]]
+        } else {
+            v
+        }
     }
 
     /// The loop errors for a state: ([e_x^h, e_y^h] \[m\], e_φ \[rad\], e₂ \[rad\]).
-    pub fn errors(&self, state: &PlantState) -> ([f64; 2], f64, f64) {
+    pub(crate) fn errors(&self, state: &PlantState) -> ([f64; 2], f64, f64) {
         let m = &state.measurement;
         // e₁ = p_hub − p̂_root; with a moving hub the measured root-to-hub error (`[controller.hub_tracking]`).
         let e = self.hub.error(state);
-        let exy = if self.hook_frame {
-            let (s, c) = m.blade_yaw.sin_cos();
-            [c * e[0] + s * e[1], -s * e[0] + c * e[1]]
-        } else {
-            [e[0], e[1]]
-        };
+        let exy = self.to_hook([e[0], e[1]], m.blade_yaw);
         let e2 = match self.cog_input {
             CogShiftInput::GyroAngle => -m.gyro_angle,
             // COG shifting alone (AM5/AM5.B): +shift raises the root, so the loop acts on +e₁z/ℓ.
@@ -101,54 +208,31 @@ impl HmcController {
         (exy, -e[2] / self.lever_arm, e2)
     }
 
-    /// The PIDs (x, y, gyroscope, COG shift), for inspection.
-    pub fn loops(&self) -> (&[Pid; 2], &Pid, &Pid) {
-        (&self.xy, &self.gyro, &self.cog)
-    }
-}
-
-impl Controller for HmcController {
-    fn id(&self) -> &str {
-        &self.id
-    }
-
-    fn reset(&mut self) {
-        for p in self.xy.iter_mut() {
-            p.reset();
-        }
-        self.gyro.reset();
-        self.cog.reset();
-        self.yaw.reset();
-        self.steps.reset();
-    }
-
-    fn update(&mut self, state: &PlantState, _loads: Option<&WindLoads>) -> Option<Command> {
-        // A re-delivered state: the same command; a step from the past (a plant reset): start again bumpless.
-        let Exchange::Step { dt, first, restart } = self.steps.begin(state.step) else { return self.steps.repeat() };
-        if restart {
-            self.reset();
-        }
+    /// One step of the four loops `dt` \[s\] after the last; `first`: initialise them bumpless from the
+    /// actuators' present positions and rate.
+    pub(crate) fn step(&mut self, state: &PlantState, dt: f64, first: bool, a: &Adjust) -> LoopOutput {
         let (mut exy, ephi, e2) = self.errors(state);
         let m = &state.measurement;
         exy[0] += self.yaw.update(m.blade_yaw, dt);
+        let ephi = ephi + a.roll_error;
+        let e2 = e2 + a.park;
+        let cos = a.gyro_cos;
         if first {
-            // Bumpless start from the actuators' present positions / rate.
             self.xy[0].initialise(exy[0], m.xy_strokes[0]);
             self.xy[1].initialise(exy[1], m.xy_strokes[1]);
-            self.gyro.initialise(ephi, m.gyro_rate);
+            self.gyro.initialise(ephi, m.gyro_rate * cos);
             self.cog.initialise(e2, m.cog_shift_stroke);
         }
         let inf = f64::INFINITY;
-        let mut dx = self.xy[0].update_bounded(exy[0], dt, -inf, inf);
-        let mut dy = self.xy[1].update_bounded(exy[1], dt, -inf, inf);
+        // The PIDs' bounds leave room for the offsets, so the sums stay within the limits and the anti-windup
+        // sees the limit.
+        let (l, off) = (self.xy_limits, a.xy_offset);
+        let mut dx = self.xy[0].update_bounded(exy[0], dt, -l[0] - off[0], l[0] - off[0]) + off[0];
+        let mut dy = self.xy[1].update_bounded(exy[1], dt, -l[1] - off[1], l[1] - off[1]) + off[1];
+        // Feed-forward of the measured hub motion (`[controller.hub_tracking]`), in H.
         let ff = self.hub.feedforward(state);
         if ff != [0.0; 2] {
-            let f = if self.hook_frame {
-                let (s, c) = m.blade_yaw.sin_cos();
-                [c * ff[0] + s * ff[1], -s * ff[0] + c * ff[1]]
-            } else {
-                ff
-            };
+            let f = self.to_hook(ff, m.blade_yaw);
             dx += f[0];
             dy += f[1];
         }
@@ -160,12 +244,12 @@ impl Controller for HmcController {
         } else {
             (-inf, inf)
         };
-        let rate = self.gyro.update_bounded(ephi, dt, lo, hi);
-        let shift = self.cog.update_bounded(e2, dt, -inf, inf);
-        let cmd = hmc_command(&self.id, self.seq, state.step, [dx, dy], rate, shift);
-        self.seq += 1;
-        self.steps.answered(state.step, &cmd);
-        Some(cmd)
+        let (gl, u_ff) = (self.gyro_limit, a.gyro_offset);
+        let (lo_u, hi_u) = (lo.max(-gl) * cos, hi.min(gl) * cos);
+        let u = self.gyro.update_bounded(ephi, dt, lo_u - u_ff, hi_u - u_ff) + u_ff;
+        let gyro_rate = (u / cos).clamp(-gl, gl);
+        let cog_shift = self.cog.update_bounded(e2, dt, -inf, inf);
+        LoopOutput { xy_table: [dx, dy], gyro_rate, cog_shift }
     }
 }
 

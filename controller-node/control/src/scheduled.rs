@@ -1,5 +1,6 @@
 //! The scheduled HMC (`[controller.scheduling]`, docs/STUDY.md): the study's four loops (XY-table PIDs,
-//! gyroscope PID, COG-shift PI; [`crate::HmcController`]) with five additions, each off at its zero value.
+//! gyroscope PID, COG-shift PI; [`crate::HmcController`], whose loop code steps them here too, the additions
+//! passed in as adjustments of its errors, bounds and outputs) with five additions, each off at its zero value.
 //!
 //! 1. **Gyroscope parking.** The COG-shift PI drives the precession angle to
 //!    θ_park = θ_p · sign(s) · ramp((|s| − s_0)/(s_lim − s_0)) instead of 0 (s measured counterweight stroke,
@@ -29,7 +30,7 @@
 //!    after which every further gust reaches the root unopposed. With the soft guard the loop settles
 //!    short of it, accepting k_s ℓ of root error per radian beyond θ_s, and keeps authority both ways.
 //!
-//! The recommended setting (docs/STUDY.md, `studies/controllers.toml` case `hmc-sched`): feed-forward on,
+//! The recommended setting (docs/STUDY.md, the `controllers` study, case `hmc-sched`): feed-forward on,
 //! k_γ = 0.5 capped at 0.2 m, θ_s = 40°, k_s = 0.01; parking and gain scheduling off (both tried, both worse).
 //!
 //! With every addition at zero the commands are the HMC's, bit for bit (tested).
@@ -39,32 +40,22 @@ use hmc_messages::scenario::Scenario;
 use hmc_messages::{Command, PlantState, WindLoads};
 
 use crate::filters::Tustin;
+use crate::hmc::{clipped_to_the_plant, hmc_command, Adjust, HmcLoops};
 use crate::step_guard::{Exchange, StepGuard};
-use crate::{ControlError, Controller, Pid};
+use crate::{ControlError, Controller};
 
 /// The HMC loops with gyroscope parking, gain scheduling on the gyroscope angle, yaw compensation, gyroscope
 /// feed-forward and a soft angle guard (module docs).
 #[derive(Debug, Clone)]
 pub struct ScheduledHmcController {
-    id: String,
-    lever_arm: f64,
-    angle_guard: f64,
-    hook_frame: bool,
-    gyro_limit: f64,
+    loops: HmcLoops,
     /// Rate limit of the gyroscope reference [rad/s²].
     gyro_rate_limit: f64,
-    /// Output limits of the x^h, y^h stroke references [m].
-    xy_limits: [f64; 2],
-    cog_stroke_limit: f64,
     p: SchedulingParams,
-    xy: [Pid; 2],
-    gyro: Pid,
-    cog: Pid,
     steps: StepGuard,
     seq: u64,
     park: f64,
     ff: Option<GyroFeedForward>,
-    hub: crate::HubTracking,
     loads: Option<WindLoads>,
 }
 
@@ -82,31 +73,20 @@ impl ScheduledHmcController {
     /// Build from a whole scenario: the `[controller]` loops (output limits clipped to the plant's actuator
     /// limits, as [`crate::HmcController::from_scenario`]) and `[controller.scheduling]`.
     pub fn new(s: &Scenario) -> Result<Self, ControlError> {
-        let mut c = s.controller.clone();
+        let c = clipped_to_the_plant(s);
         c.scheduling.validate().map_err(|e| ControlError::Parameter(e.to_string()))?;
-        if c.id.is_empty() || c.id.len() > 128 {
-            return Err(ControlError::Parameter("controller.id must be 1..=128 characters".into()));
-        }
-        if !(c.root_lever_arm.is_finite() && c.root_lever_arm > 0.0) {
-            return Err(ControlError::Parameter(format!("controller.root_lever_arm = {}", c.root_lever_arm)));
-        }
-        c.xy_table.output_limit = c.xy_table.output_limit.min(s.plant.xy_table.stroke_limit);
-        c.xy_table_y.output_limit = c.xy_table_y.output_limit.min(s.plant.xy_table.stroke_limit);
-        c.cog_shift.output_limit = c.cog_shift.output_limit.min(s.plant.cog_shift.stroke_limit);
-        c.gyroscope.output_limit = c.gyroscope.output_limit.min(s.plant.gyroscope.rate_limit);
-        let cog_stroke_limit = c.cog_shift.output_limit;
-        if c.scheduling.park_angle > 0.0 && !(c.scheduling.park_start < cog_stroke_limit) {
+        let h = s.run.exchange_interval;
+        let loops = HmcLoops::new(&c, h)?;
+        if c.scheduling.park_angle > 0.0 && !(c.scheduling.park_start < loops.cog_limit) {
             return Err(ControlError::Parameter(format!(
-                "controller.scheduling.park_start = {} m must be below the counterweight stroke limit {cog_stroke_limit} m",
-                c.scheduling.park_start
+                "controller.scheduling.park_start = {} m must be below the counterweight stroke limit {} m",
+                c.scheduling.park_start, loops.cog_limit
             )));
         }
-        let h = s.run.exchange_interval;
         let ff = if c.scheduling.feedforward {
             let f = &c.feedforward;
             f.validate().map_err(|e| ControlError::Parameter(e.to_string()))?;
-            let gy = &s.plant.gyroscope;
-            let nh = gy.count as f64 * gy.spin_inertia * gy.spin_speed;
+            let nh = s.plant.gyroscope.pair_momentum();
             if !(nh > 0.0) {
                 return Err(ControlError::Parameter(format!(
                     "controller.scheduling.feedforward needs gyroscopes (n H_s = {nh} N m s)"
@@ -121,29 +101,14 @@ impl ScheduledHmcController {
         } else {
             None
         };
-        let ctx =
-            |name: &'static str| move |e: ControlError| ControlError::Parameter(format!("controller.{name}: {e}"));
         Ok(Self {
-            id: c.id.clone(),
-            lever_arm: c.root_lever_arm,
-            angle_guard: c.gyro_angle_guard,
-            hook_frame: c.error_in_hook_frame,
-            gyro_limit: c.gyroscope.output_limit,
+            loops,
             gyro_rate_limit: c.gyroscope.rate_limit,
-            xy_limits: [c.xy_table.output_limit, c.xy_table_y.output_limit],
-            cog_stroke_limit,
-            xy: [
-                Pid::new(&c.xy_table, h).map_err(ctx("xy_table"))?,
-                Pid::new(&c.xy_table_y, h).map_err(ctx("xy_table_y"))?,
-            ],
-            gyro: Pid::new(&c.gyroscope, h).map_err(ctx("gyroscope"))?,
-            cog: Pid::new(&c.cog_shift, h).map_err(ctx("cog_shift"))?,
             p: c.scheduling,
             steps: StepGuard::new(h),
             seq: 0,
             park: 0.0,
             ff,
-            hub: crate::HubTracking::new(&c.hub_tracking),
             loads: None,
         })
     }
@@ -153,7 +118,8 @@ impl ScheduledHmcController {
         if self.p.park_angle <= 0.0 {
             return 0.0;
         }
-        let ramp = ((s.abs() - self.p.park_start) / (self.cog_stroke_limit - self.p.park_start)).clamp(0.0, 1.0);
+        let start = self.p.park_start;
+        let ramp = ((s.abs() - start) / (self.loops.cog_limit - start)).clamp(0.0, 1.0);
         self.p.park_angle * s.signum() * ramp
     }
 
@@ -161,29 +127,15 @@ impl ScheduledHmcController {
     pub fn last_park_angle(&self) -> f64 {
         self.park
     }
-
-    /// G → H rotation by the measured yaw (the HMC's, when `error_in_hook_frame`).
-    fn to_hook(&self, v: [f64; 2], yaw: f64) -> [f64; 2] {
-        if self.hook_frame {
-            let (s, c) = yaw.sin_cos();
-            [c * v[0] + s * v[1], -s * v[0] + c * v[1]]
-        } else {
-            v
-        }
-    }
 }
 
 impl Controller for ScheduledHmcController {
     fn id(&self) -> &str {
-        &self.id
+        &self.loops.id
     }
 
     fn reset(&mut self) {
-        for p in self.xy.iter_mut() {
-            p.reset();
-        }
-        self.gyro.reset();
-        self.cog.reset();
+        self.loops.reset();
         self.steps.reset();
         self.park = 0.0;
         self.loads = None;
@@ -208,48 +160,27 @@ impl Controller for ScheduledHmcController {
             self.reset();
         }
         let m = &state.measurement;
-        // e₁ = p_hub − p̂_root; with a moving hub the measured root-to-hub error (`[controller.hub_tracking]`).
-        let e = self.hub.error(state);
-        let exy = self.to_hook([e[0], e[1]], m.blade_yaw);
-        let mut ephi = -e[2] / self.lever_arm;
-        if self.p.soft_guard_angle > 0.0 {
+        let guard = self.loops.angle_guard;
+        // 5. Soft guard: beyond θ_s the roll error accepts k_s (|θ| − θ_s) of root error per radian.
+        let roll_error = if self.p.soft_guard_angle > 0.0 {
             let beyond = (m.gyro_angle.abs() - self.p.soft_guard_angle).max(0.0);
-            ephi -= self.p.soft_guard_gain * m.gyro_angle.signum() * beyond;
-        }
+            -(self.p.soft_guard_gain * m.gyro_angle.signum() * beyond)
+        } else {
+            0.0
+        };
+        // 1. Parking: the COG-shift PI drives θ to θ_park.
         self.park = self.park_angle(m.cog_shift_stroke);
-        let e2 = self.park - m.gyro_angle;
-        // Gain scheduling: the PID works in moment-equivalent rate u = θ̇ cos θ.
+        // 2. Gain scheduling: the gyroscope PID works in moment-equivalent rate u = θ̇ cos θ.
         let cos = if self.p.gyro_min_cos > 0.0 { m.gyro_angle.cos().max(self.p.gyro_min_cos) } else { 1.0 };
-        if first {
-            self.xy[0].initialise(exy[0], m.xy_strokes[0]);
-            self.xy[1].initialise(exy[1], m.xy_strokes[1]);
-            self.gyro.initialise(ephi, m.gyro_rate * cos);
-            self.cog.initialise(e2, m.cog_shift_stroke);
-        }
-        let inf = f64::INFINITY;
-        // Yaw compensation: the root's displacement and velocity by the yaw, −ℓ (sin γ, ·) in G, into H.
+        // 3. Yaw compensation: the root's displacement and velocity by the yaw, −ℓ (sin γ, ·) in G, into H.
         let (sg, cg) = m.blade_yaw.sin_cos();
-        let mut yaw_g = -self.lever_arm * (self.p.yaw_gain * sg + self.p.yaw_rate_gain * m.blade_yaw_rate * cg);
+        let lever = self.loops.lever_arm;
+        let mut yaw_g = -lever * (self.p.yaw_gain * sg + self.p.yaw_rate_gain * m.blade_yaw_rate * cg);
         if self.p.yaw_limit > 0.0 {
             yaw_g = yaw_g.clamp(-self.p.yaw_limit, self.p.yaw_limit);
         }
-        let yaw_ff = self.to_hook([yaw_g, 0.0], m.blade_yaw);
-        // The PIDs' bounds leave room for the compensation, so the sums stay within the stroke limits and the
-        // anti-windup sees the limit.
-        let l = self.xy_limits;
-        let dx = self.xy[0].update_bounded(exy[0], dt, -l[0] - yaw_ff[0], l[0] - yaw_ff[0]) + yaw_ff[0];
-        let dy = self.xy[1].update_bounded(exy[1], dt, -l[1] - yaw_ff[1], l[1] - yaw_ff[1]) + yaw_ff[1];
-        // Feed-forward of the measured hub motion (`[controller.hub_tracking]`, 0 when off), in H.
-        let hub_ff = self.to_hook(self.hub.feedforward(state), m.blade_yaw);
-        let (dx, dy) = (dx + hub_ff[0], dy + hub_ff[1]);
-        let (lo, hi) = if m.gyro_angle >= self.angle_guard {
-            (-inf, 0.0)
-        } else if m.gyro_angle <= -self.angle_guard {
-            (0.0, inf)
-        } else {
-            (-inf, inf)
-        };
-        // Feed-forward (moment-equivalent rate) from the loads of this or the previous step (as
+        let yaw_ff = self.loops.to_hook([yaw_g, 0.0], m.blade_yaw);
+        // 4. Feed-forward (moment-equivalent rate) from the loads of this or the previous step (as
         // FeedForwardController: older loads are stale and ignored).
         let loads = self.loads.as_ref().filter(|l| l.step <= state.step && l.step + 1 >= state.step);
         let u_ff = match (self.ff.as_mut(), loads) {
@@ -260,28 +191,22 @@ impl Controller for ScheduledHmcController {
             }
             _ => 0.0,
         };
-        let (lo_u, hi_u) = ((lo.max(-self.gyro_limit)) * cos, (hi.min(self.gyro_limit)) * cos);
-        let u = self.gyro.update_bounded(ephi, dt, lo_u - u_ff, hi_u - u_ff) + u_ff;
-        let mut rate = (u / cos).clamp(-self.gyro_limit, self.gyro_limit);
+        let adjust = Adjust { roll_error, park: self.park, gyro_cos: cos, xy_offset: yaw_ff, gyro_offset: u_ff };
+        let out = self.loops.step(state, dt, first, &adjust);
+        let mut rate = out.gyro_rate;
         if u_ff != 0.0 {
             // The sum keeps the gyroscope loop's rate limit (the PID limits only its own part).
             if let Some(prev) = self.steps.last_command() {
                 let dr = self.gyro_rate_limit * dt;
                 rate = rate.clamp(prev.gyro_rate - dr, prev.gyro_rate + dr);
             }
-            if (m.gyro_angle >= self.angle_guard && rate > 0.0) || (m.gyro_angle <= -self.angle_guard && rate < 0.0) {
+            if (m.gyro_angle >= guard && rate > 0.0) || (m.gyro_angle <= -guard && rate < 0.0) {
                 rate = 0.0;
             }
         }
-        let shift = self.cog.update_bounded(e2, dt, -inf, inf);
-        let cmd = crate::hmc::hmc_command(
-            &self.id,
-            self.seq,
-            state.step,
-            [dx.clamp(-l[0], l[0]), dy.clamp(-l[1], l[1])],
-            rate,
-            shift,
-        );
+        let l = self.loops.xy_limits;
+        let xy = [out.xy_table[0].clamp(-l[0], l[0]), out.xy_table[1].clamp(-l[1], l[1])];
+        let cmd = hmc_command(&self.loops.id, self.seq, state.step, xy, rate, out.cog_shift);
         self.seq += 1;
         self.steps.answered(state.step, &cmd);
         Some(cmd)
