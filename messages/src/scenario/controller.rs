@@ -492,7 +492,7 @@ impl FeedForwardParams {
 /// - **Gyroscope feed-forward** (`feedforward`): the gyroscope share of `[controller.feedforward]`.
 /// - **Soft angle guard** (`soft_guard_angle`, `soft_guard_gain`): see the fields.
 ///
-/// Recommended (docs/STUDY.md, studies/controllers.toml case `hmc-sched`, max radial error −34 % against the
+/// Recommended (docs/STUDY.md, the `controllers` study case `hmc-sched`, max radial error −34 % against the
 /// retuned PIDs over 5 seeds at U = 15 m/s): `enabled = true`, `feedforward = true`, `yaw_gain = 0.5`,
 /// `yaw_limit = 0.2`,
 /// `soft_guard_angle = 0.698` (40°), `soft_guard_gain = 0.01`; parking and gain scheduling stay 0 (tried, worse).

@@ -2,7 +2,7 @@
 //!
 //! What the study (van der Bend 2023, chapter 5) did by hand in Simulink: the baseline-vs-HMC comparison of
 //! table 5.2, the sensitivity cases S1–S7 of table 5.3 and the single-method comparison of tables 4.5/4.6 —
-//! here each a study file (`studies/*.toml`, also built in), run with `hmc study NAME`:
+//! here each a study file (`recordings/studies/files/*.toml`, compiled in), run with `hmc study NAME`:
 //!
 //! - every (case, seed) is an independent run — in-process ([`runners::InProcess`], default) or the full
 //!   co-simulation ([`runners::CoSim`], `--cosim`) — spread over worker threads, with a progress bar;
@@ -40,25 +40,26 @@ pub use hmc_mcap::kpi::{KpiRow, Kpis};
 pub use report::{CaseSummary, CheckOutcome};
 pub use spec::{Plan, PlanOptions, StudySpec};
 
-/// The built-in studies: name and study-file text (the same files as `studies/*.toml`).
-pub const BUILTIN: [(&str, &str); 11] = [
-    ("reference", include_str!("../../../studies/reference.toml")),
-    ("S1", include_str!("../../../studies/S1.toml")),
-    ("S2", include_str!("../../../studies/S2.toml")),
-    ("S3", include_str!("../../../studies/S3.toml")),
-    ("S4", include_str!("../../../studies/S4.toml")),
-    ("S5", include_str!("../../../studies/S5.toml")),
-    ("S6", include_str!("../../../studies/S6.toml")),
-    ("S7", include_str!("../../../studies/S7.toml")),
-    ("single-methods", include_str!("../../../studies/single-methods.toml")),
-    ("controllers", include_str!("../../../studies/controllers.toml")),
-    ("workability", include_str!("../../../studies/workability.toml")),
+/// The built-in studies: name and study-file text (`recordings/studies/files/*.toml`, compiled in).
+pub const BUILTIN: [(&str, &str); 12] = [
+    ("reference", include_str!("../files/reference.toml")),
+    ("S1", include_str!("../files/S1.toml")),
+    ("S2", include_str!("../files/S2.toml")),
+    ("S3", include_str!("../files/S3.toml")),
+    ("S4", include_str!("../files/S4.toml")),
+    ("S5", include_str!("../files/S5.toml")),
+    ("S6", include_str!("../files/S6.toml")),
+    ("S7", include_str!("../files/S7.toml")),
+    ("single-methods", include_str!("../files/single-methods.toml")),
+    ("controllers", include_str!("../files/controllers.toml")),
+    ("workability", include_str!("../files/workability.toml")),
+    ("hub", include_str!("../files/hub.toml")),
 ];
 
 /// Arguments of `hmc study`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct StudyArgs {
-    /// A built-in study (`reference`, `S1` … `S7`, `single-methods`, `controllers`, `workability`; see `--list`) or a study
+    /// A built-in study (`reference`, `S1` … `S7`, `single-methods`, `controllers`, `workability`, `hub`; see `--list`) or a study
     /// file (TOML: base scenario, cases or sweep, seeds; see docs/STUDY.md).
     #[arg(required_unless_present_any = ["list", "design_ff"])]
     pub study: Option<String>,

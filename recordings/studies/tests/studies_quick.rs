@@ -1,6 +1,6 @@
 //! Every built-in study in its reduced form (`--quick`: short runs, one seed, fewer cases), in-process on the
 //! real plant, wind and controller, asserting the trend the study reports where one is expected (the
-//! `[[expect]]` entries of `studies/*.toml`). CI budget: each study is a few runs of 160 s simulated time.
+//! `[[expect]]` entries of `recordings/studies/files/*.toml`). CI budget: each study is a few runs of 160 s simulated time.
 
 use hmc_studies::{load_study, run_study, PlanOptions, StudyArgs, StudyOutcome, BUILTIN};
 
@@ -59,7 +59,12 @@ fn every_builtin_study_expands_to_the_cases_of_table_5_3() {
         ("single-methods", 15),
         ("controllers", 4),
     ];
-    assert_eq!(expected.len() + 1, BUILTIN.len());
+    assert_eq!(expected.len() + 2, BUILTIN.len());
+    // hub (issue #20): 5 cases (baseline, the HMC aiming at the nominal hub, tracking it), seeds 1 and 2.
+    let (spec, dir) = load_study("hub").unwrap();
+    let plan = spec.plan(dir.as_deref(), &PlanOptions::default()).unwrap();
+    assert_eq!((plan.cases.len(), plan.runs.len()), (5, 10));
+    assert!(plan.runs.iter().all(|r| r.scenario.run.duration == 600.0 && r.warmup == 400.0));
     // workability (issue #18): 3 controllers × 8 speeds × 3 directions, 10 seeds, 300 s with 100 s dropped;
     // quick: 3 × 2 speeds × 1 direction × 2 seeds.
     let (spec, dir) = load_study("workability").unwrap();
@@ -88,7 +93,7 @@ fn every_builtin_study_expands_to_the_cases_of_table_5_3() {
 #[test]
 fn reference_hmc_reduces_the_root_errors() {
     // The study's finding (≥ 85 % radial, ≥ 96 % axial reduction of the maxima, the `[[expect]]` of
-    // studies/reference.toml) is met for the axial error (97.6 % over 5 seeds) but not the radial one (76.3 %)
+    // files/reference.toml) is met for the axial error (97.6 % over 5 seeds) but not the radial one (76.3 %)
     // on the corrected plant — docs/controller-design.md §7 shows why (the precessed pair's −ω × h limits the
     // gyroscopes to 20°). What must hold in the quick form (160 s, 100 s window: −59 %): the HMC more than
     // halves the maximum radial error and uses its actuators, the baseline none.
@@ -141,7 +146,7 @@ fn s7_static_pitch_changes_the_root_error() {
 #[test]
 fn single_methods_in_the_study_s_planes_cut_the_error_as_tables_4_5_and_4_6() {
     // The quick form runs the XY-plane baseline and XY table, the YZ-plane baseline and the unsaturated
-    // gyroscopes (studies/single-methods.toml); its `[[expect]]` asks ≥ 60 % less max radial error from each
+    // gyroscopes (files/single-methods.toml); its `[[expect]]` asks ≥ 60 % less max radial error from each
     // method (the study: 88 % and 92 %). Here also: the planar runs keep their out-of-plane motion at rest, so
     // the XY plane has (almost) no axial error from roll and the YZ plane's XY table strokes stay 0.
     let o = quick("single-methods");
@@ -157,7 +162,7 @@ fn the_feed_forward_and_the_scheduled_hmc_stay_within_ten_percent_of_the_pids() 
     // Before issue #13 the feed-forward took ≥ 10 % off the RMS radial error and the scheduled HMC off the RMS
     // and the maximum. On the corrected plant the precessed pair's −ω × h forces a 20° gyroscope guard
     // (docs/controller-design.md §7): the gyroscopes barely precess, the additions have little to act on, and
-    // studies/controllers.toml now expects each within 10 % of the PIDs (quick form: −6 %, −2 %, −3 %). `quick`
+    // files/controllers.toml now expects each within 10 % of the PIDs (quick form: −6 %, −2 %, −3 %). `quick`
     // asserts those checks; here also that the scheduled HMC stays within the actuators' limits where the PIDs
     // do: XY force ≤ 100 kN.
     let o = quick("controllers");
