@@ -94,14 +94,20 @@ pub async fn dispatch(cmd: Cmd) -> Result<ExitCode> {
             hmc_bus::init_tracing(&a.common.log);
             crate::in_process::sim_server(a).await
         }
-        Cmd::WindNode(a) => hmc_wind_node::run(a).await,
-        Cmd::ControllerNode(a) => hmc_controller_node::run(a).await,
+        Cmd::WindNode(a) => {
+            hmc_bus::init_tracing(&a.common.log);
+            hmc_wind_node::run(a).await
+        }
+        Cmd::ControllerNode(a) => {
+            hmc_bus::init_tracing(&a.common.log);
+            hmc_controller_node::run(a).await
+        }
         Cmd::Recorder(a) => {
             hmc_bus::init_tracing(&a.record.common.log);
             hmc_live_bridge::recorder(a.record, a.live).await
         }
         Cmd::Replay(a) => {
-            hmc_bus::init_tracing("info");
+            hmc_bus::init_tracing(&a.log);
             hmc_recordings::replay(a).await
         }
         Cmd::Resim(a) => {

@@ -37,7 +37,6 @@ pub struct ControllerNodeArgs {
 
 /// Run the controller node until the run ends or the process is signalled.
 pub async fn run(args: ControllerNodeArgs) -> Result<()> {
-    hmc_bus::init_tracing(&args.common.log);
     let scenario = args.common.scenario()?;
     let topics = args.common.topics(&scenario);
     let mut controller = match from_scenario(&scenario) {

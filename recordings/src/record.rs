@@ -117,7 +117,6 @@ pub fn run_id(topics: &Topics) -> String {
 /// `hmc recorder`: record until Ctrl-C / SIGTERM, or until sim/status reports a terminal state (then after
 /// `--drain`). Always closes the file properly (summary and footer) on these paths.
 pub async fn record(args: RecordArgs) -> Result<()> {
-    hmc_bus::init_tracing(&args.common.log);
     record_with(args, None).await
 }
 

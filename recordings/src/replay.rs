@@ -145,7 +145,6 @@ pub fn replay_prefix(args: &ZenohArgs, orig_prefix: &str) -> Topics {
 
 /// `hmc replay`.
 pub async fn replay(args: ReplayArgs) -> Result<()> {
-    hmc_bus::init_tracing(&args.log);
     let s = replay_run(args).await?;
     println!(
         "replayed {} messages under {} in {:.3} s (timeline span {:.3} s)",

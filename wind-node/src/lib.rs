@@ -199,7 +199,6 @@ impl WindNode {
 
 /// Run the wind node until the run ends or the process is signalled.
 pub async fn run(args: WindNodeArgs) -> Result<()> {
-    hmc_bus::init_tracing(&args.common.log);
     let scenario = args.common.scenario()?;
     let topics = args.common.topics(&scenario);
     let mut wind = WindNode::from_scenario(&scenario)?;

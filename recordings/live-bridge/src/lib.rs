@@ -190,7 +190,6 @@ impl RunningBridge {
 
 /// `hmc bridge`: serve the run until Ctrl-C / SIGTERM (or the end of the run with `--exit-with-run`).
 pub async fn run(args: BridgeArgs) -> Result<()> {
-    hmc_bus::init_tracing(&args.common.log);
     let bridge = start(args).await?;
     let stop = bridge.stop.clone();
     let signal = tokio::spawn(async move {
