@@ -167,7 +167,10 @@ async fn lockstep_with_wait_survives_hung_and_restarted_nodes() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn lockstep_recorder_loss_never_stops_the_run() {
     let started = Instant::now();
-    let mut run = Run::start("ls-rec", sets("lockstep", 60.0, &[]));
+    // Long enough that the run is still stepping after the hang, the flushes and the kill at any speed: the
+    // waits below take ≥ 3.4 s, and an idle machine steps lockstep at ≈ 2,600 exchanges/s (60 s of it were
+    // over before the kill; 150 s is 15,000 exchanges, enough up to ≈ 5,000 exchanges/s).
+    let mut run = Run::start("ls-rec", sets("lockstep", 150.0, &[]));
     let session = run.net.session().await;
     let w = Watch::new(&session, &run.net.topics()).await;
     assert!(poll(Duration::from_secs(40), || w.count() > 300), "lockstep stepping\n{}", run.logs());

@@ -574,9 +574,14 @@ pub fn contradiction(st: &hmc_messages::Status) -> Option<String> {
         .then(|| format!("\"finished\" at t = {:.3} s (step {}) of a {:.3} s run", st.sim_time, st.step, st.duration))
 }
 
+/// How often [`scenario_from_server`] asks again while nobody answers \[ms\].
+pub const SCENARIO_RETRY_MS: u64 = 100;
+
 /// Ask sim-server for the scenario in force (`sim/control` `get_scenario`); `None` when nobody answers within
-/// `timeout`. A reply whose scenario does not parse is warned about (naming `who`, whose own arguments are
-/// then used) and skipped. Used by the recorder and the live bridge.
+/// `timeout`. A query that no queryable matches ends at once (sim-server not up yet, as when the launcher
+/// starts every node together), so it is asked again every [`SCENARIO_RETRY_MS`] until the timeout. A reply
+/// whose scenario does not parse is warned about once, naming `who`, and `None` is returned (`who` then
+/// uses its own arguments). Used by the recorder and the live bridge.
 pub async fn scenario_from_server(
     session: &zenoh::Session,
     topics: &Topics,
@@ -584,21 +589,31 @@ pub async fn scenario_from_server(
     who: &str,
 ) -> Option<Scenario> {
     let request = hmc_messages::encode(&hmc_messages::ControlRequest::GetScenario);
-    let replies = session.get(topics.control()).payload(request).timeout(timeout).await.ok()?;
     let deadline = tokio::time::Instant::now() + timeout;
-    while let Ok(Ok(reply)) = tokio::time::timeout_at(deadline, replies.recv_async()).await {
-        let Ok(sample) = reply.result() else { continue };
-        let Ok(r) = hmc_messages::decode::<hmc_messages::ControlReply>(&sample.payload().to_bytes()) else {
-            continue;
-        };
-        if let Some(v) = r.scenario {
-            match serde_json::from_value::<Scenario>(v) {
-                Ok(s) => return Some(s),
-                Err(e) => tracing::warn!("sim-server's scenario does not parse ({e}); using the {who}'s arguments"),
+    loop {
+        let left = deadline.saturating_duration_since(tokio::time::Instant::now());
+        let replies = session.get(topics.control()).payload(request.clone()).timeout(left).await.ok()?;
+        while let Ok(Ok(reply)) = tokio::time::timeout_at(deadline, replies.recv_async()).await {
+            let Ok(sample) = reply.result() else { continue };
+            let Ok(r) = hmc_messages::decode::<hmc_messages::ControlReply>(&sample.payload().to_bytes()) else {
+                continue;
+            };
+            if let Some(v) = r.scenario {
+                match serde_json::from_value::<Scenario>(v) {
+                    Ok(s) => return Some(s),
+                    Err(e) => {
+                        tracing::warn!("sim-server's scenario does not parse ({e}); using the {who}'s arguments");
+                        return None;
+                    }
+                }
             }
         }
+        let retry = tokio::time::Instant::now() + Duration::from_millis(SCENARIO_RETRY_MS);
+        if retry >= deadline {
+            return None;
+        }
+        tokio::time::sleep_until(retry).await;
     }
-    None
 }
 
 /// Wait until the run ends, or until `shutdown_signal`. Nodes use it to exit with the run.
