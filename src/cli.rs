@@ -38,7 +38,7 @@ pub enum Cmd {
     /// KPI report of a recording (table like the study's table 5.2, figures).
     Report(hmc_recordings::ReportArgs),
     /// Linear controller design toolkit (margins, bandwidths of the study's 1-DOF models).
-    Design(hmc_controller_node::design::DesignArgs),
+    Design(hmc_studies::design_command::DesignArgs),
     /// Studies: the study's comparison and sensitivity sweeps over scenarios and seeds (see docs/STUDY.md).
     Study(hmc_studies::StudyArgs),
     /// Live bridge: serve the run's topics to Foxglove over WebSocket on 127.0.0.1 (see docs/live-view.md).
@@ -120,7 +120,7 @@ pub async fn dispatch(cmd: Cmd) -> Result<ExitCode> {
         }
         Cmd::Info(a) => hmc_recordings::info(a).map(|_| ()),
         Cmd::Report(a) => hmc_recordings::report(a).map(|_| ()),
-        Cmd::Design(a) => hmc_controller_node::design::run_design(&a),
+        Cmd::Design(a) => hmc_studies::design_command::run_design(&a),
         Cmd::Study(a) => hmc_studies::run(a),
         Cmd::Bridge(a) => {
             hmc_bus::init_tracing(&a.common.log);

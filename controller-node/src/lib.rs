@@ -1,4 +1,4 @@
-//! # hmc-controller-node — an hmc-control controller on the bus, and the `hmc design` CLI
+//! # hmc-controller-node — an hmc-control controller on the bus
 //!
 //! [`run`] subscribes `plant/state`, answers every accepted state with one `controller/command` for the same
 //! step, declares liveliness `alive/controller-node`, publishes `node/controller-node/status` at 1 Hz, answers
@@ -8,9 +8,9 @@
 //! With `controller.kind = "fmu"` the controller is an FMI 2.0 or 3.0 co-simulation FMU ([`fmu`], docs/fmi.md), stepped
 //! on a thread of its own with a time bound; its counted faults appear in the node status (`faults`).
 //!
-//! [`design::run_design`] is the `hmc design` subcommand (linear design toolkit of `hmc_control::design`).
+//! (`hmc design`, the linear design toolkit on the command line, is `hmc_studies::design_command`: offline
+//! tooling with plots, not part of the real-time node.)
 
-pub mod design;
 pub mod fmu;
 
 /// The controller library, re-exported for the root package's integration tests and for users.

@@ -242,14 +242,14 @@ fn main() -> anyhow::Result<()> {
             names.iter().position(|n| n.starts_with(key)).ok_or_else(|| anyhow::anyhow!("no {key} in {names:?}"))
         };
         let out =
-            |key: &str| -> anyhow::Result<DVector<f64>> { Ok(lin.c.row(find(&lin.output_names, key)?).transpose()) };
+            |key: &str| -> anyhow::Result<DVector<f64>> { Ok(lin.ss.c.row(find(&lin.ss.outputs, key)?).transpose()) };
         let (sg, cg) = obs.measurement.blade_yaw.sin_cos();
         let (rx, ry, rz, ga) = (out("root x")?, out("root y")?, out("root z")?, out("gyro.angle")?);
         let all = [
             Loop {
                 name: "x",
                 row: -(&rx * cg + &ry * sg),
-                input: find(&lin.input_names, "xy_table[0]")?,
+                input: find(&lin.ss.inputs, "xy_table[0]")?,
                 pid: c.xy_table.clone(),
                 notches: notches.clone(),
                 hp: None,
@@ -257,7 +257,7 @@ fn main() -> anyhow::Result<()> {
             Loop {
                 name: "y",
                 row: -(&ry * cg - &rx * sg),
-                input: find(&lin.input_names, "xy_table[1]")?,
+                input: find(&lin.ss.inputs, "xy_table[1]")?,
                 pid: c.xy_table_y.clone(),
                 notches: vec![],
                 hp: None,
@@ -265,7 +265,7 @@ fn main() -> anyhow::Result<()> {
             Loop {
                 name: "gyro",
                 row: &rz / c.root_lever_arm,
-                input: find(&lin.input_names, "gyro_rate")?,
+                input: find(&lin.ss.inputs, "gyro_rate")?,
                 pid: c.gyroscope.clone(),
                 notches: vec![],
                 hp: None,
@@ -273,7 +273,7 @@ fn main() -> anyhow::Result<()> {
             Loop {
                 name: "cog",
                 row: -ga,
-                input: find(&lin.input_names, "cog_shift")?,
+                input: find(&lin.ss.inputs, "cog_shift")?,
                 pid: c.cog_shift.clone(),
                 notches: vec![],
                 hp: None,
@@ -292,7 +292,7 @@ fn main() -> anyhow::Result<()> {
             Loop {
                 name: "yawrate",
                 row: out("blade yaw rate")?,
-                input: find(&lin.input_names, "xy_table[0]")?,
+                input: find(&lin.ss.inputs, "xy_table[0]")?,
                 pid: pure(yawrate_gain),
                 notches: vec![],
                 hp: None,
@@ -300,7 +300,7 @@ fn main() -> anyhow::Result<()> {
             Loop {
                 name: "yaw",
                 row: out("blade yaw [")?,
-                input: find(&lin.input_names, "xy_table[0]")?,
+                input: find(&lin.ss.inputs, "xy_table[0]")?,
                 pid: pure(yaw_gain),
                 notches: vec![],
                 hp: None,
@@ -309,13 +309,13 @@ fn main() -> anyhow::Result<()> {
         let mut chosen: Vec<&Loop> = all.iter().filter(|l| loop_names.iter().any(|n| n == l.name)).collect();
         let mut sl = Vec::new();
         for (name, gain, input) in &state_loops {
-            let i = find(&lin.state_names, name)?;
-            let mut row = DVector::zeros(lin.a.nrows());
+            let i = find(&lin.ss.states, name)?;
+            let mut row = DVector::zeros(lin.ss.a.nrows());
             row[i] = 1.0;
             sl.push(Loop {
                 name: "state",
                 row,
-                input: find(&lin.input_names, input)?,
+                input: find(&lin.ss.inputs, input)?,
                 pid: pure(*gain),
                 notches: vec![],
                 hp: None,
@@ -332,7 +332,7 @@ fn main() -> anyhow::Result<()> {
         let yawhp = Loop {
             name: "yawhp",
             row: out("blade yaw [")?,
-            input: find(&lin.input_names, "xy_table[0]")?,
+            input: find(&lin.ss.inputs, "xy_table[0]")?,
             pid: c.xy_table.clone(),
             notches: notches.clone(),
             hp: Some((yaw_hp.0, yaw_hp.1)),
@@ -344,7 +344,7 @@ fn main() -> anyhow::Result<()> {
         let yawn = Loop {
             name: "yawnotch",
             row: out("blade yaw [")?,
-            input: find(&lin.input_names, "xy_table[0]")?,
+            input: find(&lin.ss.inputs, "xy_table[0]")?,
             pid: c.xy_table.clone(),
             notches: yaw_notch.clone(),
             hp: Some((1e-6, -c.root_lever_arm)),
@@ -352,7 +352,7 @@ fn main() -> anyhow::Result<()> {
         let yawall = Loop {
             name: "yawall",
             row: out("blade yaw [")?,
-            input: find(&lin.input_names, "xy_table[0]")?,
+            input: find(&lin.ss.inputs, "xy_table[0]")?,
             pid: c.xy_table.clone(),
             notches: vec![],
             hp: Some((1e-6, c.root_lever_arm)),
@@ -361,7 +361,7 @@ fn main() -> anyhow::Result<()> {
             chosen.push(&yawn);
             chosen.push(&yawall);
         }
-        let acl = close(&lin.a, &lin.b, &chosen);
+        let acl = close(&lin.ss.a, &lin.ss.b, &chosen);
         let mut ev: Vec<Complex<f64>> = acl.complex_eigenvalues().iter().copied().filter(|e| e.im >= 0.0).collect();
         let zeta = |e: &Complex<f64>| if e.norm() > 0.0 { -e.re / e.norm() } else { 1.0 };
         ev.sort_by(|a, b| zeta(a).total_cmp(&zeta(b)));
@@ -388,31 +388,29 @@ fn main() -> anyhow::Result<()> {
                     let nv = v.norm();
                     v /= Complex::new(nv, 0.0);
                 }
-                let nd = lin.state_names.iter().take_while(|s| !s.contains(".v")).count();
+                let nd = lin.ss.states.iter().take_while(|s| !s.contains(".v")).count();
                 let big = (0..nd).map(|i| v[i].norm()).fold(0.0, f64::max);
                 let mut idx: Vec<usize> = (0..nd).collect();
                 idx.sort_by(|a, b| v[*b].norm().total_cmp(&v[*a].norm()));
                 let line: Vec<String> = idx
                     .iter()
                     .take(14)
-                    .map(|&i| {
-                        format!("{} {:.2}∠{:.0}°", lin.state_names[i], v[i].norm() / big, v[i].arg().to_degrees())
-                    })
+                    .map(|&i| format!("{} {:.2}∠{:.0}°", lin.ss.states[i], v[i].norm() / big, v[i].arg().to_degrees()))
                     .collect();
                 println!("      shape: {}", line.join(", "));
-                let na = lin.state_names.len();
+                let na = lin.ss.states.len();
                 let acts: Vec<String> =
-                    (2 * nd..na).map(|i| format!("{} {:.2e}", lin.state_names[i], v[i].norm() / big)).collect();
+                    (2 * nd..na).map(|i| format!("{} {:.2e}", lin.ss.states[i], v[i].norm() / big)).collect();
                 println!("      actuators (per unit of the largest displacement): {}", acts.join(", "));
             }
         }
         // Open loop `open` with the others closed.
         if let Some(l) = all.iter().find(|l| l.name == open) {
             let others: Vec<&Loop> = chosen.iter().copied().filter(|o| o.name != open).collect();
-            let ao = close(&lin.a, &lin.b, &others);
+            let ao = close(&lin.ss.a, &lin.ss.b, &others);
             let n = ao.nrows();
             let mut bo = DVector::zeros(n);
-            bo.rows_mut(0, lin.b.nrows()).copy_from(&lin.b.column(l.input));
+            bo.rows_mut(0, lin.ss.b.nrows()).copy_from(&lin.ss.b.column(l.input));
             let mut eo = DVector::zeros(n);
             eo.rows_mut(0, l.row.len()).copy_from(&l.row);
             let g = |w: f64| -> Complex<f64> {

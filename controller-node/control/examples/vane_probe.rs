@@ -120,7 +120,7 @@ fn main() -> anyhow::Result<()> {
             names.iter().position(|n| n.starts_with(key)).ok_or_else(|| anyhow::anyhow!("no {key} in {names:?}"))
         };
         let row =
-            |key: &str| -> anyhow::Result<DVector<f64>> { Ok(lin.c.row(find(&lin.output_names, key)?).transpose()) };
+            |key: &str| -> anyhow::Result<DVector<f64>> { Ok(lin.ss.c.row(find(&lin.ss.outputs, key)?).transpose()) };
         let (sg, cg) = obs.measurement.blade_yaw.sin_cos();
         // y such that the PID's input is e = −y: σ·(root − hub)_x^h/ℓ, or σ·γ.
         let y = if measure == "root" {
@@ -128,14 +128,14 @@ fn main() -> anyhow::Result<()> {
         } else {
             row("blade yaw [")? * sigma
         };
-        let input = find(&lin.input_names, "wind_vane_angle")?;
-        let n = lin.a.nrows();
+        let input = find(&lin.ss.inputs, "wind_vane_angle")?;
+        let n = lin.ss.a.nrows();
         let ss = StateSpace {
-            a: lin.a.clone(),
-            b: DMatrix::from_column_slice(n, 1, lin.b.column(input).as_slice()),
+            a: lin.ss.a.clone(),
+            b: DMatrix::from_column_slice(n, 1, lin.ss.b.column(input).as_slice()),
             c: DMatrix::from_row_slice(1, n, y.as_slice()),
             d: DMatrix::zeros(1, 1),
-            states: lin.state_names.clone(),
+            states: lin.ss.states.clone(),
             inputs: vec!["wind_vane_angle ref [rad]".into()],
             outputs: vec![format!("{measure} [rad]")],
         };

@@ -69,6 +69,12 @@ pub enum ControlError {
     Numeric(String),
 }
 
+impl From<hmc_linear::LinearError> for ControlError {
+    fn from(e: hmc_linear::LinearError) -> Self {
+        Self::Numeric(e.0)
+    }
+}
+
 /// What every controller implements.
 pub trait Controller: Send {
     /// Controller identity (goes into `Command.controller_id`).

@@ -22,6 +22,9 @@ use nalgebra::Complex;
 
 use crate::ControlError;
 
+/// The continuous PID response C(jω) (the linear-systems crate's, so the design toolkit and [`Pid`] agree).
+pub use hmc_linear::pid_response;
+
 /// The three terms of the last update, before limiting [output unit].
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct PidTerms {
@@ -220,21 +223,6 @@ impl Pid {
         }
         c
     }
-}
-
-/// Continuous PID response K_p (1 + 1/(T_i jω) + T_d jω/(1 + T_d jω/N)); T_i = 0 or T_d = 0 drop the term,
-/// N = ∞ gives the ideal derivative of study eq. 3.90.
-pub fn pid_response(kp: f64, ti: f64, td: f64, n: f64, omega: f64) -> Complex<f64> {
-    let s = Complex::new(0.0, omega);
-    let one = Complex::new(1.0, 0.0);
-    let mut c = one;
-    if ti > 0.0 {
-        c += one / (s * ti);
-    }
-    if td > 0.0 {
-        c += if n.is_finite() { s * td / (one + s * (td / n)) } else { s * td };
-    }
-    c * kp
 }
 
 #[cfg(test)]

@@ -1,5 +1,5 @@
-//! Feed-forward design from the 6-DOF linearisation (`hmc_plant::linearise`) with the design toolkit
-//! (`hmc_control::design::StateSpace`).
+//! Feed-forward design from the 6-DOF linearisation (`hmc_plant::linearise`), analysed as the one
+//! state-space type (`hmc_linear::StateSpace`) its `LinearModel` carries.
 //!
 //! The feed-forward controller (`hmc_control::FeedForwardController`) models the actuators' roll moments
 //! in closed form: the COG counterweight at s carries −s M_cw2 g, the gyroscopes n H_s θ̇. The linearised
@@ -15,7 +15,6 @@
 //! defaults to 0: see its doc comment).
 
 use anyhow::{anyhow, Context, Result};
-use hmc_control::design::StateSpace;
 use hmc_messages::scenario::Scenario;
 
 /// The feed-forward gains derived from the linearisation.
@@ -41,19 +40,11 @@ fn index(names: &[String], starts: &str) -> Result<usize> {
 pub fn feedforward_design(s: &Scenario) -> Result<FeedForwardDesign> {
     let model = hmc_plant::PlantModel::new(s).map_err(|e| anyhow!("plant: {e}"))?;
     let lin = hmc_plant::linearise::linearise(&model, &model.initial_state());
-    let ss = StateSpace {
-        a: lin.a.clone(),
-        b: lin.b.clone(),
-        c: lin.c.clone(),
-        d: lin.d.clone(),
-        states: lin.state_names.clone(),
-        inputs: lin.input_names.clone(),
-        outputs: lin.output_names.clone(),
-    };
-    let z = index(&lin.output_names, "root z")?;
-    let mx = index(&lin.input_names, "wind moment x")?;
-    let cog = index(&lin.input_names, "cog_shift ref")?;
-    let gyro = index(&lin.input_names, "gyro_rate ref")?;
+    let ss = &lin.ss;
+    let z = index(&lin.ss.outputs, "root z")?;
+    let mx = index(&lin.ss.inputs, "wind moment x")?;
+    let cog = index(&lin.ss.inputs, "cog_shift ref")?;
+    let gyro = index(&lin.ss.inputs, "gyro_rate ref")?;
     let tc = s.controller.feedforward.cog_time_constant;
     let f_slow = 1.0 / (2.0 * std::f64::consts::PI * tc);
     let f_gust = 0.1;
@@ -78,19 +69,11 @@ pub fn feedforward_design(s: &Scenario) -> Result<FeedForwardDesign> {
 pub fn feedforward_sweep(s: &Scenario, freqs: &[f64]) -> Result<Vec<(f64, f64, f64)>> {
     let model = hmc_plant::PlantModel::new(s).map_err(|e| anyhow!("plant: {e}"))?;
     let lin = hmc_plant::linearise::linearise(&model, &model.initial_state());
-    let ss = StateSpace {
-        a: lin.a.clone(),
-        b: lin.b.clone(),
-        c: lin.c.clone(),
-        d: lin.d.clone(),
-        states: lin.state_names.clone(),
-        inputs: lin.input_names.clone(),
-        outputs: lin.output_names.clone(),
-    };
-    let z = index(&lin.output_names, "root z")?;
-    let mx = index(&lin.input_names, "wind moment x")?;
-    let cog = index(&lin.input_names, "cog_shift ref")?;
-    let gyro = index(&lin.input_names, "gyro_rate ref")?;
+    let ss = &lin.ss;
+    let z = index(&lin.ss.outputs, "root z")?;
+    let mx = index(&lin.ss.inputs, "wind moment x")?;
+    let cog = index(&lin.ss.inputs, "cog_shift ref")?;
+    let gyro = index(&lin.ss.inputs, "gyro_rate ref")?;
     let m_cw_g = s.plant.cog_counterweight_weight();
     let nh = s.plant.gyroscope.pair_momentum();
     freqs

@@ -22,6 +22,7 @@
 //! ```
 
 pub mod design;
+pub mod design_command;
 pub mod engine;
 pub mod mcap_out;
 pub mod report;

@@ -4,10 +4,11 @@
 //!
 //! State x: the 30 generalised displacements (crane: G position / Euler angles; rigid bodies: body-axes
 //! displacement and rotation vector, as in the integrator), the 30 generalised velocities, then the
-//! actuator states of the configuration (see `state_names`). Inputs u: the actuator references of the
+//! actuator states of the configuration (see `LinearModel::ss`'s `states`). Inputs u: the actuator references of the
 //! configuration, then the wind force and moment on the blade COG (G). Outputs y: root position and
 //! velocity (G), blade yaw and yaw rate, then actuator strokes / gyroscope angle of the configuration.
 
+use hmc_linear::StateSpace;
 use nalgebra::{DMatrix, DVector, Vector3};
 
 use crate::bodies::{matrix_to_euler, VecN, BLADE, NBODY, NDOF};
@@ -15,23 +16,13 @@ use crate::couplings::tugger::TuggerLaw;
 use crate::integrator::{forces, retract, Environment, PlantState};
 use crate::PlantModel;
 
-/// A linear state-space model ẋ = A x + B u, y = C x + D u (deviations from the linearisation point).
+/// The plant linearised: ẋ = A x + B u, y = C x + D u in deviations from the linearisation point (the one
+/// state-space type of the project, [`StateSpace`], so the design toolkit analyses it as it is), with the
+/// mechanical DOF's mass data for [`modes`].
 #[derive(Debug, Clone)]
 pub struct LinearModel {
-    /// State matrix.
-    pub a: DMatrix<f64>,
-    /// Input matrix.
-    pub b: DMatrix<f64>,
-    /// Output matrix.
-    pub c: DMatrix<f64>,
-    /// Feed-through matrix.
-    pub d: DMatrix<f64>,
-    /// State names with units.
-    pub state_names: Vec<String>,
-    /// Input names with units.
-    pub input_names: Vec<String>,
-    /// Output names with units.
-    pub output_names: Vec<String>,
+    /// A, B, C, D with the state, input and output names (units in brackets).
+    pub ss: StateSpace,
     /// Generalised mass diagonal of the mechanical DOF (for [`modes`]).
     pub mass: Vec<f64>,
     /// Mechanical DOF that are active (inactive bodies are excluded from [`modes`]).
@@ -45,7 +36,7 @@ pub struct Mode {
     pub freq_hz: f64,
     /// Modal damping ratio φᵀCφ / (2ω) [-].
     pub damping: f64,
-    /// Mode shape over the 30 mechanical DOF (names = `state_names[0..30]`), largest entry ±1.
+    /// Mode shape over the 30 mechanical DOF (names = `ss.states[0..30]`), largest entry ±1.
     pub shape: Vec<f64>,
 }
 
@@ -329,13 +320,7 @@ fn linearise_inner(model: &PlantModel, state: &PlantState, loads: Loads) -> Line
     }
     let active = (0..NDOF).map(|j| j < 6 || model.bodies.active[j / 6]).collect();
     LinearModel {
-        a,
-        b,
-        c,
-        d,
-        state_names,
-        input_names,
-        output_names,
+        ss: StateSpace { a, b, c, d, states: state_names, inputs: input_names, outputs: output_names },
         mass: model.mass_diagonal.iter().copied().collect(),
         active,
     }
@@ -351,8 +336,8 @@ pub fn modes(lin: &LinearModel) -> Vec<Mode> {
     let mut cm = DMatrix::zeros(n, n);
     for (r, &i) in idx.iter().enumerate() {
         for (q, &j) in idx.iter().enumerate() {
-            k[(r, q)] = -lin.mass[i] * lin.a[(NDOF + i, j)];
-            cm[(r, q)] = -lin.mass[i] * lin.a[(NDOF + i, NDOF + j)];
+            k[(r, q)] = -lin.mass[i] * lin.ss.a[(NDOF + i, j)];
+            cm[(r, q)] = -lin.mass[i] * lin.ss.a[(NDOF + i, NDOF + j)];
         }
     }
     let ks = (&k + k.transpose()) * 0.5;

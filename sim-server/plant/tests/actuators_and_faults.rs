@@ -471,9 +471,9 @@ fn linearised_modes_contain_the_pendulum_frequencies() {
     sc.plant.tugger.enabled = false;
     let model = PlantModel::new(&sc).unwrap();
     let lin = linearise::linearise(&model, &model.initial_state());
-    assert_eq!(lin.a.nrows(), lin.state_names.len());
-    assert_eq!(lin.b.ncols(), lin.input_names.len());
-    assert_eq!(lin.c.nrows(), lin.output_names.len());
+    assert_eq!(lin.ss.a.nrows(), lin.ss.states.len());
+    assert_eq!(lin.ss.b.ncols(), lin.ss.inputs.len());
+    assert_eq!(lin.ss.c.nrows(), lin.ss.outputs.len());
     let modes = linearise::modes(&lin);
     let periods: Vec<f64> = modes.iter().map(|m| 1.0 / m.freq_hz).filter(|p| *p > 5.0).collect();
     eprintln!(
@@ -485,9 +485,9 @@ fn linearised_modes_contain_the_pendulum_frequencies() {
     }
     // B: a wind force along x accelerates the blade's body-axes x velocity by 1/m_b (relative 1e-6: central
     // difference of a linear map).
-    let fx = lin.input_names.iter().position(|n| n == "wind force x [N]").unwrap();
-    let row = lin.state_names.iter().position(|n| n == "blade.vx [m/s]").unwrap();
-    assert!((lin.b[(row, fx)] * model.bodies.mass[2] - 1.0).abs() < 1e-6, "{}", lin.b[(row, fx)]);
+    let fx = lin.ss.inputs.iter().position(|n| n == "wind force x [N]").unwrap();
+    let row = lin.ss.states.iter().position(|n| n == "blade.vx [m/s]").unwrap();
+    assert!((lin.ss.b[(row, fx)] * model.bodies.mass[2] - 1.0).abs() < 1e-6, "{}", lin.ss.b[(row, fx)]);
 }
 
 #[test]

@@ -338,7 +338,12 @@ impl LinearParams {
     }
 }
 
-impl StateSpace {
+/// The actuator's inner loop in series with the control input, when the parameters ask for it.
+trait WithLagIf {
+    fn with_lag_if(self, p: &LinearParams, tau: f64, name: &str, input_name: &str) -> StateSpace;
+}
+
+impl WithLagIf for StateSpace {
     fn with_lag_if(self, p: &LinearParams, tau: f64, name: &str, input_name: &str) -> StateSpace {
         if p.actuator_lag {
             self.with_input_lag(0, tau, name, input_name)

@@ -1,4 +1,4 @@
-//! `hmc design`: the linear design toolkit on the command line.
+//! `hmc design`: the linear design toolkit (`hmc_control::design`, on `hmc_linear`) on the command line.
 //!
 //! For each of the study's 1-DOF models (or the one named with `--model`): poles (beside the study's),
 //! eigenmodes, Hautus tests, and the loop with a PID (the study's gains by default, or `--kp/--ti/--td`, or
