@@ -3,7 +3,10 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 
-use hmc_messages::{ControlReply, ControlRequest, RunState, Status, SCHEMA_VERSION};
+use std::sync::Arc;
+
+use anyhow::{anyhow, Result};
+use hmc_messages::{decode, encode, ControlReply, ControlRequest, RunState, Status, Topics, SCHEMA_VERSION};
 
 /// Flags shared between the queryable (and the signal handler) and the stepping thread.
 #[derive(Debug)]
@@ -112,6 +115,40 @@ impl ControlShared {
             scenario: matches!(request, ControlRequest::GetScenario).then(|| self.scenario.clone()),
         }
     }
+}
+
+/// Answer `sim/control` queries (`{"request":"pause"}`, …) with `control` until the task is aborted; a
+/// malformed request gets a reply saying what was expected, with the status.
+pub async fn serve(
+    session: &zenoh::Session,
+    topics: &Topics,
+    control: Arc<ControlShared>,
+) -> Result<tokio::task::JoinHandle<()>> {
+    let queryable = session
+        .declare_queryable(topics.control())
+        .await
+        .map_err(|e| anyhow!("queryable {}: {e}", topics.control()))?;
+    Ok(tokio::spawn(async move {
+        while let Ok(query) = queryable.recv_async().await {
+            let bytes = query.payload().map(|p| p.to_bytes().to_vec()).unwrap_or_default();
+            let reply = match decode::<ControlRequest>(&bytes) {
+                Ok(req) => {
+                    tracing::info!("control request: {req:?}");
+                    control.handle(&req)
+                }
+                Err(e) => ControlReply {
+                    schema_version: SCHEMA_VERSION,
+                    ok: false,
+                    message: format!("{e}; expected e.g. {{\"request\":\"pause\"}}"),
+                    status: Some(control.status()),
+                    scenario: None,
+                },
+            };
+            if let Err(e) = query.reply(query.key_expr().clone(), encode(&reply)).await {
+                tracing::warn!("cannot reply to control query: {e}");
+            }
+        }
+    }))
 }
 
 #[cfg(test)]

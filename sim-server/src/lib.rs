@@ -25,21 +25,21 @@ pub mod control;
 pub mod histogram;
 pub mod inputs;
 pub mod local;
+pub mod presence;
 pub mod simulator;
 pub mod stepper;
+pub mod summary;
 
-use std::collections::BTreeSet;
+pub use summary::print_summary;
+
 use std::path::PathBuf;
-use std::sync::{mpsc, Arc, Mutex};
+use std::sync::{mpsc, Arc};
 use std::time::Duration;
 
 use anyhow::{anyhow, Context, Result};
 use hmc_bus::{decode_unclassified, CommonArgs, InputStats, Mode, NodeHandle};
 use hmc_messages::scenario::Scenario;
-use hmc_messages::{
-    decode, encode, Command, ControlReply, ControlRequest, HubMotion, RunState, Status, WindLoads, SCHEMA_VERSION,
-};
-use zenoh::sample::SampleKind;
+use hmc_messages::{encode, Command, HubMotion, RunState, Status, WindLoads, SCHEMA_VERSION};
 use zenoh::Wait;
 
 use control::ControlShared;
@@ -52,15 +52,6 @@ pub const NODE_NAME: &str = "sim-server";
 
 /// Time the server stays on the bus after the run ended, so that every node sees the final status \[ms\].
 pub const LINGER_MS: u64 = 300;
-
-/// Longest time sim-server, the hub, stays on the bus after the run for the other nodes to leave \[ms\].
-pub const HUB_LINGER_MAX_MS: u64 = 3000;
-
-/// Poll interval (and liveliness query timeout) while waiting for the nodes to leave [ms].
-const HUB_POLL_MS: u64 = 200;
-
-/// Period of the authoritative liveliness query that refreshes `Status.nodes_alive` \[ms\].
-pub const ALIVE_REFRESH_MS: u64 = 500;
 
 /// Command-line arguments of `hmc sim-server`.
 #[derive(Debug, Clone, clap::Args)]
@@ -225,69 +216,7 @@ pub async fn serve_with_local(
     };
 
     // Presence of the other nodes.
-    let alive: Arc<Mutex<BTreeSet<String>>> = Arc::default();
-    let _alive_sub = {
-        let alive = alive.clone();
-        let topics2 = topics.clone();
-        session
-            .liveliness()
-            .declare_subscriber(topics.alive_all())
-            .history(true)
-            .callback(move |sample| {
-                let key = sample.key_expr().as_str();
-                let Some(name) = topics2.relative(key).and_then(|r| r.strip_prefix("alive/")) else { return };
-                if let Ok(mut a) = alive.lock() {
-                    match sample.kind() {
-                        SampleKind::Put => {
-                            if a.insert(name.to_string()) {
-                                tracing::info!("node up: {name}");
-                            }
-                        }
-                        SampleKind::Delete => {
-                            if a.remove(name) && name != NODE_NAME {
-                                tracing::info!("node gone: {name}");
-                            }
-                        }
-                    }
-                }
-            })
-            .await
-            .map_err(|e| anyhow!("liveliness subscriber {}: {e}", topics.alive_all()))?
-    };
-    // Two tokens of one name (a node restarted before the old session was cleaned up) would make a Delete
-    // hide the new node: every REFRESH_MS, take the authoritative set from a liveliness query.
-    let refresh_task = {
-        let alive = alive.clone();
-        let session = session.clone();
-        let topics = topics.clone();
-        tokio::spawn(async move {
-            let mut tick = tokio::time::interval(Duration::from_millis(ALIVE_REFRESH_MS));
-            loop {
-                tick.tick().await;
-                let Ok(replies) =
-                    session.liveliness().get(topics.alive_all()).timeout(Duration::from_millis(500)).await
-                else {
-                    continue;
-                };
-                let mut now = BTreeSet::new();
-                while let Ok(r) = replies.recv_async().await {
-                    if let Ok(sample) = r.result() {
-                        if let Some(name) =
-                            topics.relative(sample.key_expr().as_str()).and_then(|r| r.strip_prefix("alive/"))
-                        {
-                            now.insert(name.to_string());
-                        }
-                    }
-                }
-                if let Ok(mut a) = alive.lock() {
-                    for n in now.difference(&a) {
-                        tracing::info!("node up: {n}");
-                    }
-                    *a = now;
-                }
-            }
-        })
-    };
+    let presence = presence::Presence::track(&session, &topics).await?;
 
     // Control queryable.
     let initial = Status {
@@ -300,34 +229,7 @@ pub async fn serve_with_local(
     };
     let scenario_json = serde_json::to_value(&scenario).context("scenario as JSON")?;
     let control = Arc::new(ControlShared::new(args.wait_start, initial, scenario_json));
-    let queryable = session
-        .declare_queryable(topics.control())
-        .await
-        .map_err(|e| anyhow!("queryable {}: {e}", topics.control()))?;
-    let control_task = {
-        let control = control.clone();
-        tokio::spawn(async move {
-            while let Ok(query) = queryable.recv_async().await {
-                let bytes = query.payload().map(|p| p.to_bytes().to_vec()).unwrap_or_default();
-                let reply = match decode::<ControlRequest>(&bytes) {
-                    Ok(req) => {
-                        tracing::info!("control request: {req:?}");
-                        control.handle(&req)
-                    }
-                    Err(e) => ControlReply {
-                        schema_version: SCHEMA_VERSION,
-                        ok: false,
-                        message: format!("{e}; expected e.g. {{\"request\":\"pause\"}}"),
-                        status: Some(control.status()),
-                        scenario: None,
-                    },
-                };
-                if let Err(e) = query.reply(query.key_expr().clone(), encode(&reply)).await {
-                    tracing::warn!("cannot reply to control query: {e}");
-                }
-            }
-        })
-    };
+    let control_task = control::serve(&session, &topics, control.clone()).await?;
 
     // Real time: the receive path (Zenoh's I/O threads, the callbacks) under SCHED_FIFO below the stepping
     // thread, and the busy-poll option (run.realtime_priority, run.busy_poll); nothing in lockstep.
@@ -337,8 +239,18 @@ pub async fn serve_with_local(
     let pubs = stepper::publishers(&session, &topics, scenario.run.pacing)?;
     let mut expect = Expectations::from_scenario(&scenario, &args.require);
     expect.alive.retain(|n| !(local_wind && n == "wind-node" || local_controller && n == "controller-node"));
-    let stepper =
-        Stepper::new(scenario, run_id, sim, pubs, rx, stats.clone(), alive, control.clone(), expect, args.progress);
+    let stepper = Stepper::new(
+        scenario,
+        run_id,
+        sim,
+        pubs,
+        rx,
+        stats.clone(),
+        presence.alive(),
+        control.clone(),
+        expect,
+        args.progress,
+    );
     let stepper = if moving_hub { stepper.with_hub_input(hub_rx) } else { stepper };
     let stepper = match local {
         Some(l) => stepper.with_local(l),
@@ -377,61 +289,8 @@ pub async fn serve_with_local(
         session.put(topics.status(), encode(&status)).congestion_control(zenoh::qos::CongestionControl::Block).wait();
     node.close().await;
     control_task.abort();
-    refresh_task.abort();
-    wait_for_nodes_to_leave(&session, &topics).await;
+    drop(presence);
+    presence::wait_for_nodes_to_leave(&session, &topics).await;
     let _ = session.close().await;
     Ok(status)
-}
-
-/// sim-server is the hub every other node routes through: once its own token is gone, the nodes leave
-/// after sending their final status, and that status reaches the recorder only while this session still
-/// routes. Stay on the bus until no other node's liveliness token is left, at most [`HUB_LINGER_MAX_MS`].
-async fn wait_for_nodes_to_leave(session: &zenoh::Session, topics: &hmc_messages::Topics) {
-    let end = tokio::time::Instant::now() + Duration::from_millis(HUB_LINGER_MAX_MS);
-    while tokio::time::Instant::now() < end {
-        let Ok(replies) = session.liveliness().get(topics.alive("*")).timeout(Duration::from_millis(HUB_POLL_MS)).await
-        else {
-            return;
-        };
-        let mut others = 0;
-        while let Ok(r) = replies.recv_async().await {
-            others += usize::from(r.result().is_ok());
-        }
-        if others == 0 {
-            return;
-        }
-        tokio::time::sleep(Duration::from_millis(HUB_POLL_MS / 4)).await;
-    }
-    tracing::debug!("nodes still on the bus {HUB_LINGER_MAX_MS} ms after the run ended; leaving");
-}
-
-/// Print the end-of-run summary (stdout).
-pub fn print_summary(s: &Status) {
-    let t = &s.timing;
-    println!(
-        "sim-server: run {} {:?} at step {} (t = {:.2} s of {:.2} s), {:?}",
-        s.run_id, s.state, s.step, s.sim_time, s.duration, s.pacing
-    );
-    if let Some(e) = &s.error {
-        println!("  error: {e}");
-    }
-    println!("  exchanges/s {:.0}, plant step {:.1} µs/exchange", t.exchanges_per_s, t.plant_step_us);
-    if s.pacing == hmc_messages::Pacing::RealTime {
-        println!(
-            "  step-start jitter p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs; overruns {}; lag now {:.6} s, max {:.6} s",
-            t.jitter_p50_us, t.jitter_p99_us, t.jitter_max_us, t.overruns, t.lag_s, t.lag_max_s
-        );
-    }
-    println!(
-        "  state→command round trip p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs",
-        t.command_latency_p50_us, t.command_latency_p99_us, t.command_latency_max_us
-    );
-    for i in &s.inputs {
-        let rejected: u64 = i.rejected.values().sum();
-        println!(
-            "  {}: received {}, accepted {}, rejected {} {:?}, late {}, missing {}, stale {}",
-            i.topic, i.received, i.accepted, rejected, i.rejected, i.late, i.missing, i.stale
-        );
-    }
-    println!("  nodes alive at the end: {}", s.nodes_alive.join(", "));
 }
