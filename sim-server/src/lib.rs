@@ -243,7 +243,7 @@ pub async fn serve_with_local(
         scenario,
         run_id,
         sim,
-        pubs,
+        Box::new(pubs),
         rx,
         stats.clone(),
         presence.alive(),

@@ -1,8 +1,15 @@
 //! The stepping thread: lockstep and real-time pacing, the watchdog, status and clock publication.
 //!
 //! It runs on a plain OS thread (not a tokio worker): it blocks on the input channel in lockstep and sleeps
-//! (then spins for the last [`hmc_bus::realtime::SPIN_US`] µs) to meet each step start in real time. Zenoh publications are made
-//! with `Wait`, which does not need an async context.
+//! (then spins for the last [`hmc_bus::realtime::SPIN_US`] µs) to meet each step start in real time. Zenoh
+//! publications are made with `Wait`, which does not need an async context.
+//!
+//! - this file: the [`Stepper`] (inputs, counters, the controller lock-on, advancing, pause and reset, the
+//!   startup wait for the nodes' liveliness tokens, [`Stepper::run`]);
+//! - `lockstep.rs`: publish state k, wait for its answers (or the node-loss policy), advance;
+//! - `realtime.rs`: the wall-clock schedule, the newest answers held, the watchdog;
+//! - `publish.rs`: what goes out, through the [`Outputs`] trait — sim-server's Zenoh [`Publishers`], or a
+//!   capture in `pacing_tests.rs`, which checks the pacing rules on a stand-in plant without a network.
 
 use std::collections::BTreeSet;
 use std::sync::atomic::Ordering;
@@ -27,6 +34,14 @@ use crate::inputs::{Arrival, Held, Input, Verdict};
 use crate::local::Local;
 use crate::simulator::Simulator;
 
+mod lockstep;
+#[cfg(test)]
+mod pacing_tests;
+mod publish;
+mod realtime;
+
+pub use publish::{publishers, Outputs, Publishers};
+
 /// Status and clock are published at this period (and on every change of run state) \[ms\].
 pub const STATUS_PERIOD_MS: u64 = 100;
 
@@ -42,40 +57,6 @@ pub const WIND_TOPIC: &str = "wind/loads";
 pub const COMMAND_TOPIC: &str = "controller/command";
 /// See [`WIND_TOPIC`] (the moving hub, issue #20).
 pub const HUB_TOPIC: &str = "hub/motion";
-
-/// Publishers the stepping thread uses.
-pub struct Publishers {
-    /// `plant/state`.
-    pub state: zenoh::pubsub::Publisher<'static>,
-    /// `sim/status`.
-    pub status: zenoh::pubsub::Publisher<'static>,
-    /// `sim/clock`.
-    pub clock: zenoh::pubsub::Publisher<'static>,
-}
-
-/// Build the publishers: plant state express (no batching) and, in lockstep, blocking under congestion so
-/// that a slow subscriber (the recorder) never loses a state; in real time dropping, so the server never
-/// blocks on a peer.
-pub fn publishers(
-    session: &zenoh::Session,
-    topics: &hmc_messages::Topics,
-    pacing: Pacing,
-) -> anyhow::Result<Publishers> {
-    let cc = hmc_bus::data_congestion(pacing);
-    let declare = |key: String, express: bool| {
-        session
-            .declare_publisher(key.clone())
-            .congestion_control(cc)
-            .express(express)
-            .wait()
-            .map_err(|e| anyhow::anyhow!("cannot declare publisher {key}: {e}"))
-    };
-    Ok(Publishers {
-        state: declare(topics.plant_state(), true)?,
-        status: declare(topics.status(), false)?,
-        clock: declare(topics.clock(), false)?,
-    })
-}
 
 /// Who the server expects answers from.
 #[derive(Debug, Clone)]
@@ -126,8 +107,8 @@ pub struct Stepper {
     pub run_id: String,
     /// The plant.
     pub sim: Box<dyn Simulator>,
-    /// Publishers.
-    pub pubs: Publishers,
+    /// Where the states, status and clock go (sim-server's Zenoh publishers; a test's capture).
+    pub pubs: Box<dyn Outputs>,
     /// Valid inputs from the subscribers.
     pub inputs: Receiver<Input>,
     /// Input counters (shared with the subscriber callbacks and the node status).
@@ -247,7 +228,7 @@ impl Stepper {
         scenario: Scenario,
         run_id: String,
         sim: Box<dyn Simulator>,
-        pubs: Publishers,
+        pubs: Box<dyn Outputs>,
         inputs: Receiver<Input>,
         stats: InputStats,
         alive: Arc<Mutex<BTreeSet<String>>>,
@@ -360,58 +341,6 @@ impl Stepper {
                 command_latency_max_us: self.latency.max_us(),
             },
             error: self.error.clone(),
-        }
-    }
-
-    /// Publish status and clock if due (10 Hz) or if the run state changed; `force` publishes anyway.
-    fn publish_status(&mut self, state: RunState, force: bool) {
-        let due = self.last_status.is_none_or(|t| t.elapsed() >= Duration::from_millis(STATUS_PERIOD_MS));
-        if !(due || force || state != self.last_state) {
-            return;
-        }
-        self.last_status = Some(Instant::now());
-        self.last_state = state;
-        let status = self.status(state);
-        self.status_seq += 1;
-        self.control.set_status(&status);
-        let _ = self.pubs.status.put(encode(&status)).wait();
-        let wall = self.run_start.elapsed().as_secs_f64();
-        let clock = Clock {
-            schema_version: SCHEMA_VERSION,
-            seq: self.clock_seq,
-            step: self.step,
-            sim_time: self.sim_time(),
-            wall_time: wall,
-            real_time_factor: if wall > 0.0 { self.sim_time() / wall } else { 0.0 },
-        };
-        self.clock_seq += 1;
-        let _ = self.pubs.clock.put(encode(&clock)).wait();
-    }
-
-    /// Observe, stamp and publish the plant state of the current step.
-    fn publish_state(&mut self) {
-        let mut msg: PlantState = self.sim.observe();
-        msg.schema_version = SCHEMA_VERSION;
-        msg.seq = self.state_seq;
-        msg.step = self.step;
-        msg.sim_time = self.sim_time();
-        // The server owns the watchdog, so it owns this flag (whatever the plant reported).
-        msg.flags.safe_state = self.safe_state;
-        self.state_seq += 1;
-        self.last_published = encode(&msg);
-        self.republish_state();
-        if let Some(local) = self.local.as_mut() {
-            if let Err(e) = local.answer(&msg) {
-                self.local_failure.get_or_insert(format!("in-process node at step {}: {e}", msg.step));
-            }
-        }
-    }
-
-    /// Send the last published state again (same bytes, same seq): startup and `on_node_loss = wait`.
-    fn republish_state(&mut self) {
-        self.published_at[(self.step as usize) % PUBLISHED_RING] = Some(Instant::now());
-        if let Err(e) = self.pubs.state.put(self.last_published.clone()).wait() {
-            tracing::warn!("cannot publish plant state {}: {e}", self.step);
         }
     }
 
@@ -705,304 +634,6 @@ impl Stepper {
     // --------------------------------------------------------------------------------------------
     // Lockstep
     // --------------------------------------------------------------------------------------------
-
-    fn run_lockstep(&mut self) -> Result<(), Halt> {
-        let n = self.scenario.run.exchanges();
-        let pb = self.progress_bar();
-        let mut last_bar = Instant::now();
-        self.publish_state();
-        let first = self.step;
-        loop {
-            self.wait_for_answers(self.step == first, true)?;
-            if self.step >= n {
-                // The answers to the last state are in: every node has seen the whole run.
-                break;
-            }
-            self.advance()?;
-            self.publish_state();
-            self.publish_status(RunState::Running, false);
-            if let Some(pb) = &pb {
-                if last_bar.elapsed() >= Duration::from_millis(100) {
-                    last_bar = Instant::now();
-                    let wall = self.run_start.elapsed().as_secs_f64();
-                    pb.set_position(self.step);
-                    pb.set_message(format!(
-                        "{:.1}/{:.0} s  ×{:.1} real time",
-                        self.sim_time(),
-                        self.scenario.run.duration,
-                        if wall > 0.0 { self.sim_time() / wall } else { 0.0 }
-                    ));
-                }
-            }
-            if self.control.stop_requested() {
-                return Err(Halt::Stop);
-            }
-            if (self.control.paused.load(Ordering::SeqCst) || self.control.reset.load(Ordering::SeqCst))
-                && !self.hold_while_paused()
-            {
-                return Err(Halt::Stop);
-            }
-        }
-        if let Some(pb) = pb {
-            pb.set_position(n);
-            pb.finish();
-        }
-        Ok(())
-    }
-
-    /// Wait for the answers to the current state (lockstep, and the first exchange of a real-time run).
-    /// `first`: the first exchange of the run, which may take up to `run.startup_timeout` (a node
-    /// subscribing late, an external controller started by hand), republishes the state every
-    /// [`REPUBLISH_MS`] until answered, and reports the run `idle` meanwhile (it is not stepping yet).
-    /// `consume`: clear the "fresh" marks of the answers (lockstep); real time keeps them for its first
-    /// exchange, which then uses the answers to state 0 as fresh ones.
-    fn wait_for_answers(&mut self, first: bool, consume: bool) -> Result<(), Halt> {
-        let k = self.step;
-        let run = &self.scenario.run;
-        let timeout = Duration::from_secs_f64(if first {
-            run.startup_timeout.max(run.lockstep_timeout)
-        } else {
-            run.lockstep_timeout
-        });
-        let on_loss = run.on_node_loss;
-        // An in-process node that failed answering this state will not answer it: say why now, not after
-        // the timeout as a silent node.
-        if let Some(e) = self.local_failure.take() {
-            return Err(Halt::Fail(e));
-        }
-        let shown = if first { RunState::Idle } else { RunState::Running };
-        let before = self.stats.snapshot();
-        let mut deadline = Instant::now() + timeout;
-        let mut republish_at = Instant::now() + Duration::from_millis(REPUBLISH_MS);
-        let mut have_wind = self.wind.step() == Some(k) && self.wind.is_updated();
-        let mut have_cmd = !self.expect.commands || (self.command.step() == Some(k) && self.command.is_updated());
-        while !(have_wind && have_cmd) {
-            let now = Instant::now();
-            let slice = deadline.saturating_duration_since(now).min(Duration::from_millis(50));
-            match self.inputs.recv_timeout(slice) {
-                Ok(Input::Wind(a)) => {
-                    let s = a.msg.step;
-                    let v = self.wind.offer_lockstep(a, k);
-                    self.count(WIND_TOPIC, v, s);
-                    have_wind |= v == Verdict::Fresh;
-                }
-                Ok(Input::Command(a)) => {
-                    if self.admit_command(&a) {
-                        let s = a.msg.step;
-                        if s == k {
-                            self.record_latency(&a);
-                        }
-                        let v = self.command.offer_lockstep(a, k);
-                        self.count(COMMAND_TOPIC, v, s);
-                        self.lock_controller(v);
-                        have_cmd |= v == Verdict::Fresh || !self.expect.commands;
-                    }
-                }
-                Err(RecvTimeoutError::Timeout) => {}
-                Err(RecvTimeoutError::Disconnected) => {
-                    return Err(Halt::Fail("input channel closed (subscribers gone)".into()));
-                }
-            }
-            if self.control.stop_requested() {
-                return Err(Halt::Stop);
-            }
-            self.publish_status(shown, false);
-            let now = Instant::now();
-            if first && now >= republish_at {
-                self.republish_state();
-                republish_at = now + Duration::from_millis(REPUBLISH_MS);
-            }
-            if now >= deadline {
-                let text = self.no_answer_text(have_wind, have_cmd, &before, timeout);
-                match on_loss {
-                    OnNodeLoss::Fail => return Err(Halt::Fail(format!("{text} (run.on_node_loss = fail)"))),
-                    OnNodeLoss::Wait => {
-                        tracing::warn!("{text}; waiting (run.on_node_loss = wait), state republished");
-                        self.republish_state();
-                        deadline = now + timeout;
-                    }
-                }
-            }
-        }
-        if consume {
-            self.wind.take_updated();
-            self.command.take_updated();
-        }
-        if self.stepping_since.is_none() {
-            self.stepping_since = Some((Instant::now(), self.step));
-        }
-        Ok(())
-    }
-
-    /// Why the answers to the current state did not come, naming the nodes: "did not answer" for a node
-    /// that sent nothing since the wait began, what became of its messages for one whose every message
-    /// was refused (rejected, or valid but answering another step).
-    fn no_answer_text(
-        &self,
-        have_wind: bool,
-        have_cmd: bool,
-        before: &[hmc_messages::InputCounters],
-        timeout: Duration,
-    ) -> String {
-        let now = self.stats.snapshot();
-        let find = |list: &[hmc_messages::InputCounters], topic: &str| {
-            list.iter().find(|c| c.topic == topic).cloned().unwrap_or_default()
-        };
-        let mut silent: Vec<&str> = Vec::new();
-        let mut refused: Vec<String> = Vec::new();
-        for (have, topic, name) in
-            [(have_wind, WIND_TOPIC, "wind-node"), (have_cmd, COMMAND_TOPIC, self.expect.controller_name.as_str())]
-        {
-            if have {
-                continue;
-            }
-            let (a, b) = (find(&now, topic), find(before, topic));
-            let received = a.received.saturating_sub(b.received);
-            if received == 0 {
-                silent.push(name);
-                continue;
-            }
-            let mut why: Vec<String> = a
-                .rejected
-                .iter()
-                .map(|(reason, n)| (reason, n.saturating_sub(b.rejected.get(reason).copied().unwrap_or(0))))
-                .filter(|(_, n)| *n > 0)
-                .map(|(reason, n)| format!("rejected {reason} {n}"))
-                .collect();
-            let stale = a.stale.saturating_sub(b.stale);
-            if stale > 0 {
-                why.push(format!("stale {stale} (an older step, or a second answer)"));
-            }
-            refused.push(format!(
-                "{name} sent {received} message{} on {topic}, none a valid answer ({})",
-                if received == 1 { "" } else { "s" },
-                why.join(", ")
-            ));
-        }
-        let pacing = match self.scenario.run.pacing {
-            Pacing::Lockstep => "lockstep",
-            Pacing::RealTime => "real time, first exchange",
-        };
-        let what = format!(
-            "plant state step {} (t = {:.3} s) within {:.3} s",
-            self.step,
-            self.sim_time(),
-            timeout.as_secs_f64()
-        );
-        let mut text = if silent.is_empty() {
-            format!("{pacing}: no valid answer to {what}: {}", refused.join("; "))
-        } else {
-            let mut t = format!("{pacing}: {} did not answer {what}", silent.join(" and "));
-            for r in &refused {
-                t.push_str(&format!("; {r}"));
-            }
-            t
-        };
-        if !refused.is_empty() {
-            text.push_str(" (every field is checked: docs/controller-contract.md, \"Rejections\")");
-        }
-        text
-    }
-
-    // --------------------------------------------------------------------------------------------
-    // Real time
-    // --------------------------------------------------------------------------------------------
-
-    fn run_realtime(&mut self) -> Result<(), Halt> {
-        set_timer_slack();
-        match set_thread_priority(STEPPER_PRIORITY) {
-            Ok(()) => tracing::info!("stepping thread: SCHED_FIFO priority {STEPPER_PRIORITY}"),
-            Err(e) => {
-                tracing::info!("stepping thread: no real-time priority ({e}); jitter depends on the machine's load")
-            }
-        }
-        let n = self.scenario.run.exchanges();
-        let period = Duration::from_secs_f64(self.dt() / self.scenario.run.real_time_factor);
-        let watchdog = Duration::from_secs_f64(self.scenario.run.watchdog_timeout);
-        self.publish_state();
-        // The first exchange starts like a lockstep one: the wall clock starts once state 0 is answered
-        // (up to run.startup_timeout, state 0 re-sent every second), so a controller that comes up late
-        // finds the plant at step 0, not in the safe state hundreds of steps later. Its answers are then
-        // used (fresh) by the first exchange.
-        self.wait_for_answers(true, false)?;
-        let mut origin = Instant::now();
-        let mut origin_step = self.step;
-        let mut last_command = Instant::now();
-        self.stepping_since = Some((origin, self.step));
-        while self.step < n {
-            let due = origin + period * ((self.step + 1 - origin_step) as u32);
-            sleep_until(due);
-            let start = Instant::now();
-            let late = start.saturating_duration_since(due);
-            self.jitter.record(late);
-            self.lag_s = late.as_secs_f64();
-            self.lag_max_s = self.lag_max_s.max(self.lag_s);
-            if late > period {
-                self.overruns += 1;
-            }
-            // Take every input that arrived since the last exchange (zero-order hold of the newest).
-            let k = self.step;
-            while let Ok(input) = self.inputs.try_recv() {
-                match input {
-                    Input::Wind(a) => {
-                        let s = a.msg.step;
-                        let v = self.wind.offer_realtime(a, k);
-                        self.count(WIND_TOPIC, v, s);
-                    }
-                    Input::Command(a) => {
-                        if !self.admit_command(&a) {
-                            continue;
-                        }
-                        let s = a.msg.step;
-                        self.record_latency(&a);
-                        let v = self.command.offer_realtime(a, k);
-                        self.count(COMMAND_TOPIC, v, s);
-                        self.lock_controller(v);
-                        if matches!(v, Verdict::Fresh | Verdict::Late) {
-                            last_command = self.command.arrived().unwrap_or(start);
-                        }
-                    }
-                }
-            }
-            if !self.wind.take_updated() {
-                self.stats.missing(WIND_TOPIC);
-            }
-            if self.expect.commands {
-                if !self.command.take_updated() {
-                    self.stats.missing(COMMAND_TOPIC);
-                }
-                let silent = start.saturating_duration_since(last_command);
-                let safe = silent > watchdog;
-                if safe != self.safe_state {
-                    if safe {
-                        tracing::warn!(
-                            "watchdog: no valid command for {:.0} ms at step {k}: actuators to the safe state",
-                            silent.as_secs_f64() * 1e3
-                        );
-                    } else {
-                        tracing::info!("watchdog: commands resumed at step {k}: back to normal control");
-                    }
-                    self.safe_state = safe;
-                }
-            }
-            self.advance()?;
-            self.publish_state();
-            self.publish_status(RunState::Running, false);
-            if self.control.stop_requested() {
-                return Err(Halt::Stop);
-            }
-            if self.control.paused.load(Ordering::SeqCst) || self.control.reset.load(Ordering::SeqCst) {
-                if !self.hold_while_paused() {
-                    return Err(Halt::Stop);
-                }
-                // Re-anchor the schedule: the wall clock does not count the pause.
-                origin = Instant::now();
-                origin_step = self.step;
-                last_command = Instant::now();
-            }
-        }
-        Ok(())
-    }
 }
 
 #[cfg(test)]
