@@ -18,6 +18,7 @@ pub mod record;
 pub mod replay;
 pub mod report;
 pub mod resim;
+pub mod run_end;
 
 // The format itself (write, read, info, KPIs) is the Zenoh-free `hmc-mcap`; its modules are re-exported here
 // so that `hmc_recordings::read::Recording` and the like keep their paths (`info` is both the module and its

@@ -8,8 +8,9 @@ use std::time::{Duration, Instant};
 use anyhow::{anyhow, Context, Result};
 use hmc_bus::{CommonArgs, Mode, NodeHandle};
 use hmc_messages::scenario::Scenario;
-use hmc_messages::{RunState, Status, Topics};
+use hmc_messages::{Status, Topics};
 
+use crate::run_end::{Next, RunEnd};
 use crate::sink::{format_gaps, wall_ns, Existing, GapReport, McapSink, RunInfo};
 
 /// Default folder of the recordings (git-ignored).
@@ -17,8 +18,6 @@ pub const DEFAULT_DIR: &str = "runs";
 
 /// Name of the recorder node (liveliness `alive/recorder`, status `node/recorder/status`).
 pub const NODE_NAME: &str = "recorder";
-/// How much longer than `--drain` the recorder waits for a node's final status after the run ended [s].
-const DRAIN_MAX_FOR_FINAL_S: f64 = 3.0;
 
 /// `hmc recorder`: record every topic of a run into an MCAP file.
 #[derive(Debug, Clone, clap::Args)]
@@ -225,68 +224,15 @@ pub async fn record_run_with(args: RecordArgs, tap: Option<Box<dyn RecordTap>>) 
                     t.begin(&scenario);
                 }
                 let status_key = topics.status();
-                let mut end_at: Option<Instant> = None;
-                // A terminal status waiting for sim-server to leave the bus: (state, step, since).
-                let mut terminal: Option<(RunState, u64, Instant)> = None;
-                let confirm = Duration::from_millis(hmc_bus::RUN_END_CONFIRM_MS);
+                let mut run_end = RunEnd::new(drain, stop_at_end);
                 let mut run_ended = false;
-                // sim-server's token gone without a final status, since: the run ends unless it is back within
-                // `confirm`.
-                let mut gone_since: Option<Instant> = None;
-                // Nodes that reported a status: has their final one (seq = FINAL_STATUS_SEQ) arrived?
-                let mut finals: std::collections::BTreeMap<String, bool> = std::collections::BTreeMap::new();
                 loop {
                     if stop.load(Ordering::Relaxed) {
                         break;
                     }
-                    if let Some(t) = end_at {
-                        // The drain lasts at least `drain`, and up to `DRAIN_MAX_FOR_FINAL_S` longer while a node
-                        // that reported a status has not sent its final one (a loaded machine delays it).
-                        let now = Instant::now();
-                        let waiting = finals.values().any(|done| !done);
-                        if now >= t && (!waiting || now >= t + Duration::from_secs_f64(DRAIN_MAX_FOR_FINAL_S)) {
-                            if waiting {
-                                let missing: Vec<&String> = finals.iter().filter(|(_, d)| !**d).map(|(n, _)| n).collect();
-                                tracing::warn!(?missing, "no final status from these nodes; closing the recording");
-                            }
-                            run_ended = true;
-                            break;
-                        }
-                    }
-                    let gone = server_gone.load(Ordering::SeqCst);
-                    if !gone {
-                        gone_since = None;
-                    }
-                    if end_at.is_none() && gone && (terminal.is_some() || stop_at_end) {
-                        match terminal.take() {
-                            Some((state, _, _)) => {
-                                tracing::info!(?state, "run ended; draining for {:?}", drain);
-                                end_at = Some(Instant::now() + drain);
-                            }
-                            None => {
-                                let since = *gone_since.get_or_insert_with(Instant::now);
-                                if since.elapsed() >= confirm {
-                                    tracing::warn!(
-                                        "sim-server left the bus without a final status and is not back after {:.1} s; draining for {:?}",
-                                        confirm.as_secs_f64(),
-                                        drain
-                                    );
-                                    end_at = Some(Instant::now() + drain);
-                                }
-                            }
-                        }
-                    }
-                    if let Some((state, step, since)) = terminal {
-                        if since.elapsed() >= confirm {
-                            tracing::warn!(
-                                ?state,
-                                step,
-                                "suspect sim/status ignored: sim-server is still on the bus {:.1} s later; recording goes on \
-                                 (any client of a bus without access control can publish sim/status: docs/security.md)",
-                                confirm.as_secs_f64()
-                            );
-                            terminal = None;
-                        }
+                    if run_end.poll(Instant::now(), server_gone.load(Ordering::SeqCst)) == Next::Close {
+                        run_ended = true;
+                        break;
                     }
                     let wait = flush_interval.min(Duration::from_millis(100));
                     match subscriber.recv_timeout(wait) {
@@ -297,9 +243,13 @@ pub async fn record_run_with(args: RecordArgs, tap: Option<Box<dyn RecordTap>>) 
                             let rel = topics.relative(&key).unwrap_or(&key).to_string();
                             stats.received(&rel);
                             stats.accepted(&rel);
-                            if let Some(node) = rel.strip_prefix("node/").and_then(|r| r.strip_suffix("/status")).filter(|n| *n != NODE_NAME) {
+                            if let Some(node) = rel
+                                .strip_prefix("node/")
+                                .and_then(|r| r.strip_suffix("/status"))
+                                .filter(|n| *n != NODE_NAME)
+                            {
                                 if let Ok(ns) = hmc_messages::decode::<hmc_messages::NodeStatus>(&payload) {
-                                    *finals.entry(node.to_string()).or_insert(false) |= ns.seq == hmc_bus::FINAL_STATUS_SEQ;
+                                    run_end.node_status(node, ns.seq);
                                 }
                             }
                             sink.write(&key, &payload, log_time)?;
@@ -309,19 +259,9 @@ pub async fn record_run_with(args: RecordArgs, tap: Option<Box<dyn RecordTap>>) 
                                     sink.write(&k, &p, log_time)?;
                                 }
                             }
-                            if stop_at_end && end_at.is_none() && terminal.is_none() && key == status_key {
+                            if key == status_key {
                                 if let Ok(st) = hmc_messages::decode::<Status>(&payload) {
-                                    if matches!(st.state, RunState::Finished | RunState::Stopped | RunState::Failed) {
-                                        if let Some(why) = hmc_bus::contradiction(&st) {
-                                            tracing::warn!("suspect sim/status: {why}; waiting for sim-server to confirm by leaving the bus");
-                                        }
-                                        if server_seen.load(Ordering::SeqCst) {
-                                            terminal = Some((st.state, st.step, Instant::now()));
-                                        } else {
-                                            tracing::info!(state = ?st.state, "run ended; draining for {:?}", drain);
-                                            end_at = Some(Instant::now() + drain);
-                                        }
-                                    }
+                                    run_end.sim_status(&st, server_seen.load(Ordering::SeqCst), Instant::now());
                                 }
                             }
                         }
@@ -354,7 +294,17 @@ pub async fn record_run_with(args: RecordArgs, tap: Option<Box<dyn RecordTap>>) 
                 let (messages, payload_bytes) = (sink.messages(), sink.payload_bytes());
                 let gaps = sink.finish()?;
                 let file_bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
-                Ok((RecordSummary { path, messages, payload_bytes, file_bytes, gaps, wall_time: start.elapsed().as_secs_f64() }, run_ended))
+                Ok((
+                    RecordSummary {
+                        path,
+                        messages,
+                        payload_bytes,
+                        file_bytes,
+                        gaps,
+                        wall_time: start.elapsed().as_secs_f64(),
+                    },
+                    run_ended,
+                ))
             })
             .context("cannot start the writer thread")?
     };
