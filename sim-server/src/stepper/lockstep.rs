@@ -78,24 +78,11 @@ impl Stepper {
             let now = Instant::now();
             let slice = deadline.saturating_duration_since(now).min(Duration::from_millis(50));
             match self.inputs.recv_timeout(slice) {
-                Ok(Input::Wind(a)) => {
-                    let s = a.msg.step;
-                    let v = self.wind.offer_lockstep(a, k);
-                    self.count(WIND_TOPIC, v, s);
-                    have_wind |= v == Verdict::Fresh;
-                }
-                Ok(Input::Command(a)) => {
-                    if self.admit_command(&a) {
-                        let s = a.msg.step;
-                        if s == k {
-                            self.record_latency(&a);
-                        }
-                        let v = self.command.offer_lockstep(a, k);
-                        self.count(COMMAND_TOPIC, v, s);
-                        self.lock_controller(v);
-                        have_cmd |= v == Verdict::Fresh || !self.expect.commands;
-                    }
-                }
+                Ok(input) => match self.offer_lockstep(input, k) {
+                    Offered::Wind(v) => have_wind |= v == Verdict::Fresh,
+                    Offered::Command(v) => have_cmd |= v == Verdict::Fresh || !self.expect.commands,
+                    Offered::Refused => {}
+                },
                 Err(RecvTimeoutError::Timeout) => {}
                 Err(RecvTimeoutError::Disconnected) => {
                     return Err(Halt::Fail("input channel closed (subscribers gone)".into()));

@@ -215,6 +215,15 @@ pub const MAX_REPORTED_IMPOSTORS: usize = 16;
 /// Ring of publication instants, indexed by step modulo its length (for the latency of late answers).
 const PUBLISHED_RING: usize = 256;
 
+/// What became of an input offered in lockstep ([`Stepper::offer_lockstep`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Offered {
+    Wind(Verdict),
+    Command(Verdict),
+    /// A command of another controller, refused by [`Stepper::admit_command`].
+    Refused,
+}
+
 /// Why stepping stopped early.
 enum Halt {
     Stop,
@@ -440,24 +449,32 @@ impl Stepper {
         }
         let k = self.step;
         while let Ok(input) = self.inputs.try_recv() {
-            match input {
-                Input::Wind(a) => {
-                    let s = a.msg.step;
-                    let v = self.wind.offer_lockstep(a, k);
-                    self.count(WIND_TOPIC, v, s);
+            self.offer_lockstep(input, k);
+        }
+    }
+
+    /// Lockstep: classify one input against state `k` — hold a fresh answer, count every verdict, lock onto
+    /// the controller — as the wait for answers and the pause both do.
+    fn offer_lockstep(&mut self, input: Input, k: u64) -> Offered {
+        match input {
+            Input::Wind(a) => {
+                let s = a.msg.step;
+                let v = self.wind.offer_lockstep(a, k);
+                self.count(WIND_TOPIC, v, s);
+                Offered::Wind(v)
+            }
+            Input::Command(a) => {
+                if !self.admit_command(&a) {
+                    return Offered::Refused;
                 }
-                Input::Command(a) => {
-                    if !self.admit_command(&a) {
-                        continue;
-                    }
-                    let s = a.msg.step;
-                    if s == k {
-                        self.record_latency(&a);
-                    }
-                    let v = self.command.offer_lockstep(a, k);
-                    self.count(COMMAND_TOPIC, v, s);
-                    self.lock_controller(v);
+                let s = a.msg.step;
+                if s == k {
+                    self.record_latency(&a);
                 }
+                let v = self.command.offer_lockstep(a, k);
+                self.count(COMMAND_TOPIC, v, s);
+                self.lock_controller(v);
+                Offered::Command(v)
             }
         }
     }
