@@ -58,9 +58,13 @@ pub async fn run(args: ControllerNodeArgs) -> Result<()> {
     let node = NodeHandle::declare(&session, &topics, NODE_NAME).await?;
     let state_key = topics.plant_state();
     let sub = session.declare_subscriber(&state_key).await.map_err(hmc_bus::zerr("subscribe plant/state"))?;
-    // Feed-forward controllers (hmc_control::FeedForwardController) read the wind loads; others ignore them.
-    let loads_sub =
-        session.declare_subscriber(topics.wind_loads()).await.map_err(hmc_bus::zerr("subscribe wind/loads"))?;
+    // Feed-forward controllers (hmc_control::FeedForwardController) read the wind loads. The others do not
+    // subscribe: one message less routed to this process and one wake-up less per exchange (issue #16).
+    let loads_sub = if controller.uses_wind_loads() {
+        Some(session.declare_subscriber(topics.wind_loads()).await.map_err(hmc_bus::zerr("subscribe wind/loads"))?)
+    } else {
+        None
+    };
     let publisher = session
         .declare_publisher(topics.command())
         .congestion_control(hmc_bus::data_congestion(scenario.run.pacing))
@@ -142,7 +146,12 @@ pub async fn run(args: ControllerNodeArgs) -> Result<()> {
                     break;
                 }
             }
-            l = loads_sub.recv_async() => {
+            l = async {
+                match &loads_sub {
+                    Some(sub) => sub.recv_async().await,
+                    None => std::future::pending().await,
+                }
+            } => {
                 let Ok(sample) = l else { continue };
                 let bytes = sample.payload().to_bytes();
                 if let Some(loads) = decode_counted::<hmc_messages::WindLoads>(&node.stats, "wind/loads", &bytes) {
