@@ -150,26 +150,10 @@ impl PlantModel {
         let xyc = &p.xy_table;
         let cgc = &p.cog_shift;
         let mut joint_blade = match cfg {
-            Configuration::XyTable | Configuration::Hmc => xy_table::table(
-                LB,
-                BLADE,
-                xyc.stiffness,
-                xyc.damping,
-                u.stiffness,
-                u.damping,
-                xyc.force_limit,
-                body_offsets[BLADE],
-            ),
-            Configuration::CogShift => cog_shift::rail(
-                LB,
-                BLADE,
-                cgc.stiffness,
-                cgc.damping,
-                u.stiffness,
-                u.damping,
-                cgc.force_limit,
-                body_offsets[BLADE],
-            ),
+            Configuration::XyTable | Configuration::Hmc => {
+                xy_table::table((LB, BLADE), xyc, xyc.force_limit, u, body_offsets[BLADE])
+            }
+            Configuration::CogShift => cog_shift::rail((LB, BLADE), cgc, cgc.force_limit, u, body_offsets[BLADE]),
             Configuration::PowerSwivel => power_swivel::swivel(
                 u.stiffness,
                 u.damping,
@@ -214,29 +198,11 @@ impl PlantModel {
         // without a piston state would let the counterweight slide off.
         let joint_xy_cw = has_xy_cw.then(|| Bushing {
             frame: u.deflection_frame,
-            ..xy_table::table(
-                LB,
-                CW_XY,
-                xyc.stiffness,
-                xyc.damping,
-                u.stiffness,
-                u.damping,
-                f64::INFINITY,
-                body_offsets[CW_XY],
-            )
+            ..xy_table::table((LB, CW_XY), xyc, f64::INFINITY, u, body_offsets[CW_XY])
         });
         let joint_cog_cw = has_cog_cw.then(|| Bushing {
             frame: u.deflection_frame,
-            ..cog_shift::rail(
-                LB,
-                CW_COG,
-                cgc.stiffness,
-                cgc.damping,
-                u.stiffness,
-                u.damping,
-                cgc.force_limit,
-                body_offsets[CW_COG],
-            )
+            ..cog_shift::rail((LB, CW_COG), cgc, cgc.force_limit, u, body_offsets[CW_COG])
         });
 
         let half = g.lower_block_width / 2.0;

@@ -19,6 +19,7 @@
 //! piston sits at its end stop and the load drives it into the stop (the stop carries the load).
 
 pub use hmc_messages::scenario::plant::DeflectionFrame;
+use hmc_messages::scenario::plant::{CylinderParams, UqcParams};
 use nalgebra::Vector3;
 
 use super::{add_wrench_body, Kinematics};
@@ -82,6 +83,30 @@ pub struct BushingOut {
 }
 
 impl Bushing {
+    /// A cylinder joint (eq. 4.45–4.48): hydraulic cylinders (k_h, c_h, force limit `force_limit`) along the
+    /// translational H axes marked in `cylinder_axes`, the locked joint's k_uqc, c_uqc in every other DOF
+    /// (treated implicitly), rest offset `offset` = δ₀ in B.
+    pub fn cylinders(
+        (a, b): (usize, usize),
+        cylinder_axes: [bool; 3],
+        cylinder: &CylinderParams,
+        force_limit: f64,
+        joint: &UqcParams,
+        offset: Vector3<f64>,
+    ) -> Self {
+        let axis = |i: usize| i < 3 && cylinder_axes[i];
+        Bushing {
+            a,
+            b,
+            stiffness: std::array::from_fn(|i| if axis(i) { cylinder.stiffness } else { joint.stiffness }),
+            damping: std::array::from_fn(|i| if axis(i) { cylinder.damping } else { joint.damping }),
+            stiff: std::array::from_fn(|i| !axis(i)),
+            limit: std::array::from_fn(|i| if axis(i) { force_limit } else { f64::INFINITY }),
+            offset,
+            frame: DeflectionFrame::Body,
+        }
+    }
+
     /// Evaluate the joint and add its loads to `gen`. With `only_stiff` only the implicit axes are applied
     /// (used to build the integrator's Jacobian).
     pub fn apply(&self, m: &Mechanics, kin: &Kinematics, rest: &Rest, only_stiff: bool, gen: &mut VecN) -> BushingOut {

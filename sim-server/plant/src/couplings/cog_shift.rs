@@ -3,31 +3,18 @@
 //! counterweight. Same joint as the XY table (eq. 4.45–4.48) with the cylinder axis y^h only:
 //! K = diag{k_uqc, k_h, k_uqc, k_uqc, k_uqc, k_uqc}, rest offset δ₀ + (0, d_cog, 0).
 
+use hmc_messages::scenario::plant::{CylinderParams, UqcParams};
 use nalgebra::Vector3;
 
-use super::bushing::{Bushing, DeflectionFrame};
+use super::bushing::Bushing;
 
-/// The joint with a cylinder along y^h.
-#[allow(clippy::too_many_arguments)]
+/// The joint between bodies `a` and `b` with a cylinder along y^h, limited to ±`force_limit` \[N\].
 pub fn rail(
-    a: usize,
-    b: usize,
-    k_h: f64,
-    c_h: f64,
-    k_uqc: f64,
-    c_uqc: f64,
-    f_max: f64,
+    (a, b): (usize, usize),
+    cylinder: &CylinderParams,
+    force_limit: f64,
+    joint: &UqcParams,
     offset: Vector3<f64>,
 ) -> Bushing {
-    let inf = f64::INFINITY;
-    Bushing {
-        a,
-        b,
-        stiffness: [k_uqc, k_h, k_uqc, k_uqc, k_uqc, k_uqc],
-        damping: [c_uqc, c_h, c_uqc, c_uqc, c_uqc, c_uqc],
-        stiff: [true, false, true, true, true, true],
-        limit: [inf, f_max, inf, inf, inf, inf],
-        offset,
-        frame: DeflectionFrame::Body,
-    }
+    Bushing::cylinders((a, b), [false, true, false], cylinder, force_limit, joint, offset)
 }

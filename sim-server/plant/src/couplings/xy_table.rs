@@ -3,31 +3,19 @@
 //! u_h = (d_x, d_y, 0) the piston positions (servo output). The counterweight cylinders (CWH) move the
 //! counterweight by −u_h with the same K_h (eq. 4.48–4.50), so the suspended COG stays put.
 
+use hmc_messages::scenario::plant::{CylinderParams, UqcParams};
 use nalgebra::Vector3;
 
-use super::bushing::{Bushing, DeflectionFrame};
+use super::bushing::Bushing;
 
-/// The yoke (or counterweight) joint with cylinders along x^h and y^h.
-#[allow(clippy::too_many_arguments)]
+/// The yoke (or counterweight) joint between bodies `a` and `b` with cylinders along x^h and y^h, each
+/// limited to ±`force_limit` \[N\].
 pub fn table(
-    a: usize,
-    b: usize,
-    k_h: f64,
-    c_h: f64,
-    k_uqc: f64,
-    c_uqc: f64,
-    f_max: f64,
+    (a, b): (usize, usize),
+    cylinder: &CylinderParams,
+    force_limit: f64,
+    joint: &UqcParams,
     offset: Vector3<f64>,
 ) -> Bushing {
-    let inf = f64::INFINITY;
-    Bushing {
-        a,
-        b,
-        stiffness: [k_h, k_h, k_uqc, k_uqc, k_uqc, k_uqc],
-        damping: [c_h, c_h, c_uqc, c_uqc, c_uqc, c_uqc],
-        stiff: [false, false, true, true, true, true],
-        limit: [f_max, f_max, inf, inf, inf, inf],
-        offset,
-        frame: DeflectionFrame::Body,
-    }
+    Bushing::cylinders((a, b), [true, true, false], cylinder, force_limit, joint, offset)
 }
