@@ -7,10 +7,9 @@
 
 use hmc_messages::scenario::plant::{Configuration, DriveLoop};
 use hmc_messages::scenario::Scenario;
-use hmc_messages::{Command, PlantState, WindLoads};
 
-use crate::yaw_loop::{neutral, YawLoop, YawMeasure};
-use crate::{ControlError, Controller, Pid};
+use crate::yaw_loop::{yaw_loop_controller, YawActuator, YawLoop, YawMeasure};
+use crate::ControlError;
 
 /// Single-loop power-swivel controller (`controller.kind = "power_swivel"`).
 #[derive(Debug, Clone)]
@@ -43,33 +42,11 @@ impl PowerSwivelController {
             s.controller.root_lever_arm,
             (f64::NEG_INFINITY, f64::INFINITY),
             1.0,
-            YawMeasure::RootX,
+            (YawMeasure::RootX, YawActuator::PowerSwivel),
         )
         .map_err(|e| ControlError::Parameter(format!("controller.power_swivel: {e}")))?;
         Ok(Self { lp })
     }
-
-    /// The yaw error e_γ \[rad\] this controller sees in `state`.
-    pub fn error(&self, state: &PlantState) -> f64 {
-        self.lp.error(state)
-    }
-
-    /// The loop's PID, for inspection.
-    pub fn pid(&self) -> &Pid {
-        self.lp.pid()
-    }
 }
 
-impl Controller for PowerSwivelController {
-    fn id(&self) -> &str {
-        &self.lp.id
-    }
-    fn reset(&mut self) {
-        self.lp.reset();
-    }
-    fn update(&mut self, state: &PlantState, _loads: Option<&WindLoads>) -> Option<Command> {
-        let id = self.lp.id.clone();
-        let now = state.actuators.power_swivel.angle;
-        self.lp.update(state, now, |u| Command { power_swivel_angle: u, ..neutral(&id) })
-    }
-}
+yaw_loop_controller!(PowerSwivelController);

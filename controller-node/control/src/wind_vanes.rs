@@ -15,10 +15,9 @@
 
 use hmc_messages::scenario::plant::Configuration;
 use hmc_messages::scenario::Scenario;
-use hmc_messages::{Command, PlantState, WindLoads};
 
-use crate::yaw_loop::{neutral, YawLoop, YawMeasure};
-use crate::{ControlError, Controller, Pid};
+use crate::yaw_loop::{yaw_loop_controller, YawActuator, YawLoop, YawMeasure};
+use crate::ControlError;
 
 /// Single-loop wind-vane controller (`controller.kind = "wind_vanes"`).
 #[derive(Debug, Clone)]
@@ -54,7 +53,7 @@ impl WindVanesController {
             s.controller.root_lever_arm,
             (0.0, hi),
             sign,
-            YawMeasure::BladeYaw,
+            (YawMeasure::BladeYaw, YawActuator::WindVanes),
         )
         .map_err(|e| ControlError::Parameter(format!("controller.wind_vanes: {e}")))?;
         Ok(Self { lp, sign })
@@ -73,28 +72,6 @@ impl WindVanesController {
     pub fn sign(&self) -> f64 {
         self.sign
     }
-
-    /// The yaw error e_γ \[rad\] this controller sees in `state` (before σ).
-    pub fn error(&self, state: &PlantState) -> f64 {
-        self.lp.error(state)
-    }
-
-    /// The loop's PID, for inspection.
-    pub fn pid(&self) -> &Pid {
-        self.lp.pid()
-    }
 }
 
-impl Controller for WindVanesController {
-    fn id(&self) -> &str {
-        &self.lp.id
-    }
-    fn reset(&mut self) {
-        self.lp.reset();
-    }
-    fn update(&mut self, state: &PlantState, _loads: Option<&WindLoads>) -> Option<Command> {
-        let id = self.lp.id.clone();
-        let now = state.actuators.wind_vanes.angle;
-        self.lp.update(state, now, |u| Command { wind_vane_angle: u, ..neutral(&id) })
-    }
-}
+yaw_loop_controller!(WindVanesController);

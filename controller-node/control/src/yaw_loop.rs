@@ -29,6 +29,33 @@ pub(crate) enum YawMeasure {
     BladeYaw,
 }
 
+/// The actuator the loop drives: where its present angle is read and which command field it sets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum YawActuator {
+    /// The UQC power swivel's motor angle (`Command::power_swivel_angle`).
+    PowerSwivel,
+    /// The wind vanes' angle (`Command::wind_vane_angle`).
+    WindVanes,
+}
+
+impl YawActuator {
+    /// The actuator's present angle in `state` [rad] (the bumpless start).
+    fn angle(self, state: &PlantState) -> f64 {
+        match self {
+            Self::PowerSwivel => state.actuators.power_swivel.angle,
+            Self::WindVanes => state.actuators.wind_vanes.angle,
+        }
+    }
+
+    /// A command with this actuator at `u` [rad] and every other one neutral.
+    fn command(self, id: &str, u: f64) -> Command {
+        match self {
+            Self::PowerSwivel => Command { power_swivel_angle: u, ..neutral(id) },
+            Self::WindVanes => Command { wind_vane_angle: u, ..neutral(id) },
+        }
+    }
+}
+
 /// One PID on e_γ with the step bookkeeping every controller here shares ([`StepGuard`]: re-delivered states answered
 /// with the same command, a step from the past restarts bumpless).
 #[derive(Debug, Clone)]
@@ -41,6 +68,7 @@ pub(crate) struct YawLoop {
     /// The sign from e_γ to the PID's input (+1: a positive output yaws the blade positively).
     sign: f64,
     measure: YawMeasure,
+    actuator: YawActuator,
     steps: StepGuard,
     seq: u64,
 }
@@ -53,7 +81,7 @@ impl YawLoop {
         lever_arm: f64,
         bounds: (f64, f64),
         sign: f64,
-        measure: YawMeasure,
+        (measure, actuator): (YawMeasure, YawActuator),
     ) -> Result<Self, ControlError> {
         if id.is_empty() || id.len() > 128 {
             return Err(ControlError::Parameter("controller.id must be 1..=128 characters".into()));
@@ -68,6 +96,7 @@ impl YawLoop {
             bounds,
             sign,
             measure,
+            actuator,
             steps: StepGuard::new(exchange_interval),
             seq: 0,
         })
@@ -90,14 +119,9 @@ impl YawLoop {
         self.steps.reset();
     }
 
-    /// One exchange: `actuator_now` is the actuator's present angle (bumpless start), `command` makes the
-    /// command from the PID's output.
-    pub(crate) fn update(
-        &mut self,
-        state: &PlantState,
-        actuator_now: f64,
-        command: impl Fn(f64) -> Command,
-    ) -> Option<Command> {
+    /// One exchange: the command with the actuator at the PID's output (started bumpless from the
+    /// actuator's present angle).
+    pub(crate) fn update(&mut self, state: &PlantState) -> Option<Command> {
         // A re-delivered state: the same command; a step from the past (a plant reset): start again bumpless.
         let Exchange::Step { dt, first, restart } = self.steps.begin(state.step) else { return self.steps.repeat() };
         if restart {
@@ -105,10 +129,10 @@ impl YawLoop {
         }
         let e = self.sign * self.error(state);
         if first {
-            self.pid.initialise(e, actuator_now);
+            self.pid.initialise(e, self.actuator.angle(state));
         }
         let u = self.pid.update_bounded(e, dt, self.bounds.0, self.bounds.1);
-        let mut cmd = command(u);
+        let mut cmd = self.actuator.command(&self.id, u);
         cmd.seq = self.seq;
         cmd.step = state.step;
         self.seq += 1;
@@ -121,6 +145,41 @@ impl YawLoop {
         &self.pid
     }
 }
+
+/// The inspection methods and the [`crate::Controller`] impl of a single-loop yaw controller, a struct whose
+/// field `lp` is its [`YawLoop`].
+macro_rules! yaw_loop_controller {
+    ($controller:ty) => {
+        impl $controller {
+            /// The yaw error e_γ \[rad\] this controller sees in `state` (before any sign).
+            pub fn error(&self, state: &hmc_messages::PlantState) -> f64 {
+                self.lp.error(state)
+            }
+
+            /// The loop's PID, for inspection.
+            pub fn pid(&self) -> &crate::Pid {
+                self.lp.pid()
+            }
+        }
+
+        impl crate::Controller for $controller {
+            fn id(&self) -> &str {
+                &self.lp.id
+            }
+            fn reset(&mut self) {
+                self.lp.reset();
+            }
+            fn update(
+                &mut self,
+                state: &hmc_messages::PlantState,
+                _loads: Option<&hmc_messages::WindLoads>,
+            ) -> Option<hmc_messages::Command> {
+                self.lp.update(state)
+            }
+        }
+    };
+}
+pub(crate) use yaw_loop_controller;
 
 /// A command with every actuator neutral.
 pub(crate) fn neutral(id: &str) -> Command {
