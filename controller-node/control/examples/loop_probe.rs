@@ -14,8 +14,9 @@
 //!    phase margin, and |L|, ∠L at the frequencies of `--freqs` [Hz].
 
 use hmc_messages::scenario::controller::PidParams;
-use hmc_messages::scenario::Scenario;
 use nalgebra::{Complex, DMatrix, DVector};
+
+mod probe;
 
 struct Loop {
     name: &'static str,
@@ -213,15 +214,7 @@ fn main() -> anyhow::Result<()> {
             other => anyhow::bail!("unknown argument {other}"),
         }
     }
-    let mut s = Scenario::from_toml_with("", &overrides).map_err(|e| anyhow::anyhow!("{e}"))?;
-    s.run.duration = settle;
-    let model = hmc_plant::PlantModel::new(&s).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let field = hmc_wind::WindField::from_scenario(&s).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let aero = hmc_wind::Aero::from_scenario(&s).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let mut controller = hmc_control::from_scenario(&s)?;
-    let op = hmc_plant::runner::run(&model, |st| aero.loads(&field, st), |st| controller.update(st, None), |_| {})
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
-    let obs = model.observe(&op);
+    let probe::OperatingPoint { scenario: s, model, state: op, observed: obs, .. } = probe::settle(&overrides, settle)?;
     println!(
         "operating point after {settle} s: cog {:.3} m, gyro {:.2}°, xy [{:.3}, {:.3}] m, blade yaw {:.3}°, body_rotation_moment {}",
         obs.actuators.cog_shift.stroke,
@@ -238,18 +231,14 @@ fn main() -> anyhow::Result<()> {
         st.act.gyro.angle += d;
         st.act.gyro.motor_angle += d;
         let lin = hmc_plant::linearise::linearise(&model, &st);
-        let find = |names: &[String], key: &str| {
-            names.iter().position(|n| n.starts_with(key)).ok_or_else(|| anyhow::anyhow!("no {key} in {names:?}"))
-        };
-        let out =
-            |key: &str| -> anyhow::Result<DVector<f64>> { Ok(lin.ss.c.row(find(&lin.ss.outputs, key)?).transpose()) };
+        let out = |key: &str| lin.ss.output_row(key);
         let (sg, cg) = obs.measurement.blade_yaw.sin_cos();
         let (rx, ry, rz, ga) = (out("root x")?, out("root y")?, out("root z")?, out("gyro.angle")?);
         let all = [
             Loop {
                 name: "x",
                 row: -(&rx * cg + &ry * sg),
-                input: find(&lin.ss.inputs, "xy_table[0]")?,
+                input: lin.ss.input_index("xy_table[0]")?,
                 pid: c.xy_table.clone(),
                 notches: notches.clone(),
                 hp: None,
@@ -257,7 +246,7 @@ fn main() -> anyhow::Result<()> {
             Loop {
                 name: "y",
                 row: -(&ry * cg - &rx * sg),
-                input: find(&lin.ss.inputs, "xy_table[1]")?,
+                input: lin.ss.input_index("xy_table[1]")?,
                 pid: c.xy_table_y.clone(),
                 notches: vec![],
                 hp: None,
@@ -265,7 +254,7 @@ fn main() -> anyhow::Result<()> {
             Loop {
                 name: "gyro",
                 row: &rz / c.root_lever_arm,
-                input: find(&lin.ss.inputs, "gyro_rate")?,
+                input: lin.ss.input_index("gyro_rate")?,
                 pid: c.gyroscope.clone(),
                 notches: vec![],
                 hp: None,
@@ -273,7 +262,7 @@ fn main() -> anyhow::Result<()> {
             Loop {
                 name: "cog",
                 row: -ga,
-                input: find(&lin.ss.inputs, "cog_shift")?,
+                input: lin.ss.input_index("cog_shift")?,
                 pid: c.cog_shift.clone(),
                 notches: vec![],
                 hp: None,
@@ -292,7 +281,7 @@ fn main() -> anyhow::Result<()> {
             Loop {
                 name: "yawrate",
                 row: out("blade yaw rate")?,
-                input: find(&lin.ss.inputs, "xy_table[0]")?,
+                input: lin.ss.input_index("xy_table[0]")?,
                 pid: pure(yawrate_gain),
                 notches: vec![],
                 hp: None,
@@ -300,7 +289,7 @@ fn main() -> anyhow::Result<()> {
             Loop {
                 name: "yaw",
                 row: out("blade yaw [")?,
-                input: find(&lin.ss.inputs, "xy_table[0]")?,
+                input: lin.ss.input_index("xy_table[0]")?,
                 pid: pure(yaw_gain),
                 notches: vec![],
                 hp: None,
@@ -309,13 +298,13 @@ fn main() -> anyhow::Result<()> {
         let mut chosen: Vec<&Loop> = all.iter().filter(|l| loop_names.iter().any(|n| n == l.name)).collect();
         let mut sl = Vec::new();
         for (name, gain, input) in &state_loops {
-            let i = find(&lin.ss.states, name)?;
+            let i = lin.ss.state_index(name)?;
             let mut row = DVector::zeros(lin.ss.a.nrows());
             row[i] = 1.0;
             sl.push(Loop {
                 name: "state",
                 row,
-                input: find(&lin.ss.inputs, input)?,
+                input: lin.ss.input_index(input)?,
                 pid: pure(*gain),
                 notches: vec![],
                 hp: None,
@@ -332,7 +321,7 @@ fn main() -> anyhow::Result<()> {
         let yawhp = Loop {
             name: "yawhp",
             row: out("blade yaw [")?,
-            input: find(&lin.ss.inputs, "xy_table[0]")?,
+            input: lin.ss.input_index("xy_table[0]")?,
             pid: c.xy_table.clone(),
             notches: notches.clone(),
             hp: Some((yaw_hp.0, yaw_hp.1)),
@@ -344,7 +333,7 @@ fn main() -> anyhow::Result<()> {
         let yawn = Loop {
             name: "yawnotch",
             row: out("blade yaw [")?,
-            input: find(&lin.ss.inputs, "xy_table[0]")?,
+            input: lin.ss.input_index("xy_table[0]")?,
             pid: c.xy_table.clone(),
             notches: yaw_notch.clone(),
             hp: Some((1e-6, -c.root_lever_arm)),
@@ -352,7 +341,7 @@ fn main() -> anyhow::Result<()> {
         let yawall = Loop {
             name: "yawall",
             row: out("blade yaw [")?,
-            input: find(&lin.ss.inputs, "xy_table[0]")?,
+            input: lin.ss.input_index("xy_table[0]")?,
             pid: c.xy_table.clone(),
             notches: vec![],
             hp: Some((1e-6, c.root_lever_arm)),

@@ -20,9 +20,10 @@
 
 use hmc_control::design::models::{wind_vanes_t310, LinearParams};
 use hmc_control::design::{PidGains, StateSpace};
-use hmc_messages::scenario::Scenario;
 use hmc_messages::{PlantState, WindLoads};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
+
+mod probe;
 
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
@@ -84,15 +85,8 @@ fn main() -> anyhow::Result<()> {
         }
     }
     anyhow::ensure!(measure == "root" || measure == "yaw", "--measure root|yaw");
-    let mut s = Scenario::from_toml_with("", &overrides).map_err(|e| anyhow::anyhow!("{e}"))?;
-    s.run.duration = settle;
-    let model = hmc_plant::PlantModel::new(&s).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let field = hmc_wind::WindField::from_scenario(&s).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let aero = hmc_wind::Aero::from_scenario(&s).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let mut controller = hmc_control::from_scenario(&s)?;
-    let op = hmc_plant::runner::run(&model, |st| aero.loads(&field, st), |st| controller.update(st, None), |_| {})
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
-    let obs = model.observe(&op);
+    let probe::OperatingPoint { scenario: s, model, field, aero, state: op, observed: obs } =
+        probe::settle(&overrides, settle)?;
     let frozen = aero.loads(&field, &obs);
     let sigma = hmc_control::WindVanesController::moment_sign(&s).unwrap_or(1.0);
     println!(
@@ -116,11 +110,7 @@ fn main() -> anyhow::Result<()> {
             w
         };
         let lin = hmc_plant::linearise::linearise_with_loads(&model, &op, &loads);
-        let find = |names: &[String], key: &str| {
-            names.iter().position(|n| n.starts_with(key)).ok_or_else(|| anyhow::anyhow!("no {key} in {names:?}"))
-        };
-        let row =
-            |key: &str| -> anyhow::Result<DVector<f64>> { Ok(lin.ss.c.row(find(&lin.ss.outputs, key)?).transpose()) };
+        let row = |key: &str| lin.ss.output_row(key);
         let (sg, cg) = obs.measurement.blade_yaw.sin_cos();
         // y such that the PID's input is e = −y: σ·(root − hub)_x^h/ℓ, or σ·γ.
         let y = if measure == "root" {
@@ -128,7 +118,7 @@ fn main() -> anyhow::Result<()> {
         } else {
             row("blade yaw [")? * sigma
         };
-        let input = find(&lin.ss.inputs, "wind_vane_angle")?;
+        let input = lin.ss.input_index("wind_vane_angle")?;
         let n = lin.ss.a.nrows();
         let ss = StateSpace {
             a: lin.ss.a.clone(),

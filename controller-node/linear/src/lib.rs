@@ -221,6 +221,26 @@ impl StateSpace {
         self.a.nrows()
     }
 
+    /// Index of the first state whose name starts with `prefix`.
+    pub fn state_index(&self, prefix: &str) -> Result<usize, LinearError> {
+        first_named(&self.states, prefix, "state")
+    }
+
+    /// Index of the first input whose name starts with `prefix`.
+    pub fn input_index(&self, prefix: &str) -> Result<usize, LinearError> {
+        first_named(&self.inputs, prefix, "input")
+    }
+
+    /// Index of the first output whose name starts with `prefix`.
+    pub fn output_index(&self, prefix: &str) -> Result<usize, LinearError> {
+        first_named(&self.outputs, prefix, "output")
+    }
+
+    /// Row of C of the first output whose name starts with `prefix`, as a column (y = rowᵀ x).
+    pub fn output_row(&self, prefix: &str) -> Result<DVector<f64>, LinearError> {
+        Ok(self.c.row(self.output_index(prefix)?).transpose())
+    }
+
     /// Eigenvalues of A, sorted by |λ| then by Im λ (conjugates together, upper first).
     pub fn poles(&self) -> Vec<Pole> {
         let mut p: Vec<Pole> = self.a.clone().complex_eigenvalues().iter().map(|&l| Pole::new(l)).collect();
@@ -526,6 +546,14 @@ fn unwrap(prev: Option<f64>, principal: f64) -> f64 {
     }
 }
 
+/// Index of the first of `names` starting with `prefix`, or an error listing them.
+fn first_named(names: &[String], prefix: &str, what: &str) -> Result<usize, LinearError> {
+    names
+        .iter()
+        .position(|n| n.starts_with(prefix))
+        .ok_or_else(|| LinearError(format!("no {what} {prefix:?} in {names:?}")))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -541,6 +569,19 @@ mod tests {
             inputs: vec!["u".into()],
             outputs: vec!["x".into()],
         }
+    }
+
+    #[test]
+    fn inputs_and_outputs_are_found_by_name_prefix() {
+        let mut ss = msd(2.0, 0.4, 50.0);
+        ss.outputs = vec!["root x [m]".into(), "root y [m]".into()];
+        ss.c = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, 3.0]);
+        assert_eq!(ss.input_index("u").ok(), Some(0));
+        assert_eq!(ss.state_index("x_dot").ok(), Some(1));
+        assert_eq!(ss.output_index("root y").ok(), Some(1));
+        assert_eq!(ss.output_row("root y").ok(), Some(DVector::from_column_slice(&[0.0, 3.0])));
+        let e = ss.output_index("gyro").expect_err("no such output");
+        assert!(e.0.contains("gyro") && e.0.contains("root x [m]"), "{}", e.0);
     }
 
     #[test]
