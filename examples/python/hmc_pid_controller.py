@@ -198,7 +198,7 @@ def parse_args(argv=None):
     p.add_argument("--cog-rate-limit", type=float, default=0.15)
     p.add_argument("--n", type=float, default=10.0, help="derivative filter ratio N")
     p.add_argument("--root-lever-arm", type=float, default=28.62)
-    p.add_argument("--gyro-angle-guard-deg", type=float, default=80.0)
+    p.add_argument("--gyro-angle-guard-deg", type=float, default=20.0)
     p.add_argument(
         "--controller-json",
         metavar="FILE",
