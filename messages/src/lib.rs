@@ -28,7 +28,7 @@ mod validate;
 
 pub use topics::Topics;
 pub use types::*;
-pub use validate::{bounds, decode, encode, RejectReason, Rejection, Validate, MAX_PAYLOAD_BYTES};
+pub use validate::{bounds, decode, encode, json_kind, RejectReason, Rejection, Validate, MAX_PAYLOAD_BYTES};
 
 /// Version of the message contract. Bumped on every incompatible change of any payload type.
 pub const SCHEMA_VERSION: u32 = 1;

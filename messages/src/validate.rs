@@ -142,7 +142,8 @@ impl<'de> serde::de::Visitor<'de> for StrictVisitor {
     }
 }
 
-fn json_kind(v: &serde_json::Value) -> &'static str {
+/// What kind of JSON value `v` is, for error messages ("a number", "an object", "null", …).
+pub fn json_kind(v: &serde_json::Value) -> &'static str {
     match v {
         serde_json::Value::Null => "null",
         serde_json::Value::Bool(_) => "a boolean",

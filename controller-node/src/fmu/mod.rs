@@ -117,7 +117,7 @@ impl StatePath {
         let sample = serde_json::to_value(PlantState::default()).map_err(|e| bad(&e.to_string()))?;
         match path.lookup(&sample) {
             Some(v) if v.is_number() => Ok(path),
-            Some(v) => Err(bad(&format!("is not a number in plant/state (it is {})", json_kind(v)))),
+            Some(v) => Err(bad(&format!("is not a number in plant/state (it is {})", hmc_messages::json_kind(v)))),
             None => Err(bad("no such field in plant/state (docs/messages.md lists them)")),
         }
     }
@@ -138,17 +138,6 @@ impl StatePath {
             serde_json::Value::Null => Some(f64::NAN),
             v => v.as_f64(),
         }
-    }
-}
-
-fn json_kind(v: &serde_json::Value) -> &'static str {
-    match v {
-        serde_json::Value::Null => "null",
-        serde_json::Value::Bool(_) => "a boolean",
-        serde_json::Value::Number(_) => "a number",
-        serde_json::Value::String(_) => "a string",
-        serde_json::Value::Array(_) => "an array",
-        serde_json::Value::Object(_) => "an object",
     }
 }
 
@@ -516,15 +505,9 @@ impl FmuController {
         self.last_step = Some(state.step);
         let mut cmd = Command {
             schema_version: SCHEMA_VERSION,
-            seq: 0,
             step: state.step,
             controller_id: self.id.clone(),
-            xy_table: [0.0, 0.0],
-            gyro_rate: 0.0,
-            cog_shift: 0.0,
-            power_swivel_rate: 0.0,
-            wind_vane_angle: 0.0,
-            power_swivel_angle: 0.0,
+            ..Command::default()
         };
         for ((name, field), v) in self.outputs.iter().zip(&self.output_values) {
             if !v.is_finite() {
@@ -677,18 +660,7 @@ mod tests {
     /// field's path in the `controller/command` payload (docs/messages.md), every other number stays 0.
     #[test]
     fn each_command_field_sets_its_command_member_only() {
-        let zero = Command {
-            schema_version: SCHEMA_VERSION,
-            seq: 0,
-            step: 0,
-            controller_id: String::new(),
-            xy_table: [0.0, 0.0],
-            gyro_rate: 0.0,
-            cog_shift: 0.0,
-            power_swivel_rate: 0.0,
-            wind_vane_angle: 0.0,
-            power_swivel_angle: 0.0,
-        };
+        let zero = Command { schema_version: SCHEMA_VERSION, ..Command::default() };
         let numbers = |c: &Command| -> Vec<(String, f64)> {
             let json = serde_json::to_value(c).unwrap();
             let mut out = Vec::new();
