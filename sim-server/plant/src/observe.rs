@@ -108,26 +108,19 @@ pub fn observe(model: &PlantModel, s: &PlantState) -> hmc_messages::PlantState {
         },
         None => GyroMsg::default(),
     };
-    let swivel = match &model.swivel {
-        Some(_) => RotaryDriveState {
-            angle: a.swivel.motor_angle,
-            rate: a.swivel.motor_rate,
-            reference: a.swivel.reference,
-            torque: a.swivel.torque,
-            power: a.swivel.torque * a.swivel.motor_rate,
-        },
-        None => RotaryDriveState::default(),
+    // A drive's output angle and rate, its reference and torque; power = torque × motor rate.
+    let drive = |present: bool, (angle, rate): (f64, f64), reference: f64, (torque, motor_rate): (f64, f64)| {
+        if present {
+            RotaryDriveState { angle, rate, reference, torque, power: torque * motor_rate }
+        } else {
+            RotaryDriveState::default()
+        }
     };
-    let vanes = match &model.vanes {
-        Some(_) => RotaryDriveState {
-            angle: a.vane.angle,
-            rate: a.vane.rate,
-            reference: a.vane.reference,
-            torque: a.vane.torque,
-            power: a.vane.torque * a.vane.motor_rate,
-        },
-        None => RotaryDriveState::default(),
-    };
+    let sw = &a.swivel;
+    let swivel =
+        drive(model.swivel.is_some(), (sw.motor_angle, sw.motor_rate), sw.reference, (sw.torque, sw.motor_rate));
+    let vn = &a.vane;
+    let vanes = drive(model.vanes.is_some(), (vn.angle, vn.rate), vn.reference, (vn.torque, vn.motor_rate));
     let xy = if model.xy_cylinder.is_some() { [cylinder(&a.xy[0]), cylinder(&a.xy[1])] } else { Default::default() };
     let cog = if model.cog_cylinder.is_some() { cylinder(&a.cog) } else { Default::default() };
     let total_power = xy[0].power.abs()

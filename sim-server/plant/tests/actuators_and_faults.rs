@@ -55,12 +55,7 @@ fn losing_tugger_pretension_gives_the_large_yaw_swing_of_the_study() {
         let model = PlantModel::new(&sc).unwrap();
         let mounts = |s: &hmc_messages::PlantState| {
             let b = &s.bodies.lower_block;
-            let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-                b.quaternion[0],
-                b.quaternion[1],
-                b.quaternion[2],
-                b.quaternion[3],
-            ));
+            let q = attitude(b);
             let p = nalgebra::Vector3::from(b.position);
             [p + q * nalgebra::Vector3::new(0.0, 5.0, 0.0), p + q * nalgebra::Vector3::new(0.0, -5.0, 0.0)]
         };
@@ -165,12 +160,7 @@ fn hydraulic_step_reference_gives_the_first_order_5_hz_response_on_a_stiff_load(
     // Yoke position relative to the LB COG in H (the table tilts the block a little: measure in H).
     let rel_h = |s: &hmc_messages::PlantState| {
         let b = &s.bodies.lower_block;
-        let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-            b.quaternion[0],
-            b.quaternion[1],
-            b.quaternion[2],
-            b.quaternion[3],
-        ));
+        let q = attitude(b);
         (q.inverse() * (nalgebra::Vector3::from(s.bodies.blade.position) - nalgebra::Vector3::from(b.position))).x
     };
     let rel0 = rel_h(&model.observe(&model.initial_state()));

@@ -16,6 +16,14 @@ fn rot_x(a: f64) -> Matrix3<f64> {
     Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
 }
 
+/// The baseline for `duration` s with the joints' deflection formed in `frame`, and its model.
+fn baseline_in(frame: DeflectionFrame, duration: f64) -> (hmc_messages::scenario::Scenario, PlantModel) {
+    let mut sc = scenario(Configuration::Baseline, duration);
+    sc.plant.uqc.deflection_frame = frame;
+    let model = PlantModel::new(&sc).unwrap();
+    (sc, model)
+}
+
 /// The generalised force of the LB ↔ yoke joint alone at pose `m`.
 fn joint_load(model: &PlantModel, m: &Mechanics) -> VecN {
     let mut gen = VecN::zeros();
@@ -30,9 +38,7 @@ fn uqc_relative_position_is_formed_in_the_blade_frame_as_eq_4_39_prints_it() {
     // f^b = K_qc(δ₀ − δ^b), in B's axes, at B's COG; eq. 4.43: on the LB −R(θ_bh) f^b at B's COG.
     // Evaluated here with rotation matrices, independently of the code's quaternions: relative 1e-9.
     for frame in [DeflectionFrame::Body, DeflectionFrame::Hook] {
-        let mut sc = scenario(Configuration::Baseline, 1.0);
-        sc.plant.uqc.deflection_frame = frame;
-        let model = PlantModel::new(&sc).unwrap();
+        let (sc, model) = baseline_in(frame, 1.0);
         let k = sc.plant.uqc.stiffness;
         let mut m = model.nominal_mechanics();
         let phi = 2e-3;
@@ -68,16 +74,13 @@ fn a_roll_couple_swings_the_blade_cog_about_the_lower_block_by_l_cog_m_over_k() 
     // the LB by L_cog·M/K_uqc (9.45 m · 1e6 / 5e8 = 18.9 mm); with the hook frame by nothing (< 1 % of that).
     // Tolerance 3 %: the hoist, tuggers and crane also respond to the couple.
     for frame in [DeflectionFrame::Body, DeflectionFrame::Hook] {
-        let mut sc = scenario(Configuration::Baseline, 150.0);
-        sc.plant.uqc.deflection_frame = frame;
-        let model = PlantModel::new(&sc).unwrap();
+        let (sc, model) = baseline_in(frame, 150.0);
         let l_cog = sc.plant.lower_block_to_blade();
         let m_x = 1.0e6;
         let y_rel = |moment: f64| {
             let s = runner::run(&model, |_| force([0.0; 3], [moment, 0.0, 0.0]), |_| None, |_| {}).unwrap();
             let b = model.observe(&s).bodies;
-            let q = b.lower_block.quaternion;
-            let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]));
+            let q = common::attitude(&b.lower_block);
             (q.inverse() * (Vector3::from(b.blade.position) - Vector3::from(b.lower_block.position))).y
         };
         let dy = y_rel(m_x) - y_rel(0.0);

@@ -12,19 +12,7 @@ fn no_wind_no_control_600_s_every_body_stays_within_1_mm_of_its_start() {
     // force (≥ 1 N on a 2e5 N/m pendulum ⇒ ≥ 5 µm oscillation) would already show.
     for c in [Configuration::Hmc, Configuration::Baseline] {
         let model = PlantModel::new(&scenario(c, 600.0)).unwrap();
-        let p0 = all_bodies(&model.observe(&model.initial_state()));
-        let mut worst = 0.0f64;
-        let last = runner::run(
-            &model,
-            |_| Default::default(),
-            |_| None,
-            |s| {
-                for (a, b) in all_bodies(s).iter().zip(p0.iter()) {
-                    worst = worst.max(dist(*a, *b));
-                }
-            },
-        )
-        .unwrap();
+        let (last, worst) = drift_without_loads(&model);
         assert_eq!(last.step, 60_000);
         assert!(worst < 1e-3, "{c:?}: a body moved {worst:.3e} m");
         // The blade starts at its table-E.3 position, root at the hub.

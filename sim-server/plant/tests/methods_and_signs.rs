@@ -129,19 +129,7 @@ fn every_configuration_starts_at_rest_and_reports_its_masses() {
         assert!((model.suspended_mass() - t * 1e3).abs() < 1.0, "{c:?}: {}", model.suspended_mass());
         let s0 = model.observe(&model.initial_state());
         assert_eq!(s0.configuration, c.name());
-        let p0 = all_bodies(&s0);
-        let mut worst = 0.0f64;
-        runner::run(
-            &model,
-            |_| Default::default(),
-            |_| None,
-            |s| {
-                for (a, b) in all_bodies(s).iter().zip(p0.iter()) {
-                    worst = worst.max(dist(*a, *b));
-                }
-            },
-        )
-        .unwrap();
+        let (_, worst) = drift_without_loads(&model);
         assert!(worst < 1e-3, "{c:?}: {worst}");
     }
 }

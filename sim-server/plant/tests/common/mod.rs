@@ -2,8 +2,9 @@
 #![allow(dead_code)]
 
 use hmc_messages::scenario::{plant::Configuration, Scenario};
-use hmc_messages::{Command, PlantState, WindLoads, SCHEMA_VERSION};
-use nalgebra::{DMatrix, SymmetricEigen};
+use hmc_messages::{BodyState, Command, PlantState, WindLoads, SCHEMA_VERSION};
+use hmc_plant::{runner, PlantModel};
+use nalgebra::{DMatrix, Quaternion, SymmetricEigen, UnitQuaternion};
 
 pub fn scenario(c: Configuration, duration: f64) -> Scenario {
     let mut sc = Scenario::default();
@@ -58,4 +59,29 @@ pub fn all_bodies(s: &PlantState) -> [[f64; 3]; 5] {
         b.xy_counterweight.position,
         b.cog_counterweight.position,
     ]
+}
+
+/// A published body's attitude (its `quaternion`, w first).
+pub fn attitude(b: &BodyState) -> UnitQuaternion<f64> {
+    let [w, i, j, k] = b.quaternion;
+    UnitQuaternion::from_quaternion(Quaternion::new(w, i, j, k))
+}
+
+/// Run `model` for its duration without wind or control: the last state and the largest distance any body
+/// moved from where it started \[m\].
+pub fn drift_without_loads(model: &PlantModel) -> (hmc_plant::PlantState, f64) {
+    let p0 = all_bodies(&model.observe(&model.initial_state()));
+    let mut worst = 0.0f64;
+    let last = runner::run(
+        model,
+        |_| Default::default(),
+        |_| None,
+        |s| {
+            for (a, b) in all_bodies(s).iter().zip(p0.iter()) {
+                worst = worst.max(dist(*a, *b));
+            }
+        },
+    )
+    .unwrap();
+    (last, worst)
 }
