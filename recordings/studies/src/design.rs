@@ -14,7 +14,7 @@
 //! `hmc-study --design-ff` prints them; the default k_gy of `[controller.feedforward]` is this number (k_cog
 //! defaults to 0: see its doc comment).
 
-use anyhow::{anyhow, Context, Result};
+use anyhow::{anyhow, Result};
 use hmc_messages::scenario::Scenario;
 
 /// The feed-forward gains derived from the linearisation.
@@ -32,59 +32,59 @@ pub struct FeedForwardDesign {
     pub root_per_moment: f64,
 }
 
-fn index(names: &[String], starts: &str) -> Result<usize> {
-    names.iter().position(|n| n.starts_with(starts)).with_context(|| format!("linearisation has no `{starts}` channel"))
+/// The linearised plant around its static equilibrium and the channels the design reads.
+struct Channels {
+    lin: hmc_plant::linearise::LinearModel,
+    /// Output: root height z.
+    z: usize,
+    /// Inputs: wind roll moment M_x, COG-shift and gyroscope-rate references.
+    mx: usize,
+    cog: usize,
+    gyro: usize,
+    /// M_cw2 g \[N\] and n H_s \[N m s\]: the closed-form models' gains.
+    m_cw_g: f64,
+    nh: f64,
+}
+
+impl Channels {
+    fn of(s: &Scenario) -> Result<Self> {
+        let model = hmc_plant::PlantModel::new(s).map_err(|e| anyhow!("plant: {e}"))?;
+        let lin = hmc_plant::linearise::linearise(&model, &model.initial_state());
+        let ss = &lin.ss;
+        let e = |e| anyhow!("{e}");
+        let z = ss.output_index("root z").map_err(e)?;
+        let mx = ss.input_index("wind moment x").map_err(e)?;
+        let cog = ss.input_index("cog_shift ref").map_err(e)?;
+        let gyro = ss.input_index("gyro_rate ref").map_err(e)?;
+        let (m_cw_g, nh) = (s.plant.cog_counterweight_weight(), s.plant.gyroscope.pair_momentum());
+        Ok(Self { lin, z, mx, cog, gyro, m_cw_g, nh })
+    }
+
+    /// At `f` \[Hz\]: (k_cog, k_gy, |G_{z←M_x}|) of the module's formulas.
+    fn ratios(&self, f: f64) -> Result<(f64, f64, f64)> {
+        let w = 2.0 * std::f64::consts::PI * f;
+        let r = |i: usize| self.lin.ss.response(i, self.z, w).map_err(|e| anyhow!("{e}"));
+        let gm = r(self.mx)?;
+        // The controller commands θ̇_ff = −k_gy m_w/(n H_s): cancellation θ̇ = −(G_{z←M_x}/G_{z←θ̇}) M_x.
+        Ok(((-gm / r(self.cog)?).re * self.m_cw_g, (gm / r(self.gyro)?).re * self.nh, gm.norm()))
+    }
 }
 
 /// Derive the feed-forward gains of scenario `s` (an HMC configuration) around its static equilibrium.
 pub fn feedforward_design(s: &Scenario) -> Result<FeedForwardDesign> {
-    let model = hmc_plant::PlantModel::new(s).map_err(|e| anyhow!("plant: {e}"))?;
-    let lin = hmc_plant::linearise::linearise(&model, &model.initial_state());
-    let ss = &lin.ss;
-    let z = index(&lin.ss.outputs, "root z")?;
-    let mx = index(&lin.ss.inputs, "wind moment x")?;
-    let cog = index(&lin.ss.inputs, "cog_shift ref")?;
-    let gyro = index(&lin.ss.inputs, "gyro_rate ref")?;
-    let tc = s.controller.feedforward.cog_time_constant;
-    let f_slow = 1.0 / (2.0 * std::f64::consts::PI * tc);
+    let ch = Channels::of(s)?;
+    let f_slow = 1.0 / (2.0 * std::f64::consts::PI * s.controller.feedforward.cog_time_constant);
     let f_gust = 0.1;
-    let w = |f: f64| 2.0 * std::f64::consts::PI * f;
-    let resp = |input: usize, f: f64| ss.response(input, z, w(f)).map_err(|e| anyhow!("{e}"));
-    let m_cw_g = s.plant.cog_counterweight_weight();
-    let nh = s.plant.gyroscope.pair_momentum();
-    let cog_gain = (-resp(mx, f_slow)? / resp(cog, f_slow)?).re * m_cw_g;
-    // The controller commands θ̇_ff = −k_gy m_w/(n H_s): cancellation θ̇ = −(G_{z←M_x}/G_{z←θ̇}) M_x.
-    let gyro_gain = (resp(mx, f_gust)? / resp(gyro, f_gust)?).re * nh;
-    Ok(FeedForwardDesign {
-        cog_gain,
-        gyro_gain,
-        cog_frequency_hz: f_slow,
-        gyro_frequency_hz: f_gust,
-        root_per_moment: resp(mx, f_gust)?.norm(),
-    })
+    let (cog_gain, _, _) = ch.ratios(f_slow)?;
+    let (_, gyro_gain, root_per_moment) = ch.ratios(f_gust)?;
+    Ok(FeedForwardDesign { cog_gain, gyro_gain, cog_frequency_hz: f_slow, gyro_frequency_hz: f_gust, root_per_moment })
 }
 
 /// The two ratios over frequency: (f \[Hz\], k_cog(f), k_gy(f)) as complex magnitudes' real parts, for the
 /// design report.
 pub fn feedforward_sweep(s: &Scenario, freqs: &[f64]) -> Result<Vec<(f64, f64, f64)>> {
-    let model = hmc_plant::PlantModel::new(s).map_err(|e| anyhow!("plant: {e}"))?;
-    let lin = hmc_plant::linearise::linearise(&model, &model.initial_state());
-    let ss = &lin.ss;
-    let z = index(&lin.ss.outputs, "root z")?;
-    let mx = index(&lin.ss.inputs, "wind moment x")?;
-    let cog = index(&lin.ss.inputs, "cog_shift ref")?;
-    let gyro = index(&lin.ss.inputs, "gyro_rate ref")?;
-    let m_cw_g = s.plant.cog_counterweight_weight();
-    let nh = s.plant.gyroscope.pair_momentum();
-    freqs
-        .iter()
-        .map(|&f| {
-            let w = 2.0 * std::f64::consts::PI * f;
-            let r = |i: usize| ss.response(i, z, w).map_err(|e| anyhow!("{e}"));
-            let gm = r(mx)?;
-            Ok((f, (-gm / r(cog)?).re * m_cw_g, (gm / r(gyro)?).re * nh))
-        })
-        .collect()
+    let ch = Channels::of(s)?;
+    freqs.iter().map(|&f| ch.ratios(f).map(|(k_cog, k_gy, _)| (f, k_cog, k_gy))).collect()
 }
 
 #[cfg(test)]

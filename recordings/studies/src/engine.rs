@@ -262,6 +262,50 @@ pub fn run_one(
     Ok(result)
 }
 
+/// A progress bar of `len` runs drawn with `template` (hidden unless `show`).
+fn progress_bar(show: bool, len: usize, template: &str, prefix: &str) -> indicatif::ProgressBar {
+    if !show {
+        return indicatif::ProgressBar::hidden();
+    }
+    let b = indicatif::ProgressBar::new(len as u64);
+    b.set_style(
+        indicatif::ProgressStyle::with_template(template).unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    b.set_prefix(prefix.to_string());
+    b
+}
+
+/// Run `work` on every index of `todo` on up to `jobs` threads, ticking `bar` after each; once every
+/// thread has stopped, the first error (in completion order) is returned.
+fn for_each_parallel(
+    jobs: usize,
+    todo: &[usize],
+    bar: &indicatif::ProgressBar,
+    work: impl Fn(usize) -> Result<()> + Sync,
+) -> Result<()> {
+    let next = AtomicUsize::new(0);
+    let first_error: Mutex<Option<anyhow::Error>> = Mutex::new(None);
+    std::thread::scope(|scope| {
+        for _ in 0..jobs.max(1).min(todo.len().max(1)) {
+            scope.spawn(|| loop {
+                let k = next.fetch_add(1, Ordering::SeqCst);
+                let Some(&i) = todo.get(k) else { break };
+                if let Err(e) = work(i) {
+                    if let Ok(mut fe) = first_error.lock() {
+                        fe.get_or_insert(e);
+                    }
+                }
+                bar.inc(1);
+            });
+        }
+    });
+    bar.finish_and_clear();
+    match first_error.into_inner() {
+        Ok(Some(e)) => Err(e),
+        _ => Ok(()),
+    }
+}
+
 /// Run every run of the plan not already finished; results in plan order.
 pub fn execute(plan: &Plan, runner: &dyn CaseRunner, out: &Path, opts: &ExecOptions) -> Result<Vec<RunResult>> {
     std::fs::create_dir_all(out.join("runs")).with_context(|| format!("cannot create {}", out.display()))?;
@@ -278,54 +322,26 @@ pub fn execute(plan: &Plan, runner: &dyn CaseRunner, out: &Path, opts: &ExecOpti
     if skipped > 0 {
         tracing::info!(skipped, "runs already finished (resumed)");
     }
-    let bar = if opts.progress {
-        let b = indicatif::ProgressBar::new(n as u64);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{prefix} [{elapsed_precise}] {bar:30} {pos}/{len} runs, eta {eta} {msg}",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        b.set_prefix(plan.spec.name.clone());
-        b.set_position(skipped as u64);
-        b
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    let next = AtomicUsize::new(0);
-    let first_error: Mutex<Option<anyhow::Error>> = Mutex::new(None);
-    let jobs = opts.jobs.max(1).min(todo.len().max(1));
-    std::thread::scope(|scope| {
-        for _ in 0..jobs {
-            scope.spawn(|| loop {
-                let k = next.fetch_add(1, Ordering::SeqCst);
-                let Some(&i) = todo.get(k) else { break };
-                let run = &plan.runs[i];
-                bar.set_message(format!("{} seed {}", run.case.label, run.seed));
-                let mcap = (opts.keep == Keep::All && !runner.writes_mcap()).then(|| mcap_path(out, run));
-                match run_one(run, runner, out, opts.record_interval, mcap.as_deref()) {
-                    Ok(r) => {
-                        if let Some(e) = &r.error {
-                            tracing::warn!(case = %r.label, seed = r.seed, "run failed: {e}");
-                        }
-                        if let Ok(mut v) = results.lock() {
-                            v[i] = Some(r);
-                        }
-                    }
-                    Err(e) => {
-                        if let Ok(mut fe) = first_error.lock() {
-                            fe.get_or_insert(e);
-                        }
-                    }
-                }
-                bar.inc(1);
-            });
+    let bar = progress_bar(
+        opts.progress,
+        n,
+        "{prefix} [{elapsed_precise}] {bar:30} {pos}/{len} runs, eta {eta} {msg}",
+        &plan.spec.name,
+    );
+    bar.set_position(skipped as u64);
+    for_each_parallel(opts.jobs, &todo, &bar, |i| {
+        let run = &plan.runs[i];
+        bar.set_message(format!("{} seed {}", run.case.label, run.seed));
+        let mcap = (opts.keep == Keep::All && !runner.writes_mcap()).then(|| mcap_path(out, run));
+        let r = run_one(run, runner, out, opts.record_interval, mcap.as_deref())?;
+        if let Some(e) = &r.error {
+            tracing::warn!(case = %r.label, seed = r.seed, "run failed: {e}");
         }
-    });
-    bar.finish_and_clear();
-    if let Some(e) = first_error.into_inner().ok().flatten() {
-        return Err(e);
-    }
+        if let Ok(mut v) = results.lock() {
+            v[i] = Some(r);
+        }
+        Ok(())
+    })?;
     let v = results.into_inner().map_err(|_| anyhow::anyhow!("result lock poisoned"))?;
     let results: Vec<RunResult> = v
         .into_iter()
@@ -379,42 +395,16 @@ fn keep_recordings(
         keep.iter().copied().filter(|&i| !runner.writes_mcap() && !mcap_path(out, &plan.runs[i]).exists()).collect();
     if !todo.is_empty() {
         tracing::info!(runs = todo.len(), "recording the worst run of every case as MCAP");
-        let bar = if opts.progress {
-            let b = indicatif::ProgressBar::new(todo.len() as u64);
-            b.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "{prefix} [{elapsed_precise}] {bar:30} {pos}/{len} worst runs recorded, eta {eta}",
-                )
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-            );
-            b.set_prefix(plan.spec.name.clone());
-            b
-        } else {
-            indicatif::ProgressBar::hidden()
-        };
-        let next = AtomicUsize::new(0);
-        let first_error: Mutex<Option<anyhow::Error>> = Mutex::new(None);
-        std::thread::scope(|scope| {
-            for _ in 0..opts.jobs.max(1).min(todo.len()) {
-                scope.spawn(|| loop {
-                    let k = next.fetch_add(1, Ordering::SeqCst);
-                    let Some(&i) = todo.get(k) else { break };
-                    let run = &plan.runs[i];
-                    let path = mcap_path(out, run);
-                    let again = record_again(run, runner, &path, &results[i]);
-                    if let Err(e) = again {
-                        if let Ok(mut fe) = first_error.lock() {
-                            fe.get_or_insert(e);
-                        }
-                    }
-                    bar.inc(1);
-                });
-            }
-        });
-        bar.finish_and_clear();
-        if let Some(e) = first_error.into_inner().ok().flatten() {
-            return Err(e);
-        }
+        let bar = progress_bar(
+            opts.progress,
+            todo.len(),
+            "{prefix} [{elapsed_precise}] {bar:30} {pos}/{len} worst runs recorded, eta {eta}",
+            &plan.spec.name,
+        );
+        for_each_parallel(opts.jobs, &todo, &bar, |i| {
+            let run = &plan.runs[i];
+            record_again(run, runner, &mcap_path(out, run), &results[i])
+        })?;
     }
     for (i, run) in plan.runs.iter().enumerate() {
         let p = mcap_path(out, run);

@@ -331,22 +331,71 @@ struct Series {
     color: plotters::style::RGBColor,
 }
 
+/// One panel of a study's figure: its caption and axis, its bars, and a limit drawn as a line (the KPI
+/// holding it, its legend).
+struct Panel {
+    caption: &'static str,
+    y_desc: &'static str,
+    series: &'static [Series],
+    limit: Option<(&'static str, &'static str)>,
+}
+
+const BLUE: plotters::style::RGBColor = plotters::style::RGBColor(31, 119, 180);
+const LIGHT_BLUE: plotters::style::RGBColor = plotters::style::RGBColor(158, 202, 225);
+const ORANGE: plotters::style::RGBColor = plotters::style::RGBColor(255, 127, 14);
+const LIGHT_ORANGE: plotters::style::RGBColor = plotters::style::RGBColor(253, 208, 162);
+
+/// The four panels of every study's figure, left to right, top to bottom.
+const PANELS: [Panel; 4] = [
+    Panel {
+        caption: "Blade root error (mean over seeds, ±1σ)",
+        y_desc: "error [mm]",
+        series: &[
+            Series { kpi: "max_radial_error", legend: "max radial", color: BLUE },
+            Series { kpi: "rms_radial_error", legend: "RMS radial", color: LIGHT_BLUE },
+            Series { kpi: "max_axial_error", legend: "max axial", color: ORANGE },
+            Series { kpi: "rms_axial_error", legend: "RMS axial", color: LIGHT_ORANGE },
+        ],
+        limit: None,
+    },
+    Panel {
+        caption: "Mean actuator power |F v|, |T ω|",
+        y_desc: "power [kW]",
+        series: &[
+            Series { kpi: "mean_power_total", legend: "total", color: BLUE },
+            Series { kpi: "mean_power_xy", legend: "XY table", color: LIGHT_BLUE },
+            Series { kpi: "mean_power_cog", legend: "COG shift", color: ORANGE },
+            Series { kpi: "mean_power_gyro", legend: "gyroscopes", color: LIGHT_ORANGE },
+        ],
+        limit: None,
+    },
+    Panel {
+        caption: "Minimum tugger tension",
+        y_desc: "tension [kN]",
+        series: &[Series { kpi: "min_tugger_tension", legend: "min tension", color: BLUE }],
+        limit: None,
+    },
+    Panel {
+        caption: "Maximum UQC moment about z",
+        y_desc: "moment [kN m]",
+        series: &[Series { kpi: "max_uqc_moment_z", legend: "max |M_z|", color: BLUE }],
+        limit: Some(("uqc_slip_limit", "slip limit (eq. 2.4)")),
+    },
+];
+
 /// Draw one panel of grouped bars with ±σ whiskers.
-#[allow(clippy::too_many_arguments)]
 fn panel<DB: plotters::prelude::DrawingBackend>(
     area: &plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
     root: &plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
-    caption: &str,
-    y_desc: &str,
+    p: &Panel,
     sum: &[CaseSummary],
-    series: &[Series],
-    limit: Option<(&'static str, &'static str)>,
     study: &[StudyValue],
 ) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
     use plotters::prelude::*;
+    let Panel { caption, y_desc, series, limit } = *p;
     let n = sum.len().max(1);
     let g = series.len().max(1) as f64;
     let width = 0.8 / g;
@@ -468,61 +517,9 @@ pub fn chart(path: &Path, title: &str, sum: &[CaseSummary], study: &[StudyValue]
     root.fill(&WHITE).map_err(|e| anyhow::anyhow!("chart: {e}"))?;
     let (top, body) = root.split_vertically(36);
     top.titled(title, ("sans-serif", 22)).map_err(|e| anyhow::anyhow!("chart title: {e}"))?;
-    let panels = body.split_evenly((2, 2));
-    let blue = RGBColor(31, 119, 180);
-    let light_blue = RGBColor(158, 202, 225);
-    let orange = RGBColor(255, 127, 14);
-    let light_orange = RGBColor(253, 208, 162);
-    panel(
-        &panels[0],
-        &root,
-        "Blade root error (mean over seeds, ±1σ)",
-        "error [mm]",
-        sum,
-        &[
-            Series { kpi: "max_radial_error", legend: "max radial", color: blue },
-            Series { kpi: "rms_radial_error", legend: "RMS radial", color: light_blue },
-            Series { kpi: "max_axial_error", legend: "max axial", color: orange },
-            Series { kpi: "rms_axial_error", legend: "RMS axial", color: light_orange },
-        ],
-        None,
-        study,
-    )?;
-    panel(
-        &panels[1],
-        &root,
-        "Mean actuator power |F v|, |T ω|",
-        "power [kW]",
-        sum,
-        &[
-            Series { kpi: "mean_power_total", legend: "total", color: blue },
-            Series { kpi: "mean_power_xy", legend: "XY table", color: light_blue },
-            Series { kpi: "mean_power_cog", legend: "COG shift", color: orange },
-            Series { kpi: "mean_power_gyro", legend: "gyroscopes", color: light_orange },
-        ],
-        None,
-        study,
-    )?;
-    panel(
-        &panels[2],
-        &root,
-        "Minimum tugger tension",
-        "tension [kN]",
-        sum,
-        &[Series { kpi: "min_tugger_tension", legend: "min tension", color: blue }],
-        None,
-        study,
-    )?;
-    panel(
-        &panels[3],
-        &root,
-        "Maximum UQC moment about z",
-        "moment [kN m]",
-        sum,
-        &[Series { kpi: "max_uqc_moment_z", legend: "max |M_z|", color: blue }],
-        Some(("uqc_slip_limit", "slip limit (eq. 2.4)")),
-        study,
-    )?;
+    for (area, p) in body.split_evenly((2, 2)).iter().zip(&PANELS) {
+        panel(area, &root, p, sum, study)?;
+    }
     root.present().map_err(|e| anyhow::anyhow!("cannot write chart {}: {e}", path.display()))?;
     Ok(())
 }

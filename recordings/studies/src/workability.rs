@@ -354,6 +354,30 @@ impl Workability {
         self.cells.iter().find(|c| c.controller == controller && c.direction == direction && c.speed == speed)
     }
 
+    /// A Markdown table of the grid: a row per controller and direction, a column per speed, `text` in each
+    /// cell that ran ("–" where none did).
+    fn grid(&self, s: &mut String, text: impl Fn(&Cell) -> String) {
+        let _ = write!(s, "| controller | direction |");
+        for u in &self.speeds {
+            let _ = write!(s, " {} m/s |", fmt_u(*u));
+        }
+        let _ = writeln!(s, "\n|---|---|{}", "---|".repeat(self.speeds.len()));
+        for c in &self.controllers {
+            for d in &self.directions {
+                let _ = write!(s, "| {c} | {d} |");
+                for u in &self.speeds {
+                    match self.cell(c, d, *u) {
+                        Some(x) => {
+                            let _ = write!(s, " {} |", text(x));
+                        }
+                        None => s.push_str(" – |"),
+                    }
+                }
+                s.push('\n');
+            }
+        }
+    }
+
     /// `workability.md`: the limits, then the window probability per cell, then the errors.
     pub fn markdown(&self) -> String {
         let mut s = format!("### {}\n\n", self.title);
@@ -377,50 +401,13 @@ impl Workability {
             );
         }
         let _ = writeln!(s, "\n**Window probability** k/n [Wilson 95 % interval]\n");
-        let mut header = String::from("| controller | direction |");
-        let mut rule = String::from("|---|---|");
-        for u in &self.speeds {
-            let _ = write!(header, " {} m/s |", fmt_u(*u));
-            rule.push_str("---|");
-        }
-        let _ = writeln!(s, "{header}\n{rule}");
-        for c in &self.controllers {
-            for d in &self.directions {
-                let _ = write!(s, "| {c} | {d} |");
-                for u in &self.speeds {
-                    match self.cell(c, d, *u) {
-                        Some(x) => {
-                            let _ = write!(s, " {}/{} [{:.2}, {:.2}] |", x.windows, x.seeds, x.p_ci.0, x.p_ci.1);
-                        }
-                        None => s.push_str(" – |"),
-                    }
-                }
-                s.push('\n');
-            }
-        }
+        self.grid(&mut s, |x| format!("{}/{} [{:.2}, {:.2}]", x.windows, x.seeds, x.p_ci.0, x.p_ci.1));
         for (j, (k, scale, unit)) in CELL_KPIS.iter().enumerate() {
             let _ = writeln!(s, "\n**{k}** [{unit}], mean ± 95 % half-width (Student t) over the seeds\n");
-            let _ = writeln!(s, "{header}\n{rule}");
-            for c in &self.controllers {
-                for d in &self.directions {
-                    let _ = write!(s, "| {c} | {d} |");
-                    for u in &self.speeds {
-                        match self.cell(c, d, *u) {
-                            Some(x) => {
-                                let (m, h) = x.kpis[j];
-                                let _ = write!(
-                                    s,
-                                    " {} ± {} |",
-                                    crate::report::fmt_sig(m * scale),
-                                    crate::report::fmt_sig(h * scale)
-                                );
-                            }
-                            None => s.push_str(" – |"),
-                        }
-                    }
-                    s.push('\n');
-                }
-            }
+            self.grid(&mut s, |x| {
+                let (m, h) = x.kpis[j];
+                format!("{} ± {}", crate::report::fmt_sig(m * scale), crate::report::fmt_sig(h * scale))
+            });
         }
         let failed: usize = self.cells.iter().map(|c| c.failed).sum();
         let runs: usize = self.cells.iter().map(|c| c.seeds + c.failed).sum();
