@@ -17,7 +17,7 @@
 use crate::common;
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command as Process, Stdio};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
@@ -69,6 +69,16 @@ impl Launcher {
             .spawn()
             .expect("start hmc run");
         Self { child, out, err }
+    }
+    /// `hmc run --external-controller --wind null --no-progress -o mcap --set SET…`: the test is the controller,
+    /// the wind node answers with zero loads, and the run is recorded.
+    fn external_recorded(tag: &str, mcap: &Path, sets: &[&str]) -> Self {
+        let mcap = mcap.display().to_string();
+        let mut args = vec!["--external-controller", "--wind", "null", "--no-progress", "-o", mcap.as_str()];
+        for set in sets {
+            args.extend(["--set", set]);
+        }
+        Self::start(tag, &args)
     }
     fn stdout(&self) -> String {
         std::fs::read_to_string(&self.out).unwrap_or_default()
@@ -397,20 +407,7 @@ async fn a_late_first_command_is_not_in_the_exchange_rate_and_re_sends_are_not_g
     let _serial = serial();
     let dir = scratch("late-first");
     let mcap = dir.join("late.mcap");
-    let mcap_arg = mcap.display().to_string();
-    let mut run = Launcher::start(
-        "late-first",
-        &[
-            "--external-controller",
-            "--wind",
-            "null",
-            "--no-progress",
-            "-o",
-            mcap_arg.as_str(),
-            "--set",
-            "run.duration=5",
-        ],
-    );
+    let mut run = Launcher::external_recorded("late-first", &mcap, &["run.duration=5"]);
     let vars = run.vars();
     let session = client(&vars["HMC_ENDPOINT"]).await;
     let topics = Topics::for_run(&vars["HMC_RUN"]);
@@ -532,23 +529,9 @@ fn a_run_that_fails_at_step_0_prints_no_kpi_table() {
     let _serial = serial();
     let dir = scratch("no-kpis");
     let mcap = dir.join("failed.mcap");
-    let mcap_arg = mcap.display().to_string();
     // Nobody answers: the run fails at step 0 after the (short) startup timeout.
-    let mut run = Launcher::start(
-        "no-kpis",
-        &[
-            "--external-controller",
-            "--wind",
-            "null",
-            "--no-progress",
-            "-o",
-            mcap_arg.as_str(),
-            "--set",
-            "run.startup_timeout=1",
-            "--set",
-            "run.lockstep_timeout=1",
-        ],
-    );
+    let mut run =
+        Launcher::external_recorded("no-kpis", &mcap, &["run.startup_timeout=1", "run.lockstep_timeout=1"]);
     let st = run.wait(Duration::from_secs(60));
     assert!(!st.success(), "{}", run.logs());
     assert!(!run.stdout().contains("KPIs of"), "no table of zeros\n{}", run.logs());

@@ -224,13 +224,7 @@ async fn lockstep_recorder_loss_never_stops_the_run() {
 async fn realtime_hung_or_killed_controller_trips_the_safe_state_within_200ms_and_recovers() {
     let started = Instant::now();
     let mut run = Run::start("rt-ctrl", sets("real_time", 600.0, &[]));
-    let session = run.net.session().await;
-    let w = Watch::new(&session, &run.net.topics()).await;
-    assert!(
-        poll(Duration::from_secs(40), || w.count() > 100 && w.last().is_some_and(|s| !s.safe)),
-        "normal control\n{}",
-        run.logs()
-    );
+    let (session, w) = run.under_control().await;
     let mut worst = Duration::ZERO;
     // Hung.
     let t = Instant::now();
@@ -301,13 +295,7 @@ async fn realtime_hung_or_killed_controller_trips_the_safe_state_within_200ms_an
 async fn realtime_wind_and_recorder_losses_never_stop_the_schedule() {
     let started = Instant::now();
     let mut run = Run::start("rt-wind", sets("real_time", 600.0, &[]));
-    let session = run.net.session().await;
-    let w = Watch::new(&session, &run.net.topics()).await;
-    assert!(
-        poll(Duration::from_secs(40), || w.count() > 100 && w.last().is_some_and(|s| !s.safe)),
-        "normal control\n{}",
-        run.logs()
-    );
+    let (session, w) = run.under_control().await;
     let accepted = |w: &Watch| w.input("wind/loads").map(|i| i.accepted).unwrap_or(0);
     let missing = |w: &Watch| w.input("wind/loads").map(|i| i.missing).unwrap_or(0);
 

@@ -173,23 +173,7 @@ fn reference() -> &'static Reference {
         let mut s = Scenario::load(Some(&file), &["run.duration=60".to_string()]).unwrap();
         assert_eq!(s.controller.kind, hmc_messages::scenario::controller::ControllerKind::Fmu);
         s.controller.kind = hmc_messages::scenario::controller::ControllerKind::Hmc;
-        let model = hmc_plant::PlantModel::new(&s).unwrap();
-        let field = hmc_wind::WindField::from_scenario(&s).unwrap();
-        let aero = hmc_wind::Aero::from_scenario(&s).unwrap();
-        let mut controller = hmc_control::from_scenario(&s).unwrap();
-        let mut states: Vec<PlantState> = Vec::new();
-        let mut commands = Vec::new();
-        hmc_plant::runner::run(
-            &model,
-            |st| aero.loads(&field, st),
-            |st| {
-                let c = controller.update(st, None);
-                commands.extend(c.clone());
-                c
-            },
-            |st| states.push(st.clone()),
-        )
-        .unwrap();
+        let hmc_test_kit::closed_loop::ClosedLoop { states, commands } = hmc_test_kit::closed_loop::run(&s);
         Reference { states, commands }
     })
 }

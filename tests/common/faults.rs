@@ -277,6 +277,19 @@ impl Run {
             n => spawn(&self.net, &format!("{n}-2"), n, &self.sets, &[]),
         }
     }
+    /// A session on the run and a watch of its states, once the controller has the blade (over 100 states
+    /// seen, the last one out of the safe state; up to 40 s, else the test fails with the nodes' logs).
+    pub async fn under_control(&self) -> (zenoh::Session, Watch) {
+        let session = self.net.session().await;
+        let w = Watch::new(&session, &self.net.topics()).await;
+        assert!(
+            poll(Duration::from_secs(40), || w.count() > 100 && w.last().is_some_and(|s| !s.safe)),
+            "normal control\n{}",
+            self.logs()
+        );
+        (session, w)
+    }
+
     pub fn logs(&self) -> String {
         format!(
             "--- sim-server\n{}\n--- wind-node\n{}\n--- controller-node\n{}\n--- recorder\n{}",

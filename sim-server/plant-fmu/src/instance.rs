@@ -261,23 +261,7 @@ mod tests {
     #[test]
     fn stepped_with_the_built_in_commands_it_gives_the_in_process_states_exactly() {
         let s = scenario(5.0);
-        let model = hmc_plant::PlantModel::new(&s).unwrap();
-        let field = hmc_wind::WindField::from_scenario(&s).unwrap();
-        let aero = hmc_wind::Aero::from_scenario(&s).unwrap();
-        let mut controller = hmc_control::from_scenario(&s).unwrap();
-        let mut states = Vec::new();
-        let mut commands = Vec::new();
-        hmc_plant::runner::run(
-            &model,
-            |st| aero.loads(&field, st),
-            |st| {
-                let c = controller.update(st, None);
-                commands.push(c.clone().expect("the HMC answers every state"));
-                c
-            },
-            |st| states.push(st.clone()),
-        )
-        .unwrap();
+        let hmc_test_kit::closed_loop::ClosedLoop { states, commands } = hmc_test_kit::closed_loop::run(&s);
         let mut fmu = PlantInstance::new(&s).unwrap();
         let vr = |n: &str| by_name(n).unwrap().vr;
         assert_eq!(fmu.observed(), &states[0]);

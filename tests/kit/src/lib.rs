@@ -1,6 +1,6 @@
 //! Dev-only helpers shared by the tests of every crate of the workspace (a dev-dependency, never shipped):
-//! loopback ports, the Python virtual environments of the tests that drive Python, and the TLS rig's
-//! certificates.
+//! loopback ports, the Python virtual environments of the tests that drive Python, the TLS rig's
+//! certificates, and the in-process closed loop the co-simulation tests compare against.
 //!
 //! ```no_run
 //! let port = hmc_test_kit::free_port(); // for `tcp/127.0.0.1:{port}`
@@ -8,6 +8,7 @@
 //! let py = hmc_test_kit::python::venv(target, &hmc_test_kit::python::ZENOH).expect("venv");
 //! ```
 
+pub mod closed_loop;
 pub mod python;
 pub mod tls;
 
