@@ -366,9 +366,10 @@ fn the_contracts_python_controls_in_real_time_started_late() -> Result<()> {
 #[test]
 fn the_contract_page_has_the_whole_controller_and_no_other_python() -> Result<()> {
     let script = contract_script()?;
-    for needle in
-        ["import zenoh", "class Pid", "def control(st)", "declare_token", "express=True", "math.radians(80.0)"]
-    {
+    // The page's guard is the scenario's default (it was left at 80° once when the default became 20°).
+    let guard = hmc_messages::scenario::Scenario::default().controller.gyro_angle_guard;
+    let guard = format!("math.radians({:.1})", guard.to_degrees());
+    for needle in ["import zenoh", "class Pid", "def control(st)", "declare_token", "express=True", guard.as_str()] {
         assert!(script.contains(needle), "the contract's Python lacks `{needle}`");
     }
     // Python parses it (no Zenoh needed for that).
