@@ -48,6 +48,21 @@ fn command(step: u64, seq: u64) -> Vec<u8> {
     })
 }
 
+/// sim-server with `sets` (and `--summary-json summary` when given) and the null wind node, on `net`: the
+/// test itself is the controller. Returns (sim-server, wind node).
+fn server_without_controller(net: &Net, summary: Option<&Path>, sets: &[&str]) -> (common::Proc, common::Proc) {
+    let summary = summary.map(|p| p.display().to_string());
+    let mut args = vec!["sim-server"];
+    if let Some(p) = &summary {
+        args.extend(["--summary-json", p.as_str()]);
+    }
+    args.extend(sets);
+    let server = net.spawn("sim-server", &args);
+    let mut wind_args = vec!["null-node", "--role", "wind"];
+    wind_args.extend(sets);
+    (server, net.spawn("wind", &wind_args))
+}
+
 /// `hmc run …` with stdout and stderr in separate files (killed on drop).
 struct Launcher {
     child: Child,
@@ -290,12 +305,7 @@ async fn real_time_waits_for_the_first_command_of_an_external_controller() {
     let _serial = serial();
     let net = Net::new("rt-first");
     let set = ["--set", "run.pacing=\"real_time\"", "--set", "run.duration=3", "--set", "controller.kind=\"external\""];
-    let mut args = vec!["sim-server"];
-    args.extend(set);
-    let mut server = net.spawn("sim-server", &args);
-    let mut wind_args = vec!["null-node", "--role", "wind"];
-    wind_args.extend(set);
-    let _wind = net.spawn("wind", &wind_args);
+    let (mut server, _wind) = server_without_controller(&net, None, &set);
     wait_until(Duration::from_secs(30), "sim-server up", || server.log().contains("nodes alive"));
     tokio::time::sleep(Duration::from_secs(3)).await; // the controller is late
     let session = net.session().await;
@@ -337,13 +347,7 @@ async fn input_counters_partition_what_was_received() {
     let dir = scratch("partition");
     let summary = dir.join("status.json");
     let set = ["--set", "run.duration=2", "--set", "controller.kind=\"external\""];
-    let summary_arg = summary.display().to_string();
-    let mut args = vec!["sim-server", "--summary-json", summary_arg.as_str()];
-    args.extend(set);
-    let mut server = net.spawn("sim-server", &args);
-    let mut wind_args = vec!["null-node", "--role", "wind"];
-    wind_args.extend(set);
-    let _wind = net.spawn("wind", &wind_args);
+    let (mut server, _wind) = server_without_controller(&net, Some(&summary), &set);
     let session = net.session().await;
     let topics = net.topics();
     let states = session.declare_subscriber(topics.plant_state()).await.expect("states");
@@ -450,12 +454,7 @@ async fn status_is_idle_until_state_0_is_answered_and_names_the_run() {
     let _serial = serial();
     let net = Net::new("idle");
     let set = ["--set", "run.duration=600", "--set", "controller.kind=\"external\""];
-    let mut args = vec!["sim-server"];
-    args.extend(set);
-    let mut server = net.spawn("sim-server", &args);
-    let mut wind_args = vec!["null-node", "--role", "wind"];
-    wind_args.extend(set);
-    let _wind = net.spawn("wind", &wind_args);
+    let (mut server, _wind) = server_without_controller(&net, None, &set);
     let session = net.session().await;
     let topics = net.topics();
     let states = session.declare_subscriber(topics.plant_state()).await.expect("states");
@@ -493,15 +492,9 @@ async fn a_controller_whose_every_answer_is_refused_is_told_why() {
     let net = Net::new("refused");
     let dir = scratch("refused");
     let summary = dir.join("status.json");
-    let summary_arg = summary.display().to_string();
     let set =
         ["--set", "controller.kind=\"external\"", "--set", "run.startup_timeout=2", "--set", "run.lockstep_timeout=2"];
-    let mut args = vec!["sim-server", "--summary-json", summary_arg.as_str()];
-    args.extend(set);
-    let mut server = net.spawn("sim-server", &args);
-    let mut wind_args = vec!["null-node", "--role", "wind"];
-    wind_args.extend(set);
-    let _wind = net.spawn("wind", &wind_args);
+    let (mut server, _wind) = server_without_controller(&net, Some(&summary), &set);
     let session = net.session().await;
     let topics = net.topics();
     let states = session.declare_subscriber(topics.plant_state()).await.expect("states");
@@ -530,8 +523,7 @@ fn a_run_that_fails_at_step_0_prints_no_kpi_table() {
     let dir = scratch("no-kpis");
     let mcap = dir.join("failed.mcap");
     // Nobody answers: the run fails at step 0 after the (short) startup timeout.
-    let mut run =
-        Launcher::external_recorded("no-kpis", &mcap, &["run.startup_timeout=1", "run.lockstep_timeout=1"]);
+    let mut run = Launcher::external_recorded("no-kpis", &mcap, &["run.startup_timeout=1", "run.lockstep_timeout=1"]);
     let st = run.wait(Duration::from_secs(60));
     assert!(!st.success(), "{}", run.logs());
     assert!(!run.stdout().contains("KPIs of"), "no table of zeros\n{}", run.logs());

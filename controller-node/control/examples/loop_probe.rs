@@ -177,9 +177,7 @@ fn main() -> anyhow::Result<()> {
     let mut notches: Vec<(f64, f64, f64)> = Vec::new();
     let mut overrides = vec!["wind.model=\"steady\"".to_string()];
     let mut args = std::env::args().skip(1);
-    let list = |v: String| -> anyhow::Result<Vec<f64>> {
-        Ok(v.split(',').map(|x| x.trim().parse()).collect::<Result<_, _>>()?)
-    };
+    let list = |v: String| probe::numbers(&v);
     while let Some(a) = args.next() {
         let mut val = || args.next().ok_or_else(|| anyhow::anyhow!("{a} needs a value"));
         match a.as_str() {

@@ -151,9 +151,11 @@ impl PlantModel {
         let cgc = &p.cog_shift;
         let mut joint_blade = match cfg {
             Configuration::XyTable | Configuration::Hmc => {
-                xy_table::table((LB, BLADE), xyc, xyc.force_limit, u, body_offsets[BLADE])
+                Bushing::cylinders((LB, BLADE), xy_table::CYLINDER_AXES, xyc, xyc.force_limit, u, body_offsets[BLADE])
             }
-            Configuration::CogShift => cog_shift::rail((LB, BLADE), cgc, cgc.force_limit, u, body_offsets[BLADE]),
+            Configuration::CogShift => {
+                Bushing::cylinders((LB, BLADE), cog_shift::CYLINDER_AXES, cgc, cgc.force_limit, u, body_offsets[BLADE])
+            }
             Configuration::PowerSwivel => power_swivel::swivel(
                 u.stiffness,
                 u.damping,
@@ -198,11 +200,11 @@ impl PlantModel {
         // without a piston state would let the counterweight slide off.
         let joint_xy_cw = has_xy_cw.then(|| Bushing {
             frame: u.deflection_frame,
-            ..xy_table::table((LB, CW_XY), xyc, f64::INFINITY, u, body_offsets[CW_XY])
+            ..Bushing::cylinders((LB, CW_XY), xy_table::CYLINDER_AXES, xyc, f64::INFINITY, u, body_offsets[CW_XY])
         });
         let joint_cog_cw = has_cog_cw.then(|| Bushing {
             frame: u.deflection_frame,
-            ..cog_shift::rail((LB, CW_COG), cgc, cgc.force_limit, u, body_offsets[CW_COG])
+            ..Bushing::cylinders((LB, CW_COG), cog_shift::CYLINDER_AXES, cgc, cgc.force_limit, u, body_offsets[CW_COG])
         });
 
         let half = g.lower_block_width / 2.0;

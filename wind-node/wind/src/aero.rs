@@ -51,21 +51,10 @@ pub struct Polars {
 impl Polars {
     /// Parse the compact polar table (`thickness_pct, aoa_deg, cl, cd, cm`; `#` comments; one header line).
     pub fn parse(text: &str) -> Result<Self, WindError> {
-        let err = |m: String| WindError::Data { table: "iea15mw_polars.csv", message: m };
+        const TABLE: &str = "iea15mw_polars.csv";
+        let err = |m: String| WindError::Data { table: TABLE, message: m };
         let mut profiles: Vec<(f64, Vec<[f64; 4]>)> = vec![];
-        for (lineno, line) in text.lines().enumerate() {
-            let line = line.trim();
-            if line.is_empty() || line.starts_with('#') || line.starts_with("thickness") {
-                continue;
-            }
-            let v: Vec<f64> = line
-                .split(',')
-                .map(|x| x.trim().parse::<f64>())
-                .collect::<Result<_, _>>()
-                .map_err(|e| err(format!("line {}: {e}", lineno + 1)))?;
-            if v.len() != 5 || v.iter().any(|x| !x.is_finite()) {
-                return Err(err(format!("line {}: expected 5 finite numbers", lineno + 1)));
-            }
+        for (_, v) in table_rows(text, "thickness", TABLE)? {
             match profiles.last_mut() {
                 Some((tc, rows)) if *tc == v[0] => rows.push([v[1], v[2], v[3], v[4]]),
                 _ => profiles.push((v[0], vec![[v[1], v[2], v[3], v[4]]])),
@@ -136,25 +125,40 @@ pub struct BladeStation {
     pub pitch_axis: f64,
 }
 
-/// Parse the compact blade table (`span_fraction, chord_m, twist_deg, thickness_pct, pitch_axis`).
-pub fn parse_blade(text: &str) -> Result<Vec<BladeStation>, WindError> {
-    let err = |m: String| WindError::Data { table: "iea15mw_blade.csv", message: m };
-    let mut out: Vec<BladeStation> = vec![];
-    for (lineno, line) in text.lines().enumerate() {
+/// The rows of a compact data table: five comma-separated finite numbers per line, each with its 1-based line
+/// number; blank lines, `#` comments and the header line (starting with `header`) are skipped.
+fn table_rows(text: &str, header: &str, table: &'static str) -> Result<Vec<(usize, [f64; 5])>, WindError> {
+    let err = |lineno: usize, m: String| WindError::Data { table, message: format!("line {lineno}: {m}") };
+    let mut rows = Vec::new();
+    for (i, line) in text.lines().enumerate() {
         let line = line.trim();
-        if line.is_empty() || line.starts_with('#') || line.starts_with("span") {
+        if line.is_empty() || line.starts_with('#') || line.starts_with(header) {
             continue;
         }
         let v: Vec<f64> = line
             .split(',')
             .map(|x| x.trim().parse::<f64>())
             .collect::<Result<_, _>>()
-            .map_err(|e| err(format!("line {}: {e}", lineno + 1)))?;
-        if v.len() != 5 || v.iter().any(|x| !x.is_finite()) || v[1] <= 0.0 {
-            return Err(err(format!("line {}: expected 5 finite numbers, chord > 0", lineno + 1)));
+            .map_err(|e| err(i + 1, e.to_string()))?;
+        match <[f64; 5]>::try_from(v) {
+            Ok(row) if row.iter().all(|x| x.is_finite()) => rows.push((i + 1, row)),
+            _ => return Err(err(i + 1, "expected 5 finite numbers".into())),
+        }
+    }
+    Ok(rows)
+}
+
+/// Parse the compact blade table (`span_fraction, chord_m, twist_deg, thickness_pct, pitch_axis`).
+pub fn parse_blade(text: &str) -> Result<Vec<BladeStation>, WindError> {
+    const TABLE: &str = "iea15mw_blade.csv";
+    let err = |m: String| WindError::Data { table: TABLE, message: m };
+    let mut out: Vec<BladeStation> = vec![];
+    for (lineno, v) in table_rows(text, "span", TABLE)? {
+        if v[1] <= 0.0 {
+            return Err(err(format!("line {lineno}: chord must be > 0")));
         }
         if out.last().is_some_and(|p| p.span_fraction >= v[0]) {
-            return Err(err(format!("line {}: span fraction must increase", lineno + 1)));
+            return Err(err(format!("line {lineno}: span fraction must increase")));
         }
         out.push(BladeStation {
             span_fraction: v[0],

@@ -35,3 +35,8 @@ pub fn settle(overrides: &[String], settle: f64) -> anyhow::Result<OperatingPoin
     let observed = model.observe(&state);
     Ok(OperatingPoint { scenario, model, field, aero, state, observed })
 }
+
+/// A comma-separated list of numbers (`0,20,40`), as the probes' list options take them.
+pub fn numbers(v: &str) -> anyhow::Result<Vec<f64>> {
+    Ok(v.split(',').map(|x| x.trim().parse()).collect::<Result<_, _>>()?)
+}

@@ -3,19 +3,5 @@
 //! u_h = (d_x, d_y, 0) the piston positions (servo output). The counterweight cylinders (CWH) move the
 //! counterweight by −u_h with the same K_h (eq. 4.48–4.50), so the suspended COG stays put.
 
-use hmc_messages::scenario::plant::{CylinderParams, UqcParams};
-use nalgebra::Vector3;
-
-use super::bushing::Bushing;
-
-/// The yoke (or counterweight) joint between bodies `a` and `b` with cylinders along x^h and y^h, each
-/// limited to ±`force_limit` \[N\].
-pub fn table(
-    (a, b): (usize, usize),
-    cylinder: &CylinderParams,
-    force_limit: f64,
-    joint: &UqcParams,
-    offset: Vector3<f64>,
-) -> Bushing {
-    Bushing::cylinders((a, b), [true, true, false], cylinder, force_limit, joint, offset)
-}
+/// The cylinder axes of [`crate::couplings::bushing::Bushing::cylinders`]: x^h and y^h.
+pub const CYLINDER_AXES: [bool; 3] = [true, true, false];
