@@ -188,31 +188,17 @@ fn gyroscopes_act_on_the_yoke_in_am4_and_on_the_lower_block_frame_in_the_hmc() {
     for (c, body) in [(Configuration::Gyroscopes, BLADE), (Configuration::Hmc, LB)] {
         let model = PlantModel::new(&scenario(c, 1.0)).unwrap();
         assert_eq!(model.actuator_body, body, "{}", c.name());
-        let mut s = model.initial_state();
-        s.act.gyro.rate = 0.01;
-        let mut gen = VecN::zeros();
-        let env = hmc_plant::integrator::Environment::default();
-        hmc_plant::integrator::forces(
-            &model,
-            &s.mech,
-            &s.act,
-            &env,
-            hmc_plant::couplings::tugger::TuggerLaw::Elastic,
-            &s.faults,
-            &mut gen,
-        );
-        let mut base = VecN::zeros();
-        s.act.gyro.rate = 0.0;
-        hmc_plant::integrator::forces(
-            &model,
-            &s.mech,
-            &s.act,
-            &env,
-            hmc_plant::couplings::tugger::TuggerLaw::Elastic,
-            &s.faults,
-            &mut base,
-        );
-        let d = gen - base;
+        // The generalised force at the initial pose with the pair precessing at `rate` [rad/s].
+        let forces_at = |rate: f64| {
+            let mut s = model.initial_state();
+            s.act.gyro.rate = rate;
+            let mut gen = VecN::zeros();
+            let env = hmc_plant::integrator::Environment::default();
+            let law = hmc_plant::couplings::tugger::TuggerLaw::Elastic;
+            hmc_plant::integrator::forces(&model, &s.mech, &s.act, &env, law, &s.faults, &mut gen);
+            gen
+        };
+        let d = forces_at(0.01) - forces_at(0.0);
         let g = model.gyroscope.as_ref().unwrap();
         let want = g.count * g.spin_momentum * 0.01;
         assert!((d[6 * body + 3] - want).abs() < 1e-12 * want, "{}: {} vs {want}", c.name(), d[6 * body + 3]);

@@ -10,7 +10,6 @@
 //! of the timeline), `{"request":"status"}`; the reply is
 //! `{"ok":true,"state":"playing","time":12.5,"published":1234,"message":""}`.
 
-use std::collections::{BTreeSet, HashMap};
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -18,20 +17,18 @@ use std::time::Duration;
 use anyhow::{anyhow, bail, Result};
 use hmc_bus::{Mode, ZenohArgs};
 use hmc_messages::Topics;
-use serde::{Deserialize, Serialize};
 use tokio::time::Instant;
 use zenoh::qos::CongestionControl;
 
-use crate::read::{PayloadHeader, Recording};
+use crate::read::Recording;
 
-/// Which recorded time paces the replay.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Timeline {
-    /// Recorder receive times: the run's original wall-clock timing.
-    Log,
-    /// Simulation times of the payloads (messages without one keep their place between them).
-    Sim,
-}
+mod control;
+mod timeline;
+
+use control::Control;
+pub use control::{ReplayReply, ReplayRequest};
+use timeline::load;
+pub use timeline::Timeline;
 
 /// `hmc replay`: publish a recording back onto Zenoh.
 #[derive(Debug, Clone, clap::Args)]
@@ -77,38 +74,6 @@ pub struct ReplayArgs {
     pub log: String,
 }
 
-/// Request on `<prefix>/replay/control`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "request", rename_all = "snake_case", deny_unknown_fields)]
-pub enum ReplayRequest {
-    /// Stop publishing until `resume`.
-    Pause,
-    /// Continue after `pause` (or a `--paused` start).
-    Resume,
-    /// Jump to `time` seconds from the start of the timeline.
-    Seek {
-        /// Target \[s\].
-        time: f64,
-    },
-    /// Report the state.
-    Status,
-}
-
-/// Reply on `<prefix>/replay/control`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ReplayReply {
-    /// The request was carried out.
-    pub ok: bool,
-    /// `playing`, `paused` or `finished`.
-    pub state: String,
-    /// Position on the timeline \[s\].
-    pub time: f64,
-    /// Messages published so far.
-    pub published: u64,
-    /// Why not, when `ok` is false.
-    pub message: String,
-}
-
 /// What a replay did.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReplaySummary {
@@ -120,21 +85,6 @@ pub struct ReplaySummary {
     pub timeline_span: f64,
     /// New prefix.
     pub prefix: String,
-}
-
-struct Item {
-    t: f64,
-    key: usize,
-    data: Vec<u8>,
-}
-
-#[derive(Debug)]
-struct Control {
-    paused: bool,
-    seek: Option<f64>,
-    time: f64,
-    published: u64,
-    finished: bool,
 }
 
 /// The new prefix for a replay of a run with prefix `orig_prefix`.
@@ -151,64 +101,6 @@ pub async fn replay(args: ReplayArgs) -> Result<()> {
         s.published, s.prefix, s.wall_time, s.timeline_span
     );
     Ok(())
-}
-
-/// Load the messages to replay: (items sorted by time, relative keys).
-fn load(rec: &Recording, args: &ReplayArgs) -> Result<(Vec<Item>, Vec<String>)> {
-    let filter: BTreeSet<&str> =
-        args.topics.iter().map(|s| s.trim().trim_matches('/')).filter(|s| !s.is_empty()).collect();
-    let mut keys: Vec<String> = Vec::new();
-    let mut key_index: HashMap<u16, Option<usize>> = HashMap::new();
-    for (id, c) in &rec.channels {
-        let rel = rec.relative_topic(&c.topic).to_string();
-        let wanted = filter.is_empty() || filter.contains(rel.as_str());
-        // The recorder's and the original nodes' presence is not replayed as if it were theirs: keep it, it
-        // is data of the run, but only when asked for all topics.
-        key_index.insert(
-            *id,
-            wanted.then(|| {
-                keys.push(rel);
-                keys.len() - 1
-            }),
-        );
-    }
-    if let Some(unknown) = filter.iter().find(|f| !keys.iter().any(|k| k == *f)) {
-        let known: Vec<String> = rec.channels.values().map(|c| rec.relative_topic(&c.topic).to_string()).collect();
-        bail!("topic `{unknown}` is not in {} (topics: {})", rec.path.display(), known.join(", "));
-    }
-    let mut items = Vec::new();
-    let mut t0: Option<u64> = None;
-    let mut last_sim: Option<f64> = None;
-    let mut sim0: Option<f64> = None;
-    for m in rec.messages() {
-        let t = match args.timeline {
-            Timeline::Log => {
-                let base = *t0.get_or_insert(m.log_time);
-                m.log_time.saturating_sub(base) as f64 * 1e-9
-            }
-            Timeline::Sim => {
-                let h = PayloadHeader::parse(&m.data).unwrap_or_default();
-                if let Some(s) = h.sim_time.filter(|s| s.is_finite()) {
-                    // Status and clock messages carry the sim time as well; a state/loads step defines it.
-                    last_sim = Some(last_sim.map_or(s, |l: f64| l.max(s)));
-                }
-                let s = last_sim.unwrap_or(0.0);
-                s - *sim0.get_or_insert(s)
-            }
-        };
-        if let Some(Some(k)) = key_index.get(&m.channel) {
-            items.push(Item { t, key: *k, data: m.data });
-        }
-    }
-    // Receive times of different topics may interleave by a few µs; a stable sort keeps per-topic order.
-    items.sort_by(|a, b| a.t.total_cmp(&b.t));
-    let lo = args.start.unwrap_or(f64::NEG_INFINITY);
-    let hi = args.end.unwrap_or(f64::INFINITY);
-    items.retain(|i| i.t >= lo && i.t <= hi);
-    if items.is_empty() {
-        bail!("nothing to replay from {} (check --topics / --start / --end)", rec.path.display());
-    }
-    Ok((items, keys))
 }
 
 /// The replay as a library call.
@@ -253,13 +145,7 @@ pub async fn replay_run(args: ReplayArgs) -> Result<ReplaySummary> {
             .map_err(|e| anyhow!("declare publisher {key}: {e}"))?;
         publishers.push(p);
     }
-    let control = Arc::new(Mutex::new(Control {
-        paused: args.paused,
-        seek: None,
-        time: items[0].t,
-        published: 0,
-        finished: false,
-    }));
+    let control = Arc::new(Mutex::new(Control::new(args.paused, items[0].t)));
     let span = items.last().map(|i| i.t).unwrap_or(0.0) - items[0].t;
     let queryable = {
         let control = control.clone();
@@ -270,41 +156,7 @@ pub async fn replay_run(args: ReplayArgs) -> Result<ReplaySummary> {
                     query.payload().map(|p| p.to_bytes().to_vec()).ok_or_else(|| "empty request".to_string()).and_then(
                         |b| serde_json::from_slice::<ReplayRequest>(&b).map_err(|e| format!("bad request: {e}")),
                     );
-                let reply = {
-                    let mut c = control.lock().unwrap_or_else(|p| p.into_inner());
-                    let ok_msg = match req {
-                        Ok(ReplayRequest::Pause) => {
-                            c.paused = true;
-                            Ok(())
-                        }
-                        Ok(ReplayRequest::Resume) => {
-                            c.paused = false;
-                            Ok(())
-                        }
-                        Ok(ReplayRequest::Seek { time }) if time.is_finite() => {
-                            c.seek = Some(time);
-                            c.time = time;
-                            Ok(())
-                        }
-                        Ok(ReplayRequest::Seek { .. }) => Err("seek time must be finite".to_string()),
-                        Ok(ReplayRequest::Status) => Ok(()),
-                        Err(e) => Err(e),
-                    };
-                    ReplayReply {
-                        ok: ok_msg.is_ok(),
-                        state: if c.finished {
-                            "finished"
-                        } else if c.paused {
-                            "paused"
-                        } else {
-                            "playing"
-                        }
-                        .into(),
-                        time: c.time,
-                        published: c.published,
-                        message: ok_msg.err().unwrap_or_default(),
-                    }
-                };
+                let reply = control.lock().unwrap_or_else(|p| p.into_inner()).answer(req);
                 let key = query.key_expr().clone();
                 let body = serde_json::to_vec(&reply).unwrap_or_default();
                 tokio::spawn(async move {

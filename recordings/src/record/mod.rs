@@ -3,15 +3,16 @@
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use anyhow::{anyhow, Context, Result};
+use anyhow::{anyhow, Result};
 use hmc_bus::{CommonArgs, Mode, NodeHandle};
 use hmc_messages::scenario::Scenario;
-use hmc_messages::{Status, Topics};
+use hmc_messages::Topics;
 
-use crate::run_end::{Next, RunEnd};
-use crate::sink::{format_gaps, wall_ns, Existing, GapReport, McapSink, RunInfo};
+use crate::sink::{format_gaps, Existing, GapReport, McapSink, RunInfo};
+
+mod writer;
 
 /// Default folder of the recordings (git-ignored).
 pub const DEFAULT_DIR: &str = "runs";
@@ -206,108 +207,19 @@ pub async fn record_run_with(args: RecordArgs, tap: Option<Box<dyn RecordTap>>) 
             .map_err(|e| anyhow!("liveliness subscriber alive/{}: {e}", hmc_bus::SIM_SERVER_NODE))?
     };
     let stop = Arc::new(AtomicBool::new(false));
-    let stats = node.stats.clone();
-    let writer = {
-        let stop = stop.clone();
-        let topics = topics.clone();
-        let drain = Duration::from_secs_f64(args.drain.max(0.0));
-        let stop_at_end = !args.no_stop_at_end;
-        let flush_interval = Duration::from_secs_f64(args.flush_interval);
-        std::thread::Builder::new()
-            .name("mcap-writer".into())
-            .spawn(move || -> Result<(RecordSummary, bool)> {
-                let start = Instant::now();
-                let mut sink = sink;
-                let mut tap = tap;
-                let mut extra: Vec<(String, Vec<u8>)> = Vec::new();
-                if let Some(t) = tap.as_mut() {
-                    t.begin(&scenario);
-                }
-                let status_key = topics.status();
-                let mut run_end = RunEnd::new(drain, stop_at_end);
-                let mut run_ended = false;
-                loop {
-                    if stop.load(Ordering::Relaxed) {
-                        break;
-                    }
-                    if run_end.poll(Instant::now(), server_gone.load(Ordering::SeqCst)) == Next::Close {
-                        run_ended = true;
-                        break;
-                    }
-                    let wait = flush_interval.min(Duration::from_millis(100));
-                    match subscriber.recv_timeout(wait) {
-                        Ok(Some(sample)) => {
-                            let log_time = wall_ns();
-                            let key = sample.key_expr().as_str().to_string();
-                            let payload = sample.payload().to_bytes();
-                            let rel = topics.relative(&key).unwrap_or(&key).to_string();
-                            stats.received(&rel);
-                            stats.accepted(&rel);
-                            if let Some(node) = rel
-                                .strip_prefix("node/")
-                                .and_then(|r| r.strip_suffix("/status"))
-                                .filter(|n| *n != NODE_NAME)
-                            {
-                                if let Ok(ns) = hmc_messages::decode::<hmc_messages::NodeStatus>(&payload) {
-                                    run_end.node_status(node, ns.seq);
-                                }
-                            }
-                            sink.write(&key, &payload, log_time)?;
-                            if let Some(t) = tap.as_mut() {
-                                t.message(&key, &payload, &mut extra);
-                                for (k, p) in extra.drain(..) {
-                                    sink.write(&k, &p, log_time)?;
-                                }
-                            }
-                            if key == status_key {
-                                if let Ok(st) = hmc_messages::decode::<Status>(&payload) {
-                                    run_end.sim_status(&st, server_seen.load(Ordering::SeqCst), Instant::now());
-                                }
-                            }
-                        }
-                        Ok(None) => sink.maybe_flush()?,
-                        Err(_) => break,
-                    }
-                }
-                // Drain what is already queued, then close the file.
-                while let Ok(Some(sample)) = subscriber.try_recv() {
-                    let key = sample.key_expr().as_str().to_string();
-                    let payload = sample.payload().to_bytes();
-                    let log_time = wall_ns();
-                    sink.write(&key, &payload, log_time)?;
-                    if let Some(t) = tap.as_mut() {
-                        t.message(&key, &payload, &mut extra);
-                        for (k, p) in extra.drain(..) {
-                            sink.write(&k, &p, log_time)?;
-                        }
-                    }
-                }
-                if let Some(t) = tap.as_mut() {
-                    let mut late = Vec::new();
-                    t.finish(&mut late);
-                    for (k, p, log_time) in late {
-                        sink.write(&k, &p, log_time)?;
-                    }
-                }
-                drop(tap);
-                let path = sink.path().to_path_buf();
-                let (messages, payload_bytes) = (sink.messages(), sink.payload_bytes());
-                let gaps = sink.finish()?;
-                let file_bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
-                Ok((
-                    RecordSummary {
-                        path,
-                        messages,
-                        payload_bytes,
-                        file_bytes,
-                        gaps,
-                        wall_time: start.elapsed().as_secs_f64(),
-                    },
-                    run_ended,
-                ))
-            })
-            .context("cannot start the writer thread")?
-    };
+    let writer = writer::spawn(writer::Writer {
+        subscriber,
+        sink,
+        tap,
+        scenario,
+        topics: topics.clone(),
+        stats: node.stats.clone(),
+        server: writer::ServerPresence { seen: server_seen, gone: server_gone },
+        stop: stop.clone(),
+        drain: Duration::from_secs_f64(args.drain.max(0.0)),
+        stop_at_end: !args.no_stop_at_end,
+        flush_interval: Duration::from_secs_f64(args.flush_interval),
+    })?;
 
     // Wait for a signal or for the writer to stop by itself (end of run, error).
     let writer = Arc::new(std::sync::Mutex::new(Some(writer)));
