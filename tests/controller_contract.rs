@@ -127,15 +127,8 @@ impl Launcher {
 
 impl Drop for Launcher {
     fn drop(&mut self) {
-        if let Ok(None) = self.child.try_wait() {
-            // SAFETY: kill(2) on our own child; SIGTERM lets the launcher stop its children.
-            unsafe {
-                libc::kill(self.child.id() as libc::pid_t, libc::SIGTERM);
-            }
-            std::thread::sleep(Duration::from_secs(2));
-            let _ = self.child.kill();
-        }
-        let _ = self.child.wait();
+        // SIGTERM lets the launcher stop its children.
+        hmc_test_kit::process::terminate(&mut self.child, Duration::from_secs(2));
     }
 }
 

@@ -22,20 +22,6 @@ use hmc_messages::{PlantState, Topics};
 
 use hmc_test_kit::free_port;
 
-/// Kills the launcher if the test fails half-way (it terminates its children).
-struct Guard(std::process::Child);
-impl Drop for Guard {
-    fn drop(&mut self) {
-        if let Ok(None) = self.0.try_wait() {
-            // SAFETY: kill(2) on our own child's pid.
-            unsafe {
-                libc::kill(self.0.id() as libc::pid_t, libc::SIGTERM);
-            }
-            let _ = self.0.wait();
-        }
-    }
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn hmc_run_live_serves_the_run_to_a_foxglove_client() {
     let live_port = free_port();
@@ -69,7 +55,7 @@ async fn hmc_run_live_serves_the_run_to_a_foxglove_client() {
             }
         })
     };
-    let mut guard = Guard(child);
+    let mut guard = hmc_test_kit::process::Guard(vec![child]);
 
     // Connect as soon as the recorder's server listens (it binds before the run starts).
     let deadline = tokio::time::Instant::now() + Duration::from_secs(30);
@@ -79,7 +65,7 @@ async fn hmc_run_live_serves_the_run_to_a_foxglove_client() {
             Err(e) => {
                 assert!(tokio::time::Instant::now() < deadline, "no live view on port {live_port}: {e:#}");
                 assert!(
-                    matches!(guard.0.try_wait(), Ok(None)),
+                    matches!(guard.0[0].try_wait(), Ok(None)),
                     "hmc run exited early: {}",
                     stderr.lock().map(|s| s.clone()).unwrap_or_default()
                 );
@@ -121,7 +107,7 @@ async fn hmc_run_live_serves_the_run_to_a_foxglove_client() {
         }
     }
     let status = tokio::task::spawn_blocking(move || {
-        let s = guard.0.wait();
+        let s = guard.0[0].wait();
         (s, guard)
     })
     .await

@@ -10,7 +10,7 @@
 
 use std::io::Write;
 use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -122,28 +122,6 @@ fn python_with_zenoh() -> Result<PathBuf> {
     hmc_test_kit::python::venv(tmp.parent().unwrap_or(&tmp), &hmc_test_kit::python::ZENOH).map_err(|e| anyhow!(e))
 }
 
-struct Kill(Vec<Child>);
-impl Drop for Kill {
-    fn drop(&mut self) {
-        for c in &mut self.0 {
-            if let Ok(None) = c.try_wait() {
-                // SIGTERM first so nodes close their sessions; then make sure.
-                unsafe {
-                    libc::kill(c.id() as i32, libc::SIGTERM);
-                }
-            }
-        }
-        let t0 = Instant::now();
-        for c in &mut self.0 {
-            while matches!(c.try_wait(), Ok(None)) && t0.elapsed() < Duration::from_secs(5) {
-                std::thread::sleep(Duration::from_millis(50));
-            }
-            let _ = c.kill();
-            let _ = c.wait();
-        }
-    }
-}
-
 enum Ctl {
     Rust,
     Python(PathBuf),
@@ -171,7 +149,7 @@ fn live_run(ctl: Ctl, duration: f64, run: &str) -> Result<(f64, u64)> {
             c.arg("--set").arg(s);
         }
     };
-    let mut procs = Kill(Vec::new());
+    let mut procs = hmc_test_kit::process::Guard(Vec::new());
     let mut server = Command::new(hmc);
     server.arg("sim-server");
     common(&mut server);

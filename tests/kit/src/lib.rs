@@ -1,6 +1,7 @@
 //! Dev-only helpers shared by the tests of every crate of the workspace (a dev-dependency, never shipped):
 //! loopback ports, the Python virtual environments of the tests that drive Python, the TLS rig's
-//! certificates, and the in-process closed loop the co-simulation tests compare against.
+//! certificates, the in-process closed loop the co-simulation tests compare against, and the stopping of
+//! child processes.
 //!
 //! ```no_run
 //! let port = hmc_test_kit::free_port(); // for `tcp/127.0.0.1:{port}`
@@ -9,6 +10,7 @@
 //! ```
 
 pub mod closed_loop;
+pub mod process;
 pub mod python;
 pub mod tls;
 
