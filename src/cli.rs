@@ -36,7 +36,7 @@ pub enum Cmd {
     /// Describe a recording (topics, counts, rates, gaps).
     Info(hmc_recordings::InfoArgs),
     /// KPI report of a recording (table like the study's table 5.2, figures).
-    Report(hmc_recordings::ReportArgs),
+    Report(hmc_studies::recording_report::ReportArgs),
     /// Linear controller design toolkit (margins, bandwidths of the study's 1-DOF models).
     Design(hmc_studies::design_command::DesignArgs),
     /// Studies: the study's comparison and sensitivity sweeps over scenarios and seeds (see docs/STUDY.md).
@@ -119,7 +119,7 @@ pub async fn dispatch(cmd: Cmd) -> Result<ExitCode> {
             Ok(())
         }
         Cmd::Info(a) => hmc_recordings::info(a).map(|_| ()),
-        Cmd::Report(a) => hmc_recordings::report(a).map(|_| ()),
+        Cmd::Report(a) => hmc_studies::recording_report::report(a).map(|_| ()),
         Cmd::Design(a) => hmc_studies::design_command::run_design(&a),
         Cmd::Study(a) => hmc_studies::run(a),
         Cmd::Bridge(a) => {

@@ -1,4 +1,4 @@
-//! # hmc-recordings — record, replay, re-simulate and report hmc-cosim runs
+//! # hmc-recordings — record, replay and re-simulate hmc-cosim runs
 //!
 //! Everything that crosses Zenoh in a run is recorded into one MCAP file (`runs/<run id>.mcap` by default),
 //! so that a run can be inspected in Foxglove, replayed to a new controller, re-simulated exactly and
@@ -12,11 +12,12 @@
 //! - [`mod@replay`] (`hmc replay`): publishes a recording back under a new prefix, with its timing or faster.
 //! - [`mod@resim`] (`hmc resim`): feeds the recorded inputs to a fresh plant and compares the states bit for bit.
 //! - [`mod@info`] (`hmc info`): topics, counts, rates, duration, gaps.
-//! - [`mod@report`] (`hmc report`): the KPIs ([`kpi`]) as a table like the study's table 5.2, figures, Markdown.
+//!
+//! `hmc report` (the KPIs as a table like the study's table 5.2, figures, Markdown) is post-processing without
+//! Zenoh, with the rest of the plotting: `hmc_studies::recording_report`.
 
 pub mod record;
 pub mod replay;
-pub mod report;
 pub mod resim;
 pub mod run_end;
 
@@ -28,5 +29,4 @@ pub use hmc_mcap::{info, kpi, read, scan, sink};
 pub use hmc_mcap::{kpis_from_mcap, InfoArgs, Kpis, Recording, RecordingInfo};
 pub use record::{record, record_run, record_run_with, record_with, RecordArgs, RecordSummary, RecordTap};
 pub use replay::{replay, replay_run, ReplayArgs, ReplaySummary};
-pub use report::{report, ReportArgs, ReportOutput};
 pub use resim::{resim, ResimArgs, ResimOutcome};

@@ -6,6 +6,7 @@ use crate::support;
 use std::path::{Path, PathBuf};
 
 use hmc_recordings::*;
+use hmc_studies::recording_report::{report, ReportArgs, ReportOutput};
 use support::*;
 
 fn info_of(file: &Path, allow: bool) -> anyhow::Result<RecordingInfo> {

@@ -12,6 +12,7 @@ use std::process::{Command as Proc, Stdio};
 use std::time::{Duration, Instant};
 
 use hmc_recordings::*;
+use hmc_studies::recording_report::{report, ReportArgs};
 use support::*;
 
 /// Each reader run on a damaged file must finish within this [s]. An undamaged 2 s recording takes the

@@ -11,6 +11,9 @@
 //! - results: `kpis.csv`, `summary.csv` (mean and spread over seeds), `summary.md`, `checks.csv` and a
 //!   four-panel bar chart like figures 5.10–5.15/5.18 (`OUT/NAME.svg`), see [`report`].
 //!
+//! The crate also holds the rest of the post-processing that draws: `hmc report` on one recording
+//! ([`recording_report`]) and `hmc design` ([`design_command`]) — every plot of the workspace is here.
+//!
 //! ```no_run
 //! use clap::Parser;
 //! #[derive(Parser)]
@@ -25,6 +28,7 @@ pub mod design;
 pub mod design_command;
 pub mod engine;
 pub mod mcap_out;
+pub mod recording_report;
 pub mod report;
 pub mod runners;
 pub mod shard;

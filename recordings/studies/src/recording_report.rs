@@ -18,8 +18,8 @@ use hmc_messages::PlantState;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::kpi::{Kpis, PIN_ACCURACY};
-use crate::read::Recording;
+use hmc_mcap::kpi::{Kpis, PIN_ACCURACY};
+use hmc_mcap::read::Recording;
 
 /// `hmc report`: KPIs, figures and a Markdown report of a recording.
 #[derive(Debug, Clone, clap::Args)]
@@ -61,7 +61,7 @@ struct Run {
     curves: Curves,
     kpis: Kpis,
     recording: Recording,
-    skipped: crate::read::Skipped,
+    skipped: hmc_mcap::read::Skipped,
 }
 
 /// Points kept by min/max decimation to ~2·`buckets` points, computed while streaming `total` points:
@@ -157,7 +157,7 @@ impl Curves {
     }
 }
 
-fn curves(rec: &Recording, skip: f64, samples: u64, first: &crate::read::Skipped) -> Curves {
+fn curves(rec: &Recording, skip: f64, samples: u64, first: &hmc_mcap::read::Skipped) -> Curves {
     let names: Vec<&'static str> = SIGNALS.to_vec();
     let mut dec: Vec<Decimator> = names.iter().map(|_| Decimator::new(samples, 2500)).collect();
     let stride = (samples as usize).div_ceil(20_000).max(1);
@@ -185,7 +185,7 @@ fn load(path: &Path, skip: Option<f64>, allow_truncated: bool, figures: bool) ->
     let recording = Recording::open(path)?;
     recording.require_complete(allow_truncated)?;
     // Pass 1: the KPIs (and the number of states drawn); pass 2: the curves. Both stream the file.
-    let (kpis, skipped) = crate::kpi::kpis_of_recording(&recording, skip)?;
+    let (kpis, skipped) = hmc_mcap::kpi::kpis_of_recording(&recording, skip)?;
     let curves = if figures {
         curves(&recording, kpis.skip_before, kpis.samples, &skipped)
     } else {
@@ -461,7 +461,7 @@ pub fn report(args: ReportArgs) -> Result<ReportOutput> {
     let _ = writeln!(md, "# Run report: {}\n", run.name);
     let _ = writeln!(md, "- recording: `{}`", args.file.display());
     for (k, label) in [("run_id", "run id"), ("seed", "seed"), ("pacing", "pacing"), ("version", "hmc-cosim version")] {
-        if let Some(v) = run.recording.meta(crate::read::meta::RUN, k) {
+        if let Some(v) = run.recording.meta(hmc_mcap::read::meta::RUN, k) {
             let _ = writeln!(md, "- {label}: {v}");
         }
     }
