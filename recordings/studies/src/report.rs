@@ -324,26 +324,22 @@ pub fn checks_csv(checks: &[CheckOutcome]) -> String {
     s
 }
 
-/// One bar group series: KPI name, legend, colour.
-struct Series {
-    kpi: &'static str,
-    legend: &'static str,
-    color: plotters::style::RGBColor,
-}
-
-/// One panel of a study's figure: its caption and axis, its bars, and a limit drawn as a line (the KPI
-/// holding it, its legend).
+/// One panel of a study's figure: its caption and axis, its bars (KPI name, legend; coloured in the order of
+/// [`PALETTE`]), and a limit drawn as a line (the KPI holding it, its legend).
 struct Panel {
     caption: &'static str,
     y_desc: &'static str,
-    series: &'static [Series],
+    series: &'static [(&'static str, &'static str)],
     limit: Option<(&'static str, &'static str)>,
 }
 
-const BLUE: plotters::style::RGBColor = plotters::style::RGBColor(31, 119, 180);
-const LIGHT_BLUE: plotters::style::RGBColor = plotters::style::RGBColor(158, 202, 225);
-const ORANGE: plotters::style::RGBColor = plotters::style::RGBColor(255, 127, 14);
-const LIGHT_ORANGE: plotters::style::RGBColor = plotters::style::RGBColor(253, 208, 162);
+/// The bars' colours, in series order: blue, light blue, orange, light orange.
+const PALETTE: [plotters::style::RGBColor; 4] = [
+    plotters::style::RGBColor(31, 119, 180),
+    plotters::style::RGBColor(158, 202, 225),
+    plotters::style::RGBColor(255, 127, 14),
+    plotters::style::RGBColor(253, 208, 162),
+];
 
 /// The four panels of every study's figure, left to right, top to bottom.
 const PANELS: [Panel; 4] = [
@@ -351,10 +347,10 @@ const PANELS: [Panel; 4] = [
         caption: "Blade root error (mean over seeds, ±1σ)",
         y_desc: "error [mm]",
         series: &[
-            Series { kpi: "max_radial_error", legend: "max radial", color: BLUE },
-            Series { kpi: "rms_radial_error", legend: "RMS radial", color: LIGHT_BLUE },
-            Series { kpi: "max_axial_error", legend: "max axial", color: ORANGE },
-            Series { kpi: "rms_axial_error", legend: "RMS axial", color: LIGHT_ORANGE },
+            ("max_radial_error", "max radial"),
+            ("rms_radial_error", "RMS radial"),
+            ("max_axial_error", "max axial"),
+            ("rms_axial_error", "RMS axial"),
         ],
         limit: None,
     },
@@ -362,23 +358,23 @@ const PANELS: [Panel; 4] = [
         caption: "Mean actuator power |F v|, |T ω|",
         y_desc: "power [kW]",
         series: &[
-            Series { kpi: "mean_power_total", legend: "total", color: BLUE },
-            Series { kpi: "mean_power_xy", legend: "XY table", color: LIGHT_BLUE },
-            Series { kpi: "mean_power_cog", legend: "COG shift", color: ORANGE },
-            Series { kpi: "mean_power_gyro", legend: "gyroscopes", color: LIGHT_ORANGE },
+            ("mean_power_total", "total"),
+            ("mean_power_xy", "XY table"),
+            ("mean_power_cog", "COG shift"),
+            ("mean_power_gyro", "gyroscopes"),
         ],
         limit: None,
     },
     Panel {
         caption: "Minimum tugger tension",
         y_desc: "tension [kN]",
-        series: &[Series { kpi: "min_tugger_tension", legend: "min tension", color: BLUE }],
+        series: &[("min_tugger_tension", "min tension")],
         limit: None,
     },
     Panel {
         caption: "Maximum UQC moment about z",
         y_desc: "moment [kN m]",
-        series: &[Series { kpi: "max_uqc_moment_z", legend: "max |M_z|", color: BLUE }],
+        series: &[("max_uqc_moment_z", "max |M_z|")],
         limit: Some(("uqc_slip_limit", "slip limit (eq. 2.4)")),
     },
 ];
@@ -399,16 +395,16 @@ where
     let n = sum.len().max(1);
     let g = series.len().max(1) as f64;
     let width = 0.8 / g;
-    let (scale, _) = display(KpiRow::unit(series[0].kpi));
+    let (scale, _) = display(KpiRow::unit(series[0].0));
     let mut ymax: f64 = 0.0;
     for c in sum {
-        for s in series {
-            let v = (c.mean_of(s.kpi) + c.std_of(s.kpi)) * scale;
+        for &(kpi, _) in series {
+            let v = (c.mean_of(kpi) + c.std_of(kpi)) * scale;
             if v.is_finite() {
                 ymax = ymax.max(v);
             }
         }
-        for v in study.iter().filter(|v| v.case == c.label && series.iter().any(|s| s.kpi == v.kpi)) {
+        for v in study.iter().filter(|v| v.case == c.label && series.iter().any(|&(kpi, _)| kpi == v.kpi)) {
             ymax = ymax.max(v.value * scale);
         }
         if let Some((k, _)) = limit {
@@ -437,13 +433,13 @@ where
         .y_desc(y_desc)
         .draw()
         .map_err(|e| anyhow::anyhow!("chart mesh: {e}"))?;
-    for (j, s) in series.iter().enumerate() {
+    for (j, &(kpi, legend)) in series.iter().enumerate() {
         let off = -0.4 + width * (j as f64 + 0.5);
-        let color = s.color;
+        let color = PALETTE[j % PALETTE.len()];
         let bars: Vec<(f64, f64, f64)> = sum
             .iter()
             .enumerate()
-            .map(|(i, c)| (i as f64 + off, c.mean_of(s.kpi) * scale, c.std_of(s.kpi) * scale))
+            .map(|(i, c)| (i as f64 + off, c.mean_of(kpi) * scale, c.std_of(kpi) * scale))
             .filter(|(_, m, _)| m.is_finite())
             .collect();
         chart
@@ -452,7 +448,7 @@ where
                     .map(|&(x, m, _)| Rectangle::new([(x - width / 2.0, 0.0), (x + width / 2.0, m)], color.filled())),
             )
             .map_err(|e| anyhow::anyhow!("chart bars: {e}"))?
-            .label(s.legend)
+            .label(legend)
             .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], color.filled()));
         chart
             .draw_series(
@@ -465,10 +461,10 @@ where
     let marks: Vec<(f64, f64)> = series
         .iter()
         .enumerate()
-        .flat_map(|(j, s)| {
+        .flat_map(|(j, &(kpi, _))| {
             let off = -0.4 + width * (j as f64 + 0.5);
             sum.iter().enumerate().filter_map(move |(i, c)| {
-                study.iter().find(|v| v.case == c.label && v.kpi == s.kpi).map(|v| (i as f64 + off, v.value * scale))
+                study.iter().find(|v| v.case == c.label && v.kpi == kpi).map(|v| (i as f64 + off, v.value * scale))
             })
         })
         .collect();
