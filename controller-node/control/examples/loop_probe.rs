@@ -1,7 +1,7 @@
 //! Linear probe of the HMC loops on the 6-DOF plant at a precessed gyroscope state (issue #13).
 //!
 //! `cargo run --release -p hmc-control --example loop_probe -- [--angles 0,20,40,60,80] [--open x]
-//!  [--loops x,y,gyro,cog] [--set key=value ...]`
+//!  [--loops x,y,gyro,cog] [--set key=value ...] [--gain controller.key=value ...]`
 //!
 //! 1. Runs the scenario (default: the reference case in *steady* wind) with the HMC for `--settle` seconds
 //!    in-process and keeps the plant state (the steady operating point: counterweight out, gyro near 0).
@@ -176,6 +176,9 @@ fn main() -> anyhow::Result<()> {
     let mut yaw_notch: Vec<(f64, f64, f64)> = Vec::new();
     let mut notches: Vec<(f64, f64, f64)> = Vec::new();
     let mut overrides = vec!["wind.model=\"steady\"".to_string()];
+    // `--gain KEY=VALUE`: controller overrides applied after the settle, so the operating point is the one the
+    // scenario's own (stable) controller reaches and only the probed loops use these gains.
+    let mut gains: Vec<String> = Vec::new();
     let mut args = std::env::args().skip(1);
     let list = |v: String| probe::numbers(&v);
     while let Some(a) = args.next() {
@@ -209,6 +212,7 @@ fn main() -> anyhow::Result<()> {
             }
             "--settle" => settle = val()?.parse()?,
             "--set" => overrides.push(val()?),
+            "--gain" => gains.push(val()?),
             other => anyhow::bail!("unknown argument {other}"),
         }
     }
@@ -222,7 +226,10 @@ fn main() -> anyhow::Result<()> {
         obs.measurement.blade_yaw.to_degrees(),
         s.plant.gyroscope.body_rotation_moment
     );
-    let c = &s.controller;
+    let all_overrides: Vec<String> = overrides.iter().chain(&gains).cloned().collect();
+    let probed =
+        hmc_messages::scenario::Scenario::from_toml_with("", &all_overrides).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let c = &probed.controller;
     for th in &angles {
         let mut st = op.clone();
         let d = th.to_radians() - st.act.gyro.angle;
@@ -354,14 +361,14 @@ fn main() -> anyhow::Result<()> {
         ev.sort_by(|a, b| zeta(a).total_cmp(&zeta(b)));
         let unstable = ev.iter().filter(|e| e.re > 1e-6).count();
         println!("θ₀ = {th:5.1}°  loops {loop_names:?}: {unstable} unstable eigenvalue(s); least damped:");
-        for e in ev.iter().filter(|e| e.norm() > 1e-4).take(5) {
+        for (shown, e) in ev.iter().filter(|e| e.norm() > 1e-4).take(5).enumerate() {
             println!(
                 "    σ = {:+.4} 1/s, f = {:.4} Hz, ζ = {:+.4}",
                 e.re,
                 e.im / (2.0 * std::f64::consts::PI),
                 zeta(e)
             );
-            if shapes && e.re > 1e-6 {
+            if shapes && (e.re > 1e-6 || shown < 3) {
                 // Mode shape by inverse iteration, displacements only, normalised to the largest.
                 let n = acl.nrows();
                 let shift = *e + Complex::new(1e-9, 0.0);

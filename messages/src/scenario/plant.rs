@@ -415,6 +415,11 @@ pub struct CylinderParams {
     pub stroke_limit: f64,
     /// Force limit ±F_max \[N\] (section 3.3.1: 100 kN). Above it the relief valve lets the piston yield.
     pub force_limit: f64,
+    /// **(reading)** The damper c_h acts on the relative rate less the piston rate, c_h(δ̇ − u̇_h), as a servo
+    /// cylinder's oil column behind the piston does, instead of eq. 4.45's c_h δ̇ (false, as printed). The 1-DOF
+    /// audit (docs/controller-design.md §6.2, table 3.5 reading h) reproduces table 3.5's margins only with it.
+    #[serde(default)]
+    pub piston_rate_damping: bool,
 }
 
 impl CylinderParams {
@@ -429,13 +434,27 @@ impl CylinderParams {
 }
 
 fn xy_cylinders() -> CylinderParams {
-    CylinderParams { stiffness: 1.506e7, damping: 3.93e5, bandwidth: 5.0, stroke_limit: 0.5, force_limit: 100e3 }
+    CylinderParams {
+        stiffness: 1.506e7,
+        damping: 3.93e5,
+        bandwidth: 5.0,
+        stroke_limit: 0.5,
+        force_limit: 100e3,
+        piston_rate_damping: false,
+    }
 }
 
 fn cog_cylinder() -> CylinderParams {
     // (choice) Same cylinder technology as the XY table (table E.1); stroke 4 m because the study needed
     // 3.43 m (table 5.2) and gives no design value for the COG-shift rail.
-    CylinderParams { stiffness: 1.506e7, damping: 3.93e5, bandwidth: 5.0, stroke_limit: 4.0, force_limit: 100e3 }
+    CylinderParams {
+        stiffness: 1.506e7,
+        damping: 3.93e5,
+        bandwidth: 5.0,
+        stroke_limit: 4.0,
+        force_limit: 100e3,
+        piston_rate_damping: false,
+    }
 }
 
 /// Gyroscope pair (section 2.4.4, 3.3.2, eq. 4.64–4.65, tables B.2, E.1).

@@ -234,10 +234,14 @@ impl PlantModel {
 
         let h = scenario.run.plant_step;
         let xy_cylinder = cfg.has_xy_table().then(|| {
-            Cylinder::new(xyc.bandwidth, xyc.stroke_limit, xyc.force_limit, xyc.stiffness, xyc.damping).with_step(h)
+            Cylinder::new(xyc.bandwidth, xyc.stroke_limit, xyc.force_limit, xyc.stiffness, xyc.damping)
+                .with_piston_rate_damping(xyc.piston_rate_damping)
+                .with_step(h)
         });
         let cog_cylinder = cfg.has_cog_shift().then(|| {
-            Cylinder::new(cgc.bandwidth, cgc.stroke_limit, cgc.force_limit, cgc.stiffness, cgc.damping).with_step(h)
+            Cylinder::new(cgc.bandwidth, cgc.stroke_limit, cgc.force_limit, cgc.stiffness, cgc.damping)
+                .with_piston_rate_damping(cgc.piston_rate_damping)
+                .with_step(h)
         });
         let gy = &p.gyroscope;
         let gyroscope = cfg.has_gyroscopes().then(|| Gyroscope {

@@ -222,6 +222,9 @@ pub fn rests(model: &PlantModel, act: &ActuatorState) -> (Rest, Rest, Rest) {
         let u = Vector3::new(act.xy[0].stroke, act.xy[1].stroke, 0.0);
         blade.offset += u; // eq. 4.45: δ₀ + u_h
         xy_cw.offset -= u; // eq. 4.48: δ₀ − u_h
+        let ud = Vector3::new(c.damper_piston_rate(act.xy[0].velocity), c.damper_piston_rate(act.xy[1].velocity), 0.0);
+        blade.offset_rate += ud;
+        xy_cw.offset_rate -= ud;
         for i in 0..2 {
             blade.end_stop[i] = stop(act.xy[i].stroke, c.stroke_limit);
             xy_cw.end_stop[i] = -blade.end_stop[i];
@@ -229,11 +232,14 @@ pub fn rests(model: &PlantModel, act: &ActuatorState) -> (Rest, Rest, Rest) {
     }
     if let Some(c) = &model.cog_cylinder {
         let st = stop(act.cog.stroke, c.stroke_limit);
+        let rate = c.damper_piston_rate(act.cog.velocity);
         if model.cog_moves_blade {
             blade.offset.y += act.cog.stroke;
+            blade.offset_rate.y += rate;
             blade.end_stop[1] = st;
         } else {
             cog_cw.offset.y += act.cog.stroke;
+            cog_cw.offset_rate.y += rate;
             cog_cw.end_stop[1] = st;
         }
     }
@@ -541,8 +547,8 @@ fn substep(model: &PlantModel, s: &mut PlantState, env: &Environment, gen: &mut 
             let lim = rep.blade.limited[i] || rep.xy_cw.limited[i];
             if rep.blade.limited[i] && !a.xy[i].stuck {
                 // Relief valve: the piston yields to where the load equals the limit.
-                a.xy[i].stroke =
-                    cy.yield_stroke(rep.blade.deflection[i], rep.blade.rate[i], rep.blade.unclamped[i].signum());
+                let rate = rep.blade.rate[i] - cy.damper_piston_rate(a.xy[i].velocity);
+                a.xy[i].stroke = cy.yield_stroke(rep.blade.deflection[i], rate, rep.blade.unclamped[i].signum());
             }
             let at_stroke = a.xy[i].stroke.abs() >= cy.stroke_limit * (1.0 - 1e-9);
             s.flags.force_limit |= lim;
@@ -556,7 +562,8 @@ fn substep(model: &PlantModel, s: &mut PlantState, env: &Environment, gen: &mut 
         a.cog.force = j.force[1];
         a.cog.power = j.force[1] * a.cog.velocity;
         if j.limited[1] && !a.cog.stuck {
-            a.cog.stroke = cy.yield_stroke(j.deflection[1], j.rate[1], j.unclamped[1].signum());
+            let rate = j.rate[1] - cy.damper_piston_rate(a.cog.velocity);
+            a.cog.stroke = cy.yield_stroke(j.deflection[1], rate, j.unclamped[1].signum());
         }
         let at_stroke = a.cog.stroke.abs() >= cy.stroke_limit * (1.0 - 1e-9);
         s.flags.force_limit |= j.limited[1];

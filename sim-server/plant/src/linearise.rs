@@ -102,16 +102,19 @@ fn eval(
         *i += 1;
         v
     };
-    if model.xy_cylinder.is_some() {
-        a.xy[0].stroke += next(&mut i);
-        a.xy[1].stroke += next(&mut i);
-        refs.push(a.xy[0].reference + u[k]);
-        refs.push(a.xy[1].reference + u[k + 1]);
+    // The piston rates are the servo lag's ḋ = (d_ref − d)/τ (eq. 3.17), seen by `piston_rate_damping`.
+    if let Some(c) = &model.xy_cylinder {
+        for q in 0..2 {
+            a.xy[q].stroke += next(&mut i);
+            refs.push(a.xy[q].reference + u[k + q]);
+            a.xy[q].velocity = (refs[refs.len() - 1] - a.xy[q].stroke) / c.time_constant;
+        }
         k += 2;
     }
-    if model.cog_cylinder.is_some() {
+    if let Some(c) = &model.cog_cylinder {
         a.cog.stroke += next(&mut i);
         refs.push(a.cog.reference + u[k]);
+        a.cog.velocity = (refs[refs.len() - 1] - a.cog.stroke) / c.time_constant;
         k += 1;
     }
     if model.gyroscope.is_some() {

@@ -257,3 +257,63 @@ fn the_slip_limit_counts_the_mass_below_the_pin_by_default_and_the_study_s_m_tot
     )
     .unwrap();
 }
+
+#[test]
+fn the_xy_cylinder_damper_sees_the_piston_rate_only_in_the_piston_rate_reading() {
+    // The blade and the XY counterweight follow their pistons exactly: relative rate δ̇ = ±u̇ along x^h, no
+    // spring deflection. Eq. 4.45 as printed, F = k_h(δ₀ + u − δ) − c_h δ̇: the damper resists the commanded
+    // motion, F = −c_h u̇ on the blade and +c_h u̇ on the counterweight. With the damper behind the piston
+    // (`piston_rate_damping`, docs/controller-design.md §6.2 reading h), F = −c_h(δ̇ − u̇) = 0.
+    let rate = 0.2; // u̇ [m/s]
+    for reading in [false, true] {
+        let mut sc = scenario(Configuration::Hmc, 1.0);
+        sc.plant.xy_table.piston_rate_damping = reading;
+        let c_h = sc.plant.xy_table.damping;
+        let model = PlantModel::new(&sc).unwrap();
+        let mut m = model.nominal_mechanics();
+        m.velocity[6 * BLADE] = rate; // body axes = G axes at the nominal pose
+        m.velocity[6 * hmc_plant::bodies::CW_XY] = -rate;
+        let mut act = hmc_plant::actuators::ActuatorState::default();
+        act.xy[0].velocity = rate;
+        let (rb, rxy, _) = hmc_plant::integrator::rests(&model, &act);
+        let kin = Kinematics::new(&m);
+        let mut gen = VecN::zeros();
+        let blade = model.joint_blade.apply(&m, &kin, &rb, false, &mut gen);
+        let cw = model.joint_xy_cw.as_ref().unwrap().apply(&m, &kin, &rxy, false, &mut gen);
+        let want = if reading { 0.0 } else { -c_h * rate };
+        assert!((blade.force.x - want).abs() < 1e-6 * c_h * rate, "reading {reading}: blade {:?}", blade.force);
+        assert!((cw.force.x + want).abs() < 1e-6 * c_h * rate, "reading {reading}: counterweight {:?}", cw.force);
+    }
+}
+
+#[test]
+fn the_xy_table_pitches_the_lower_block_by_its_cylinder_force_times_the_height_between_blade_and_counterweight() {
+    // Both XY cylinder sets push along x^h, +F on the blade (L_cog below the LB COG) and −F on the XY
+    // counterweight (d_cw below it). Eq. 4.43 + 4.49: the reactions on the lower block cancel as forces and
+    // leave the couple F·(L_cog − d_cw) about y^h (table E.3: 9.45 − 4.72 = 4.73 m): the pitch moment that
+    // excites the assembly's 0.35 Hz pitch mode (docs/controller-design.md §7.3). Relative 1e-6.
+    let sc = scenario(Configuration::Hmc, 1.0);
+    let model = PlantModel::new(&sc).unwrap();
+    let k = sc.plant.xy_table.stiffness;
+    let eps = 1e-3; // [m]: F = k_h·ε
+    let mut m = model.nominal_mechanics();
+    m.position[BLADE].x -= eps;
+    m.position[hmc_plant::bodies::CW_XY].x += eps;
+    let kin = Kinematics::new(&m);
+    let act = hmc_plant::actuators::ActuatorState::default();
+    let (rb, rxy, _) = hmc_plant::integrator::rests(&model, &act);
+    let mut gen = VecN::zeros();
+    model.joint_blade.apply(&m, &kin, &rb, false, &mut gen);
+    model.joint_xy_cw.as_ref().unwrap().apply(&m, &kin, &rxy, false, &mut gen);
+    let f = k * eps;
+    assert!((gen[6 * BLADE] - f).abs() < 1e-6 * f, "blade {}", gen[6 * BLADE]);
+    assert!((gen[6 * hmc_plant::bodies::CW_XY] + f).abs() < 1e-6 * f);
+    let lb_force = Vector3::new(gen[6 * LB], gen[6 * LB + 1], gen[6 * LB + 2]);
+    assert!(lb_force.norm() < 1e-6 * f, "the reactions cancel as forces: {lb_force:?}");
+    let l_cog = m.position[LB].z - m.position[BLADE].z;
+    let d_cw = m.position[LB].z - m.position[hmc_plant::bodies::CW_XY].z;
+    assert!((l_cog - 9.45).abs() < 1e-9 && (d_cw - 4.72).abs() < 1e-9, "table E.3: {l_cog} {d_cw}");
+    let want = f * (l_cog - d_cw);
+    let pitch = gen[6 * LB + 4];
+    assert!((pitch - want).abs() < 1e-6 * want, "pitch moment {pitch} N m vs F·(L_cog − d_cw) = {want}");
+}

@@ -20,6 +20,8 @@ pub struct Cylinder {
     pub damping: f64,
     /// The plant step h the lag factor is cached for \[s\], and e^(−h/τ).
     pub cached_step: (f64, f64),
+    /// The damper sees the piston rate: c_h(δ̇ − ḋ) instead of eq. 4.45's c_h δ̇ (`piston_rate_damping`).
+    pub piston_rate_damping: bool,
 }
 
 /// e^(−h/τ), from the cache when h is the cached step.
@@ -60,7 +62,14 @@ impl Cylinder {
             stiffness,
             damping,
             cached_step: (f64::NAN, 0.0),
+            piston_rate_damping: false,
         }
+    }
+
+    /// With the damper on the piston rate (`piston_rate_damping`).
+    pub fn with_piston_rate_damping(mut self, on: bool) -> Self {
+        self.piston_rate_damping = on;
+        self
     }
 
     /// Cache the lag factor for plant step `h`.
@@ -86,8 +95,19 @@ impl Cylinder {
         s.velocity = (s.stroke - old) / h;
     }
 
+    /// The piston rate the damper sees [m/s]: `velocity` with `piston_rate_damping`, else 0 (eq. 4.45 as
+    /// printed, c_h on the relative rate only).
+    pub fn damper_piston_rate(&self, velocity: f64) -> f64 {
+        if self.piston_rate_damping {
+            velocity
+        } else {
+            0.0
+        }
+    }
+
     /// Piston position at which the cylinder load equals ±F_max (relief valve), given the joint deflection
-    /// `x` along the axis (without the piston), its rate `xd` and the sign of the excess load.
+    /// `x` along the axis (without the piston), its rate `xd` as the damper sees it (less the piston rate with
+    /// `piston_rate_damping`) and the sign of the excess load.
     pub fn yield_stroke(&self, x: f64, xd: f64, sign: f64) -> f64 {
         // load = k(d − x) − c·xd = sign·F_max  ⇒  d = x + (sign·F_max + c·xd)/k
         (x + (sign * self.force_limit + self.damping * xd) / self.stiffness)

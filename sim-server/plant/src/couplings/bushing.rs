@@ -51,6 +51,9 @@ pub struct Bushing {
 pub struct Rest {
     /// Added to the rest offset, H axes \[m\] (cylinder strokes u_h).
     pub offset: Vector3<f64>,
+    /// Rate of `offset` seen by the cylinders' dampers, H axes [m/s]: zero for eq. 4.45 as printed
+    /// (c_h acts on δ̇ only); u̇_h with `piston_rate_damping` (the damper behind the piston, c_h(δ̇ − u̇_h)).
+    pub offset_rate: Vector3<f64>,
     /// Rest rotation about z^h \[rad\] (swivel motor angle θ_m, accumulated slip).
     pub angle_z: f64,
     /// Its rate [rad/s] (eq. 4.42 damping acts on u̇ − δ̇).
@@ -138,7 +141,7 @@ impl Bushing {
                 continue;
             }
             let (x, xd) = if i < 3 {
-                (e[i], vrel[i])
+                (e[i], vrel[i] - rest.offset_rate[i])
             } else {
                 (eth[i - 3], wrel[i - 3] - if i == 5 { rest.rate_z } else { 0.0 })
             };
