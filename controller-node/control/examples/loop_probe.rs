@@ -31,6 +31,23 @@ struct Loop {
     hp: Option<(f64, f64)>,
 }
 
+impl Loop {
+    /// A plain PID loop on e = row · x driving plant input `input`.
+    fn new(name: &'static str, row: DVector<f64>, input: usize, pid: &PidParams) -> Self {
+        Loop { name, row, input, pid: pid.clone(), notches: vec![], hp: None }
+    }
+
+    fn with_notches(mut self, notches: &[(f64, f64, f64)]) -> Self {
+        self.notches = notches.to_vec();
+        self
+    }
+
+    fn with_high_pass(mut self, corner: f64, gain: f64) -> Self {
+        self.hp = Some((corner, gain));
+        self
+    }
+}
+
 /// The loop's controller (notches then PID) as a state-space block.
 fn ctrl_ss(l: &Loop) -> (DMatrix<f64>, DVector<f64>, DVector<f64>, f64) {
     let (mut a, mut b, mut c, mut d) = pid_ss(&l.pid);
@@ -239,39 +256,13 @@ fn main() -> anyhow::Result<()> {
         let out = |key: &str| lin.ss.output_row(key);
         let (sg, cg) = obs.measurement.blade_yaw.sin_cos();
         let (rx, ry, rz, ga) = (out("root x")?, out("root y")?, out("root z")?, out("gyro.angle")?);
+        let input = |name: &str| lin.ss.input_index(name);
+        let x_input = input("xy_table[0]")?;
         let all = [
-            Loop {
-                name: "x",
-                row: -(&rx * cg + &ry * sg),
-                input: lin.ss.input_index("xy_table[0]")?,
-                pid: c.xy_table.clone(),
-                notches: notches.clone(),
-                hp: None,
-            },
-            Loop {
-                name: "y",
-                row: -(&ry * cg - &rx * sg),
-                input: lin.ss.input_index("xy_table[1]")?,
-                pid: c.xy_table_y.clone(),
-                notches: vec![],
-                hp: None,
-            },
-            Loop {
-                name: "gyro",
-                row: &rz / c.root_lever_arm,
-                input: lin.ss.input_index("gyro_rate")?,
-                pid: c.gyroscope.clone(),
-                notches: vec![],
-                hp: None,
-            },
-            Loop {
-                name: "cog",
-                row: -ga,
-                input: lin.ss.input_index("cog_shift")?,
-                pid: c.cog_shift.clone(),
-                notches: vec![],
-                hp: None,
-            },
+            Loop::new("x", -(&rx * cg + &ry * sg), x_input, &c.xy_table).with_notches(&notches),
+            Loop::new("y", -(&ry * cg - &rx * sg), input("xy_table[1]")?, &c.xy_table_y),
+            Loop::new("gyro", &rz / c.root_lever_arm, input("gyro_rate")?, &c.gyroscope),
+            Loop::new("cog", -ga, input("cog_shift")?, &c.cog_shift),
         ];
         let pure = |kp: f64| PidParams {
             kp,
@@ -282,38 +273,17 @@ fn main() -> anyhow::Result<()> {
             rate_limit: 1.0,
             tracking_time: 0.0,
         };
+        let yaw_row = out("blade yaw [")?;
         let extra = [
-            Loop {
-                name: "yawrate",
-                row: out("blade yaw rate")?,
-                input: lin.ss.input_index("xy_table[0]")?,
-                pid: pure(yawrate_gain),
-                notches: vec![],
-                hp: None,
-            },
-            Loop {
-                name: "yaw",
-                row: out("blade yaw [")?,
-                input: lin.ss.input_index("xy_table[0]")?,
-                pid: pure(yaw_gain),
-                notches: vec![],
-                hp: None,
-            },
+            Loop::new("yawrate", out("blade yaw rate")?, x_input, &pure(yawrate_gain)),
+            Loop::new("yaw", yaw_row.clone(), x_input, &pure(yaw_gain)),
         ];
         let mut chosen: Vec<&Loop> = all.iter().filter(|l| loop_names.iter().any(|n| n == l.name)).collect();
         let mut sl = Vec::new();
-        for (name, gain, input) in &state_loops {
-            let i = lin.ss.state_index(name)?;
+        for (name, gain, inp) in &state_loops {
             let mut row = DVector::zeros(lin.ss.a.nrows());
-            row[i] = 1.0;
-            sl.push(Loop {
-                name: "state",
-                row,
-                input: lin.ss.input_index(input)?,
-                pid: pure(*gain),
-                notches: vec![],
-                hp: None,
-            });
+            row[lin.ss.state_index(name)?] = 1.0;
+            sl.push(Loop::new("state", row, input(inp)?, &pure(*gain)));
         }
         chosen.extend(sl.iter());
         if yawrate_gain != 0.0 {
@@ -323,34 +293,17 @@ fn main() -> anyhow::Result<()> {
             chosen.push(&extra[1]);
         }
         // The yaw part of the x error, high-passed: the x PID sees ℓ·HP(γ) added back (e_x + ℓγ_HP).
-        let yawhp = Loop {
-            name: "yawhp",
-            row: out("blade yaw [")?,
-            input: lin.ss.input_index("xy_table[0]")?,
-            pid: c.xy_table.clone(),
-            notches: notches.clone(),
-            hp: Some((yaw_hp.0, yaw_hp.1)),
-        };
+        let yawhp = Loop::new("yawhp", yaw_row.clone(), x_input, &c.xy_table)
+            .with_notches(&notches)
+            .with_high_pass(yaw_hp.0, yaw_hp.1);
         if yaw_hp.1 != 0.0 {
             chosen.push(&yawhp);
         }
         // With `--yawnotch`: the yaw part reaches the x PID through the notch only: e_x + ℓγ − ℓ N(s) γ.
-        let yawn = Loop {
-            name: "yawnotch",
-            row: out("blade yaw [")?,
-            input: lin.ss.input_index("xy_table[0]")?,
-            pid: c.xy_table.clone(),
-            notches: yaw_notch.clone(),
-            hp: Some((1e-6, -c.root_lever_arm)),
-        };
-        let yawall = Loop {
-            name: "yawall",
-            row: out("blade yaw [")?,
-            input: lin.ss.input_index("xy_table[0]")?,
-            pid: c.xy_table.clone(),
-            notches: vec![],
-            hp: Some((1e-6, c.root_lever_arm)),
-        };
+        let yawn = Loop::new("yawnotch", yaw_row.clone(), x_input, &c.xy_table)
+            .with_notches(&yaw_notch)
+            .with_high_pass(1e-6, -c.root_lever_arm);
+        let yawall = Loop::new("yawall", yaw_row, x_input, &c.xy_table).with_high_pass(1e-6, c.root_lever_arm);
         if !yaw_notch.is_empty() {
             chosen.push(&yawn);
             chosen.push(&yawall);

@@ -306,9 +306,7 @@ pub(crate) fn hmc_command(
         xy_table,
         gyro_rate,
         cog_shift,
-        power_swivel_rate: 0.0,
-        wind_vane_angle: 0.0,
-        power_swivel_angle: 0.0,
+        ..Command::default() // the swivel and vane references: not HMC actuators
     }
 }
 

@@ -237,14 +237,9 @@ pub fn display(unit: &str) -> (f64, &'static str) {
     }
 }
 
-/// The headline columns of `summary.md`.
-pub const TABLE_KPIS: [&str; 16] = [
-    "max_radial_error",
-    "rms_radial_error",
-    "max_axial_error",
-    "rms_axial_error",
-    "max_root_speed",
-    "max_angle_error",
+/// The headline columns of `summary.md` after the accuracy KPIs (the first [`ACCURACY_KPIS`] of
+/// `KpiRow::NAMES`: radial, axial, root speed, blade angle).
+const HEADLINE_KPIS: [&str; 10] = [
     "mean_power_total",
     "stroke_xy_x",
     "stroke_xy_y",
@@ -257,6 +252,14 @@ pub const TABLE_KPIS: [&str; 16] = [
     "mean_wind_yaw_moment",
 ];
 
+/// How many of `KpiRow::NAMES` are the accuracy KPIs that open `summary.md`.
+const ACCURACY_KPIS: usize = 6;
+
+/// The columns of `summary.md`, in order: the accuracy KPIs, then the headline ones.
+pub fn table_kpis() -> impl Iterator<Item = &'static str> {
+    KpiRow::NAMES[..ACCURACY_KPIS].iter().copied().chain(HEADLINE_KPIS)
+}
+
 /// `summary.md` text: mean ± std per case in display units.
 pub fn summary_md(title: &str, sum: &[CaseSummary], study: &[StudyValue]) -> String {
     let mut s = format!("### {title}\n\n| KPI |");
@@ -268,7 +271,7 @@ pub fn summary_md(title: &str, sum: &[CaseSummary], study: &[StudyValue]) -> Str
         s.push_str("---|");
     }
     s.push('\n');
-    for k in TABLE_KPIS {
+    for k in table_kpis() {
         let (scale, unit) = display(KpiRow::unit(k));
         let _ = write!(s, "| {k} [{unit}] |");
         for c in sum {

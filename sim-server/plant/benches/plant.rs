@@ -18,12 +18,7 @@ fn wind(s: &hmc_messages::PlantState) -> WindLoads {
 }
 
 fn controller(s: &hmc_messages::PlantState) -> Option<Command> {
-    let m = &s.measurement;
-    let e = [
-        s.blade_root.target[0] - m.root_position[0],
-        s.blade_root.target[1] - m.root_position[1],
-        s.blade_root.target[2] - m.root_position[2],
-    ];
+    let e = s.blade_root.error; // e₁ = p_hub − p_root (truth; the reference scenario has no sensor model)
     Some(Command {
         schema_version: SCHEMA_VERSION,
         controller_id: "bench".into(),

@@ -163,21 +163,25 @@ pub fn readings(base: ModelKind) -> Vec<Reading> {
         command,
         modify: None,
     };
+    // Readings a and b of a model: its appendix-C equations as printed, with the ideal derivative of eq. 3.90
+    // and with the controller's derivative filter N = 10.
+    let printed = |m: ModelKind, ideal_text, filtered_text| {
+        vec![
+            r("a", ideal_text, m, p.clone(), ideal(m), cmd(m, "--n inf")),
+            r("b", filtered_text, m, p.clone(), with_n(m, 10.0), cmd(m, "")),
+        ]
+    };
     let no_lag = LinearParams { actuator_lag: false, ..p.clone() };
     let u9 = LinearParams { mean_wind: VANE_DESIGN_WIND_T311, ..p.clone() };
     match base.base() {
         ModelKind::XyTable => {
             let m = ModelKind::XyTable;
-            vec![
-                r("a", "C.1/C.3 as printed, ideal derivative (eq. 3.90)", m, p.clone(), ideal(m), cmd(m, "--n inf")),
-                r(
-                    "b",
-                    "C.1/C.3, derivative filter N = 10 (the controller's)",
-                    m,
-                    p.clone(),
-                    with_n(m, 10.0),
-                    cmd(m, ""),
-                ),
+            let mut v = printed(
+                m,
+                "C.1/C.3 as printed, ideal derivative (eq. 3.90)",
+                "C.1/C.3, derivative filter N = 10 (the controller's)",
+            );
+            v.extend([
                 r(
                     "c",
                     "two tugger lines and M_c,x = 3.65e5 (reproduces tables 3.3/3.4), ideal D",
@@ -232,29 +236,27 @@ pub fn readings(base: ModelKind) -> Vec<Reading> {
                         EXAMPLE.to_string(),
                     )
                 },
-            ]
+            ]);
+            v
         }
         ModelKind::PowerSwivel => {
             let m = ModelKind::PowerSwivel;
-            vec![
-                r("a", "C.4 as printed, ideal derivative", m, p.clone(), ideal(m), cmd(m, "--n inf")),
-                r("b", "C.4, N = 10", m, p.clone(), with_n(m, 10.0), cmd(m, "")),
-                r(
-                    "c",
-                    "PID in parallel form, K_i = 1/T_i, K_d = T_d (§3.5's wording), ideal D",
-                    m,
-                    p.clone(),
-                    parallel_form(ideal(m)),
-                    cmd(m, "--n inf --kp 0.45 --ti 5.31 --td 4.444"),
-                ),
-            ]
+            let mut v = printed(m, "C.4 as printed, ideal derivative", "C.4, N = 10");
+            v.push(r(
+                "c",
+                "PID in parallel form, K_i = 1/T_i, K_d = T_d (§3.5's wording), ideal D",
+                m,
+                p.clone(),
+                parallel_form(ideal(m)),
+                cmd(m, "--n inf --kp 0.45 --ti 5.31 --td 4.444"),
+            ));
+            v
         }
         ModelKind::WindVanes => {
             let m = ModelKind::WindVanes;
             let v = ModelKind::WindVanesT310;
-            vec![
-                r("a", "C.6 as printed, U = 15 m/s, ideal derivative", m, p.clone(), ideal(m), cmd(m, "--n inf")),
-                r("b", "C.6, N = 10", m, p.clone(), with_n(m, 10.0), cmd(m, "")),
+            let mut rows = printed(m, "C.6 as printed, U = 15 m/s, ideal derivative", "C.6, N = 10");
+            rows.extend([
                 r(
                     "c",
                     "T_d = 20 s (§3.5.3's text) instead of table 3.11's 10 s, ideal D",
@@ -287,7 +289,8 @@ pub fn readings(base: ModelKind) -> Vec<Reading> {
                     ideal(m),
                     cmd(v, "--n inf --vane-wind-speed 9"),
                 ),
-            ]
+            ]);
+            rows
         }
         ModelKind::Gyroscopes => {
             let m = ModelKind::Gyroscopes;
