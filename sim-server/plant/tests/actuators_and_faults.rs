@@ -510,3 +510,63 @@ fn a_sensor_dropout_holds_the_last_measurement_and_is_flagged() {
     let last = states.iter().rev().find(|s| s.flags.sensor_dropout).unwrap();
     assert_ne!(first.blade_root.position, last.blade_root.position);
 }
+
+#[test]
+fn the_assemblys_pitch_mode_is_damped_by_the_tugger_lines_alone() {
+    // The HMC assembly's pitch mode (≈ 0.35 Hz; the mode table 3.5's XY gains destabilise, docs/controller-
+    // design.md §7.3) turns about a point h below the lower-block COG. The tugger lines sit on the LB at that
+    // height, so each line sees the rate h·θ̇ and together they give the damping moment 2·c_t·h²·θ̇. With the
+    // inertia about the pivot summed by hand from the bodies, I_p = Σ (I_y + m (z − z_p)²), the damping ratio
+    // is ζ = 2 c_t h² / (2 I_p ω). Hoist (vertical cables through the pitch axis), joints (rigid rotation) and
+    // crane add next to nothing: ζ within 10 % of the estimate (the mode is not a pure rotation: the
+    // pendulum translation of the whole load adds modal mass the estimate leaves out; measured 8 % below it),
+    // and < 0.1 % with c_t = 0.
+    let pitch_mode = |c_t: f64| {
+        let mut sc = scenario(Configuration::Hmc, 1.0);
+        sc.plant.tugger.damping = c_t;
+        let model = PlantModel::new(&sc).unwrap();
+        let lin = linearise::linearise(&model, &model.initial_state());
+        let lb = hmc_plant::bodies::LB;
+        let mode = linearise::modes(&lin)
+            .into_iter()
+            .filter(|m| m.freq_hz > 0.25 && m.freq_hz < 0.5)
+            .max_by(|a, b| a.shape[6 * lb + 4].abs().total_cmp(&b.shape[6 * lb + 4].abs()))
+            .expect("a pitch mode between 0.25 and 0.5 Hz");
+        // The damping ratio of the complex eigenvalue at that frequency (the real mode's φᵀCφ/2ω would count
+        // the stiff joints' 5e8 N m s/rad dampers, which the joints' rigidity keeps from working).
+        let zeta = lin
+            .ss
+            .a
+            .complex_eigenvalues()
+            .iter()
+            .filter(|e| e.im > 0.0)
+            .min_by(|a, b| {
+                let d = |e: &&nalgebra::Complex<f64>| (e.im / (2.0 * std::f64::consts::PI) - mode.freq_hz).abs();
+                d(a).total_cmp(&d(b))
+            })
+            .map(|e| -e.re / e.norm())
+            .expect("eigenvalues");
+        (model, mode, zeta)
+    };
+    let (model, mode, zeta) = pitch_mode(2.22e4);
+    let lb = hmc_plant::bodies::LB;
+    // Rotation about y: a point at height r_z above the pivot moves dx = θ·r_z.
+    let h = mode.shape[6 * lb] / mode.shape[6 * lb + 4];
+    let m0 = model.nominal_mechanics();
+    let z_p = m0.position[lb].z - h;
+    let inertia: f64 = (1..hmc_plant::bodies::NBODY)
+        .filter(|&b| model.bodies.active[b])
+        .map(|b| model.bodies.inertia[b][1] + model.bodies.mass[b] * (m0.position[b].z - z_p).powi(2))
+        .sum();
+    let omega = 2.0 * std::f64::consts::PI * mode.freq_hz;
+    let c_t = model.scenario.plant.tugger.damping;
+    let zeta_hand = 2.0 * c_t * h * h / (2.0 * inertia * omega);
+    eprintln!(
+        "pitch mode {:.3} Hz, pivot {h:.2} m below the LB COG, I_p {inertia:.3e} kg m², ζ {zeta:.4} (hand {zeta_hand:.4})",
+        mode.freq_hz
+    );
+    assert!(h > 2.0 && h < 8.0, "pivot between the LB and the blade: {h}");
+    assert!((zeta / zeta_hand - 1.0).abs() < 0.10, "ζ {zeta} vs tugger-only {zeta_hand}");
+    let (_, _, undamped) = pitch_mode(0.0);
+    assert!(undamped < 1e-3, "without tugger damping ζ = {undamped}");
+}
