@@ -285,7 +285,14 @@ pub(crate) unsafe fn with<L: Log>(
 /// `#[no_mangle] extern "C"` functions whose first argument is the instance, calling the invoking module's
 /// `with`.
 macro_rules! unsupported {
-    ($(#[doc = $doc:literal])* $name:ident ( $($arg:ident : $ty:ty),* ) $why:literal) => {
+    // Several entry points refused for one reason, each documented as "`name`: note.":
+    // `unsupported!("why", "note": f(a: T), g());`
+    ($why:literal, $note:literal: $( $name:ident ( $($arg:ident : $ty:ty),* ) ),+ $(,)?) => {
+        $(
+            unsupported!(#[doc = concat!("`", stringify!($name), "`: ", $note, ".")] $name($($arg: $ty),*) $why);
+        )+
+    };
+    ($(#[doc = $doc:expr])* $name:ident ( $($arg:ident : $ty:ty),* ) $why:literal) => {
         $(#[doc = $doc])*
         #[no_mangle]
         pub unsafe extern "C" fn $name(instance: *mut std::ffi::c_void, $($arg: $ty),*) -> Status {

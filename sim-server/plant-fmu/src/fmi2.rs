@@ -314,54 +314,18 @@ unsupported!(
     "steps are synchronous: no pending status"
 );
 unsupported!(
-    /// `fmi2EnterEventMode`: model exchange only.
-    fmi2EnterEventMode()
-    "the plant FMU is co-simulation only"
-);
-unsupported!(
-    /// `fmi2NewDiscreteStates`: model exchange only.
-    fmi2NewDiscreteStates(_info: *mut c_void)
-    "the plant FMU is co-simulation only"
-);
-unsupported!(
-    /// `fmi2EnterContinuousTimeMode`: model exchange only.
-    fmi2EnterContinuousTimeMode()
-    "the plant FMU is co-simulation only"
-);
-unsupported!(
-    /// `fmi2CompletedIntegratorStep`: model exchange only.
-    fmi2CompletedIntegratorStep(_no_set: i32, _enter: *mut i32, _terminate: *mut i32)
-    "the plant FMU is co-simulation only"
-);
-unsupported!(
-    /// `fmi2SetTime`: model exchange only.
-    fmi2SetTime(_t: f64)
-    "the plant FMU is co-simulation only"
-);
-unsupported!(
-    /// `fmi2SetContinuousStates`: model exchange only.
-    fmi2SetContinuousStates(_x: *const f64, _n: usize)
-    "the plant FMU is co-simulation only"
-);
-unsupported!(
-    /// `fmi2GetDerivatives`: model exchange only.
-    fmi2GetDerivatives(_dx: *mut f64, _n: usize)
-    "the plant FMU is co-simulation only"
-);
-unsupported!(
-    /// `fmi2GetEventIndicators`: model exchange only.
-    fmi2GetEventIndicators(_z: *mut f64, _n: usize)
-    "the plant FMU is co-simulation only"
-);
-unsupported!(
-    /// `fmi2GetContinuousStates`: model exchange only.
-    fmi2GetContinuousStates(_x: *mut f64, _n: usize)
-    "the plant FMU is co-simulation only"
-);
-unsupported!(
-    /// `fmi2GetNominalsOfContinuousStates`: model exchange only.
+    "the plant FMU is co-simulation only",
+    "model exchange only":
+    fmi2EnterEventMode(),
+    fmi2NewDiscreteStates(_info: *mut c_void),
+    fmi2EnterContinuousTimeMode(),
+    fmi2CompletedIntegratorStep(_no_set: i32, _enter: *mut i32, _terminate: *mut i32),
+    fmi2SetTime(_t: f64),
+    fmi2SetContinuousStates(_x: *const f64, _n: usize),
+    fmi2GetDerivatives(_dx: *mut f64, _n: usize),
+    fmi2GetEventIndicators(_z: *mut f64, _n: usize),
+    fmi2GetContinuousStates(_x: *mut f64, _n: usize),
     fmi2GetNominalsOfContinuousStates(_x: *mut f64, _n: usize)
-    "the plant FMU is co-simulation only"
 );
 
 /// `fmi2GetRealStatus`: `fmi2LastSuccessfulTime` is the current time.

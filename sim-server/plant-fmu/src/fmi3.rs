@@ -261,6 +261,15 @@ pub unsafe extern "C" fn fmi3Reset(instance: Instance) -> Status {
 // Float64 getters and setters
 // ------------------------------------------------------------------------------------------------
 
+/// FMI 3 passes nValues beside nValueReferences; every variable of this FMU is a scalar, so they agree.
+fn scalars(n_values: usize, n_value_references: usize) -> Result<(), String> {
+    if n_values == n_value_references {
+        Ok(())
+    } else {
+        Err(format!("nValues = {n_values} ≠ nValueReferences = {n_value_references} (all variables are scalars)"))
+    }
+}
+
 /// `fmi3GetFloat64`: time, inputs as set, outputs of the current state (every variable is a scalar).
 #[no_mangle]
 pub unsafe extern "C" fn fmi3GetFloat64(
@@ -271,14 +280,9 @@ pub unsafe extern "C" fn fmi3GetFloat64(
     n_values: usize,
 ) -> Status {
     const CALL: &str = "fmi3GetFloat64";
-    with(instance, CALL, |p| {
-        if n_values != n_value_references {
-            return p.fail(
-                CALL,
-                format!("nValues = {n_values} ≠ nValueReferences = {n_value_references} (all variables are scalars)"),
-            );
-        }
-        p.get_reals(CALL, value_references, n_values, values)
+    with(instance, CALL, |p| match scalars(n_values, n_value_references) {
+        Ok(()) => p.get_reals(CALL, value_references, n_values, values),
+        Err(e) => p.fail(CALL, e),
     })
 }
 
@@ -292,14 +296,9 @@ pub unsafe extern "C" fn fmi3SetFloat64(
     n_values: usize,
 ) -> Status {
     const CALL: &str = "fmi3SetFloat64";
-    with(instance, CALL, |p| {
-        if n_values != n_value_references {
-            return p.fail(
-                CALL,
-                format!("nValues = {n_values} ≠ nValueReferences = {n_value_references} (all variables are scalars)"),
-            );
-        }
-        p.set_reals(CALL, value_references, n_values, values)
+    with(instance, CALL, |p| match scalars(n_values, n_value_references) {
+        Ok(()) => p.set_reals(CALL, value_references, n_values, values),
+        Err(e) => p.fail(CALL, e),
     })
 }
 
@@ -482,59 +481,23 @@ unsupported!(
     "the FMU has no structural parameters (no configuration mode)"
 );
 unsupported!(
-    /// `fmi3GetIntervalDecimal`: no clocks.
-    fmi3GetIntervalDecimal(_vrs: *const Vr, _n: usize, _intervals: *mut f64, _qualifiers: *mut i32)
-    "the FMU has no clocks"
-);
-unsupported!(
-    /// `fmi3GetIntervalFraction`: no clocks.
-    fmi3GetIntervalFraction(_vrs: *const Vr, _n: usize, _counters: *mut u64, _resolutions: *mut u64, _qualifiers: *mut i32)
-    "the FMU has no clocks"
-);
-unsupported!(
-    /// `fmi3GetShiftDecimal`: no clocks.
-    fmi3GetShiftDecimal(_vrs: *const Vr, _n: usize, _shifts: *mut f64)
-    "the FMU has no clocks"
-);
-unsupported!(
-    /// `fmi3GetShiftFraction`: no clocks.
-    fmi3GetShiftFraction(_vrs: *const Vr, _n: usize, _counters: *mut u64, _resolutions: *mut u64)
-    "the FMU has no clocks"
-);
-unsupported!(
-    /// `fmi3SetIntervalDecimal`: no clocks.
-    fmi3SetIntervalDecimal(_vrs: *const Vr, _n: usize, _intervals: *const f64)
-    "the FMU has no clocks"
-);
-unsupported!(
-    /// `fmi3SetIntervalFraction`: no clocks.
-    fmi3SetIntervalFraction(_vrs: *const Vr, _n: usize, _counters: *const u64, _resolutions: *const u64)
-    "the FMU has no clocks"
-);
-unsupported!(
-    /// `fmi3SetShiftDecimal`: no clocks.
-    fmi3SetShiftDecimal(_vrs: *const Vr, _n: usize, _shifts: *const f64)
-    "the FMU has no clocks"
-);
-unsupported!(
-    /// `fmi3SetShiftFraction`: no clocks.
+    "the FMU has no clocks",
+    "no clocks":
+    fmi3GetIntervalDecimal(_vrs: *const Vr, _n: usize, _intervals: *mut f64, _qualifiers: *mut i32),
+    fmi3GetIntervalFraction(_vrs: *const Vr, _n: usize, _counters: *mut u64, _resolutions: *mut u64, _qualifiers: *mut i32),
+    fmi3GetShiftDecimal(_vrs: *const Vr, _n: usize, _shifts: *mut f64),
+    fmi3GetShiftFraction(_vrs: *const Vr, _n: usize, _counters: *mut u64, _resolutions: *mut u64),
+    fmi3SetIntervalDecimal(_vrs: *const Vr, _n: usize, _intervals: *const f64),
+    fmi3SetIntervalFraction(_vrs: *const Vr, _n: usize, _counters: *const u64, _resolutions: *const u64),
+    fmi3SetShiftDecimal(_vrs: *const Vr, _n: usize, _shifts: *const f64),
     fmi3SetShiftFraction(_vrs: *const Vr, _n: usize, _counters: *const u64, _resolutions: *const u64)
-    "the FMU has no clocks"
 );
 unsupported!(
-    /// `fmi3EvaluateDiscreteStates`: no event mode.
-    fmi3EvaluateDiscreteStates()
-    "the FMU has no event mode (hasEventMode=\"false\")"
-);
-unsupported!(
-    /// `fmi3UpdateDiscreteStates`: no event mode.
-    fmi3UpdateDiscreteStates(_need_update: *mut bool, _terminate: *mut bool, _nominals_changed: *mut bool, _values_changed: *mut bool, _next_defined: *mut bool, _next_time: *mut f64)
-    "the FMU has no event mode (hasEventMode=\"false\")"
-);
-unsupported!(
-    /// `fmi3EnterEventMode`: no event mode.
+    "the FMU has no event mode (hasEventMode=\"false\")",
+    "no event mode":
+    fmi3EvaluateDiscreteStates(),
+    fmi3UpdateDiscreteStates(_need_update: *mut bool, _terminate: *mut bool, _nominals_changed: *mut bool, _values_changed: *mut bool, _next_defined: *mut bool, _next_time: *mut f64),
     fmi3EnterEventMode()
-    "the FMU has no event mode (hasEventMode=\"false\")"
 );
 unsupported!(
     /// `fmi3EnterStepMode`: only after event mode, which the FMU does not have.
@@ -553,54 +516,18 @@ unsupported!(
 );
 // Model exchange.
 unsupported!(
-    /// `fmi3EnterContinuousTimeMode`: model exchange only.
-    fmi3EnterContinuousTimeMode()
-    "the plant FMU is co-simulation only"
-);
-unsupported!(
-    /// `fmi3CompletedIntegratorStep`: model exchange only.
-    fmi3CompletedIntegratorStep(_no_set_prior: bool, _enter_event_mode: *mut bool, _terminate: *mut bool)
-    "the plant FMU is co-simulation only"
-);
-unsupported!(
-    /// `fmi3SetTime`: model exchange only.
-    fmi3SetTime(_time: f64)
-    "the plant FMU is co-simulation only"
-);
-unsupported!(
-    /// `fmi3SetContinuousStates`: model exchange only.
-    fmi3SetContinuousStates(_x: *const f64, _n: usize)
-    "the plant FMU is co-simulation only"
-);
-unsupported!(
-    /// `fmi3GetContinuousStateDerivatives`: model exchange only.
-    fmi3GetContinuousStateDerivatives(_dx: *mut f64, _n: usize)
-    "the plant FMU is co-simulation only"
-);
-unsupported!(
-    /// `fmi3GetEventIndicators`: model exchange only.
-    fmi3GetEventIndicators(_z: *mut f64, _n: usize)
-    "the plant FMU is co-simulation only"
-);
-unsupported!(
-    /// `fmi3GetContinuousStates`: model exchange only.
-    fmi3GetContinuousStates(_x: *mut f64, _n: usize)
-    "the plant FMU is co-simulation only"
-);
-unsupported!(
-    /// `fmi3GetNominalsOfContinuousStates`: model exchange only.
-    fmi3GetNominalsOfContinuousStates(_x: *mut f64, _n: usize)
-    "the plant FMU is co-simulation only"
-);
-unsupported!(
-    /// `fmi3GetNumberOfEventIndicators`: model exchange only.
-    fmi3GetNumberOfEventIndicators(_n: *mut usize)
-    "the plant FMU is co-simulation only"
-);
-unsupported!(
-    /// `fmi3GetNumberOfContinuousStates`: model exchange only.
+    "the plant FMU is co-simulation only",
+    "model exchange only":
+    fmi3EnterContinuousTimeMode(),
+    fmi3CompletedIntegratorStep(_no_set_prior: bool, _enter_event_mode: *mut bool, _terminate: *mut bool),
+    fmi3SetTime(_time: f64),
+    fmi3SetContinuousStates(_x: *const f64, _n: usize),
+    fmi3GetContinuousStateDerivatives(_dx: *mut f64, _n: usize),
+    fmi3GetEventIndicators(_z: *mut f64, _n: usize),
+    fmi3GetContinuousStates(_x: *mut f64, _n: usize),
+    fmi3GetNominalsOfContinuousStates(_x: *mut f64, _n: usize),
+    fmi3GetNumberOfEventIndicators(_n: *mut usize),
     fmi3GetNumberOfContinuousStates(_n: *mut usize)
-    "the plant FMU is co-simulation only"
 );
 
 // ------------------------------------------------------------------------------------------------
