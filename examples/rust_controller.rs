@@ -19,7 +19,7 @@ struct Args {
 
 const H: f64 = 0.01; // run.exchange_interval [s]
 const ARM: f64 = 28.62; // controller.root_lever_arm [m]
-const GUARD: f64 = 0.3490658503988659; // controller.gyro_angle_guard, 20° [rad]
+const GUARD: f64 = 0.2617993877991494; // controller.gyro_angle_guard, 15° [rad]
 const FREE: (f64, f64) = (f64::NEG_INFINITY, f64::INFINITY);
 
 /// Incremental PID: Δu = Kp (Δe + dt/Ti·e + Td·Δė), rate- then output-limited (so it cannot wind up).

@@ -17,6 +17,7 @@ on stdout (used by the tests to check this file against the Rust controller).
 
 Loops (MODEL.md section 6; gains default to the scenario defaults of messages/src/scenario/controller.rs):
   XY table   d_ref     = PID(e_h),  e_h = R3(yaw) (p_hub - p_root)_xy        [m -> m]
+             (x^h: + lever_arm * HP(sin yaw), the yaw decoupling above f_c = 0.3 Hz)
   gyroscopes theta_dot = PID(e_phi), e_phi = -(p_hub - p_root)_z / lever_arm [rad -> rad/s]
   COG shift  s_ref     = PI(-theta_gy)                                       [rad -> m]
 """
@@ -94,6 +95,28 @@ class Pid:
         return v
 
 
+class YawDecoupling:
+    """The x^h loop's yaw decoupling, as hmc_control's YawDecoupling: lever_arm * HP(sin yaw) with
+    HP(s) = s / (s + 2 pi f_c), the low-pass 1 - HP by backward Euler, starting at the first input; added to
+    the x^h error so that the x loop follows the yaw-driven root motion only below f_c (0 = off)."""
+
+    def __init__(self, corner_hz, lever_arm):
+        self.tau = 1.0 / (2.0 * math.pi * corner_hz) if corner_hz > 0.0 else 0.0
+        self.lever_arm = lever_arm
+        self.low = None
+
+    def reset(self):
+        self.low = None
+
+    def update(self, yaw, dt):
+        if self.tau <= 0.0:
+            return 0.0
+        u = math.sin(yaw)
+        low = u if self.low is None else self.low + dt / (self.tau + dt) * (u - self.low)
+        self.low = low
+        return self.lever_arm * (u - low)
+
+
 class HmcController:
     """The study's HMC controller, same behaviour as hmc_control::HmcController."""
 
@@ -109,6 +132,7 @@ class HmcController:
         ]
         self.gyro = Pid(args.gyro_kp, args.gyro_ti, args.gyro_td, args.n, args.gyro_limit, args.gyro_rate_limit, h)
         self.cog = Pid(args.cog_kp, args.cog_ti, 0.0, args.n, args.cog_limit, args.cog_rate_limit, h)
+        self.yaw = YawDecoupling(args.x_yaw_decoupling_corner, args.root_lever_arm)
         self.last_step = None
         self.last_command = None
         self.seq = 0
@@ -116,6 +140,7 @@ class HmcController:
     def reset(self):
         for p in self.xy + [self.gyro, self.cog]:
             p.reset()
+        self.yaw.reset()
         self.last_step = None
         self.last_command = None
 
@@ -132,6 +157,7 @@ class HmcController:
         e = [target[i] - root[i] for i in range(3)]
         s, c = math.sin(m["blade_yaw"]), math.cos(m["blade_yaw"])
         exy = [c * e[0] + s * e[1], -s * e[0] + c * e[1]]
+        exy[0] += self.yaw.update(m["blade_yaw"], dt)
         ephi = -e[2] / self.lever_arm
         e2 = -m["gyro_angle"]
         if self.last_step is None:
@@ -198,7 +224,8 @@ def parse_args(argv=None):
     p.add_argument("--cog-rate-limit", type=float, default=0.15)
     p.add_argument("--n", type=float, default=10.0, help="derivative filter ratio N")
     p.add_argument("--root-lever-arm", type=float, default=28.62)
-    p.add_argument("--gyro-angle-guard-deg", type=float, default=20.0)
+    p.add_argument("--gyro-angle-guard-deg", type=float, default=15.0)
+    p.add_argument("--x-yaw-decoupling-corner", type=float, default=0.3, help="x loop yaw decoupling f_c [Hz] (0: off)")
     p.add_argument(
         "--controller-json",
         metavar="FILE",
@@ -226,6 +253,8 @@ def apply_controller_section(args, c):
         args.root_lever_arm = float(c["root_lever_arm"])
     if "gyro_angle_guard" in c:
         args.gyro_angle_guard_deg = math.degrees(float(c["gyro_angle_guard"]))
+    if "x_yaw_decoupling_corner" in c:
+        args.x_yaw_decoupling_corner = float(c["x_yaw_decoupling_corner"])
 
 
 def run_stdio(ctrl):

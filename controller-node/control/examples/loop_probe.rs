@@ -189,7 +189,8 @@ fn main() -> anyhow::Result<()> {
     let mut yaw_gain = 0.0;
     // `--state NAME,GAIN,INPUT`: a pure-gain loop u_INPUT += GAIN · state NAME (e.g. `lower_block.vry [rad/s],5,xy_table[0]`).
     let mut state_loops: Vec<(String, f64, String)> = Vec::new();
-    let mut yaw_hp = (0.2, 0.0);
+    // `--yawhp f,gain`; by default the scenario's own decoupling (`controller.x_yaw_decoupling_corner`).
+    let mut yaw_hp: Option<(f64, f64)> = None;
     let mut yaw_notch: Vec<(f64, f64, f64)> = Vec::new();
     let mut notches: Vec<(f64, f64, f64)> = Vec::new();
     let mut overrides = vec!["wind.model=\"steady\"".to_string()];
@@ -213,7 +214,7 @@ fn main() -> anyhow::Result<()> {
             }
             "--yawhp" => {
                 let v = list(val()?)?;
-                yaw_hp = (v[0], v[1]);
+                yaw_hp = Some((v[0], v[1]));
             }
             "--yaw" => yaw_gain = val()?.parse()?,
             "--state" => {
@@ -247,6 +248,11 @@ fn main() -> anyhow::Result<()> {
     let probed =
         hmc_messages::scenario::Scenario::from_toml_with("", &all_overrides).map_err(|e| anyhow::anyhow!("{e}"))?;
     let c = &probed.controller;
+    let yaw_hp = yaw_hp.unwrap_or(if c.x_yaw_decoupling_corner > 0.0 {
+        (c.x_yaw_decoupling_corner, c.root_lever_arm)
+    } else {
+        (0.2, 0.0)
+    });
     for th in &angles {
         let mut st = op.clone();
         let d = th.to_radians() - st.act.gyro.angle;

@@ -97,14 +97,15 @@ fn hmc_settles_in_steady_wind_without_a_limit_cycle() {
 
 /// Issue 13's acceptance, in-process, on the corrected plant (body_rotation_moment on): 600 s of the reference
 /// case (U = 15 m/s, TI = 0.18), lockstep, seeds 1–5, the study's window (the last 200 s, table 5.2).
-/// The issue's target is ≥ 85 % radial and ≥ 96 % axial reduction; the best stable tuning found does not
-/// reach the radial part (docs/controller-design.md, "Re-tune on the corrected plant": measured radial
-/// 70.8 / 75.4 / 81.4 / 75.1 / 78.0 %, axial 97.2 / 97.8 / 96.8 / 98.1 / 97.8 %, gyro ≤ 21.3°). What this test
-/// asserts: the issue's axial target on every seed; a radial reduction ≥ 65 % on every seed and ≥ 72 % on
-/// the mean (5–6 points under the measurements: fails if the x loop goes unstable again, which drives the
-/// radial error above the baseline, or if the tuning loses a tenth of its rejection); the gyroscopes below
-/// the guard + 5°; the x cylinder's peak force below 2× its 100 kN limit (the unstable loop reaches 1.1–2 MN,
-/// the end stops); commands within the actuator limits. ≈ 7 s in release.
+/// The issue's target is ≥ 85 % radial and ≥ 96 % axial reduction; the robust tuning (x-loop yaw decoupling
+/// at 0.3 Hz, 15° guard: docs/controller-design.md §7.4) does not reach the radial part. Measured radial
+/// 67.3 / 70.5 / 67.3 / 73.2 / 73.6 % (mean 70.4 %), axial 97.1 / 98.0 / 96.1 / 98.1 / 97.2 %, gyro ≤ 16.1°,
+/// x force ≤ 146 kN. What this test asserts: the issue's axial target on every seed; a radial reduction
+/// ≥ 65 % on every seed and ≥ 68 % on the mean (2–2.5 points under the measurements: fails if the x loop
+/// goes unstable again, which drives the radial error above the baseline, or if the tuning loses a tenth of
+/// its rejection); the gyroscopes below the guard + 5°; the x cylinder's peak force below 2× its 100 kN
+/// limit (the unstable loop reaches 1.1–2 MN, the end stops); commands within the actuator limits. ≈ 6 s in
+/// release. `hmc_stays_bounded_on_sixty_winds` checks the same tuning on 60 winds.
 #[test]
 fn hmc_meets_the_reference_acceptance_on_five_seeds() {
     let mut radial_sum = 0.0;
@@ -145,5 +146,35 @@ fn hmc_meets_the_reference_acceptance_on_five_seeds() {
     }
     let mean = radial_sum / 5.0;
     println!("mean radial reduction {:.1} % (issue #13 target 85 %, not met)", mean * 100.0);
-    assert!(mean >= 0.72, "mean radial reduction {:.1} %", mean * 100.0);
+    assert!(mean >= 0.68, "mean radial reduction {:.1} %", mean * 100.0);
+}
+
+/// The default HMC on 60 winds of the reference case (seeds 1–60, 600 s, the last 200 s): every run stays
+/// bounded. Before session 13 the default (20° guard, no yaw decoupling) diverged in 12–16 of these 60 winds
+/// (max radial 1.5–4.7 m, x cylinder at its end stops with 1–2 MN), although seeds 1–5 were all fine; the
+/// loops were linearly unstable for θ_gy ≳ 5° (docs/controller-design.md §7.4). Measured with the default:
+/// max radial 137–450 mm, mean 268 mm; peak x force ≤ 421 kN. Asserted: max radial below 0.6 m on every seed
+/// (the diverging runs exceed 1 m) and the mean below 0.3 m. ≈ 30 s in release (HMC runs only).
+#[test]
+fn hmc_stays_bounded_on_sixty_winds() {
+    let mut sum = 0.0;
+    let mut worst = (0, 0.0f64);
+    for seed in 1..=60 {
+        let mut s = Scenario::default();
+        s.run.seed = seed;
+        let r = run(&s, 400.0);
+        sum += r.max_radial;
+        if r.max_radial > worst.1 {
+            worst = (seed, r.max_radial);
+        }
+        assert!(
+            r.max_radial < 0.6,
+            "seed {seed}: max radial {:.0} mm, x force {:.0} kN (the x loop diverged)",
+            r.max_radial * 1e3,
+            r.max_xy_force / 1e3
+        );
+    }
+    let mean = sum / 60.0;
+    println!("60 winds: mean max radial {:.0} mm, worst seed {} ({:.0} mm)", mean * 1e3, worst.0, worst.1 * 1e3);
+    assert!(mean < 0.3, "mean max radial {:.0} mm", mean * 1e3);
 }

@@ -48,7 +48,8 @@ static const double DEFAULT_PID[N_LOOPS][N_PID] = {
     {1.0, 15.0, 0.0, 10.0, 4.0, 0.15, 0.0},
 };
 static const double DEFAULT_LEVER_ARM = 28.62;
-static const double DEFAULT_GUARD = 0.3490658503988659; /* 20° */
+static const double DEFAULT_GUARD = 0.2617993877991494; /* 15° */
+static const double DEFAULT_YAW_CORNER = 0.3;          /* x loop yaw decoupling f_c [Hz] */
 
 typedef struct {
     double kp, ti, td, n, limit, rate_limit, tracking_param;
@@ -138,7 +139,7 @@ static void set_defaults(Hmc *c) {
     memcpy(c->par, DEFAULT_PID, sizeof c->par);
     c->lever_arm = DEFAULT_LEVER_ARM;
     c->guard = DEFAULT_GUARD;
-    c->yaw_corner = 0.0;
+    c->yaw_corner = DEFAULT_YAW_CORNER;
     c->cog_input = 0;
     c->hook_frame = 1;
     memset(c->in, 0, sizeof c->in);

@@ -205,21 +205,21 @@ pub struct ControllerParams {
     /// (at −y) down.
     pub root_lever_arm: f64,
     /// Gyroscope precession-angle guard \[rad\]: a precession-rate reference that would drive |θ_gy| beyond this
-    /// is set to zero. 20° (issue #13): the pair's net angular momentum 2H_s sin θ couples the lower block's
-    /// pitch and yaw (`plant.gyroscope.body_rotation_moment`); the x loop is unstable for |θ| ≥ 40° on the
-    /// reference winds (x cylinder at its end stops, seeds 1–5) and marginal at 30°; 20° keeps every run
-    /// bounded, radial −71…81 %, axial −97…98 % (docs/controller-design.md, "Re-tune on the corrected
-    /// plant"). The study's 80° (5° below the 85° acceptance limit) is right for body_rotation_moment = false.
+    /// is set to zero. 15° (issue #13, session 13): the pair's net angular momentum 2H_s sin θ couples the lower
+    /// block's pitch and yaw (`plant.gyroscope.body_rotation_moment`). Without the x loop's yaw decoupling
+    /// the loops are linearly unstable from θ ≈ 5° (0.39 Hz), and 12–16 of 60 winds diverge at a 20° guard.
+    /// With the decoupling at 0.3 Hz, 15° keeps all 60 bounded (docs/controller-design.md §7.4). The study's
+    /// 80° (5° below the 85° acceptance limit) is right for body_rotation_moment = false.
     pub gyro_angle_guard: f64,
     /// Corner frequency f_c of the x^h loop's yaw decoupling \[Hz\] (issue #13; 0 = off, the study's loop).
     /// The x^h PID acts on e_h,x + ℓ·HP(sin γ), HP(s) = s/(s + 2π f_c), ℓ = `root_lever_arm`, γ the measured
     /// blade yaw: the yaw-driven root motion (ℓ sin γ along x) reaches the x loop only below f_c. Why: with
     /// the precessed gyroscope pair's −ω × h on the lower block (`plant.gyroscope.body_rotation_moment`) the
     /// assembly's pitch rate drives yaw, and the x loop closing on that yaw destabilises the pitch/x mode at
-    /// 0.39 Hz (linearised, study gains K_p 1–3 and every T_i, T_d tried: σ = +0.04…+0.14 1/s at θ = 20…80°);
-    /// with f_c ≤ 0.1 Hz every closed-loop eigenvalue is stable from 0 to 80° (docs/controller-design.md,
-    /// "Re-tune on the corrected plant"), but the x loop then lags the 0.1 Hz yaw and the radial reduction
-    /// falls to 26–65 % (seeds 1–5), so the default is off and the 20° angle guard limits h instead.
+    /// 0.39 Hz (linearised: σ > 0 for every θ ≳ 5° without it). 0.3 Hz (session 13) keeps the four loops
+    /// stable up to the 15° guard and all 60 winds of seeds 1–60 bounded, at the cost of the yaw the x loop
+    /// no longer follows above f_c (radial reduction 70.6 % on seeds 1–5 against 76.3 % without it, which
+    /// diverged in 12–16 of 60 winds); docs/controller-design.md §7.4. 0 = off.
     pub x_yaw_decoupling_corner: f64,
     /// Rotate the horizontal root error from G into the hook frame H by the measured blade yaw before the
     /// XY-table PIDs (the cylinders act along x^h, y^h). True by default.
@@ -344,8 +344,8 @@ impl Default for ControllerParams {
                 tracking_time: 0.0,
             },
             root_lever_arm: 28.62,
-            gyro_angle_guard: 20.0_f64.to_radians(),
-            x_yaw_decoupling_corner: 0.0,
+            gyro_angle_guard: 15.0_f64.to_radians(),
+            x_yaw_decoupling_corner: 0.3,
             error_in_hook_frame: true,
             cog_shift_input: CogShiftInput::GyroAngle,
             feedforward: FeedForwardParams::default(),

@@ -93,10 +93,11 @@ fn every_builtin_study_expands_to_the_cases_of_table_5_3() {
 #[test]
 fn reference_hmc_reduces_the_root_errors() {
     // The study's finding (≥ 85 % radial, ≥ 96 % axial reduction of the maxima, the `[[expect]]` of
-    // files/reference.toml) is met for the axial error (97.6 % over 5 seeds) but not the radial one (76.3 %)
-    // on the corrected plant — docs/controller-design.md §7 shows why (the precessed pair's −ω × h limits the
-    // gyroscopes to 20°). What must hold in the quick form (160 s, 100 s window: −59 %): the HMC more than
-    // halves the maximum radial error and uses its actuators, the baseline none.
+    // files/reference.toml) is met for the axial error (97.4 % over 5 seeds) but not the radial one (70.6 %)
+    // on the corrected plant — docs/controller-design.md §7.3–7.4 shows why (the precessed pair's −ω × h
+    // needs the x loop's yaw decoupling and a 15° gyroscope guard). What must hold in the quick form (160 s,
+    // 100 s window): the HMC more than halves the maximum radial error and uses its actuators, the baseline
+    // none.
     let o = quick_with("reference", false);
     let base = o.case("baseline").unwrap();
     let hmc = o.case("hmc").unwrap();

@@ -46,8 +46,8 @@
     <Float64 name="cog_shift.rate_limit" valueReference="26" causality="parameter" variability="fixed" initial="exact" description="COG shift: -gyro angle [rad] -> counterweight position reference [m]: output rate limit" start="0.15" unit="m/s"/>
     <Float64 name="cog_shift.tracking_time" valueReference="27" causality="parameter" variability="fixed" initial="exact" description="COG shift: -gyro angle [rad] -> counterweight position reference [m]: anti-windup tracking time T_t (0: sqrt(T_i T_d), or T_i)" start="0.0" unit="s"/>
     <Float64 name="root_lever_arm" valueReference="28" causality="parameter" variability="fixed" initial="exact" description="lever arm from vertical root error to blade roll" start="28.62" unit="m"/>
-    <Float64 name="gyro_angle_guard" valueReference="29" causality="parameter" variability="fixed" initial="exact" description="no precession rate that drives |gyro angle| beyond this" start="0.3490658503988659" unit="rad"/>
-    <Float64 name="x_yaw_decoupling_corner" valueReference="30" causality="parameter" variability="fixed" initial="exact" description="corner of the x loop yaw decoupling [Hz] (0: off)" start="0.0"/>
+    <Float64 name="gyro_angle_guard" valueReference="29" causality="parameter" variability="fixed" initial="exact" description="no precession rate that drives |gyro angle| beyond this" start="0.2617993877991494" unit="rad"/>
+    <Float64 name="x_yaw_decoupling_corner" valueReference="30" causality="parameter" variability="fixed" initial="exact" description="corner of the x loop yaw decoupling [Hz] (0: off)" start="0.3"/>
     <Int32 name="cog_shift_input" valueReference="31" causality="parameter" variability="fixed" initial="exact" description="0: COG loop on the gyroscope angle (HMC); 1: on the root height" start="0"/>
     <Boolean name="error_in_hook_frame" valueReference="32" causality="parameter" variability="fixed" initial="exact" description="rotate the horizontal error into the hook frame by the blade yaw" start="true"/>
     <Float64 name="root_position_x" valueReference="40" causality="input" variability="continuous" description="measured root position x (G)" start="0.0" unit="m"/>
