@@ -305,7 +305,11 @@ fn the_contracts_python_and_the_rust_example_hold_the_blade_in_lockstep() -> Res
             "{name}: every state answered once, nothing rejected: {c:?}"
         );
         assert!(o.max_radial <= 2.0 * builtin, "{name}: {:.4} m vs built-in {builtin:.4} m", o.max_radial);
-        assert!(o.max_radial < 0.5 * baseline, "{name}: {:.4} m vs baseline {baseline:.4} m", o.max_radial);
+        // A 60 s run is mostly the start-up (full wind on the no-wind equilibrium), where the counterweight is
+        // still travelling: measured on the 5 m turbulence grid (docs/plant.md, decision 8) the built-in HMC and
+        // the contract's law both keep 0.58 of the baseline's maximum (0.5 held on the 10 m grid, whose
+        // baseline was larger). 0.7 still fails a law that does not compensate or has a wrong sign.
+        assert!(o.max_radial < 0.7 * baseline, "{name}: {:.4} m vs baseline {baseline:.4} m", o.max_radial);
         assert_eq!(o.first_step_seen, Some(0), "{name}");
     }
     // Same law, same states: the two runs agree (to the last bit when both use the same libm).

@@ -62,16 +62,17 @@ fn pair(mut s: Scenario, skip: f64) -> (Run, Run) {
 fn hmc_cuts_the_radial_root_error_in_turbulence() {
     // 240 s of the reference case (U = 15 m/s, TI = 0.18), seed 1, the first 120 s dropped: with the 20° angle
     // guard (issue #13) the gyroscopes carry little of the start-up and the counterweight needs ≈ 150 s at
-    // 0.15 m/s to reach its 3.7 m, so the first 120 s measure the start, not the loops. The bound, two thirds,
+    // 0.15 m/s to reach its 3.7 m, so the first 120 s measure the start, not the loops. The bound
     // still fails a controller that does not compensate (or one with a wrong sign, or the unstable x loop,
-    // both worse than baseline).
+    // both worse than baseline). Measured 61.8 % on the 5 m turbulence grid (docs/plant.md, decision 8; on the
+    // 10 m grid, against a larger baseline, it was above two thirds): the bound is 55 %.
     let mut s = Scenario::default();
     s.run.duration = 240.0;
     s.run.seed = 1;
     let (base, hmc) = pair(s.clone(), 120.0);
     let reduction = 1.0 - hmc.max_radial / base.max_radial;
     println!("baseline {:.3} m, HMC {:.3} m: {:.1} %", base.max_radial, hmc.max_radial, reduction * 100.0);
-    assert!(reduction > 2.0 / 3.0, "radial reduction {reduction}");
+    assert!(reduction > 0.55, "radial reduction {reduction}");
     // The angle guard keeps the gyroscopes out of saturation (85° acceptance, 90° physical).
     assert!(hmc.max_gyro < 85f64.to_radians(), "gyro {}°", hmc.max_gyro.to_degrees());
     // The controller never asks beyond the plant's stroke limit (the plant clamps anything beyond).
@@ -98,13 +99,16 @@ fn hmc_settles_in_steady_wind_without_a_limit_cycle() {
 /// Issue 13's acceptance, in-process, on the corrected plant (body_rotation_moment on): 600 s of the reference
 /// case (U = 15 m/s, TI = 0.18), lockstep, seeds 1–5, the study's window (the last 200 s, table 5.2).
 /// The issue's target is ≥ 85 % radial and ≥ 96 % axial reduction; the robust tuning (x-loop yaw decoupling
-/// at 0.3 Hz, 15° guard: docs/controller-design.md §7.4) does not reach the radial part. Measured radial
-/// 67.3 / 70.5 / 67.3 / 73.2 / 73.6 % (mean 70.4 %), axial 97.1 / 98.0 / 96.1 / 98.1 / 97.2 %, gyro ≤ 16.1°,
-/// x force ≤ 146 kN. What this test asserts: the issue's axial target on every seed; a radial reduction
-/// ≥ 65 % on every seed and ≥ 68 % on the mean (2–2.5 points under the measurements: fails if the x loop
-/// goes unstable again, which drives the radial error above the baseline, or if the tuning loses a tenth of
-/// its rejection); the gyroscopes below the guard + 5°; the x cylinder's peak force below 2× its 100 kN
-/// limit (the unstable loop reaches 1.1–2 MN, the end stops); commands within the actuator limits. ≈ 6 s in
+/// at 0.3 Hz, 15° guard: docs/controller-design.md §7.4) does not reach the radial part. Measured on the 5 m
+/// turbulence grid (docs/plant.md, decision 8; controller-design §7.5) radial 61.9 / 65.6 / 72.5 / 69.2 / 69.6 %
+/// (mean 67.8 %), axial 97.0 / 98.3 / 98.2 / 96.8 / 97.9 %, gyro ≤ 16.0°, x force ≤ 24.5 kN. What this test
+/// asserts: the issue's axial
+/// target on every seed; a radial reduction ≥ 60 % on every seed and ≥ 66 % on the mean (≈ 2 points under the
+/// measurements; on the 10 m grid of sessions 1–13 they were ≥ 65 % and ≥ 68 %, against a baseline 17 % larger
+/// while the HMC's residual was only 10 % larger: the denominator changed, not the controller. The test fails
+/// if the x loop goes unstable again, which drives the radial error above the baseline, or if the tuning loses
+/// a tenth of its rejection); the gyroscopes below the guard + 5°; the x cylinder's peak force below 2× its 100 kN
+/// limit (the unstable loop reaches 1.1–2 MN, the end stops); commands within the actuator limits. ≈ 25 s in
 /// release. `hmc_stays_bounded_on_sixty_winds` checks the same tuning on 60 winds.
 #[test]
 fn hmc_meets_the_reference_acceptance_on_five_seeds() {
@@ -128,7 +132,7 @@ fn hmc_meets_the_reference_acceptance_on_five_seeds() {
             hmc.max_gyro.to_degrees(),
             hmc.max_xy_force / 1e3
         );
-        assert!(radial >= 0.65, "seed {seed}: radial reduction {:.1} %", radial * 100.0);
+        assert!(radial >= 0.60, "seed {seed}: radial reduction {:.1} %", radial * 100.0);
         assert!(axial >= 0.96, "seed {seed}: axial reduction {:.1} %", axial * 100.0);
         assert!(
             hmc.max_gyro < s.controller.gyro_angle_guard + 5f64.to_radians(),
@@ -146,26 +150,43 @@ fn hmc_meets_the_reference_acceptance_on_five_seeds() {
     }
     let mean = radial_sum / 5.0;
     println!("mean radial reduction {:.1} % (issue #13 target 85 %, not met)", mean * 100.0);
-    assert!(mean >= 0.68, "mean radial reduction {:.1} %", mean * 100.0);
+    assert!(mean >= 0.66, "mean radial reduction {:.1} %", mean * 100.0);
 }
 
 /// The default HMC on 60 winds of the reference case (seeds 1–60, 600 s, the last 200 s): every run stays
 /// bounded. Before session 13 the default (20° guard, no yaw decoupling) diverged in 12–16 of these 60 winds
 /// (max radial 1.5–4.7 m, x cylinder at its end stops with 1–2 MN), although seeds 1–5 were all fine; the
-/// loops were linearly unstable for θ_gy ≳ 5° (docs/controller-design.md §7.4). Measured with the default:
-/// max radial 137–450 mm, mean 268 mm; peak x force ≤ 421 kN. Asserted: max radial below 0.6 m on every seed
-/// (the diverging runs exceed 1 m) and the mean below 0.3 m. ≈ 30 s in release (HMC runs only).
+/// loops were linearly unstable for θ_gy ≳ 5° (docs/controller-design.md §7.4). Measured with the default on
+/// the 5 m turbulence grid (docs/plant.md, decision 8): max radial ≤ 383 mm, mean 227 mm; peak x force ≤ 72 kN
+/// (10 m grid: ≤ 450 mm, mean 268 mm, ≤ 421 kN). Asserted: max radial below 0.6 m on every seed (the
+/// diverging runs exceed 1 m) and the mean below 0.3 m. ≈ 75 s in release on two threads (HMC runs only).
 #[test]
 fn hmc_stays_bounded_on_sixty_winds() {
+    // Two threads, one per core: each run is independent and deterministic, so the split changes no result.
+    let runs: Vec<(u64, Run)> = std::thread::scope(|scope| {
+        let half = |first: u64| {
+            scope.spawn(move || {
+                (first..=60)
+                    .step_by(2)
+                    .map(|seed| {
+                        let mut s = Scenario::default();
+                        s.run.seed = seed;
+                        (seed, run(&s, 400.0))
+                    })
+                    .collect::<Vec<_>>()
+            })
+        };
+        let (odd, even) = (half(1), half(2));
+        let mut all = odd.join().expect("odd seeds");
+        all.extend(even.join().expect("even seeds"));
+        all
+    });
     let mut sum = 0.0;
     let mut worst = (0, 0.0f64);
-    for seed in 1..=60 {
-        let mut s = Scenario::default();
-        s.run.seed = seed;
-        let r = run(&s, 400.0);
+    for (seed, r) in &runs {
         sum += r.max_radial;
         if r.max_radial > worst.1 {
-            worst = (seed, r.max_radial);
+            worst = (*seed, r.max_radial);
         }
         assert!(
             r.max_radial < 0.6,
@@ -174,7 +195,8 @@ fn hmc_stays_bounded_on_sixty_winds() {
             r.max_xy_force / 1e3
         );
     }
-    let mean = sum / 60.0;
+    let mean = sum / runs.len() as f64;
+    assert_eq!(runs.len(), 60);
     println!("60 winds: mean max radial {:.0} mm, worst seed {} ({:.0} mm)", mean * 1e3, worst.0, worst.1 * 1e3);
     assert!(mean < 0.3, "mean max radial {:.0} mm", mean * 1e3);
 }

@@ -120,9 +120,11 @@ pub struct WindParams {
     pub grid_width: f64,
     /// Height of the turbulence grid \[m\].
     pub grid_height: f64,
-    /// Grid points across the width [-] (spacing `grid_width / (grid_ny − 1)`; default 10 m).
+    /// Grid points across the width [-] (spacing `grid_width / (grid_ny − 1)`; default 5 m). The thesis does
+    /// not print its grid, and with v and w uncorrelated between points (`coherent_vw = false`) the loads
+    /// depend on the spacing: 5 m reproduces every baseline figure of table 5.2 (docs/plant.md, decision 8).
     pub grid_ny: u32,
-    /// Grid points over the height [-] (default 10 m spacing: 130…170 m).
+    /// Grid points over the height [-] (default 5 m spacing: 140…160 m, the blade's row at 150 m on the grid).
     pub grid_nz: u32,
     /// Time step of the turbulence box \[s\] (20 Hz, the study's TurbSim input, appendix G).
     pub time_step: f64,
@@ -197,8 +199,8 @@ impl Default for WindParams {
             shear_exponent: 0.2,
             box_center: [41.87, 30.0, 150.0],
             grid_width: 160.0,
-            grid_height: 40.0,
-            grid_ny: 17,
+            grid_height: 20.0,
+            grid_ny: 33,
             grid_nz: 5,
             time_step: 0.05,
             box_duration: 0.0,

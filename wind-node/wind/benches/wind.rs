@@ -1,7 +1,7 @@
 //! Benchmarks of the wind library (plain `harness = false` bench, no extra dependency):
 //! `cargo bench -p hmc-wind --bench wind`. Prints the best and median of repeated runs.
 //!
-//! - generation of the reference box: 600 s at 20 Hz on the default blade grid (17 × 5 points), goal ≤ 2 s;
+//! - generation of the reference box: 600 s at 20 Hz on the default blade grid (33 × 5 points, 5 m), goal ≤ 2 s;
 //! - `Aero::loads` per exchange with 50 sections in that box, goal ≤ 20 µs.
 
 use std::hint::black_box;

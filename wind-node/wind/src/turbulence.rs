@@ -130,16 +130,19 @@ pub fn generate(spec: &TurbulenceSpec) -> Result<FlowBox, WindError> {
         iz.min(nz - 1) * ny + iy.min(ny - 1)
     };
     let order: Vec<usize> = std::iter::once(hub).chain((0..n).filter(|j| *j != hub)).collect();
-    let mut dist = vec![0.0f64; n * n];
+    // Pair distances, stored once per distinct value: on a regular grid the n²/2 pairs share a few hundred
+    // distances, so each frequency evaluates exp(−κ r) once per distinct r (bit for bit the same values).
+    let mut distances = Distances::default();
     let mut r_min = f64::INFINITY;
     for a in 0..n {
         for b in 0..a {
             let (pa, pb) = (pos[order[a]], pos[order[b]]);
             let r = ((pa.0 - pb.0).powi(2) + (pa.1 - pb.1).powi(2)).sqrt();
-            dist[a * n + b] = r;
+            distances.push(r);
             r_min = r_min.min(r);
         }
     }
+    let mut coherence = vec![0.0f64; distances.values.len()];
 
     // Fourier coefficients: one buffer of nt per (component, point).
     let mut spectra = vec![Complex::<f32>::new(0.0, 0.0); 3 * n * nt];
@@ -152,7 +155,10 @@ pub fn generate(spec: &TurbulenceSpec) -> Result<FlowBox, WindError> {
         // Above this decay every off-diagonal coherence is < 1e-12: the factor is the identity.
         let identity = kappa * r_min > 27.6;
         if !identity {
-            cholesky_of_coherence(&dist, kappa, n, &mut chol)?;
+            for (c, r) in coherence.iter_mut().zip(&distances.values) {
+                *c = (-kappa * r).exp();
+            }
+            cholesky_of_coherence(&distances.index, &coherence, n, &mut chol)?;
         }
         for c in 0..3 {
             let amp = (2.0 * iec::kaimal_psd(f, sigmas[c], lengths[c], u) * df).sqrt();
@@ -227,21 +233,43 @@ pub fn generate(spec: &TurbulenceSpec) -> Result<FlowBox, WindError> {
     Ok(FlowBox { ny, nz, nt, dy, dz, dt: spec.dt, y_first, z_first, advection_speed: u, data })
 }
 
-/// Lower Cholesky factor of Coh_jl = exp(−κ r_jl) into `out` (row-major, n × n). A tiny diagonal jitter is
-/// added if round-off makes the (positive definite) matrix look indefinite, as TurbSim does.
-fn cholesky_of_coherence(dist: &[f64], kappa: f64, n: usize, out: &mut [f64]) -> Result<(), WindError> {
+/// The distances of the grid's point pairs (lower triangle, row by row: pair (j, k), k < j, is entry
+/// j(j − 1)/2 + k), each stored as an index into the distinct values.
+#[derive(Debug, Default)]
+struct Distances {
+    values: Vec<f64>,
+    index: Vec<u32>,
+    seen: std::collections::HashMap<u64, u32>,
+}
+
+impl Distances {
+    fn push(&mut self, r: f64) {
+        let next = self.values.len() as u32;
+        let i = *self.seen.entry(r.to_bits()).or_insert(next);
+        if i == next {
+            self.values.push(r);
+        }
+        self.index.push(i);
+    }
+}
+
+/// Lower Cholesky factor of Coh_jl = exp(−κ r_jl) into `out` (row-major, n × n), from the pairs' distance
+/// indices (`Distances::index`) and the coherence of each distinct distance. A tiny diagonal jitter is added
+/// if round-off makes the (positive definite) matrix look indefinite, as TurbSim does.
+fn cholesky_of_coherence(index: &[u32], coherence: &[f64], n: usize, out: &mut [f64]) -> Result<(), WindError> {
     for jitter in [0.0, 1e-12, 1e-9, 1e-6] {
-        if cholesky_try(dist, kappa, n, jitter, out) {
+        if cholesky_try(index, coherence, n, jitter, out) {
             return Ok(());
         }
     }
     Err(WindError::param("wind.grid_ny", "coherence matrix is not positive definite (grid too dense?)"))
 }
 
-fn cholesky_try(dist: &[f64], kappa: f64, n: usize, jitter: f64, l: &mut [f64]) -> bool {
+fn cholesky_try(index: &[u32], coherence: &[f64], n: usize, jitter: f64, l: &mut [f64]) -> bool {
     for j in 0..n {
+        let row = j * j.saturating_sub(1) / 2;
         for k in 0..=j {
-            let a = if j == k { 1.0 + jitter } else { (-kappa * dist[j * n + k]).exp() };
+            let a = if j == k { 1.0 + jitter } else { coherence[index[row + k] as usize] };
             let (rj, rk) = (&l[j * n..j * n + k], &l[k * n..k * n + k]);
             let s = a - rj.iter().zip(rk).map(|(x, y)| x * y).sum::<f64>();
             if j == k {
@@ -269,18 +297,20 @@ mod tests {
         // Three points on a line 0, 10, 40 m: H Hᵀ must equal exp(−κ r) to round-off (1e-12).
         let n = 3;
         let x = [0.0f64, 10.0, 40.0];
-        let mut dist = vec![0.0; 9];
+        let mut d = Distances::default();
         for j in 0..n {
             for k in 0..j {
-                dist[j * n + k] = (x[j] - x[k]).abs();
+                d.push((x[j] - x[k]).abs());
             }
         }
+        assert_eq!(d.values, [10.0, 40.0, 30.0]);
+        let coherence: Vec<f64> = d.values.iter().map(|r| (-0.01 * r).exp()).collect();
         let mut l = vec![0.0; 9];
-        cholesky_of_coherence(&dist, 0.01, n, &mut l).expect("positive definite");
+        cholesky_of_coherence(&d.index, &coherence, n, &mut l).expect("positive definite");
         for j in 0..n {
             for k in 0..=j {
                 let hh: f64 = (0..n).map(|m| l[j * n + m] * l[k * n + m]).sum();
-                let want = if j == k { 1.0 } else { (-0.01 * dist[j * n + k]).exp() };
+                let want = if j == k { 1.0 } else { (-0.01 * (x[j] - x[k]).abs()).exp() };
                 assert!((hh - want).abs() < 1e-12, "{j} {k}: {hh} vs {want}");
             }
         }

@@ -152,7 +152,12 @@ fn the_reference_scenario_box_covers_the_blade_and_has_the_ntm_sigma_at_the_hub(
     let s = hmc_messages::scenario::Scenario::default();
     let field = hmc_wind::WindField::from_scenario(&s).expect("field");
     let b = field.flow_box().expect("a Kaimal field has a box");
-    assert_eq!((b.ny, b.nz, b.nt), (17, 5, 12_000));
+    // 5 m square spacing (docs/plant.md, decision 8), and the blade's row (z = 150 m) is a grid row, not
+    // interpolated between two independent ones.
+    assert_eq!((b.ny, b.nz, b.nt), (33, 5, 12_000));
+    assert!((b.dy - 5.0).abs() < 1e-12 && (b.dz - 5.0).abs() < 1e-12, "{} × {}", b.dy, b.dz);
+    let k = (s.wind.box_center[2] - b.z_first) / b.dz;
+    assert!((k - k.round()).abs() < 1e-9, "hub height between rows: {k}");
     // The grid spans y = 30 ± 80 m in G at x = 41.87: root (y = −28.62) and tip (y = 88.56) are inside.
     let (lo, hi) = (s.wind.box_center[1] + b.y_first, s.wind.box_center[1] + b.y_first + b.dy * (b.ny - 1) as f64);
     assert!(lo < -28.62 && hi > 88.56, "{lo}…{hi}");
