@@ -361,11 +361,7 @@ impl ControllerParams {
     /// Check ranges; errors name the key (`controller.<field>`).
     pub fn validate(&self) -> Result<(), ScenarioError> {
         if self.id.is_empty() || self.id.len() > 128 {
-            return Err(ScenarioError::Range {
-                key: "controller.id".into(),
-                value: self.id.clone(),
-                message: "must be 1..=128 characters".into(),
-            });
+            return Err(ScenarioError::range("controller.id", &self.id, "must be 1..=128 characters"));
         }
         self.xy_table.validate("controller.xy_table")?;
         self.xy_table_y.validate("controller.xy_table_y")?;
@@ -383,20 +379,18 @@ impl ControllerParams {
         check_range("controller.fmu_mapping.step_timeout", self.fmu_mapping.step_timeout, 0.0, 3600.0)?;
         if self.kind == ControllerKind::Fmu {
             if self.fmu.trim().is_empty() {
-                return Err(ScenarioError::Range {
-                    key: "controller.fmu".into(),
-                    value: "\"\"".into(),
-                    message: "kind = \"fmu\" needs the path of an FMI 2.0 or 3.0 co-simulation .fmu file (docs/fmi.md)"
-                        .into(),
-                });
+                return Err(ScenarioError::range(
+                    "controller.fmu",
+                    "\"\"",
+                    "kind = \"fmu\" needs the path of an FMI 2.0 or 3.0 co-simulation .fmu file (docs/fmi.md)",
+                ));
             }
             if self.fmu_mapping.outputs.is_empty() {
-                return Err(ScenarioError::Range {
-                    key: "controller.fmu_mapping.outputs".into(),
-                    value: "{}".into(),
-                    message: "kind = \"fmu\" needs at least one FMU output mapped to a command field (docs/fmi.md)"
-                        .into(),
-                });
+                return Err(ScenarioError::range(
+                    "controller.fmu_mapping.outputs",
+                    "{}",
+                    "kind = \"fmu\" needs at least one FMU output mapped to a command field (docs/fmi.md)",
+                ));
             }
         }
         Ok(())

@@ -61,11 +61,11 @@ impl FaultParams {
             check_range("faults.tugger_cut_time", t, 0.0, 1e6)?;
         }
         if self.tugger_cut_line > 1 {
-            return Err(ScenarioError::Range {
-                key: "faults.tugger_cut_line".into(),
-                value: self.tugger_cut_line.to_string(),
-                message: "must be 0 (+y line) or 1 (−y line)".into(),
-            });
+            return Err(ScenarioError::range(
+                "faults.tugger_cut_line",
+                self.tugger_cut_line,
+                "must be 0 (+y line) or 1 (−y line)",
+            ));
         }
         if let Some(t) = self.cylinder_stuck_time {
             check_range("faults.cylinder_stuck_time", t, 0.0, 1e6)?;

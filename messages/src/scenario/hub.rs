@@ -133,17 +133,13 @@ impl HubParams {
                 let (hs, tp) = (self.significant_wave_height, self.peak_period);
                 let (s, limit) = (steepness(hs, tp), limiting_steepness(tp));
                 if s > limit {
-                    return Err(ScenarioError::Range {
-                        key: "hub.significant_wave_height".into(),
-                        value: hs.to_string(),
-                        message: format!(
+                    return Err(ScenarioError::range("hub.significant_wave_height", hs, format!(
                             "with hub.peak_period = {tp} s the sea state's steepness 2π·H_s/(g·T_p²) = 1/{:.1} is beyond \
                              the breaking limit 1/{:.1} (DNV-RP-C205 §3.5.5.4): lower H_s to at most {:.2} m or raise T_p",
                             1.0 / s,
                             1.0 / limit,
                             limit * STEEPNESS_GRAVITY * tp * tp / (2.0 * std::f64::consts::PI)
-                        ),
-                    });
+                        )));
                 }
             }
             HubSource::File if self.file.trim().is_empty() => {

@@ -97,7 +97,14 @@ pub fn check_range(key: &str, v: f64, lo: f64, hi: f64) -> Result<(), ScenarioEr
     if v.is_finite() && v >= lo && v <= hi {
         Ok(())
     } else {
-        Err(ScenarioError::Range { key: key.into(), value: v.to_string(), message: format!("must be in [{lo}, {hi}]") })
+        Err(ScenarioError::range(key, v, format!("must be in [{lo}, {hi}]")))
+    }
+}
+
+impl ScenarioError {
+    /// [`ScenarioError::Range`]: `key` = `value` is refused, and `message` says what is allowed.
+    pub fn range(key: impl Into<String>, value: impl ToString, message: impl Into<String>) -> Self {
+        Self::Range { key: key.into(), value: value.to_string(), message: message.into() }
     }
 }
 

@@ -780,13 +780,9 @@ impl PlantParams {
                 GeometryReading::TableE2 => format!("plant.masses.{}.hoist_length", self.configuration.name()),
                 _ => "plant.geometry.lower_block".to_string(),
             };
-            return Err(ScenarioError::Range {
-                key,
-                value: l_mh.to_string(),
-                message: format!(
+            return Err(ScenarioError::range(key, l_mh, format!(
                     "the lower block would sit {drop:.2} m above the blade COG; needs crane_tip.z − hoist_length − blade_cog.z > 0.1 m"
-                ),
-            });
+                )));
         }
         for i in 0..6 {
             check_range(&format!("plant.crane.mass[{i}]"), self.crane.mass[i], 1.0, 1e13)?;
@@ -813,11 +809,7 @@ impl PlantParams {
         self.cog_shift.validate("plant.cog_shift")?;
         let gy = &self.gyroscope;
         if gy.count > 16 {
-            return Err(ScenarioError::Range {
-                key: "plant.gyroscope.count".into(),
-                value: gy.count.to_string(),
-                message: "must be in [0, 16]".into(),
-            });
+            return Err(ScenarioError::range("plant.gyroscope.count", gy.count, "must be in [0, 16]"));
         }
         check_range("plant.gyroscope.spin_inertia", gy.spin_inertia, 0.0, 1e8)?;
         check_range("plant.gyroscope.spin_speed", gy.spin_speed, 0.0, 1e4)?;
@@ -831,11 +823,11 @@ impl PlantParams {
         self.power_swivel.validate("plant.power_swivel")?;
         self.wind_vanes.validate("plant.wind_vanes")?;
         if self.wind_vanes.inner_loop != DriveLoop::Position {
-            return Err(ScenarioError::Range {
-                key: "plant.wind_vanes.inner_loop".into(),
-                value: "speed".into(),
-                message: "the vanes follow an angle reference (section 3.4.4): use \"position\"".into(),
-            });
+            return Err(ScenarioError::range(
+                "plant.wind_vanes.inner_loop",
+                "speed",
+                "the vanes follow an angle reference (section 3.4.4): use \"position\"",
+            ));
         }
         Ok(())
     }

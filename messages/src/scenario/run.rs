@@ -88,11 +88,11 @@ impl RunParams {
     /// Check ranges.
     pub fn validate(&self) -> Result<(), ScenarioError> {
         if self.name.is_empty() || !self.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
-            return Err(ScenarioError::Range {
-                key: "run.name".into(),
-                value: self.name.clone(),
-                message: "must be non-empty ASCII letters, digits, '-' or '_' (it is a topic segment)".into(),
-            });
+            return Err(ScenarioError::range(
+                "run.name",
+                &self.name,
+                "must be non-empty ASCII letters, digits, '-' or '_' (it is a topic segment)",
+            ));
         }
         check_range("run.duration", self.duration, 0.0, 86_400.0)?;
         check_range("run.real_time_factor", self.real_time_factor, 0.01, 100.0)?;
@@ -100,21 +100,21 @@ impl RunParams {
         check_range("run.exchange_interval", self.exchange_interval, 1e-4, 1.0)?;
         let ratio = self.exchange_interval / self.plant_step;
         if (ratio - ratio.round()).abs() > 1e-9 * ratio.max(1.0) || ratio.round() < 1.0 {
-            return Err(ScenarioError::Range {
-                key: "run.exchange_interval".into(),
-                value: self.exchange_interval.to_string(),
-                message: format!("must be a whole multiple of run.plant_step = {}", self.plant_step),
-            });
+            return Err(ScenarioError::range(
+                "run.exchange_interval",
+                self.exchange_interval,
+                format!("must be a whole multiple of run.plant_step = {}", self.plant_step),
+            ));
         }
         check_range("run.lockstep_timeout", self.lockstep_timeout, 0.001, 3600.0)?;
         check_range("run.watchdog_timeout", self.watchdog_timeout, 0.001, 60.0)?;
         check_range("run.startup_timeout", self.startup_timeout, 0.0, 3600.0)?;
         if !(0..=49).contains(&self.realtime_priority) {
-            return Err(ScenarioError::Range {
-                key: "run.realtime_priority".into(),
-                value: self.realtime_priority.to_string(),
-                message: "must be 0 (normal scheduler) to 49 (below sim-server's stepping thread at 50)".into(),
-            });
+            return Err(ScenarioError::range(
+                "run.realtime_priority",
+                self.realtime_priority,
+                "must be 0 (normal scheduler) to 49 (below sim-server's stepping thread at 50)",
+            ));
         }
         Ok(())
     }

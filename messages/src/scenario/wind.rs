@@ -260,31 +260,27 @@ impl WindParams {
         check_range("wind.grid_width", self.grid_width, 1.0, 1e4)?;
         check_range("wind.grid_height", self.grid_height, 1.0, 1e4)?;
         if self.box_center[2] - self.grid_height / 2.0 <= 0.0 {
-            return Err(ScenarioError::Range {
-                key: "wind.grid_height".into(),
-                value: self.grid_height.to_string(),
-                message: format!("the grid must stay above z = 0 (box_center z = {})", self.box_center[2]),
-            });
+            return Err(ScenarioError::range(
+                "wind.grid_height",
+                self.grid_height,
+                format!("the grid must stay above z = 0 (box_center z = {})", self.box_center[2]),
+            ));
         }
         check_range("wind.grid_ny", self.grid_ny as f64, 2.0, 200.0)?;
         check_range("wind.grid_nz", self.grid_nz as f64, 2.0, 200.0)?;
         if (self.grid_ny as u64) * (self.grid_nz as u64) > 2000 {
-            return Err(ScenarioError::Range {
-                key: "wind.grid_ny".into(),
-                value: format!("{} x {}", self.grid_ny, self.grid_nz),
-                message: "grid_ny * grid_nz must be at most 2000 points".into(),
-            });
+            return Err(ScenarioError::range(
+                "wind.grid_ny",
+                format!("{} x {}", self.grid_ny, self.grid_nz),
+                "grid_ny * grid_nz must be at most 2000 points",
+            ));
         }
         check_range("wind.time_step", self.time_step, 1e-3, 1.0)?;
         if self.box_duration != 0.0 {
             check_range("wind.box_duration", self.box_duration, 10.0, 86_400.0)?;
         }
         if self.model == WindModel::Bts && self.bts_file.trim().is_empty() {
-            return Err(ScenarioError::Range {
-                key: "wind.bts_file".into(),
-                value: "\"\"".into(),
-                message: "model = \"bts\" needs a TurbSim .bts file".into(),
-            });
+            return Err(ScenarioError::range("wind.bts_file", "\"\"", "model = \"bts\" needs a TurbSim .bts file"));
         }
         check_range("wind.step_time", self.step_time, 0.0, 86_400.0)?;
         check_range("wind.step_delta", self.step_delta, -80.0, 80.0)?;
