@@ -102,14 +102,13 @@ fn hmc_settles_in_steady_wind_without_a_limit_cycle() {
 /// at 0.3 Hz, 15° guard: docs/controller-design.md §7.4) does not reach the radial part. Measured on the 5 m
 /// turbulence grid (docs/plant.md, decision 8; controller-design §7.5) radial 61.9 / 65.6 / 72.5 / 69.2 / 69.6 %
 /// (mean 67.8 %), axial 97.0 / 98.3 / 98.2 / 96.8 / 97.9 %, gyro ≤ 16.0°, x force ≤ 24.5 kN. What this test
-/// asserts: the axial
-/// target on every seed; a radial reduction ≥ 60 % on every seed and ≥ 66 % on the mean (≈ 2 points under the
-/// measurements; on the 10 m grid of sessions 1–13 they were ≥ 65 % and ≥ 68 %, against a baseline 17 % larger
-/// while the HMC's residual was only 10 % larger: the denominator changed, not the controller. The test fails
-/// if the x loop goes unstable again, which drives the radial error above the baseline, or if the tuning loses
-/// a tenth of its rejection); the gyroscopes below the guard + 5°; the x cylinder's peak force below 2× its 100 kN
-/// limit (the unstable loop reaches 1.1–2 MN, the end stops); commands within the actuator limits. ≈ 25 s in
-/// release. `hmc_stays_bounded_on_sixty_winds` checks the same tuning on 60 winds.
+/// asserts: the axial target on every seed; a radial reduction ≥ 60 % on every seed and ≥ 66 % on the
+/// mean (≈ 2 points under the measurements; on the 10 m grid of sessions 1–13 they were ≥ 65 % and ≥ 68 %,
+/// against a baseline 17 % larger while the HMC's residual was only 10 % larger: the denominator changed, not
+/// the controller. The test fails if the x loop goes unstable again, which drives the radial error above the
+/// baseline, or if the tuning loses a tenth of its rejection); the gyroscopes below the guard + 5°; the x
+/// cylinder's peak force below 2× its 100 kN limit (the unstable loop reaches 1.1–2 MN, the end stops);
+/// commands within the actuator limits. ≈ 25 s in release. `hmc_stays_bounded_on_sixty_winds` checks the same tuning on 60 winds.
 #[test]
 fn hmc_meets_the_reference_acceptance_on_five_seeds() {
     let mut radial_sum = 0.0;
