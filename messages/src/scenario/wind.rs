@@ -122,7 +122,7 @@ pub struct WindParams {
     pub grid_height: f64,
     /// Grid points across the width [-] (spacing `grid_width / (grid_ny − 1)`; default 5 m). The thesis does
     /// not print its grid, and with v and w uncorrelated between points (`coherent_vw = false`) the loads
-    /// depend on the spacing: 5 m reproduces every baseline figure of table 5.2 (docs/plant.md, decision 8).
+    /// depend on the spacing: 5 m reproduces table 5.2's baseline (docs/plant.md, decision 8).
     pub grid_ny: u32,
     /// Grid points over the height [-] (default 5 m spacing: 140…160 m, the blade's row at 150 m on the grid).
     pub grid_nz: u32,
