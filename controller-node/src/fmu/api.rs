@@ -95,6 +95,38 @@ pub fn log_message(version: FmiVersion, instance: &str, status: Status, category
     }
 }
 
+/// Declares `Library`, the bound functions of one FMU's shared library (kept alive with it), and
+/// `Library::load`, which binds each field to the standard's function of that name. One entry per C signature:
+/// `Alias = fn(arguments) -> Result: field = "fmiXName", …;` declares `type Alias = unsafe extern "C" fn(…)` and
+/// binds the functions of that signature (fmi2.rs, fmi3.rs).
+///
+/// Each signature must be the one the standard gives those names (fmi2FunctionTypes.h, fmi3FunctionTypes.h);
+/// `load` relies on it.
+macro_rules! fmi_library {
+    ($version:expr, $standard:literal, {
+        $($(#[$doc:meta])* $alias:ident = fn($($arg:ty),* $(,)?) $(-> $ret:ty)?: $($field:ident = $symbol:literal),+;)+
+    }) => {
+        $($(#[$doc])* type $alias = unsafe extern "C" fn($($arg),*) $(-> $ret)?;)+
+
+        #[doc = concat!("The bound functions of one ", $standard, " FMU's library (kept alive with it).")]
+        pub struct Library {
+            _lib: SharedLibrary,
+            $($($field: $alias,)+)+
+        }
+
+        impl Library {
+            #[doc = concat!("Load the shared library and bind the ", $standard, " functions (plain names: no prefix).")]
+            pub fn load(path: &Path) -> Result<Self, FmuError> {
+                let lib = SharedLibrary::open(path, $version)?;
+                // SAFETY: each field's type is the standard's signature for its name (the macro's contract);
+                // the library lives in `_lib` as long as the pointers.
+                unsafe { Ok(Self { $($($field: lib.function($symbol)?,)+)+ _lib: lib }) }
+            }
+        }
+    };
+}
+pub(crate) use fmi_library;
+
 /// An FMU's shared library, with its functions looked up by name.
 pub struct SharedLibrary {
     lib: libloading::Library,

@@ -7,7 +7,7 @@
 use std::ffi::{c_char, c_double, c_int, c_uint, c_void};
 use std::path::Path;
 
-use super::api::{self, c_string, c_text, Fmi, SharedLibrary, Status};
+use super::api::{self, c_string, c_text, fmi_library, Fmi, SharedLibrary, Status};
 use super::model::FmiVersion;
 use super::FmuError;
 
@@ -52,64 +52,28 @@ unsafe extern "C" fn free(p: *mut c_void) {
     libc::free(p)
 }
 
-type FInstantiate = unsafe extern "C" fn(
-    *const c_char,
-    c_int,
-    *const c_char,
-    *const c_char,
-    *const CallbackFunctions,
-    c_int,
-    c_int,
-) -> Component;
-type FFree = unsafe extern "C" fn(Component);
-type FSetup = unsafe extern "C" fn(Component, c_int, c_double, c_double, c_int, c_double) -> Status;
-type FComp = unsafe extern "C" fn(Component) -> Status;
-type FGetReal = unsafe extern "C" fn(Component, *const c_uint, usize, *mut c_double) -> Status;
-type FSetReal = unsafe extern "C" fn(Component, *const c_uint, usize, *const c_double) -> Status;
-type FSetInt = unsafe extern "C" fn(Component, *const c_uint, usize, *const c_int) -> Status;
-type FDoStep = unsafe extern "C" fn(Component, c_double, c_double, c_int) -> Status;
-
-/// The bound functions of one FMU's library (kept alive with it).
-pub struct Library {
-    _lib: SharedLibrary,
-    instantiate: FInstantiate,
-    free_instance: FFree,
-    setup_experiment: FSetup,
-    enter_initialization_mode: FComp,
-    exit_initialization_mode: FComp,
-    terminate: FComp,
-    reset: FComp,
-    get_real: FGetReal,
-    set_real: FSetReal,
-    set_integer: FSetInt,
-    set_boolean: FSetInt,
-    do_step: FDoStep,
-}
-
-impl Library {
-    /// Load the shared library and bind the FMI 2.0 functions (plain `fmi2*` names: no prefix).
-    pub fn load(path: &Path) -> Result<Self, FmuError> {
-        let lib = SharedLibrary::open(path, V)?;
-        // SAFETY: each type is the FMI 2.0 standard's signature for that name; the library lives in `_lib`.
-        unsafe {
-            Ok(Self {
-                instantiate: lib.function("fmi2Instantiate")?,
-                free_instance: lib.function("fmi2FreeInstance")?,
-                setup_experiment: lib.function("fmi2SetupExperiment")?,
-                enter_initialization_mode: lib.function("fmi2EnterInitializationMode")?,
-                exit_initialization_mode: lib.function("fmi2ExitInitializationMode")?,
-                terminate: lib.function("fmi2Terminate")?,
-                reset: lib.function("fmi2Reset")?,
-                get_real: lib.function("fmi2GetReal")?,
-                set_real: lib.function("fmi2SetReal")?,
-                set_integer: lib.function("fmi2SetInteger")?,
-                set_boolean: lib.function("fmi2SetBoolean")?,
-                do_step: lib.function("fmi2DoStep")?,
-                _lib: lib,
-            })
-        }
-    }
-}
+fmi_library!(V, "FMI 2.0", {
+    FInstantiate = fn(
+        *const c_char,
+        c_int,
+        *const c_char,
+        *const c_char,
+        *const CallbackFunctions,
+        c_int,
+        c_int,
+    ) -> Component: instantiate = "fmi2Instantiate";
+    FFree = fn(Component): free_instance = "fmi2FreeInstance";
+    FSetup = fn(Component, c_int, c_double, c_double, c_int, c_double) -> Status:
+        setup_experiment = "fmi2SetupExperiment";
+    FComp = fn(Component) -> Status:
+        enter_initialization_mode = "fmi2EnterInitializationMode",
+        exit_initialization_mode = "fmi2ExitInitializationMode", terminate = "fmi2Terminate", reset = "fmi2Reset";
+    FGetReal = fn(Component, *const c_uint, usize, *mut c_double) -> Status: get_real = "fmi2GetReal";
+    FSetReal = fn(Component, *const c_uint, usize, *const c_double) -> Status: set_real = "fmi2SetReal";
+    FSetInt = fn(Component, *const c_uint, usize, *const c_int) -> Status:
+        set_integer = "fmi2SetInteger", set_boolean = "fmi2SetBoolean";
+    FDoStep = fn(Component, c_double, c_double, c_int) -> Status: do_step = "fmi2DoStep";
+});
 
 /// One instance of an FMI 2.0 co-simulation FMU. Dropping it terminates (when initialised) and frees it.
 pub struct Instance {

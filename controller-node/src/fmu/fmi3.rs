@@ -8,7 +8,7 @@
 use std::ffi::{c_char, c_double, c_uint, c_void, CString};
 use std::path::Path;
 
-use super::api::{self, c_string, c_text, Fmi, SharedLibrary, Status};
+use super::api::{self, c_string, c_text, fmi_library, Fmi, SharedLibrary, Status};
 use super::model::FmiVersion;
 use super::FmuError;
 
@@ -25,72 +25,35 @@ unsafe extern "C" fn log_message(env: *mut c_void, status: Status, category: *co
     api::log_message(V, &c_text(env as *const c_char), status, &c_text(category), &c_text(message));
 }
 
-type FInstantiate = unsafe extern "C" fn(
-    *const c_char, // instanceName
-    *const c_char, // instantiationToken
-    *const c_char, // resourcePath
-    bool,          // visible
-    bool,          // loggingOn
-    bool,          // eventModeUsed
-    bool,          // earlyReturnAllowed
-    *const c_uint, // requiredIntermediateVariables
-    usize,         // nRequiredIntermediateVariables
-    *mut c_void,   // instanceEnvironment
-    LogMessage,
-    IntermediateUpdate,
-) -> Instance3;
-type FFree = unsafe extern "C" fn(Instance3);
-type FEnterInit = unsafe extern "C" fn(Instance3, bool, c_double, c_double, bool, c_double) -> Status;
-type FInst = unsafe extern "C" fn(Instance3) -> Status;
-type FGetF64 = unsafe extern "C" fn(Instance3, *const c_uint, usize, *mut c_double, usize) -> Status;
-type FSetF64 = unsafe extern "C" fn(Instance3, *const c_uint, usize, *const c_double, usize) -> Status;
-type FSetI32 = unsafe extern "C" fn(Instance3, *const c_uint, usize, *const i32, usize) -> Status;
-type FSetBool = unsafe extern "C" fn(Instance3, *const c_uint, usize, *const bool, usize) -> Status;
-/// `fmi3DoStep(instance, currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint,
-/// *eventHandlingNeeded, *terminateSimulation, *earlyReturn, *lastSuccessfulTime)`.
-type FDoStep =
-    unsafe extern "C" fn(Instance3, c_double, c_double, bool, *mut bool, *mut bool, *mut bool, *mut c_double) -> Status;
-
-/// The bound functions of one FMU's library (kept alive with it).
-pub struct Library {
-    _lib: SharedLibrary,
-    instantiate: FInstantiate,
-    free_instance: FFree,
-    enter_initialization_mode: FEnterInit,
-    exit_initialization_mode: FInst,
-    terminate: FInst,
-    reset: FInst,
-    get_float64: FGetF64,
-    set_float64: FSetF64,
-    set_int32: FSetI32,
-    set_boolean: FSetBool,
-    do_step: FDoStep,
-}
-
-impl Library {
-    /// Load the shared library and bind the FMI 3.0 functions (plain `fmi3*` names: no prefix).
-    pub fn load(path: &Path) -> Result<Self, FmuError> {
-        let lib = SharedLibrary::open(path, V)?;
-        // SAFETY: each type is the FMI 3.0 standard's signature for that name (fmi3FunctionTypes.h); the
-        // library lives in `_lib`.
-        unsafe {
-            Ok(Self {
-                instantiate: lib.function("fmi3InstantiateCoSimulation")?,
-                free_instance: lib.function("fmi3FreeInstance")?,
-                enter_initialization_mode: lib.function("fmi3EnterInitializationMode")?,
-                exit_initialization_mode: lib.function("fmi3ExitInitializationMode")?,
-                terminate: lib.function("fmi3Terminate")?,
-                reset: lib.function("fmi3Reset")?,
-                get_float64: lib.function("fmi3GetFloat64")?,
-                set_float64: lib.function("fmi3SetFloat64")?,
-                set_int32: lib.function("fmi3SetInt32")?,
-                set_boolean: lib.function("fmi3SetBoolean")?,
-                do_step: lib.function("fmi3DoStep")?,
-                _lib: lib,
-            })
-        }
-    }
-}
+fmi_library!(V, "FMI 3.0", {
+    FInstantiate = fn(
+        *const c_char, // instanceName
+        *const c_char, // instantiationToken
+        *const c_char, // resourcePath
+        bool,          // visible
+        bool,          // loggingOn
+        bool,          // eventModeUsed
+        bool,          // earlyReturnAllowed
+        *const c_uint, // requiredIntermediateVariables
+        usize,         // nRequiredIntermediateVariables
+        *mut c_void,   // instanceEnvironment
+        LogMessage,
+        IntermediateUpdate,
+    ) -> Instance3: instantiate = "fmi3InstantiateCoSimulation";
+    FFree = fn(Instance3): free_instance = "fmi3FreeInstance";
+    FEnterInit = fn(Instance3, bool, c_double, c_double, bool, c_double) -> Status:
+        enter_initialization_mode = "fmi3EnterInitializationMode";
+    FInst = fn(Instance3) -> Status:
+        exit_initialization_mode = "fmi3ExitInitializationMode", terminate = "fmi3Terminate", reset = "fmi3Reset";
+    FGetF64 = fn(Instance3, *const c_uint, usize, *mut c_double, usize) -> Status: get_float64 = "fmi3GetFloat64";
+    FSetF64 = fn(Instance3, *const c_uint, usize, *const c_double, usize) -> Status: set_float64 = "fmi3SetFloat64";
+    FSetI32 = fn(Instance3, *const c_uint, usize, *const i32, usize) -> Status: set_int32 = "fmi3SetInt32";
+    FSetBool = fn(Instance3, *const c_uint, usize, *const bool, usize) -> Status: set_boolean = "fmi3SetBoolean";
+    /// `fmi3DoStep(instance, currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint,
+    /// *eventHandlingNeeded, *terminateSimulation, *earlyReturn, *lastSuccessfulTime)`.
+    FDoStep = fn(Instance3, c_double, c_double, bool, *mut bool, *mut bool, *mut bool, *mut c_double) -> Status:
+        do_step = "fmi3DoStep";
+});
 
 /// One instance of an FMI 3.0 co-simulation FMU. Dropping it terminates it (when initialised and not failed)
 /// and frees it.

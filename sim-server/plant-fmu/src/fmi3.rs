@@ -138,51 +138,40 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     component::into_raw(Component::new(Logger { name, env, log: log_message }, logging_on, plant))
 }
 
-/// `fmi3InstantiateModelExchange`: not supported (NULL).
-#[no_mangle]
-pub unsafe extern "C" fn fmi3InstantiateModelExchange(
-    instance_name: *const c_char,
-    _instantiation_token: *const c_char,
-    _resource_path: *const c_char,
-    _visible: bool,
-    _logging_on: bool,
-    instance_environment: *mut c_void,
-    log_message: LogMessage,
-) -> Instance {
-    let name = text(instance_name).unwrap_or_default();
-    emit(
-        log_message,
-        instance_environment,
-        ERROR,
-        "logStatusError",
-        &format!("[{name}] fmi3InstantiateModelExchange: the plant FMU is co-simulation only"),
-    );
-    std::ptr::null_mut()
+/// The instantiation functions of the interface types the FMU does not offer: each logs why through the
+/// caller's callback and returns NULL. Every one starts with `(instanceName, instantiationToken, resourcePath,
+/// visible, loggingOn, instanceEnvironment, logMessage`; the rest of its arguments are written out.
+macro_rules! not_co_simulation {
+    ($($call:ident($($arg:ident: $t:ty),*);)+) => {
+        $(
+            #[doc = concat!("`", stringify!($call), "`: not supported (NULL).")]
+            #[no_mangle]
+            pub unsafe extern "C" fn $call(
+                instance_name: *const c_char,
+                _instantiation_token: *const c_char,
+                _resource_path: *const c_char,
+                _visible: bool,
+                _logging_on: bool,
+                instance_environment: *mut c_void,
+                log_message: LogMessage,
+                $($arg: $t),*
+            ) -> Instance {
+                let name = text(instance_name).unwrap_or_default();
+                let why = format!("[{name}] {}: the plant FMU is co-simulation only", stringify!($call));
+                emit(log_message, instance_environment, ERROR, "logStatusError", &why);
+                std::ptr::null_mut()
+            }
+        )+
+    };
 }
 
-/// `fmi3InstantiateScheduledExecution`: not supported (NULL).
-#[no_mangle]
-pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
-    instance_name: *const c_char,
-    _instantiation_token: *const c_char,
-    _resource_path: *const c_char,
-    _visible: bool,
-    _logging_on: bool,
-    instance_environment: *mut c_void,
-    log_message: LogMessage,
-    _clock_update: *const c_void,
-    _lock_preemption: *const c_void,
-    _unlock_preemption: *const c_void,
-) -> Instance {
-    let name = text(instance_name).unwrap_or_default();
-    emit(
-        log_message,
-        instance_environment,
-        ERROR,
-        "logStatusError",
-        &format!("[{name}] fmi3InstantiateScheduledExecution: the plant FMU is co-simulation only"),
+not_co_simulation! {
+    fmi3InstantiateModelExchange();
+    fmi3InstantiateScheduledExecution(
+        _clock_update: *const c_void,
+        _lock_preemption: *const c_void,
+        _unlock_preemption: *const c_void
     );
-    std::ptr::null_mut()
 }
 
 /// `fmi3FreeInstance`.
@@ -261,73 +250,66 @@ pub unsafe extern "C" fn fmi3Reset(instance: Instance) -> Status {
 // Float64 getters and setters
 // ------------------------------------------------------------------------------------------------
 
-/// FMI 3 passes nValues beside nValueReferences; every variable of this FMU is a scalar, so they agree.
-fn scalars(n_values: usize, n_value_references: usize) -> Result<(), String> {
-    if n_values == n_value_references {
-        Ok(())
-    } else {
-        Err(format!("nValues = {n_values} ≠ nValueReferences = {n_value_references} (all variables are scalars)"))
-    }
+/// Runs `call` on the instance once the Float64 call's counts agree: FMI 3 passes nValues beside
+/// nValueReferences, and every variable of this FMU is a scalar.
+unsafe fn with_scalars(
+    instance: Instance,
+    call: &'static str,
+    n_value_references: usize,
+    n_values: usize,
+    f: impl FnOnce(&mut Component<Logger>, &str) -> Status,
+) -> Status {
+    with(instance, call, |p| {
+        if n_values == n_value_references {
+            f(p, call)
+        } else {
+            p.fail(
+                call,
+                format!("nValues = {n_values} ≠ nValueReferences = {n_value_references} (all variables are scalars)"),
+            )
+        }
+    })
 }
 
 /// `fmi3GetFloat64`: time, inputs as set, outputs of the current state (every variable is a scalar).
 #[no_mangle]
 pub unsafe extern "C" fn fmi3GetFloat64(
     instance: Instance,
-    value_references: *const Vr,
-    n_value_references: usize,
+    vrs: *const Vr,
+    n_vrs: usize,
     values: *mut f64,
-    n_values: usize,
+    nv: usize,
 ) -> Status {
-    const CALL: &str = "fmi3GetFloat64";
-    with(instance, CALL, |p| match scalars(n_values, n_value_references) {
-        Ok(()) => p.get_reals(CALL, value_references, n_values, values),
-        Err(e) => p.fail(CALL, e),
-    })
+    with_scalars(instance, "fmi3GetFloat64", n_vrs, nv, |p, call| p.get_reals(call, vrs, nv, values))
 }
 
 /// `fmi3SetFloat64`: set inputs (before the initialisation, during it and in step mode).
 #[no_mangle]
 pub unsafe extern "C" fn fmi3SetFloat64(
     instance: Instance,
-    value_references: *const Vr,
-    n_value_references: usize,
+    vrs: *const Vr,
+    n_vrs: usize,
     values: *const f64,
-    n_values: usize,
+    nv: usize,
 ) -> Status {
-    const CALL: &str = "fmi3SetFloat64";
-    with(instance, CALL, |p| match scalars(n_values, n_value_references) {
-        Ok(()) => p.set_reals(CALL, value_references, n_values, values),
-        Err(e) => p.fail(CALL, e),
-    })
+    with_scalars(instance, "fmi3SetFloat64", n_vrs, nv, |p, call| p.set_reals(call, vrs, nv, values))
 }
 
 /// Getters and setters of the types the FMU has no variables of: fine for zero value references, an error
-/// otherwise.
+/// otherwise. Every one takes `(instance, valueReferences, nValueReferences, …)`; the scalar types' `…` is
+/// `(values, nValues)`, Binary's and Clock's are written out.
 macro_rules! no_variables_of_type {
     ($get:ident, $set:ident, $t:ty, $type_name:literal) => {
-        #[doc = concat!("`", stringify!($get), "`: the plant FMU has no ", $type_name, " variables.")]
-        #[no_mangle]
-        pub unsafe extern "C" fn $get(
-            instance: Instance,
-            _vrs: *const Vr,
-            n: usize,
-            _values: *mut $t,
-            _nv: usize,
-        ) -> Status {
-            no_such_type(instance, stringify!($get), $type_name, n)
-        }
-        #[doc = concat!("`", stringify!($set), "`: the plant FMU has no ", $type_name, " variables.")]
-        #[no_mangle]
-        pub unsafe extern "C" fn $set(
-            instance: Instance,
-            _vrs: *const Vr,
-            n: usize,
-            _values: *const $t,
-            _nv: usize,
-        ) -> Status {
-            no_such_type(instance, stringify!($set), $type_name, n)
-        }
+        no_variables_of_type!($type_name: $get(_values: *mut $t, _nv: usize); $set(_values: *const $t, _nv: usize););
+    };
+    ($type_name:literal: $($call:ident($($arg:ident: $t:ty),*);)+) => {
+        $(
+            #[doc = concat!("`", stringify!($call), "`: the plant FMU has no ", $type_name, " variables.")]
+            #[no_mangle]
+            pub unsafe extern "C" fn $call(instance: Instance, _vrs: *const Vr, n: usize, $($arg: $t),*) -> Status {
+                no_such_type(instance, stringify!($call), $type_name, n)
+            }
+        )+
     };
 }
 
@@ -346,44 +328,12 @@ no_variables_of_type!(fmi3GetInt64, fmi3SetInt64, i64, "Int64");
 no_variables_of_type!(fmi3GetUInt64, fmi3SetUInt64, u64, "UInt64");
 no_variables_of_type!(fmi3GetBoolean, fmi3SetBoolean, bool, "Boolean");
 no_variables_of_type!(fmi3GetString, fmi3SetString, *const c_char, "String");
-
-/// `fmi3GetBinary`: the plant FMU has no Binary variables.
-#[no_mangle]
-pub unsafe extern "C" fn fmi3GetBinary(
-    instance: Instance,
-    _vrs: *const Vr,
-    n: usize,
-    _sizes: *mut usize,
-    _values: *mut *const u8,
-    _nv: usize,
-) -> Status {
-    no_such_type(instance, "fmi3GetBinary", "Binary", n)
-}
-
-/// `fmi3SetBinary`: the plant FMU has no Binary variables.
-#[no_mangle]
-pub unsafe extern "C" fn fmi3SetBinary(
-    instance: Instance,
-    _vrs: *const Vr,
-    n: usize,
-    _sizes: *const usize,
-    _values: *const *const u8,
-    _nv: usize,
-) -> Status {
-    no_such_type(instance, "fmi3SetBinary", "Binary", n)
-}
-
-/// `fmi3GetClock`: the plant FMU has no clocks.
-#[no_mangle]
-pub unsafe extern "C" fn fmi3GetClock(instance: Instance, _vrs: *const Vr, n: usize, _values: *mut bool) -> Status {
-    no_such_type(instance, "fmi3GetClock", "Clock", n)
-}
-
-/// `fmi3SetClock`: the plant FMU has no clocks.
-#[no_mangle]
-pub unsafe extern "C" fn fmi3SetClock(instance: Instance, _vrs: *const Vr, n: usize, _values: *const bool) -> Status {
-    no_such_type(instance, "fmi3SetClock", "Clock", n)
-}
+no_variables_of_type!("Binary":
+    fmi3GetBinary(_sizes: *mut usize, _values: *mut *const u8, _nv: usize);
+    fmi3SetBinary(_sizes: *const usize, _values: *const *const u8, _nv: usize););
+no_variables_of_type!("Clock":
+    fmi3GetClock(_values: *mut bool);
+    fmi3SetClock(_values: *const bool););
 
 // ------------------------------------------------------------------------------------------------
 // Variable dependencies

@@ -47,103 +47,136 @@ pub const UNITS: [(&str, [i32; 4]); 8] = [
     ("W", [1, 2, -3, 0]),
 ];
 
-macro_rules! input {
-    ($name:literal, $unit:literal, $desc:literal, $c:ident => $field:expr) => {
-        ($name, $unit, $desc, Role::Input(|$c: &mut Command| &mut $field))
+/// The inputs, one line per field of [`Command`]: `field, "unit", "what";` gives the input `<field>_ref`,
+/// `field[axis index, …], "unit", "what";` one input `<field>_<axis>_ref` per component.
+macro_rules! inputs {
+    ($t:ident, $c:ident { $($field:ident $([$($axis:ident $k:literal),+])?, $unit:literal, $what:literal;)+ }) => {
+        $(inputs!(@line $t, $c, $field, [$($($axis $k),+)?], $unit, $what);)+
+    };
+    (@line $t:ident, $c:ident, $field:ident, [], $unit:literal, $what:literal) => {
+        $t.push((
+            concat!(stringify!($field), "_ref"),
+            $unit,
+            concat!("Command.", stringify!($field), ": ", $what),
+            Role::Input(|$c: &mut Command| &mut $c.$field),
+        ));
+    };
+    (@line $t:ident, $c:ident, $field:ident, [$($axis:ident $k:literal),+], $unit:literal, $what:literal) => {
+        $($t.push((
+            concat!(stringify!($field), "_", stringify!($axis), "_ref"),
+            $unit,
+            concat!("Command.", stringify!($field), "[", $k, "]: ", $what),
+            Role::Input(|$c: &mut Command| &mut $c.$field[$k]),
+        ));)+
     };
 }
 
-macro_rules! output {
-    ($name:literal, $unit:literal, $desc:literal, wind $l:ident => $value:expr) => {
-        ($name, $unit, $desc, Role::Output(|_: &PlantState, $l: &WindLoads| $value))
+/// The outputs read from one payload: `state s => "PlantState"` reads the plant state, `wind l => "WindLoads"`
+/// the wind loads. One line per field, by its path in the payload: `"name" = a.b, "unit", "what";` for a
+/// scalar; `"prefix" = a.b[axis index, …], "unit", "what";` for the components of a vector, and
+/// `"prefix" = a.b[axis index, …].c, …` for a field of each element of an array, the output
+/// `<prefix>_<axis>` for each component. The description is the path, then what it is.
+macro_rules! outputs {
+    ($t:ident, $src:ident $s:ident => $payload:literal {
+        $($name:literal = $($field:ident).+ $([$($axis:ident $k:literal),+] $(.$sub:ident)*)?,
+            $unit:literal, $what:literal;)+
+    }) => {
+        $(outputs!(@line $t, $src $s, $payload, $name, ($($field).+), [$($($axis $k),+)?], ($($($sub)*)?), $unit, $what);)+
     };
-    ($name:literal, $unit:literal, $desc:literal, $s:ident => $value:expr) => {
-        ($name, $unit, $desc, Role::Output(|$s: &PlantState, _: &WindLoads| $value))
+    (@line $t:ident, $src:ident $s:ident, $payload:literal, $name:literal, ($($field:ident).+), [], (),
+        $unit:literal, $what:literal) => {
+        $t.push((
+            $name,
+            $unit,
+            concat!($payload, $(".", stringify!($field),)+ ": ", $what),
+            Role::Output(outputs!(@read $src $s => $s$(.$field)+)),
+        ));
+    };
+    (@line $t:ident, $src:ident $s:ident, $payload:literal, $name:literal, $path:tt, [$($axis:ident $k:literal),+],
+        $sub:tt, $unit:literal, $what:literal) => {
+        $($t.push((
+            concat!($name, "_", stringify!($axis)),
+            $unit,
+            outputs!(@describe $payload, $path, $k, $sub, $what),
+            Role::Output(outputs!(@component $src $s, $path, $k, $sub)),
+        ));)+
+    };
+    (@describe $payload:literal, ($($field:ident).+), $k:literal, ($($sub:ident)*), $what:literal) => {
+        concat!($payload, $(".", stringify!($field),)+ "[", $k, "]", $(".", stringify!($sub),)* ": ", $what)
+    };
+    (@component $src:ident $s:ident, ($($field:ident).+), $k:literal, ($($sub:ident)*)) => {
+        outputs!(@read $src $s => $s$(.$field)+[$k]$(.$sub)*)
+    };
+    (@read state $s:ident => $value:expr) => {
+        |state: &PlantState, _: &WindLoads| {
+            let $s = state;
+            $value
+        }
+    };
+    (@read wind $s:ident => $value:expr) => {
+        |_: &PlantState, loads: &WindLoads| {
+            let $s = loads;
+            $value
+        }
     };
 }
 
 type Entry = (&'static str, &'static str, &'static str, Role);
 
 fn table() -> Vec<Entry> {
-    vec![
-        ("time", "s", "simulation time t = start time + k * run.exchange_interval", Role::Independent),
-        // Inputs: controller/command.
-        input!("xy_table_x_ref", "m", "Command.xy_table[0]: XY-table cylinder stroke reference along x^h", c => c.xy_table[0]),
-        input!("xy_table_y_ref", "m", "Command.xy_table[1]: XY-table cylinder stroke reference along y^h", c => c.xy_table[1]),
-        input!("gyro_rate_ref", "rad/s", "Command.gyro_rate: gyroscope precession-rate reference", c => c.gyro_rate),
-        input!("cog_shift_ref", "m", "Command.cog_shift: COG-shifting counterweight position reference along y^h", c => c.cog_shift),
-        input!("power_swivel_angle_ref", "rad", "Command.power_swivel_angle: power-swivel motor angle reference about z^h (plant.power_swivel.inner_loop = position)", c => c.power_swivel_angle),
-        input!("power_swivel_rate_ref", "rad/s", "Command.power_swivel_rate: power-swivel rate reference about z^h (plant.power_swivel.inner_loop = speed)", c => c.power_swivel_rate),
-        input!("wind_vane_angle_ref", "rad", "Command.wind_vane_angle: wind-vane angle reference about z^h", c => c.wind_vane_angle),
-        // Outputs: plant/state, the truth.
-        output!("root_position_x", "m", "PlantState.blade_root.position[0]: blade-root position in G", s => s.blade_root.position[0]),
-        output!("root_position_y", "m", "PlantState.blade_root.position[1]", s => s.blade_root.position[1]),
-        output!("root_position_z", "m", "PlantState.blade_root.position[2]", s => s.blade_root.position[2]),
-        output!("root_velocity_x", "m/s", "PlantState.blade_root.velocity[0]: blade-root velocity in G", s => s.blade_root.velocity[0]),
-        output!("root_velocity_y", "m/s", "PlantState.blade_root.velocity[1]", s => s.blade_root.velocity[1]),
-        output!("root_velocity_z", "m/s", "PlantState.blade_root.velocity[2]", s => s.blade_root.velocity[2]),
-        output!("target_x", "m", "PlantState.blade_root.target[0]: hub (target) position in G", s => s.blade_root.target[0]),
-        output!("target_y", "m", "PlantState.blade_root.target[1]", s => s.blade_root.target[1]),
-        output!("target_z", "m", "PlantState.blade_root.target[2]", s => s.blade_root.target[2]),
-        output!("root_error_x", "m", "PlantState.blade_root.error[0]: e1 = p_hub - p_root in G", s => s.blade_root.error[0]),
-        output!("root_error_y", "m", "PlantState.blade_root.error[1]", s => s.blade_root.error[1]),
-        output!("root_error_z", "m", "PlantState.blade_root.error[2]", s => s.blade_root.error[2]),
-        output!("radial_error", "m", "PlantState.blade_root.radial_error: e_rad (eq. 2.8)", s => s.blade_root.radial_error),
-        output!("axial_error", "m", "PlantState.blade_root.axial_error: e_ax (eq. 2.9)", s => s.blade_root.axial_error),
-        output!("angle_error", "rad", "PlantState.blade_root.angle_error: blade angle error (eq. 2.11-2.12)", s => s.blade_root.angle_error),
-        output!("blade_x", "m", "PlantState.bodies.blade.position[0]: blade+yoke COG in G", s => s.bodies.blade.position[0]),
-        output!("blade_y", "m", "PlantState.bodies.blade.position[1]", s => s.bodies.blade.position[1]),
-        output!("blade_z", "m", "PlantState.bodies.blade.position[2]", s => s.bodies.blade.position[2]),
-        output!("blade_roll", "rad", "PlantState.bodies.blade.euler[0]: blade roll (eq. 5.5)", s => s.bodies.blade.euler[0]),
-        output!("blade_pitch", "rad", "PlantState.bodies.blade.euler[1]: blade pitch", s => s.bodies.blade.euler[1]),
-        output!("blade_yaw", "rad", "PlantState.bodies.blade.euler[2]: blade yaw", s => s.bodies.blade.euler[2]),
-        output!("xy_stroke_x", "m", "PlantState.actuators.xy_table[0].stroke: XY-table stroke along x^h", s => s.actuators.xy_table[0].stroke),
-        output!("xy_stroke_y", "m", "PlantState.actuators.xy_table[1].stroke: XY-table stroke along y^h", s => s.actuators.xy_table[1].stroke),
-        output!("xy_force_x", "N", "PlantState.actuators.xy_table[0].force", s => s.actuators.xy_table[0].force),
-        output!("xy_force_y", "N", "PlantState.actuators.xy_table[1].force", s => s.actuators.xy_table[1].force),
-        output!("cog_shift_stroke", "m", "PlantState.actuators.cog_shift.stroke", s => s.actuators.cog_shift.stroke),
-        output!("cog_shift_force", "N", "PlantState.actuators.cog_shift.force", s => s.actuators.cog_shift.force),
-        output!("gyro_angle", "rad", "PlantState.actuators.gyroscope.angle: precession angle", s => s.actuators.gyroscope.angle),
-        output!("gyro_rate", "rad/s", "PlantState.actuators.gyroscope.rate: precession rate", s => s.actuators.gyroscope.rate),
-        output!("gyro_moment", "N.m", "PlantState.actuators.gyroscope.moment: gyroscopic moment about x^h", s => s.actuators.gyroscope.moment),
-        output!("gyro_motor_torque", "N.m", "PlantState.actuators.gyroscope.motor_torque", s => s.actuators.gyroscope.motor_torque),
-        output!("power_swivel_angle", "rad", "PlantState.actuators.power_swivel.angle", s => s.actuators.power_swivel.angle),
-        output!("power_swivel_torque", "N.m", "PlantState.actuators.power_swivel.torque", s => s.actuators.power_swivel.torque),
-        output!("wind_vane_angle", "rad", "PlantState.actuators.wind_vanes.angle", s => s.actuators.wind_vanes.angle),
-        output!("total_power", "W", "PlantState.actuators.total_power: sum of |power| over all actuators", s => s.actuators.total_power),
-        output!("hoist_tension_pos_y", "N", "PlantState.lines.main_hoist[0]: main-hoist bundle, +y side", s => s.lines.main_hoist[0]),
-        output!("hoist_tension_neg_y", "N", "PlantState.lines.main_hoist[1]: main-hoist bundle, -y side", s => s.lines.main_hoist[1]),
-        output!("tugger_tension_pos_y", "N", "PlantState.lines.tuggers[0]: tugger line, +y side", s => s.lines.tuggers[0]),
-        output!("tugger_tension_neg_y", "N", "PlantState.lines.tuggers[1]: tugger line, -y side", s => s.lines.tuggers[1]),
-        output!("uqc_moment_x", "N.m", "PlantState.uqc.moment[0]: UQC moment about x^h", s => s.uqc.moment[0]),
-        output!("uqc_moment_y", "N.m", "PlantState.uqc.moment[1]: UQC moment about y^h", s => s.uqc.moment[1]),
-        output!("uqc_moment_z", "N.m", "PlantState.uqc.moment[2]: UQC moment about z^h", s => s.uqc.moment[2]),
-        output!("uqc_slip_limit", "N.m", "PlantState.uqc.slip_limit (eq. 2.4)", s => s.uqc.slip_limit),
-        // Outputs: plant/state, what the sensors report (what a controller should read).
-        output!("measured_root_position_x", "m", "PlantState.measurement.root_position[0]", s => s.measurement.root_position[0]),
-        output!("measured_root_position_y", "m", "PlantState.measurement.root_position[1]", s => s.measurement.root_position[1]),
-        output!("measured_root_position_z", "m", "PlantState.measurement.root_position[2]", s => s.measurement.root_position[2]),
-        output!("measured_root_velocity_x", "m/s", "PlantState.measurement.root_velocity[0]", s => s.measurement.root_velocity[0]),
-        output!("measured_root_velocity_y", "m/s", "PlantState.measurement.root_velocity[1]", s => s.measurement.root_velocity[1]),
-        output!("measured_root_velocity_z", "m/s", "PlantState.measurement.root_velocity[2]", s => s.measurement.root_velocity[2]),
-        output!("measured_xy_stroke_x", "m", "PlantState.measurement.xy_strokes[0]", s => s.measurement.xy_strokes[0]),
-        output!("measured_xy_stroke_y", "m", "PlantState.measurement.xy_strokes[1]", s => s.measurement.xy_strokes[1]),
-        output!("measured_cog_shift_stroke", "m", "PlantState.measurement.cog_shift_stroke", s => s.measurement.cog_shift_stroke),
-        output!("measured_gyro_angle", "rad", "PlantState.measurement.gyro_angle", s => s.measurement.gyro_angle),
-        output!("measured_gyro_rate", "rad/s", "PlantState.measurement.gyro_rate", s => s.measurement.gyro_rate),
-        output!("measured_blade_yaw", "rad", "PlantState.measurement.blade_yaw", s => s.measurement.blade_yaw),
-        output!("measured_blade_yaw_rate", "rad/s", "PlantState.measurement.blade_yaw_rate", s => s.measurement.blade_yaw_rate),
-        // Outputs: wind/loads on the current state (applied over the next step).
-        output!("hub_wind_x", "m/s", "WindLoads.hub_wind[0]: undisturbed wind at the blade COG in G", wind l => l.hub_wind[0]),
-        output!("hub_wind_y", "m/s", "WindLoads.hub_wind[1]", wind l => l.hub_wind[1]),
-        output!("hub_wind_z", "m/s", "WindLoads.hub_wind[2]", wind l => l.hub_wind[2]),
-        output!("aero_force_x", "N", "WindLoads.force[0]: aerodynamic force on the blade in G", wind l => l.force[0]),
-        output!("aero_force_y", "N", "WindLoads.force[1]", wind l => l.force[1]),
-        output!("aero_force_z", "N", "WindLoads.force[2]", wind l => l.force[2]),
-        output!("aero_moment_x", "N.m", "WindLoads.moment[0]: aerodynamic moment about the blade+yoke COG in G", wind l => l.moment[0]),
-        output!("aero_moment_y", "N.m", "WindLoads.moment[1]", wind l => l.moment[1]),
-        output!("aero_moment_z", "N.m", "WindLoads.moment[2]", wind l => l.moment[2]),
-    ]
+    let mut t: Vec<Entry> =
+        vec![("time", "s", "simulation time t = start time + k * run.exchange_interval", Role::Independent)];
+    inputs!(t, c {
+        xy_table[x 0, y 1], "m", "XY-table cylinder stroke reference along x^h (0), y^h (1)";
+        gyro_rate, "rad/s", "gyroscope precession-rate reference";
+        cog_shift, "m", "COG-shifting counterweight position reference along y^h";
+        power_swivel_angle, "rad", "power-swivel motor angle reference about z^h (plant.power_swivel.inner_loop = position)";
+        power_swivel_rate, "rad/s", "power-swivel rate reference about z^h (plant.power_swivel.inner_loop = speed)";
+        wind_vane_angle, "rad", "wind-vane angle reference about z^h";
+    });
+    // Outputs: plant/state, the truth; then what the sensors report (what a controller should read).
+    outputs!(t, state s => "PlantState" {
+        "root_position" = blade_root.position[x 0, y 1, z 2], "m", "blade-root position in G";
+        "root_velocity" = blade_root.velocity[x 0, y 1, z 2], "m/s", "blade-root velocity in G";
+        "target" = blade_root.target[x 0, y 1, z 2], "m", "hub (target) position in G";
+        "root_error" = blade_root.error[x 0, y 1, z 2], "m", "e1 = p_hub - p_root in G";
+        "radial_error" = blade_root.radial_error, "m", "e_rad (eq. 2.8)";
+        "axial_error" = blade_root.axial_error, "m", "e_ax (eq. 2.9)";
+        "angle_error" = blade_root.angle_error, "rad", "blade angle error (eq. 2.11-2.12)";
+        "blade" = bodies.blade.position[x 0, y 1, z 2], "m", "blade+yoke COG in G";
+        "blade" = bodies.blade.euler[roll 0, pitch 1, yaw 2], "rad", "blade roll, pitch, yaw (eq. 5.5)";
+        "xy_stroke" = actuators.xy_table[x 0, y 1].stroke, "m", "XY-table stroke along x^h (0), y^h (1)";
+        "xy_force" = actuators.xy_table[x 0, y 1].force, "N", "XY-table cylinder force along x^h (0), y^h (1)";
+        "cog_shift_stroke" = actuators.cog_shift.stroke, "m", "COG-shifting counterweight position along y^h";
+        "cog_shift_force" = actuators.cog_shift.force, "N", "COG-shifting drive force";
+        "gyro_angle" = actuators.gyroscope.angle, "rad", "precession angle";
+        "gyro_rate" = actuators.gyroscope.rate, "rad/s", "precession rate";
+        "gyro_moment" = actuators.gyroscope.moment, "N.m", "gyroscopic moment about x^h";
+        "gyro_motor_torque" = actuators.gyroscope.motor_torque, "N.m", "precession motor torque";
+        "power_swivel_angle" = actuators.power_swivel.angle, "rad", "power-swivel angle about z^h";
+        "power_swivel_torque" = actuators.power_swivel.torque, "N.m", "power-swivel gearbox torque";
+        "wind_vane_angle" = actuators.wind_vanes.angle, "rad", "wind-vane angle about z^h";
+        "total_power" = actuators.total_power, "W", "sum of |power| over all actuators";
+        "hoist_tension" = lines.main_hoist[pos_y 0, neg_y 1], "N", "main-hoist bundle tension, +y side (0), -y side (1)";
+        "tugger_tension" = lines.tuggers[pos_y 0, neg_y 1], "N", "tugger line tension, +y side (0), -y side (1)";
+        "uqc_moment" = uqc.moment[x 0, y 1, z 2], "N.m", "UQC moment about x^h, y^h, z^h";
+        "uqc_slip_limit" = uqc.slip_limit, "N.m", "slip limit (eq. 2.4)";
+        "measured_root_position" = measurement.root_position[x 0, y 1, z 2], "m", "measured blade-root position in G";
+        "measured_root_velocity" = measurement.root_velocity[x 0, y 1, z 2], "m/s", "measured blade-root velocity in G";
+        "measured_xy_stroke" = measurement.xy_strokes[x 0, y 1], "m", "measured XY-table strokes";
+        "measured_cog_shift_stroke" = measurement.cog_shift_stroke, "m", "measured COG-shifting stroke";
+        "measured_gyro_angle" = measurement.gyro_angle, "rad", "measured precession angle";
+        "measured_gyro_rate" = measurement.gyro_rate, "rad/s", "measured precession rate";
+        "measured_blade_yaw" = measurement.blade_yaw, "rad", "measured blade yaw";
+        "measured_blade_yaw_rate" = measurement.blade_yaw_rate, "rad/s", "measured blade yaw rate";
+    });
+    // Outputs: wind/loads on the current state (applied over the next step).
+    outputs!(t, wind l => "WindLoads" {
+        "hub_wind" = hub_wind[x 0, y 1, z 2], "m/s", "undisturbed wind at the blade COG in G";
+        "aero_force" = force[x 0, y 1, z 2], "N", "aerodynamic force on the blade in G";
+        "aero_moment" = moment[x 0, y 1, z 2], "N.m", "aerodynamic moment about the blade+yoke COG in G";
+    });
+    t
 }
 
 /// Every variable, value reference = index.
@@ -180,6 +213,9 @@ pub fn outputs() -> impl Iterator<Item = &'static Variable> {
 
 #[cfg(test)]
 mod tests {
+    use serde::de::DeserializeOwned;
+    use serde::Serialize;
+
     use super::*;
 
     #[test]
@@ -195,6 +231,38 @@ mod tests {
             assert_eq!(by_vr(v.vr).map(|w| w.name), Some(v.name));
         }
         assert_eq!(inputs().count(), 7);
+    }
+
+    /// The JSON pointer of the payload field a description names: `PlantState.a.b[1].c: …` → `/a/b/1/c`.
+    fn pointer(description: &str) -> String {
+        let path = description.split(':').next().unwrap_or_default();
+        let (_, fields) = path.split_once('.').unwrap_or_default();
+        format!("/{}", fields.replace(['.', '['], "/").replace(']', ""))
+    }
+
+    /// The payload `T` with the field at `pointer` set to `value` and every other at its default.
+    fn with_field<T: Default + Serialize + DeserializeOwned>(pointer: &str, value: f64) -> T {
+        let mut json = serde_json::to_value(T::default()).unwrap();
+        let field = json.pointer_mut(pointer).unwrap_or_else(|| panic!("no field {pointer}"));
+        assert!(field.is_number(), "{pointer} is not a number");
+        *field = value.into();
+        serde_json::from_value(json).unwrap()
+    }
+
+    #[test]
+    fn every_output_reads_the_field_its_description_names() {
+        for v in outputs() {
+            let Role::Output(read) = v.role else { unreachable!() };
+            let value = 1.0 + f64::from(v.vr);
+            let p = pointer(v.description);
+            let got = if v.description.starts_with("WindLoads.") {
+                read(&PlantState::default(), &with_field(&p, value))
+            } else {
+                assert!(v.description.starts_with("PlantState."), "{}: {}", v.name, v.description);
+                read(&with_field(&p, value), &WindLoads::default())
+            };
+            assert_eq!(got, value, "{} reads {p}", v.name);
+        }
     }
 
     #[test]

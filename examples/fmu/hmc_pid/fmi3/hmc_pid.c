@@ -206,46 +206,26 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String name, fmi3String token
 }
 
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) { return unsupported(instance, "fmi3EnterEventMode"); }
-fmi3Status fmi3GetFloat32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
-    fmi3Float32 values[], size_t nValues) { return unsupported(instance, "fmi3GetFloat32"); }
-fmi3Status fmi3GetInt8(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
-    fmi3Int8 values[], size_t nValues) { return unsupported(instance, "fmi3GetInt8"); }
-fmi3Status fmi3GetUInt8(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
-    fmi3UInt8 values[], size_t nValues) { return unsupported(instance, "fmi3GetUInt8"); }
-fmi3Status fmi3GetInt16(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
-    fmi3Int16 values[], size_t nValues) { return unsupported(instance, "fmi3GetInt16"); }
-fmi3Status fmi3GetUInt16(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
-    fmi3UInt16 values[], size_t nValues) { return unsupported(instance, "fmi3GetUInt16"); }
-fmi3Status fmi3GetUInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
-    fmi3UInt32 values[], size_t nValues) { return unsupported(instance, "fmi3GetUInt32"); }
-fmi3Status fmi3GetInt64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
-    fmi3Int64 values[], size_t nValues) { return unsupported(instance, "fmi3GetInt64"); }
-fmi3Status fmi3GetUInt64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
-    fmi3UInt64 values[], size_t nValues) { return unsupported(instance, "fmi3GetUInt64"); }
-fmi3Status fmi3GetString(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
-    fmi3String values[], size_t nValues) { return unsupported(instance, "fmi3GetString"); }
+/* The getters and setters of the types this FMU has no variables of (every type but Float64, Int32 and Boolean):
+ * each is refused. */
+#define REFUSED_GET_SET(T) \
+    fmi3Status fmi3Get##T(fmi3Instance instance, const fmi3ValueReference valueReferences[], \
+        size_t nValueReferences, fmi3##T values[], size_t nValues) { return unsupported(instance, "fmi3Get" #T); } \
+    fmi3Status fmi3Set##T(fmi3Instance instance, const fmi3ValueReference valueReferences[], \
+        size_t nValueReferences, const fmi3##T values[], size_t nValues) { return unsupported(instance, "fmi3Set" #T); }
+REFUSED_GET_SET(Float32)
+REFUSED_GET_SET(Int8)
+REFUSED_GET_SET(UInt8)
+REFUSED_GET_SET(Int16)
+REFUSED_GET_SET(UInt16)
+REFUSED_GET_SET(UInt32)
+REFUSED_GET_SET(Int64)
+REFUSED_GET_SET(UInt64)
+REFUSED_GET_SET(String)
 fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
     size_t valueSizes[], fmi3Binary values[], size_t nValues) { return unsupported(instance, "fmi3GetBinary"); }
 fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
     fmi3Clock values[]) { return unsupported(instance, "fmi3GetClock"); }
-fmi3Status fmi3SetFloat32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
-    const fmi3Float32 values[], size_t nValues) { return unsupported(instance, "fmi3SetFloat32"); }
-fmi3Status fmi3SetInt8(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
-    const fmi3Int8 values[], size_t nValues) { return unsupported(instance, "fmi3SetInt8"); }
-fmi3Status fmi3SetUInt8(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
-    const fmi3UInt8 values[], size_t nValues) { return unsupported(instance, "fmi3SetUInt8"); }
-fmi3Status fmi3SetInt16(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
-    const fmi3Int16 values[], size_t nValues) { return unsupported(instance, "fmi3SetInt16"); }
-fmi3Status fmi3SetUInt16(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
-    const fmi3UInt16 values[], size_t nValues) { return unsupported(instance, "fmi3SetUInt16"); }
-fmi3Status fmi3SetUInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
-    const fmi3UInt32 values[], size_t nValues) { return unsupported(instance, "fmi3SetUInt32"); }
-fmi3Status fmi3SetInt64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
-    const fmi3Int64 values[], size_t nValues) { return unsupported(instance, "fmi3SetInt64"); }
-fmi3Status fmi3SetUInt64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
-    const fmi3UInt64 values[], size_t nValues) { return unsupported(instance, "fmi3SetUInt64"); }
-fmi3Status fmi3SetString(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
-    const fmi3String values[], size_t nValues) { return unsupported(instance, "fmi3SetString"); }
 fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
     const size_t valueSizes[], const fmi3Binary values[], size_t nValues)
     { return unsupported(instance, "fmi3SetBinary"); }
