@@ -149,16 +149,21 @@ pub fn generate(spec: &TurbulenceSpec) -> Result<FlowBox, WindError> {
     let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
     let mut chol = vec![0.0f64; n * n];
     let mut phasors = vec![Complex::<f64>::new(0.0, 0.0); n];
+    let kappa_of = |k: usize| iec::coherence_decay(k as f64 * df, u, spec.z_hub);
+    // Above this decay every off-diagonal coherence is < 1e-12: the factor is the identity.
+    let is_identity = |kappa: f64| kappa * r_min > 27.6;
+    let mut batch = FactorBatch::new(n, distances.values.len());
     for k in 1..nt / 2 {
         let f = k as f64 * df;
-        let kappa = iec::coherence_decay(f, u, spec.z_hub);
-        // Above this decay every off-diagonal coherence is < 1e-12: the factor is the identity.
-        let identity = kappa * r_min > 27.6;
+        let kappa = kappa_of(k);
+        let identity = is_identity(kappa);
         if !identity {
-            for (c, r) in coherence.iter_mut().zip(&distances.values) {
-                *c = (-kappa * r).exp();
+            if !batch.holds(k) {
+                // The next LANES frequencies' factors at once (each bit for bit what cholesky_of_coherence gives).
+                let ks: Vec<usize> = (k..(k + LANES).min(nt / 2)).filter(|k| !is_identity(kappa_of(*k))).collect();
+                batch.factorise(&ks, &ks.iter().map(|k| kappa_of(*k)).collect::<Vec<_>>(), &distances);
             }
-            cholesky_of_coherence(&distances.index, &coherence, n, &mut chol)?;
+            batch.factor(k, &distances, &mut coherence, kappa, &mut chol)?;
         }
         for c in 0..3 {
             let amp = (2.0 * iec::kaimal_psd(f, sigmas[c], lengths[c], u) * df).sqrt();
@@ -253,6 +258,107 @@ impl Distances {
     }
 }
 
+/// How many frequencies [`FactorBatch`] factorises together.
+const LANES: usize = 8;
+
+/// The Cholesky factors of up to [`LANES`] frequencies, computed together: lane l of every element belongs
+/// to frequency `ks[l]`. Each lane performs the operations of [`cholesky_try`] in its order (the dot products
+/// summed from −0.0 term by term, as `Iterator::sum`), so every factor is bit for bit the scalar one; what
+/// changes is that the lanes' independent additions overlap, where the scalar dot product waits for each
+/// addition before the next (the factorisation is most of a box's cost, docs/BENCHMARKS.md "Wind").
+struct FactorBatch {
+    n: usize,
+    /// Packed lower triangle, element (j, k ≤ j) at j(j + 1)/2 + k.
+    l: Vec<[f64; LANES]>,
+    /// Per distinct distance, the coherence of each lane.
+    coherence: Vec<[f64; LANES]>,
+    /// The frequencies of the lanes and whether each factorised without jitter.
+    ks: Vec<usize>,
+    ok: [bool; LANES],
+}
+
+impl FactorBatch {
+    fn new(n: usize, distances: usize) -> Self {
+        Self {
+            n,
+            l: vec![[0.0; LANES]; n * (n + 1) / 2],
+            coherence: vec![[0.0; LANES]; distances],
+            ks: Vec::new(),
+            ok: [false; LANES],
+        }
+    }
+
+    fn holds(&self, k: usize) -> bool {
+        self.ks.contains(&k)
+    }
+
+    /// Factorise the coherence matrices of frequencies `ks` (decays `kappas`, at most [`LANES`]).
+    fn factorise(&mut self, ks: &[usize], kappas: &[f64], distances: &Distances) {
+        self.ks = ks.to_vec();
+        for (c, r) in self.coherence.iter_mut().zip(&distances.values) {
+            for (lane, kappa) in kappas.iter().enumerate() {
+                c[lane] = (-kappa * r).exp();
+            }
+        }
+        let mut ok = [true; LANES];
+        let at = |j: usize, k: usize| j * (j + 1) / 2 + k;
+        for j in 0..self.n {
+            let row = j * j.saturating_sub(1) / 2;
+            for k in 0..=j {
+                let a = if j == k { [1.0; LANES] } else { self.coherence[distances.index[row + k] as usize] };
+                let mut sum = [-0.0f64; LANES];
+                let (rj, rk) = (&self.l[at(j, 0)..at(j, k)], &self.l[at(k, 0)..at(k, k)]);
+                for (x, y) in rj.iter().zip(rk) {
+                    for lane in 0..LANES {
+                        sum[lane] += x[lane] * y[lane];
+                    }
+                }
+                let mut v = [0.0f64; LANES];
+                for lane in 0..LANES {
+                    let s = a[lane] - sum[lane];
+                    v[lane] = if j == k {
+                        ok[lane] &= s > 0.0 && s.is_finite();
+                        s.sqrt()
+                    } else {
+                        s / self.l[at(k, k)][lane]
+                    };
+                }
+                self.l[at(j, k)] = v;
+            }
+        }
+        self.ok = ok;
+    }
+
+    /// The factor of frequency `k` (decay `kappa`) into `out` (row-major, n × n): from the batch when its
+    /// lane factorised without jitter, else by [`cholesky_of_coherence`], which adds the jitter.
+    fn factor(
+        &self,
+        k: usize,
+        distances: &Distances,
+        coherence: &mut [f64],
+        kappa: f64,
+        out: &mut [f64],
+    ) -> Result<(), WindError> {
+        let n = self.n;
+        match self.ks.iter().position(|x| *x == k) {
+            Some(lane) if self.ok[lane] => {
+                for j in 0..n {
+                    for m in 0..n {
+                        out[j * n + m] = if m <= j { self.l[j * (j + 1) / 2 + m][lane] } else { 0.0 };
+                    }
+                }
+                Ok(())
+            }
+            _ => {
+                for (c, r) in coherence.iter_mut().zip(&distances.values) {
+                    *c = (-kappa * r).exp();
+                }
+                cholesky_of_coherence(&distances.index, coherence, n, out)
+            }
+        }
+    }
+}
+
 /// Lower Cholesky factor of Coh_jl = exp(−κ r_jl) into `out` (row-major, n × n), from the pairs' distance
 /// indices (`Distances::index`) and the coherence of each distinct distance. A tiny diagonal jitter is added
 /// if round-off makes the (positive definite) matrix look indefinite, as TurbSim does.
@@ -291,6 +397,38 @@ fn cholesky_try(index: &[u32], coherence: &[f64], n: usize, jitter: f64, l: &mut
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_batched_factors_are_the_scalar_ones_bit_for_bit() {
+        // The reference grid's points (33 × 5, 5 m) and the decays of 11 frequencies of a 600 s box at 15 m/s:
+        // a full batch and a partial one.
+        let (ny, nz, d) = (33, 5, 5.0);
+        let n = ny * nz;
+        let mut distances = Distances::default();
+        for a in 0..n {
+            for b in 0..a {
+                let (ya, za) = ((a % ny) as f64 * d, (a / ny) as f64 * d);
+                let (yb, zb) = ((b % ny) as f64 * d, (b / ny) as f64 * d);
+                distances.push(((ya - yb).powi(2) + (za - zb).powi(2)).sqrt());
+            }
+        }
+        let kappas: Vec<f64> = (1..=11).map(|k| iec::coherence_decay(k as f64 / 600.0, 15.0, 150.0)).collect();
+        let mut batch = FactorBatch::new(n, distances.values.len());
+        let mut coherence = vec![0.0; distances.values.len()];
+        for (ks, kappas) in [((1..=8).collect::<Vec<_>>(), &kappas[..8]), ((9..=11).collect(), &kappas[8..])] {
+            batch.factorise(&ks, kappas, &distances);
+            for (k, kappa) in ks.iter().zip(kappas) {
+                let (mut batched, mut scalar) = (vec![1.0; n * n], vec![2.0; n * n]);
+                batch.factor(*k, &distances, &mut coherence, *kappa, &mut batched).expect("factor");
+                for (c, r) in coherence.iter_mut().zip(&distances.values) {
+                    *c = (-kappa * r).exp();
+                }
+                cholesky_of_coherence(&distances.index, &coherence, n, &mut scalar).expect("factor");
+                let same = batched.iter().zip(&scalar).all(|(a, b)| a.to_bits() == b.to_bits());
+                assert!(same, "frequency {k}: the batched factor differs from the scalar one");
+            }
+        }
+    }
 
     #[test]
     fn cholesky_reproduces_the_coherence_matrix() {
