@@ -5,19 +5,23 @@ use serde::{Deserialize, Serialize};
 
 /// Request on `<prefix>/replay/control`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+///
+/// The requests without arguments are empty struct variants, not unit variants: serde applies
+/// `deny_unknown_fields` to the struct variants of an internally tagged enum only, so `{"request":"pause",
+/// "extra":1}` is refused like any other unknown field. On the wire they are `{"request":"pause"}` either way.
 #[serde(tag = "request", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ReplayRequest {
     /// Stop publishing until `resume`.
-    Pause,
+    Pause {},
     /// Continue after `pause` (or a `--paused` start).
-    Resume,
+    Resume {},
     /// Jump to `time` seconds from the start of the timeline.
     Seek {
         /// Target \[s\].
         time: f64,
     },
     /// Report the state.
-    Status,
+    Status {},
 }
 
 /// Reply on `<prefix>/replay/control`.
@@ -59,11 +63,11 @@ impl Control {
     /// Carry out a request (or refuse it: a bad request, a seek to a non-finite time) and say so.
     pub(super) fn answer(&mut self, request: Result<ReplayRequest, String>) -> ReplayReply {
         let done = match request {
-            Ok(ReplayRequest::Pause) => {
+            Ok(ReplayRequest::Pause {}) => {
                 self.paused = true;
                 Ok(())
             }
-            Ok(ReplayRequest::Resume) => {
+            Ok(ReplayRequest::Resume {}) => {
                 self.paused = false;
                 Ok(())
             }
@@ -73,7 +77,7 @@ impl Control {
                 Ok(())
             }
             Ok(ReplayRequest::Seek { .. }) => Err("seek time must be finite".to_string()),
-            Ok(ReplayRequest::Status) => Ok(()),
+            Ok(ReplayRequest::Status {}) => Ok(()),
             Err(e) => Err(e),
         };
         let state = if self.finished {
@@ -100,17 +104,17 @@ mod tests {
     #[test]
     fn pause_resume_and_seek_change_the_playback_and_the_reply_says_so() {
         let mut c = Control::new(false, 2.0);
-        let r = c.answer(Ok(ReplayRequest::Status));
+        let r = c.answer(Ok(ReplayRequest::Status {}));
         assert!(r.ok && r.state == "playing" && r.time == 2.0 && r.message.is_empty(), "{r:?}");
-        let r = c.answer(Ok(ReplayRequest::Pause));
+        let r = c.answer(Ok(ReplayRequest::Pause {}));
         assert!(r.ok && r.state == "paused" && c.paused, "{r:?}");
         let r = c.answer(Ok(ReplayRequest::Seek { time: 12.5 }));
         assert!(r.ok && r.time == 12.5 && c.seek == Some(12.5) && r.state == "paused", "{r:?}");
-        let r = c.answer(Ok(ReplayRequest::Resume));
+        let r = c.answer(Ok(ReplayRequest::Resume {}));
         assert!(r.ok && r.state == "playing" && !c.paused, "{r:?}");
         c.finished = true;
         c.published = 7;
-        let r = c.answer(Ok(ReplayRequest::Status));
+        let r = c.answer(Ok(ReplayRequest::Status {}));
         assert!(r.state == "finished" && r.published == 7, "{r:?}");
     }
 
@@ -127,8 +131,15 @@ mod tests {
     fn requests_are_the_documented_json() {
         let seek: ReplayRequest = serde_json::from_str(r#"{"request":"seek","time":12.5}"#).unwrap();
         assert_eq!(seek, ReplayRequest::Seek { time: 12.5 });
-        assert_eq!(serde_json::from_str::<ReplayRequest>(r#"{"request":"pause"}"#).ok(), Some(ReplayRequest::Pause));
+        assert_eq!(serde_json::from_str::<ReplayRequest>(r#"{"request":"pause"}"#).ok(), Some(ReplayRequest::Pause {}));
         assert!(serde_json::from_str::<ReplayRequest>(r#"{"request":"rewind"}"#).is_err());
         assert!(serde_json::from_str::<ReplayRequest>(r#"{"request":"seek","time":1,"speed":2}"#).is_err());
+        // Unknown fields are refused beside the requests without arguments too, and those stay bare on the wire.
+        for bad in
+            [r#"{"request":"pause","extra":1}"#, r#"{"request":"status","time":3}"#, r#"{"request":"resume","x":null}"#]
+        {
+            assert!(serde_json::from_str::<ReplayRequest>(bad).is_err(), "{bad} accepted");
+        }
+        assert_eq!(serde_json::to_string(&ReplayRequest::Status {}).ok().as_deref(), Some(r#"{"request":"status"}"#));
     }
 }
