@@ -13,6 +13,8 @@ struct Run {
     max_gyro: f64,
     max_xy_stroke: f64,
     max_cog_stroke: f64,
+    /// Smallest and largest COG counterweight stroke [m] (the study's "stroke length" is their difference, eq. 4.70).
+    cog_stroke: (f64, f64),
     max_xy_force: f64,
     clamped: u64,
 }
@@ -28,6 +30,7 @@ fn run(s: &Scenario, skip: f64) -> Run {
         max_gyro: 0.0,
         max_xy_stroke: 0.0,
         max_cog_stroke: 0.0,
+        cog_stroke: (f64::INFINITY, f64::NEG_INFINITY),
         max_xy_force: 0.0,
         clamped: 0,
     };
@@ -35,7 +38,9 @@ fn run(s: &Scenario, skip: f64) -> Run {
         if st.sim_time >= skip {
             r.max_radial = r.max_radial.max(st.blade_root.radial_error);
             r.max_axial = r.max_axial.max(st.blade_root.axial_error);
-            r.max_cog_stroke = r.max_cog_stroke.max(st.actuators.cog_shift.stroke.abs());
+            let cog = st.actuators.cog_shift.stroke;
+            r.max_cog_stroke = r.max_cog_stroke.max(cog.abs());
+            r.cog_stroke = (r.cog_stroke.0.min(cog), r.cog_stroke.1.max(cog));
             r.clamped += st.flags.command_clamped as u64;
             r.max_gyro = r.max_gyro.max(st.actuators.gyroscope.angle.abs());
             for c in &st.actuators.xy_table {
@@ -150,6 +155,53 @@ fn hmc_meets_the_reference_acceptance_on_five_seeds() {
     let mean = radial_sum / 5.0;
     println!("mean radial reduction {:.1} % (issue #13 target 85 %, not met)", mean * 100.0);
     assert!(mean >= 0.66, "mean radial reduction {:.1} %", mean * 100.0);
+}
+
+/// The HMC on the thesis's own model (scenarios/hmc-thesis-model.toml: eq. 4.65 without the precessed pair's
+/// −ω × h, no end stops within reach, no x-loop yaw decoupling, an 80° guard; docs/controller-design.md §7.6)
+/// against table 5.2's HMC column, seeds 1–5, 600 s, the study's window. Table 5.2 is one realisation; the
+/// tolerances are the issue's for the baseline (±15 % on the radial maximum) and the study's targets.
+/// Measured: max radial 130.6 / 100.2 / 106.2 / 90.3 / 116.7 mm (mean 108.8 mm, study 99.9 mm, +9 %), reduction
+/// 80.3–86.7 % (mean 84.0 %, study 85.5 %), axial ≥ 98.4 % (96.2 %), gyroscope ≤ 81.5° (77.6°), COG stroke
+/// range 2.55–4.74 m (mean 3.65 m, study 3.43 m). Asserted: the mean radial maximum within ±15 % of 99.9 mm, a
+/// mean radial reduction ≥ 80 % (≥ 75 % on every seed), the axial target on every seed, the gyroscopes below
+/// 85°, the mean COG range within ±25 % of 3.43 m. ≈ 25 s in release.
+#[test]
+fn hmc_on_the_thesis_model_reproduces_table_5_2() {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/hmc-thesis-model.toml");
+    let (mut radial, mut reduction, mut cog_range) = (0.0, 0.0, 0.0);
+    for seed in 1..=5 {
+        let mut s = Scenario::load(Some(std::path::Path::new(file)), &[]).expect("scenarios/hmc-thesis-model.toml");
+        assert!(!s.plant.gyroscope.body_rotation_moment, "the study's gyroscope moment");
+        s.run.seed = seed;
+        let (base, hmc) = pair(s, 400.0);
+        let r = 1.0 - hmc.max_radial / base.max_radial;
+        let axial = 1.0 - hmc.max_axial / base.max_axial;
+        let range = hmc.cog_stroke.1 - hmc.cog_stroke.0;
+        println!(
+            "seed {seed}: radial {:.1} → {:.1} mm ({:.1} %), axial {:.1} → {:.1} mm ({:.1} %), gyro {:.1}°, COG range {:.2} m",
+            base.max_radial * 1e3,
+            hmc.max_radial * 1e3,
+            r * 100.0,
+            base.max_axial * 1e3,
+            hmc.max_axial * 1e3,
+            axial * 100.0,
+            hmc.max_gyro.to_degrees(),
+            range
+        );
+        assert!(r >= 0.75, "seed {seed}: radial reduction {:.1} %", r * 100.0);
+        assert!(axial >= 0.96, "seed {seed}: axial reduction {:.1} %", axial * 100.0);
+        assert!(hmc.max_gyro < 85f64.to_radians(), "seed {seed}: gyro {:.1}°", hmc.max_gyro.to_degrees());
+        (radial, reduction, cog_range) = (radial + hmc.max_radial / 5.0, reduction + r / 5.0, cog_range + range / 5.0);
+    }
+    println!(
+        "mean: max radial {:.1} mm (table 5.2: 99.9), reduction {:.1} % (85.5), COG range {cog_range:.2} m (3.43)",
+        radial * 1e3,
+        reduction * 100.0
+    );
+    assert!((radial / 0.0999 - 1.0).abs() <= 0.15, "mean max radial {:.1} mm against 99.9 mm", radial * 1e3);
+    assert!(reduction >= 0.80, "mean radial reduction {:.1} %", reduction * 100.0);
+    assert!((cog_range / 3.43 - 1.0).abs() <= 0.25, "mean COG stroke range {cog_range:.2} m against 3.43 m");
 }
 
 /// The default HMC on 60 winds of the reference case (seeds 1–60, 600 s, the last 200 s): every run stays

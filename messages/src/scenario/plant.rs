@@ -445,8 +445,9 @@ fn xy_cylinders() -> CylinderParams {
 }
 
 fn cog_cylinder() -> CylinderParams {
-    // (choice) Same cylinder technology as the XY table (table E.1); stroke 4 m because the study needed
-    // 3.43 m (table 5.2) and gives no design value for the COG-shift rail.
+    // (choice) Same cylinder technology as the XY table (table E.1); stroke ±4 m, ours: the study gives no
+    // design value for the COG-shift rail and its simulation had no stops. Table 5.2's 3.43 m is a range
+    // (eq. 4.70), not an offset (docs/plant.md, "The COG rail's end stop").
     CylinderParams {
         stiffness: 1.506e7,
         damping: 3.93e5,

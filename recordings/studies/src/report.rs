@@ -279,7 +279,7 @@ pub fn summary_md(title: &str, sum: &[CaseSummary], study: &[StudyValue]) -> Str
             let d = c.std_of(k) * scale;
             let quoted = study
                 .iter()
-                .find(|v| v.case == c.label && v.kpi == k)
+                .find(|v| v.applies_to(&c.label) && v.kpi == k)
                 .map(|v| format!(" (study {})", fmt_sig(v.value * scale)))
                 .unwrap_or_default();
             if c.seeds > 1 {
@@ -407,7 +407,7 @@ where
                 ymax = ymax.max(v);
             }
         }
-        for v in study.iter().filter(|v| v.case == c.label && series.iter().any(|&(kpi, _)| kpi == v.kpi)) {
+        for v in study.iter().filter(|v| v.applies_to(&c.label) && series.iter().any(|&(kpi, _)| kpi == v.kpi)) {
             ymax = ymax.max(v.value * scale);
         }
         if let Some((k, _)) = limit {
@@ -467,7 +467,7 @@ where
         .flat_map(|(j, &(kpi, _))| {
             let off = -0.4 + width * (j as f64 + 0.5);
             sum.iter().enumerate().filter_map(move |(i, c)| {
-                study.iter().find(|v| v.case == c.label && v.kpi == kpi).map(|v| (i as f64 + off, v.value * scale))
+                study.iter().find(|v| v.applies_to(&c.label) && v.kpi == kpi).map(|v| (i as f64 + off, v.value * scale))
             })
         })
         .collect();
@@ -633,9 +633,24 @@ mod tests {
         let csv = summary_csv(&s);
         assert!(csv.lines().next().unwrap().contains("max_radial_error_m_mean"));
         assert_eq!(csv.lines().count(), 3);
-        let sv = [StudyValue { case: "9".into(), kpi: "max_radial_error".into(), value: 0.06, source: String::new() }];
+        let sv = [study_value_for_case_9()];
         let md = summary_md("t", &s, &sv);
         assert!(md.contains("| max_radial_error [mm] | 200 ± 141 (study 60.0) | 500 ± 0 |"), "{md}");
+        // `also`: the same figure beside another case too.
+        let sv = [StudyValue { also: vec!["12".into()], ..sv[0].clone() }];
+        let md = summary_md("t", &s, &sv);
+        assert!(md.contains("| max_radial_error [mm] | 200 ± 141 (study 60.0) | 500 ± 0 (study 60.0) |"), "{md}");
+    }
+
+    /// The study's 60 mm max radial error beside case "9".
+    fn study_value_for_case_9() -> StudyValue {
+        StudyValue {
+            case: "9".into(),
+            kpi: "max_radial_error".into(),
+            value: 0.06,
+            source: String::new(),
+            also: Vec::new(),
+        }
     }
 
     #[test]
@@ -646,7 +661,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("hmc-studies-chart-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("t.svg");
-        let sv = [StudyValue { case: "9".into(), kpi: "max_radial_error".into(), value: 0.06, source: String::new() }];
+        let sv = [study_value_for_case_9()];
         chart(&path, "test", &s, &sv).unwrap();
         let svg = std::fs::read_to_string(&path).unwrap();
         // plotters writes each text's content on its own line.

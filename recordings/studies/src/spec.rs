@@ -95,6 +95,16 @@ pub struct StudyValue {
     /// Where it comes from (e.g. "table 5.2").
     #[serde(default)]
     pub source: String,
+    /// Further cases the same figure is shown beside (another reading of the same study run).
+    #[serde(default)]
+    pub also: Vec<String>,
+}
+
+impl StudyValue {
+    /// Whether the figure is shown beside case `label`.
+    pub fn applies_to(&self, label: &str) -> bool {
+        self.case == label || self.also.iter().any(|a| a == label)
+    }
 }
 
 fn default_seeds() -> Vec<u64> {

@@ -46,9 +46,10 @@ fn quick(name: &str) -> StudyOutcome {
 fn every_builtin_study_expands_to_the_cases_of_table_5_3() {
     // Case counts: S1 4 speeds, S2 8 directions (−120:30:90), S3 3 intensities, S4 5 damping factors,
     // S5 6 widths (10:2:20), S6 6 pretensions, S7 10 pitch angles (9 of table 5.3 + the reference 7°),
-    // single-methods 9 planar cases (tables 4.5, 4.6: every column) and 6 in 6 DOF.
+    // single-methods 9 planar cases (tables 4.5, 4.6: every column) and 6 in 6 DOF; reference: baseline, the HMC,
+    // its feed-forward form and the HMC on the thesis's model.
     let expected = [
-        ("reference", 3),
+        ("reference", 4),
         ("S1", 4),
         ("S2", 8),
         ("S3", 3),
@@ -88,6 +89,26 @@ fn every_builtin_study_expands_to_the_cases_of_table_5_3() {
         let q = spec.plan(dir.as_deref(), &PlanOptions { quick: true, ..Default::default() }).unwrap();
         assert!(q.runs.len() <= n && !q.runs.is_empty(), "{name}: quick form");
     }
+}
+
+#[test]
+fn the_thesis_model_case_is_the_scenario_file_users_run() {
+    // The reference study's `hmc-thesis-model` case repeats the keys of scenarios/hmc-thesis-model.toml (built-in
+    // studies are compiled in and cannot read a file): both must give the same scenario, bar the run's name.
+    let (spec, dir) = load_study("reference").unwrap();
+    let plan = spec.plan(dir.as_deref(), &PlanOptions::default()).unwrap();
+    let run = plan.runs.iter().find(|r| r.case.label == "hmc-thesis-model" && r.seed == 1).expect("the case");
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/hmc-thesis-model.toml");
+    let mut from_file = hmc_messages::scenario::Scenario::load(Some(std::path::Path::new(file)), &[]).unwrap();
+    assert_eq!(from_file.run.name, "hmc-thesis-model");
+    from_file.run.name.clone_from(&run.scenario.run.name);
+    assert_eq!(from_file, run.scenario);
+    // And it is a different plant from the default's: the study's gyroscope moment, no reachable end stops.
+    assert!(!run.scenario.plant.gyroscope.body_rotation_moment);
+    assert!(
+        run.scenario.plant.cog_shift.stroke_limit
+            > hmc_messages::scenario::Scenario::default().plant.cog_shift.stroke_limit
+    );
 }
 
 #[test]
