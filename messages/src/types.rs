@@ -80,9 +80,15 @@ pub struct CylinderState {
     pub reference: f64,
     /// Stroke rate [m/s].
     pub velocity: f64,
-    /// Force the cylinder exerts \[N\] (positive extends).
+    /// Force the cylinder exerts \[N\] (positive extends). XY table: the blade-side cylinder.
     pub force: f64,
-    /// Mechanical power F·v \[W\] (positive: the actuator delivers energy).
+    /// XY table only: force of the counterweight-side cylinder on the same axis \[N\] (the CWH cylinders of
+    /// eq. 4.48–4.50, which move the XY counterweight by −stroke). 0 for the COG-shift cylinder, whose `force`
+    /// already drives its counterweight. The study's "max. effort XY table" is the most heavily loaded of the
+    /// four (section 5.4.2, appendix F.4). Absent in recordings made before it: reads as 0.
+    #[serde(default)]
+    pub counterweight_force: f64,
+    /// Mechanical power of the axis, both cylinder sets, F·v \[W\] (positive: the actuator delivers energy).
     pub power: f64,
     /// True when the stroke or force limit is active this exchange.
     pub limited: bool,

@@ -316,7 +316,9 @@ impl Kpis {
             k.cog_power.push(a.cog_shift.power.abs());
             k.gyro_power.push(a.gyroscope.power.abs());
             k.total_power.push(a.total_power.abs());
-            k.xy_effort.push(a.xy_table[0].force.abs().max(a.xy_table[1].force.abs()));
+            // The most heavily loaded of the four cylinders, blade and counterweight side (section 5.4.2).
+            k.xy_effort
+                .push(a.xy_table.iter().map(|c| c.force.abs().max(c.counterweight_force.abs())).fold(0.0, f64::max));
             k.cog_effort.push(a.cog_shift.force.abs());
             k.gyro_effort.push(a.gyroscope.motor_torque.abs());
             k.tugger_tension.push(s.lines.tuggers[0].min(s.lines.tuggers[1]));
@@ -506,7 +508,8 @@ pub struct KpiRow {
     pub mean_power_other: f64,
     /// Mean of the plant's total actuator power Σ|P| \[W\].
     pub mean_power_total: f64,
-    /// Maximum |force| of the XY cylinders \[N\].
+    /// Maximum |force| of the XY cylinders, blade and counterweight side: the most heavily loaded of the four
+    /// (the study's "max. effort XY table", section 5.4.2) \[N\].
     pub max_force_xy: f64,
     /// Maximum |force| of the COG-shift cylinder \[N\].
     pub max_force_cog: f64,

@@ -542,6 +542,7 @@ fn substep(model: &PlantModel, s: &mut PlantState, env: &Environment, gen: &mut 
         for i in 0..2 {
             cy.advance(&mut a.xy[i], h);
             a.xy[i].force = rep.blade.force[i];
+            a.xy[i].counterweight_force = rep.xy_cw.force[i];
             // Both cylinder sets: blade side moves +u, counterweight side −u (eq. 4.45, 4.48).
             a.xy[i].power = (rep.blade.force[i] - rep.xy_cw.force[i]) * a.xy[i].velocity;
             let lim = rep.blade.limited[i] || rep.xy_cw.limited[i];

@@ -82,6 +82,7 @@ fn cylinder(c: &CylinderServo) -> CylinderState {
         reference: c.reference,
         velocity: c.velocity,
         force: c.force,
+        counterweight_force: c.counterweight_force,
         power: c.power,
         limited: c.limited,
     }

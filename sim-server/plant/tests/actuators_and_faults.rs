@@ -147,6 +147,47 @@ fn gyroscope_moment_follows_eq_4_65_and_falls_to_zero_at_90_degrees() {
 }
 
 #[test]
+fn the_counterweight_cylinders_force_is_newton_s_second_law_on_the_counterweight() {
+    // AM1, no wind, force limits lifted, a sinusoidal x stroke (0.2 m at 0.1 Hz). Along the cylinder axis x of
+    // the counterweight's own frame the only force on the XY counterweight is its CWH cylinder's (eq. 4.48:
+    // the joint's other directions are k_uqc, orthogonal to x) plus gravity, so
+    // M_cw a·x̂ = F_cw + M_cw g·x̂ at every exchange (a by central differences of the reported velocity,
+    // Δt = 10 ms). Tolerance: 1 % of the peak force (the finite difference; measured: 16 N of 21.7 kN, 0.07 %). Before
+    // `counterweight_force` the counterweight side was not reported at all.
+    let mut sc = scenario(Configuration::XyTable, 40.0);
+    sc.plant.xy_table.force_limit = 1e9;
+    let m_cw = sc.plant.masses.xy_table.xy_counterweight_mass;
+    let model = PlantModel::new(&sc).unwrap();
+    let (amp, w) = (0.2, 2.0 * std::f64::consts::PI * 0.1);
+    let mut states = Vec::new();
+    runner::run(
+        &model,
+        |_| Default::default(),
+        |s| Some(hmc_messages::Command { xy_table: [amp * (w * s.sim_time).sin(), 0.0], ..command() }),
+        |s| states.push((s.sim_time, s.bodies.xy_counterweight.clone(), s.actuators.xy_table[0].counterweight_force)),
+    )
+    .unwrap();
+    let g = nalgebra::Vector3::new(0.0, 0.0, -sc.plant.gravity);
+    let (mut worst, mut peak) = (0.0f64, 0.0f64);
+    for k in 1..states.len() - 1 {
+        let (t, body, force) = &states[k];
+        if *t < 10.0 {
+            continue;
+        }
+        let dt = states[k + 1].0 - states[k - 1].0;
+        let a = (nalgebra::Vector3::from(states[k + 1].1.velocity) - nalgebra::Vector3::from(states[k - 1].1.velocity))
+            / dt;
+        let x = attitude(body) * nalgebra::Vector3::x();
+        let newton = m_cw * (a - g).dot(&x);
+        worst = worst.max((newton - force).abs());
+        peak = peak.max(force.abs());
+    }
+    println!("peak counterweight-side force {peak:.0} N, largest |M a·x − M g·x − F| {worst:.0} N");
+    assert!(peak > 5e3, "the counterweight side carries its inertia: peak {peak} N");
+    assert!(worst < 0.01 * peak, "Newton's second law along x: residual {worst} N of {peak} N");
+}
+
+#[test]
 fn hydraulic_step_reference_gives_the_first_order_5_hz_response_on_a_stiff_load() {
     // Force limit lifted so the servo is the only dynamics: the stroke is d_ref·(1 − e^(−t/τ)),
     // τ = 1/(2π·5 Hz), integrated exactly (tolerance 1e-12 m, rounding). The load follows: averaged over

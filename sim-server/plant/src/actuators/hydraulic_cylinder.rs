@@ -44,6 +44,8 @@ pub struct CylinderServo {
     pub reference: f64,
     /// Force on the driven body along the cylinder axis \[N\] (last step).
     pub force: f64,
+    /// XY table: force of the counterweight-side cylinder on the same axis \[N\] (last step; eq. 4.48).
+    pub counterweight_force: f64,
     /// Mechanical power delivered by the piston(s) \[W\] (last step).
     pub power: f64,
     /// The stroke or force limit was active during the last exchange.
