@@ -88,10 +88,29 @@ pub struct CylinderState {
     /// four (section 5.4.2, appendix F.4). Absent in recordings made before it: reads as 0.
     #[serde(default)]
     pub counterweight_force: f64,
-    /// Mechanical power of the axis, both cylinder sets, F·v \[W\] (positive: the actuator delivers energy).
+    /// Mechanical power of the cylinder, F·v, averaged over the exchange interval \[W\] (eq. 2.13; positive:
+    /// the actuator delivers energy). XY table: the blade-side cylinder. Recordings made before
+    /// `counterweight_power` existed hold the axis's net power of both sides here, sampled at the exchange's
+    /// last plant step.
     pub power: f64,
+    /// XY table only: mechanical power of the counterweight-side cylinder on the same axis, F·v averaged over
+    /// the exchange interval \[W\] (its force times its piston rate, which is −`velocity`). 0 for the COG-shift
+    /// cylinder. The two sides are separate actuators that recover no energy from each other, so the axis
+    /// draws |`power`| + |`counterweight_power`| ([`CylinderState::drawn_power`]). Absent in older
+    /// recordings: reads as 0.
+    #[serde(default)]
+    pub counterweight_power: f64,
     /// True when the stroke or force limit is active this exchange.
     pub limited: bool,
+}
+
+impl CylinderState {
+    /// Power the cylinder set of this axis draws, motoring and braking alike \[W\]: |`power`| +
+    /// |`counterweight_power`|, eq. 2.13 per cylinder (the study's "mean power" of the XY table sums its
+    /// cylinders this way: section 2.5.2, table 4.5).
+    pub fn drawn_power(&self) -> f64 {
+        self.power.abs() + self.counterweight_power.abs()
+    }
 }
 
 /// State of the gyroscope pair (MODEL.md §4, eq. 4.64–4.65), precession about z^h.
@@ -108,7 +127,7 @@ pub struct GyroscopeState {
     pub moment: f64,
     /// Motor-gearbox torque on the precession axis [N m].
     pub motor_torque: f64,
-    /// Motor power T·ω \[W\].
+    /// Motor power of the pair T·ω, averaged over the exchange interval \[W\].
     pub power: f64,
     /// Spin angular momentum of one wheel H_s [N m s] (0 after a spin-motor failure run-down).
     pub spin_momentum: f64,
@@ -127,7 +146,7 @@ pub struct RotaryDriveState {
     pub reference: f64,
     /// Torque [N m].
     pub torque: f64,
-    /// Power T·ω \[W\].
+    /// Power T·ω of the motor, averaged over the exchange interval \[W\].
     pub power: f64,
 }
 
@@ -145,7 +164,7 @@ pub struct Actuators {
     pub power_swivel: RotaryDriveState,
     /// Wind vanes (two flat plates at r_v from the hook).
     pub wind_vanes: RotaryDriveState,
-    /// Sum of |power| over all actuators \[W\].
+    /// Sum of |power| over all actuators, each XY cylinder counted on its own ([`CylinderState::drawn_power`]) \[W\].
     pub total_power: f64,
 }
 

@@ -12,7 +12,7 @@
 //! | axial error | max and RMS of `blade_root.axial_error` = \|p_root,y − p_hub,y\| | eq. 2.9 |
 //! | root speed | max and RMS of \|ṗ_root\| | eq. 2.10 |
 //! | blade angle error | max and RMS of `blade_root.angle_error` | eq. 2.11–2.12 |
-//! | actuator power | mean and max of \|P\| per actuator group (P = F v or T ω; motoring and braking both cost energy without recovery) | eq. 2.13, §5.4.2 |
+//! | actuator power | mean and max of \|P\| per actuator group (P = F v or T ω, each the plant's mean over the exchange; motoring and braking both cost energy without recovery, so the XY table sums its four cylinders' \|P\|) | eq. 2.13, §5.4.2 |
 //! | actuator effort | max \|F\| (cylinders) or \|T\| (gyroscope motor, yaw drives) | eq. 2.13, table 5.2 |
 //! | stroke | Δd = d_max − d_min per cylinder | eq. 4.70 |
 //! | tugger tension | minimum over both lines | table 5.2 |
@@ -146,7 +146,8 @@ pub struct Kpis {
     pub xy_stroke: [Stat; 2],
     /// Stroke of the COG-shifting cylinder \[m\].
     pub cog_stroke: Stat,
-    /// Power |P| of the XY table, both cylinders summed \[W\].
+    /// Power of the XY table, |P| of each of its four cylinders summed (both axes, blade and counterweight
+    /// side; `CylinderState::drawn_power`) \[W\].
     pub xy_power: Stat,
     /// Power |P| of the COG-shifting cylinder \[W\].
     pub cog_power: Stat,
@@ -154,7 +155,7 @@ pub struct Kpis {
     pub gyro_power: Stat,
     /// Total actuator power `actuators.total_power` (sum of |P|) \[W\].
     pub total_power: Stat,
-    /// Effort of the XY table: max over both cylinders of |F| \[N\].
+    /// Effort of the XY table: max over both blade-side cylinders of |F| \[N\].
     pub xy_effort: Stat,
     /// Effort of the COG-shifting cylinder |F| \[N\].
     pub cog_effort: Stat,
@@ -312,7 +313,7 @@ impl Kpis {
                 k.xy_stroke[i].push(a.xy_table[i].stroke);
             }
             k.cog_stroke.push(a.cog_shift.stroke);
-            k.xy_power.push(a.xy_table[0].power.abs() + a.xy_table[1].power.abs());
+            k.xy_power.push(a.xy_table[0].drawn_power() + a.xy_table[1].drawn_power());
             k.cog_power.push(a.cog_shift.power.abs());
             k.gyro_power.push(a.gyroscope.power.abs());
             k.total_power.push(a.total_power.abs());
@@ -498,7 +499,7 @@ pub struct KpiRow {
     pub max_root_speed: f64,
     /// Maximum blade angle error e_∠ \[rad\] (eq. 2.11–2.12).
     pub max_angle_error: f64,
-    /// Mean |power| of the XY table (both cylinders) \[W\].
+    /// Mean power of the XY table, |P| summed over its four cylinders \[W\].
     pub mean_power_xy: f64,
     /// Mean |power| of the COG-shift cylinder \[W\].
     pub mean_power_cog: f64,
@@ -841,6 +842,9 @@ mod tests {
         s.actuators.xy_table[0].stroke = 0.3 * sn;
         s.actuators.xy_table[1].stroke = 0.1 * cs;
         s.actuators.xy_table[0].power = 1000.0 * sn;
+        // The counterweight side brakes while the blade side drives: each costs its own |P| (eq. 2.13 per
+        // cylinder), so the axis draws 1500 |sin|, where the net of the two would be 500 |sin|.
+        s.actuators.xy_table[0].counterweight_power = -500.0 * sn;
         s.actuators.total_power = 1000.0 * sn.abs();
         s.lines.tuggers = [20e3 + 5e3 * sn, 20e3 - 5e3 * sn];
         s.uqc.moment = [0.0, 0.0, -1e5 * cs];
@@ -853,7 +857,7 @@ mod tests {
     fn kpis_of_a_circular_root_motion_match_the_closed_form() {
         // Root on a circle of radius a at rate w, sampled at 100 Hz over whole periods (T = 2π/w = 10 s):
         // e_rad ≡ a, |v| ≡ a·w, stroke x ∈ [−0.3, 0.3] ⇒ Δd = 0.6 m, RMS of 1000·|sin| = 1000/√2 W for the
-        // total and mean |1000 sin| = 2000/π W. Sampling a whole number of periods makes the discrete means
+        // total; the XY table's mean |1000 sin| + |−500 sin| = 3000/π W. Sampling a whole number of periods makes the discrete means
         // equal the continuous ones to ~1e-12; the max of a sampled sine hits 1 only when a sample falls on
         // the crest: at 100 Hz and T = 10 s the crest t = 2.5 s is a sample, so 1e-9 covers rounding.
         let (a, w) = (0.08, 2.0 * std::f64::consts::PI / 10.0);
@@ -865,7 +869,7 @@ mod tests {
         assert!((k.xy_stroke[0].range() - 0.6).abs() < 1e-9, "{}", k.xy_stroke[0].range());
         assert!((k.xy_stroke[1].range() - 0.2).abs() < 1e-9);
         assert!((k.total_power.rms - 1000.0 / 2f64.sqrt()).abs() < 1e-6);
-        assert!((k.xy_power.mean - 2000.0 / std::f64::consts::PI).abs() < 0.05, "{}", k.xy_power.mean);
+        assert!((k.xy_power.mean - 3000.0 / std::f64::consts::PI).abs() < 0.05, "{}", k.xy_power.mean);
         assert!((k.tugger_tension.min - 15e3).abs() < 1e-6);
         assert!((k.uqc_moment_z.max - 1e5).abs() < 1e-6);
         assert!((k.gyro_angle.max - 0.5).abs() < 1e-9);

@@ -131,7 +131,7 @@ fn signal(name: &str, s: &PlantState) -> f64 {
         "xy_x" => a.xy_table[0].stroke,
         "xy_y" => a.xy_table[1].stroke,
         "cog" => a.cog_shift.stroke,
-        "p_xy" => (a.xy_table[0].power.abs() + a.xy_table[1].power.abs()) / 1e3,
+        "p_xy" => (a.xy_table[0].drawn_power() + a.xy_table[1].drawn_power()) / 1e3,
         "p_cog" => a.cog_shift.power.abs() / 1e3,
         "p_gyro" => a.gyroscope.power.abs() / 1e3,
         "p_total" => a.total_power / 1e3,

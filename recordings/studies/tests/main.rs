@@ -6,3 +6,4 @@
 
 mod shards;
 mod studies_quick;
+mod tables;

@@ -536,15 +536,17 @@ fn substep(model: &PlantModel, s: &mut PlantState, env: &Environment, gen: &mut 
     }
     let dx = s.mech.velocity * h;
     retract(model, &mut s.mech, &dx);
-    // Actuators (after the mechanics: Gauss–Seidel).
+    // Actuators (after the mechanics: Gauss–Seidel). Powers: this step's share of the exchange mean.
     let a = &mut s.act;
+    let share = 1.0 / model.step.substeps as f64;
     if let Some(cy) = &model.xy_cylinder {
         for i in 0..2 {
             cy.advance(&mut a.xy[i], h);
             a.xy[i].force = rep.blade.force[i];
             a.xy[i].counterweight_force = rep.xy_cw.force[i];
-            // Both cylinder sets: blade side moves +u, counterweight side −u (eq. 4.45, 4.48).
-            a.xy[i].power = (rep.blade.force[i] - rep.xy_cw.force[i]) * a.xy[i].velocity;
+            // Eq. 2.13 per cylinder: the blade side moves +u, the counterweight side −u (eq. 4.45, 4.48).
+            a.power.xy[i] += share * rep.blade.force[i] * a.xy[i].velocity;
+            a.power.xy_counterweight[i] -= share * rep.xy_cw.force[i] * a.xy[i].velocity;
             let lim = rep.blade.limited[i] || rep.xy_cw.limited[i];
             if rep.blade.limited[i] && !a.xy[i].stuck {
                 // Relief valve: the piston yields to where the load equals the limit.
@@ -561,7 +563,7 @@ fn substep(model: &PlantModel, s: &mut PlantState, env: &Environment, gen: &mut 
         cy.advance(&mut a.cog, h);
         let j = if model.cog_moves_blade { &rep.blade } else { &rep.cog_cw };
         a.cog.force = j.force[1];
-        a.cog.power = j.force[1] * a.cog.velocity;
+        a.power.cog += share * j.force[1] * a.cog.velocity;
         if j.limited[1] && !a.cog.stuck {
             let rate = j.rate[1] - cy.damper_piston_rate(a.cog.velocity);
             a.cog.stroke = cy.yield_stroke(j.deflection[1], rate, j.unclamped[1].signum());
@@ -576,13 +578,16 @@ fn substep(model: &PlantModel, s: &mut PlantState, env: &Environment, gen: &mut 
             a.gyro.spin_momentum *= (-h / model.scenario.faults.gyro_spin_down_time_constant).exp();
         }
         g.advance(&mut a.gyro, s.mech.velocity[6 * model.actuator_body + 3], h);
+        a.power.gyro += share * g.power(&a.gyro);
     }
     if let Some(d) = &model.swivel {
         d.advance_drive(&mut a.swivel, h);
         a.swivel.torque = rep.blade.moment[2];
+        a.power.swivel += share * a.swivel.torque * a.swivel.motor_rate;
     }
     if let Some(d) = &model.vanes {
         d.advance_vane(&mut a.vane, h);
+        a.power.vanes += share * a.vane.torque * a.vane.motor_rate;
     }
     if model.slip_enabled && rep.blade.limited[5] {
         // Elastic–perfectly-plastic slip: move the rest angle so the joint moment equals ±m_slip.
@@ -608,6 +613,7 @@ pub fn step_exchange(model: &PlantModel, s: &mut PlantState, inputs: &Inputs) ->
         c.limited = false;
     }
     s.act.cog.limited = false;
+    s.act.power = Default::default();
     crate::faults::update(model, s);
     let env = Environment::from_wind(&inputs.wind);
     let mut gen = VecN::zeros();

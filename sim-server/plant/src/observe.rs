@@ -76,14 +76,15 @@ pub fn truth_measurement(model: &PlantModel, s: &PlantState) -> Measurement {
     }
 }
 
-fn cylinder(c: &CylinderServo) -> CylinderState {
+fn cylinder(c: &CylinderServo, power: f64, counterweight_power: f64) -> CylinderState {
     CylinderState {
         stroke: c.stroke,
         reference: c.reference,
         velocity: c.velocity,
         force: c.force,
         counterweight_force: c.counterweight_force,
-        power: c.power,
+        power,
+        counterweight_power,
         limited: c.limited,
     }
 }
@@ -104,29 +105,34 @@ pub fn observe(model: &PlantModel, s: &PlantState) -> hmc_messages::PlantState {
             rate_reference: a.gyro.reference,
             moment: g.moment(&a.gyro),
             motor_torque: g.count * a.gyro.torque,
-            power: g.power(&a.gyro),
+            power: a.power.gyro,
             spin_momentum: a.gyro.spin_momentum,
         },
         None => GyroMsg::default(),
     };
-    // A drive's output angle and rate, its reference and torque; power = torque × motor rate.
-    let drive = |present: bool, (angle, rate): (f64, f64), reference: f64, (torque, motor_rate): (f64, f64)| {
+    // A drive's output angle and rate, its reference and torque; power: torque × motor rate, the exchange's mean.
+    let drive = |present: bool, (angle, rate): (f64, f64), reference: f64, torque: f64, power: f64| {
         if present {
-            RotaryDriveState { angle, rate, reference, torque, power: torque * motor_rate }
+            RotaryDriveState { angle, rate, reference, torque, power }
         } else {
             RotaryDriveState::default()
         }
     };
     let sw = &a.swivel;
     let swivel =
-        drive(model.swivel.is_some(), (sw.motor_angle, sw.motor_rate), sw.reference, (sw.torque, sw.motor_rate));
+        drive(model.swivel.is_some(), (sw.motor_angle, sw.motor_rate), sw.reference, sw.torque, a.power.swivel);
     let vn = &a.vane;
-    let vanes = drive(model.vanes.is_some(), (vn.angle, vn.rate), vn.reference, (vn.torque, vn.motor_rate));
-    let xy = if model.xy_cylinder.is_some() { [cylinder(&a.xy[0]), cylinder(&a.xy[1])] } else { Default::default() };
-    let cog = if model.cog_cylinder.is_some() { cylinder(&a.cog) } else { Default::default() };
-    let total_power = xy[0].power.abs()
-        + xy[1].power.abs()
-        + cog.power.abs()
+    let vanes = drive(model.vanes.is_some(), (vn.angle, vn.rate), vn.reference, vn.torque, a.power.vanes);
+    let pw = &a.power;
+    let xy = if model.xy_cylinder.is_some() {
+        [0, 1].map(|i| cylinder(&a.xy[i], pw.xy[i], pw.xy_counterweight[i]))
+    } else {
+        Default::default()
+    };
+    let cog = if model.cog_cylinder.is_some() { cylinder(&a.cog, pw.cog, 0.0) } else { Default::default() };
+    let total_power = xy[0].drawn_power()
+        + xy[1].drawn_power()
+        + cog.drawn_power()
         + gyro.power.abs()
         + swivel.power.abs()
         + vanes.power.abs();

@@ -154,6 +154,12 @@ fn the_counterweight_cylinders_force_is_newton_s_second_law_on_the_counterweight
     // M_cw a·x̂ = F_cw + M_cw g·x̂ at every exchange (a by central differences of the reported velocity,
     // Δt = 10 ms). Tolerance: 1 % of the peak force (the finite difference; measured: 16 N of 21.7 kN, 0.07 %). Before
     // `counterweight_force` the counterweight side was not reported at all.
+    // Its power (eq. 2.13, `counterweight_power`, the mean over the exchange) is that force times the
+    // counterweight's velocity relative to the frame point it sits on, v_cw − (v_lb + ω_lb × (p_cw − p_lb)),
+    // along x̂, from the bodies' reported motion rather than the piston rate. They differ by the oil column's
+    // compression rate Ḟ/k_h and by the sampling (measured: 41 W of a 1.74 kW peak, 2.4 %); tolerance 3 % of
+    // the peak power. The power of the exchange's last plant step instead reads 12 % low (229 W off): the
+    // piston moves fastest just after its reference steps.
     let mut sc = scenario(Configuration::XyTable, 40.0);
     sc.plant.xy_table.force_limit = 1e9;
     let m_cw = sc.plant.masses.xy_table.xy_counterweight_mass;
@@ -164,13 +170,26 @@ fn the_counterweight_cylinders_force_is_newton_s_second_law_on_the_counterweight
         &model,
         |_| Default::default(),
         |s| Some(hmc_messages::Command { xy_table: [amp * (w * s.sim_time).sin(), 0.0], ..command() }),
-        |s| states.push((s.sim_time, s.bodies.xy_counterweight.clone(), s.actuators.xy_table[0].counterweight_force)),
+        |s| {
+            let c = &s.actuators.xy_table[0];
+            let power = (c.counterweight_power, c.power, c.drawn_power());
+            states.push((
+                s.sim_time,
+                s.bodies.xy_counterweight.clone(),
+                c.counterweight_force,
+                s.bodies.lower_block.clone(),
+                power,
+            ))
+        },
     )
     .unwrap();
     let g = nalgebra::Vector3::new(0.0, 0.0, -sc.plant.gravity);
     let (mut worst, mut peak) = (0.0f64, 0.0f64);
+    let (mut worst_power, mut peak_power) = (0.0f64, 0.0f64);
+    let v = |b: &hmc_messages::BodyState| nalgebra::Vector3::from(b.velocity);
+    let p = |b: &hmc_messages::BodyState| nalgebra::Vector3::from(b.position);
     for k in 1..states.len() - 1 {
-        let (t, body, force) = &states[k];
+        let (t, body, force, block, (p_cw, p_blade, drawn)) = &states[k];
         if *t < 10.0 {
             continue;
         }
@@ -181,7 +200,15 @@ fn the_counterweight_cylinders_force_is_newton_s_second_law_on_the_counterweight
         let newton = m_cw * (a - g).dot(&x);
         worst = worst.max((newton - force).abs());
         peak = peak.max(force.abs());
+        let frame = v(block) + nalgebra::Vector3::from(block.angular_velocity).cross(&(p(body) - p(block)));
+        let power = force * (v(body) - frame).dot(&x);
+        worst_power = worst_power.max((power - p_cw).abs());
+        peak_power = peak_power.max(p_cw.abs());
+        assert_eq!(*drawn, p_blade.abs() + p_cw.abs(), "the axis draws both sides' |P|");
     }
+    println!("peak counterweight-side power {peak_power:.0} W, largest |F v_rel − P| {worst_power:.0} W");
+    assert!(peak_power > 100.0, "the counterweight side does work: peak {peak_power} W");
+    assert!(worst_power < 0.03 * peak_power, "P = F v on the counterweight side: {worst_power} W of {peak_power} W");
     println!("peak counterweight-side force {peak:.0} N, largest |M a·x − M g·x − F| {worst:.0} N");
     assert!(peak > 5e3, "the counterweight side carries its inertia: peak {peak} N");
     assert!(worst < 0.01 * peak, "Newton's second law along x: residual {worst} N of {peak} N");

@@ -46,8 +46,6 @@ pub struct CylinderServo {
     pub force: f64,
     /// XY table: force of the counterweight-side cylinder on the same axis \[N\] (last step; eq. 4.48).
     pub counterweight_force: f64,
-    /// Mechanical power delivered by the piston(s) \[W\] (last step).
-    pub power: f64,
     /// The stroke or force limit was active during the last exchange.
     pub limited: bool,
     /// Piston stuck (fault): holds its stroke.

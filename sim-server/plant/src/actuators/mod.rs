@@ -26,4 +26,28 @@ pub struct ActuatorState {
     pub vane: VaneState,
     /// Accumulated UQC slip about z^h \[rad\].
     pub slip_angle: f64,
+    /// Each actuator's mean power over the last exchange.
+    pub power: ExchangePower,
+}
+
+/// Each actuator's mechanical power P = F v or T ω (eq. 2.13) averaged over the last exchange interval
+/// \[W\]: the energy it delivered during the exchange divided by the interval (positive: the actuator does
+/// work on the plant). Averaged rather than sampled because the references step once per exchange: a piston
+/// moves fastest just after its reference steps and slowest at the exchange's end, so the power of the last
+/// plant step reads low (by ≈ 12 % for a 5 Hz servo, 10 ms exchanges and 2 ms plant steps; test
+/// `the_counterweight_cylinders_force_is_newton_s_second_law_on_the_counterweight`).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ExchangePower {
+    /// XY table, blade-side cylinders `[x^h, y^h]`.
+    pub xy: [f64; 2],
+    /// XY table, counterweight-side (CWH) cylinders `[x^h, y^h]` (eq. 4.48).
+    pub xy_counterweight: [f64; 2],
+    /// COG-shift cylinder.
+    pub cog: f64,
+    /// Gyroscope pair's precession motors, n·T·θ̇_m.
+    pub gyro: f64,
+    /// Power-swivel motor.
+    pub swivel: f64,
+    /// Wind-vane drive.
+    pub vanes: f64,
 }
