@@ -55,9 +55,11 @@ pub fn read_text_bounded(path: &std::path::Path, limit: u64) -> std::io::Result<
 
 /// Names of the payload types with their JSON Schemas, generated from the Rust types (never hand-written).
 /// Used by `hmc schemas` (writes `docs/schemas/*.json`) and by the recorder (MCAP schema records).
+/// Descriptions are the doc comments as a schema reader sees them: rustdoc's escaped brackets (`\[W\]`) and
+/// intra-doc links (``[`Type`]``) are written plainly (`[W]`, `` `Type` ``).
 pub fn schemas() -> Vec<(&'static str, schemars::schema::RootSchema)> {
     use schemars::schema_for;
-    vec![
+    let all = vec![
         ("PlantState", schema_for!(PlantState)),
         ("WindLoads", schema_for!(WindLoads)),
         ("HubWind", schema_for!(HubWind)),
@@ -69,7 +71,34 @@ pub fn schemas() -> Vec<(&'static str, schemars::schema::RootSchema)> {
         ("ControlRequest", schema_for!(ControlRequest)),
         ("ControlReply", schema_for!(ControlReply)),
         ("NodeStatus", schema_for!(NodeStatus)),
-    ]
+    ];
+    all.into_iter().map(|(name, schema)| (name, plain_descriptions(schema))).collect()
+}
+
+/// `schema` with every `description` rewritten by [`plain_doc`].
+fn plain_descriptions(schema: schemars::schema::RootSchema) -> schemars::schema::RootSchema {
+    fn walk(v: &mut serde_json::Value) {
+        match v {
+            serde_json::Value::Object(map) => {
+                for (key, value) in map.iter_mut() {
+                    match value {
+                        serde_json::Value::String(text) if key == "description" => *text = plain_doc(text),
+                        _ => walk(value),
+                    }
+                }
+            }
+            serde_json::Value::Array(items) => items.iter_mut().for_each(walk),
+            _ => {}
+        }
+    }
+    let Ok(mut value) = serde_json::to_value(&schema) else { return schema };
+    walk(&mut value);
+    serde_json::from_value(value).unwrap_or(schema)
+}
+
+/// A doc comment as plain text: `\[` → `[`, `\]` → `]`, ``[`X`]`` → `` `X` ``.
+fn plain_doc(text: &str) -> String {
+    text.replace("\\[", "[").replace("\\]", "]").replace("[`", "`").replace("`]", "`")
 }
 
 /// The JSON Schema of the named payload type, as a JSON string (for MCAP schema records).

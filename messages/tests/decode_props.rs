@@ -678,3 +678,22 @@ fn deeply_nested_json_is_rejected_without_stack_overflow() {
     }
     assert_eq!(reason::<Command>(nested.as_bytes()), Some(RejectReason::Malformed));
 }
+
+// ------------------------------------------------------------------------------------------------
+// The published schemas (docs/schemas/) are the generated ones
+// ------------------------------------------------------------------------------------------------
+
+#[test]
+fn the_published_schemas_are_the_generated_ones() {
+    // docs/schemas/*.json is what `hmc schemas` writes from these types; a type whose doc comment or field
+    // changed without the files being rewritten leaves a client reading a stale contract (it happened once:
+    // session 16 found them a session behind). Descriptions read plainly: no rustdoc escapes or link brackets.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/schemas");
+    for (name, schema) in schemas() {
+        let path = dir.join(format!("{name}.json"));
+        let published = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let generated = serde_json::to_string_pretty(&schema).unwrap() + "\n";
+        assert!(published == generated, "{} is stale: run `cargo run --release -- schemas`", path.display());
+        assert!(!generated.contains("\\\\[") && !generated.contains("[`"), "{name}: rustdoc markup in a description");
+    }
+}
