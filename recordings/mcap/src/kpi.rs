@@ -155,7 +155,7 @@ pub struct Kpis {
     pub gyro_power: Stat,
     /// Total actuator power `actuators.total_power` (sum of |P|) \[W\].
     pub total_power: Stat,
-    /// Effort of the XY table: max over both blade-side cylinders of |F| \[N\].
+    /// Effort of the XY table: max of |F| over its four cylinders, blade and counterweight side (section 5.4.2) \[N\].
     pub xy_effort: Stat,
     /// Effort of the COG-shifting cylinder |F| \[N\].
     pub cog_effort: Stat,
