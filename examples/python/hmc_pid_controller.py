@@ -19,6 +19,7 @@ Loops (MODEL.md section 6; gains default to the scenario defaults of messages/sr
   XY table   d_ref     = PID(e_h),  e_h = R3(yaw) (p_hub - p_root)_xy        [m -> m]
              (x^h: + lever_arm * HP(sin yaw), the yaw decoupling above f_c = 0.3 Hz)
   gyroscopes theta_dot = PID(e_phi), e_phi = -(p_hub - p_root)_z / lever_arm [rad -> rad/s]
+             bounded by the angle guard: -(guard + theta)/T_b <= theta_dot <= (guard - theta)/T_b, T_b = 2 s
   COG shift  s_ref     = PI(-theta_gy)                                       [rad -> m]
 """
 
@@ -126,6 +127,7 @@ class HmcController:
         self.h = h
         self.lever_arm = args.root_lever_arm
         self.guard = math.radians(args.gyro_angle_guard_deg)
+        self.guard_braking = args.gyro_guard_braking_time
         self.xy = [
             Pid(args.xy_kp, args.xy_ti, args.xy_td, args.n, args.xy_limit, args.xy_rate_limit, h),
             Pid(args.xy_y_kp, args.xy_y_ti, args.xy_y_td, args.n, args.xy_y_limit, args.xy_y_rate_limit, h),
@@ -167,8 +169,12 @@ class HmcController:
             self.cog.initialise(e2, m["cog_shift_stroke"])
         dx = self.xy[0].update(exy[0], dt)
         dy = self.xy[1].update(exy[1], dt)
+        # Angle guard (control/src/angle_guard.rs): braking over T_b, or the hard guard (T_b = 0).
         lo, hi = -math.inf, math.inf
-        if m["gyro_angle"] >= self.guard:
+        if self.guard_braking > 0.0:
+            lo = -max(self.guard + m["gyro_angle"], 0.0) / self.guard_braking
+            hi = max(self.guard - m["gyro_angle"], 0.0) / self.guard_braking
+        elif m["gyro_angle"] >= self.guard:
             hi = 0.0
         elif m["gyro_angle"] <= -self.guard:
             lo = 0.0
@@ -225,6 +231,8 @@ def parse_args(argv=None):
     p.add_argument("--n", type=float, default=10.0, help="derivative filter ratio N")
     p.add_argument("--root-lever-arm", type=float, default=28.62)
     p.add_argument("--gyro-angle-guard-deg", type=float, default=15.0)
+    p.add_argument("--gyro-guard-braking-time", type=float, default=2.0,
+                   help="guard braking time T_b [s]: |rate| towards a guard at most its distance / T_b (0: hard guard)")
     p.add_argument("--x-yaw-decoupling-corner", type=float, default=0.3, help="x loop yaw decoupling f_c [Hz] (0: off)")
     p.add_argument(
         "--controller-json",
@@ -253,6 +261,8 @@ def apply_controller_section(args, c):
         args.root_lever_arm = float(c["root_lever_arm"])
     if "gyro_angle_guard" in c:
         args.gyro_angle_guard_deg = math.degrees(float(c["gyro_angle_guard"]))
+    if "gyro_guard_braking_time" in c:
+        args.gyro_guard_braking_time = float(c["gyro_guard_braking_time"])
     if "x_yaw_decoupling_corner" in c:
         args.x_yaw_decoupling_corner = float(c["x_yaw_decoupling_corner"])
 

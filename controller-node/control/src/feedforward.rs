@@ -47,7 +47,7 @@ pub struct FeedForwardController {
     gyro_rate_limit: f64,
     cog_rate_limit: f64,
     h: f64,
-    angle_guard: f64,
+    guard: crate::AngleGuard,
     lead: Tustin,
     low_pass: Tustin,
     loads: Option<WindLoads>,
@@ -85,7 +85,7 @@ impl FeedForwardController {
             gyro_rate_limit: c.gyroscope.rate_limit,
             cog_rate_limit: c.cog_shift.rate_limit,
             h,
-            angle_guard: c.gyro_angle_guard,
+            guard: crate::AngleGuard { angle: c.gyro_angle_guard, braking_time: c.gyro_guard_braking_time },
             lead,
             low_pass: Tustin::new(0.0, p.cog_time_constant, h),
             p,
@@ -162,9 +162,7 @@ impl Controller for FeedForwardController {
             let mut rate = (cmd.gyro_rate + rate_ff)
                 .clamp(-self.gyro_limit, self.gyro_limit)
                 .clamp(prev_rate - dr, prev_rate + dr);
-            if (m.gyro_angle >= self.angle_guard && rate > 0.0) || (m.gyro_angle <= -self.angle_guard && rate < 0.0) {
-                rate = 0.0;
-            }
+            rate = self.guard.clamp(m.gyro_angle, rate);
             cmd.gyro_rate = rate;
             self.terms = (rate_ff, s_ff);
         }

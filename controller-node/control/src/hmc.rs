@@ -13,15 +13,15 @@
 //!   positive moment about x, i.e. it fights a steady negative wind moment; a counterweight at s < 0 along y^h
 //!   adds the positive gravity moment −s·M_cw2·g about x^h and lets the gyroscope PID bring θ back to 0.
 //! - COG shift alone (`controller.cog_shift_input = "root_height"`, AM5/AM5.B): e = e₁z/ℓ; +shift raises the root.
-//! - Angle guard: a rate reference that would drive |θ_gy| beyond `gyro_angle_guard` is set to 0 (the PID's
-//!   anti-windup sees it as a limit).
+//! - Angle guard: the rate reference stays within [`AngleGuard::bounds`] (`gyro_angle_guard`, braking over
+//!   `gyro_guard_braking_time`; the PID's anti-windup sees it as a limit).
 
 use hmc_messages::scenario::controller::{CogShiftInput, ControllerParams};
 use hmc_messages::scenario::Scenario;
 use hmc_messages::{Command, PlantState, WindLoads, SCHEMA_VERSION};
 
 use crate::step_guard::{Exchange, StepGuard};
-use crate::{ControlError, Controller, Pid};
+use crate::{AngleGuard, ControlError, Controller, Pid};
 
 /// The HMC controller: XY-table PIDs, gyroscope PID, COG-shift PI.
 #[derive(Debug, Clone)]
@@ -95,7 +95,7 @@ impl Controller for HmcController {
 pub(crate) struct HmcLoops {
     pub(crate) id: String,
     pub(crate) lever_arm: f64,
-    pub(crate) angle_guard: f64,
+    pub(crate) guard: AngleGuard,
     hook_frame: bool,
     cog_input: CogShiftInput,
     /// Output limits of the x^h, y^h stroke references \[m\] (the PIDs').
@@ -158,7 +158,7 @@ impl HmcLoops {
         Ok(Self {
             id: p.id.clone(),
             lever_arm: p.root_lever_arm,
-            angle_guard: p.gyro_angle_guard,
+            guard: AngleGuard { angle: p.gyro_angle_guard, braking_time: p.gyro_guard_braking_time },
             hook_frame: p.error_in_hook_frame,
             cog_input: p.cog_shift_input,
             xy_limits: [p.xy_table.output_limit, p.xy_table_y.output_limit],
@@ -236,14 +236,7 @@ impl HmcLoops {
             dx += f[0];
             dy += f[1];
         }
-        // Angle guard: no rate that drives |θ| further beyond the guard.
-        let (lo, hi) = if m.gyro_angle >= self.angle_guard {
-            (-inf, 0.0)
-        } else if m.gyro_angle <= -self.angle_guard {
-            (0.0, inf)
-        } else {
-            (-inf, inf)
-        };
+        let (lo, hi) = self.guard.bounds(m.gyro_angle);
         let (gl, u_ff) = (self.gyro_limit, a.gyro_offset);
         let (lo_u, hi_u) = (lo.max(-gl) * cos, hi.min(gl) * cos);
         let u = self.gyro.update_bounded(ephi, dt, lo_u - u_ff, hi_u - u_ff) + u_ff;

@@ -28,6 +28,7 @@
 //! assert_eq!(cmd.xy_table, [0.0, 0.0]); // no error, no stroke
 //! ```
 
+mod angle_guard;
 pub mod design;
 mod feedforward;
 mod filters;
@@ -40,6 +41,7 @@ mod step_guard;
 mod wind_vanes;
 mod yaw_loop;
 
+pub use angle_guard::AngleGuard;
 pub use feedforward::FeedForwardController;
 pub use hmc::HmcController;
 pub use hub_tracking::HubTracking;

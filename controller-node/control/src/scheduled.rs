@@ -160,7 +160,7 @@ impl Controller for ScheduledHmcController {
             self.reset();
         }
         let m = &state.measurement;
-        let guard = self.loops.angle_guard;
+        let guard = self.loops.guard;
         // 5. Soft guard: beyond θ_s the roll error accepts k_s (|θ| − θ_s) of root error per radian.
         let roll_error = if self.p.soft_guard_angle > 0.0 {
             let beyond = (m.gyro_angle.abs() - self.p.soft_guard_angle).max(0.0);
@@ -200,9 +200,7 @@ impl Controller for ScheduledHmcController {
                 let dr = self.gyro_rate_limit * dt;
                 rate = rate.clamp(prev.gyro_rate - dr, prev.gyro_rate + dr);
             }
-            if (m.gyro_angle >= guard && rate > 0.0) || (m.gyro_angle <= -guard && rate < 0.0) {
-                rate = 0.0;
-            }
+            rate = guard.clamp(m.gyro_angle, rate);
         }
         let l = self.loops.xy_limits;
         let xy = [out.xy_table[0].clamp(-l[0], l[0]), out.xy_table[1].clamp(-l[1], l[1])];

@@ -16,6 +16,10 @@ struct Run {
     /// Smallest and largest COG counterweight stroke [m] (the study's "stroke length" is their difference, eq. 4.70).
     cog_stroke: (f64, f64),
     max_xy_force: f64,
+    /// Largest |force| of the COG-shift cylinder [N] and |gearbox torque| of the gyroscope pair [N m] (the
+    /// study's "max. effort", table 5.2).
+    max_cog_force: f64,
+    max_gyro_torque: f64,
     clamped: u64,
 }
 
@@ -32,6 +36,8 @@ fn run(s: &Scenario, skip: f64) -> Run {
         max_cog_stroke: 0.0,
         cog_stroke: (f64::INFINITY, f64::NEG_INFINITY),
         max_xy_force: 0.0,
+        max_cog_force: 0.0,
+        max_gyro_torque: 0.0,
         clamped: 0,
     };
     let mut on_state = |st: &PlantState| {
@@ -43,6 +49,8 @@ fn run(s: &Scenario, skip: f64) -> Run {
             r.cog_stroke = (r.cog_stroke.0.min(cog), r.cog_stroke.1.max(cog));
             r.clamped += st.flags.command_clamped as u64;
             r.max_gyro = r.max_gyro.max(st.actuators.gyroscope.angle.abs());
+            r.max_cog_force = r.max_cog_force.max(st.actuators.cog_shift.force.abs());
+            r.max_gyro_torque = r.max_gyro_torque.max(st.actuators.gyroscope.motor_torque.abs());
             for c in &st.actuators.xy_table {
                 r.max_xy_stroke = r.max_xy_stroke.max(c.stroke.abs());
                 r.max_xy_force = r.max_xy_force.max(c.force.abs());
@@ -104,19 +112,21 @@ fn hmc_settles_in_steady_wind_without_a_limit_cycle() {
 /// Issue 13's acceptance, in-process, on the corrected plant (body_rotation_moment on): 600 s of the reference
 /// case (U = 15 m/s, TI = 0.18), lockstep, seeds 1–5, the study's window (the last 200 s, table 5.2).
 /// The issue's target is ≥ 85 % radial and ≥ 96 % axial reduction; the robust tuning (x-loop yaw decoupling
-/// at 0.3 Hz, 15° guard: docs/controller-design.md §7.4) does not reach the radial part. Measured on the 5 m
-/// turbulence grid (docs/plant.md, decision 8; controller-design §7.5) radial 61.9 / 65.6 / 72.5 / 69.2 / 69.6 %
-/// (mean 67.8 %), axial 97.0 / 98.3 / 98.2 / 96.8 / 97.9 %, gyro ≤ 16.0°, x force ≤ 24.5 kN. What this test
+/// at 0.3 Hz, 15° guard braked over 2 s: docs/controller-design.md §7.4, §7.7) does not reach the radial part.
+/// Measured on the 5 m turbulence grid (docs/plant.md, decision 8; controller-design §7.5) radial 61.5 / 68.9 /
+/// 73.2 / 72.0 / 69.3 % (mean 69.0 %), axial 97.7 / 98.4 / 98.8 / 97.1 / 98.0 %, gyro ≤ 15.1°, x force ≤ 24 kN,
+/// peak COG force 55 / 10 / 16 / 51 / 69 kN (mean 40 kN; 79 kN with the hard guard of sessions 1–17, §7.7). What this test
 /// asserts: the issue's axial target on every seed; a radial reduction ≥ 60 % on every seed and ≥ 66 % on the
 /// mean (≈ 2 points under the measurements; on the 10 m grid of sessions 1–13 they were ≥ 65 % and ≥ 68 %,
 /// against a baseline 17 % larger while the HMC's residual was only 10 % larger: the denominator changed, not
 /// the controller. The test fails if the x loop goes unstable again, which drives the radial error above the
 /// baseline, or if the tuning loses a tenth of its rejection); the gyroscopes below the guard + 5°; the x
 /// cylinder's peak force below 2× its 100 kN limit (the unstable loop reaches 1.1–2 MN, the end stops);
-/// commands within the actuator limits. ≈ 25 s in release. `hmc_stays_bounded_on_sixty_winds` checks the same tuning on 60 winds.
+/// the mean peak COG-cylinder force below 50 kN (the hard guard's 79 kN fails it); commands within the
+/// actuator limits. ≈ 25 s in release. `hmc_stays_bounded_on_sixty_winds` checks the same tuning on 60 winds.
 #[test]
 fn hmc_meets_the_reference_acceptance_on_five_seeds() {
-    let mut radial_sum = 0.0;
+    let (mut radial_sum, mut cog_force_sum) = (0.0, 0.0);
     for seed in 1..=5 {
         let mut s = Scenario::default();
         s.run.seed = seed;
@@ -125,8 +135,9 @@ fn hmc_meets_the_reference_acceptance_on_five_seeds() {
         let radial = 1.0 - hmc.max_radial / base.max_radial;
         let axial = 1.0 - hmc.max_axial / base.max_axial;
         radial_sum += radial;
+        cog_force_sum += hmc.max_cog_force;
         println!(
-            "seed {seed}: radial {:.1} → {:.1} mm ({:.1} %), axial {:.1} → {:.1} mm ({:.1} %), gyro {:.1}°, x force {:.0} kN",
+            "seed {seed}: radial {:.1} → {:.1} mm ({:.1} %), axial {:.1} → {:.1} mm ({:.1} %), gyro {:.1}°, x force {:.0} kN, COG force {:.0} kN",
             base.max_radial * 1e3,
             hmc.max_radial * 1e3,
             radial * 100.0,
@@ -134,7 +145,8 @@ fn hmc_meets_the_reference_acceptance_on_five_seeds() {
             hmc.max_axial * 1e3,
             axial * 100.0,
             hmc.max_gyro.to_degrees(),
-            hmc.max_xy_force / 1e3
+            hmc.max_xy_force / 1e3,
+            hmc.max_cog_force / 1e3
         );
         assert!(radial >= 0.60, "seed {seed}: radial reduction {:.1} %", radial * 100.0);
         assert!(axial >= 0.96, "seed {seed}: axial reduction {:.1} %", axial * 100.0);
@@ -153,23 +165,30 @@ fn hmc_meets_the_reference_acceptance_on_five_seeds() {
         assert_eq!(hmc.clamped, 0, "seed {seed}: commands beyond the actuator limits");
     }
     let mean = radial_sum / 5.0;
-    println!("mean radial reduction {:.1} % (issue #13 target 85 %, not met)", mean * 100.0);
+    println!(
+        "mean radial reduction {:.1} % (issue #13 target 85 %, not met), mean peak COG force {:.1} kN",
+        mean * 100.0,
+        cog_force_sum / 5e3
+    );
     assert!(mean >= 0.66, "mean radial reduction {:.1} %", mean * 100.0);
+    assert!(cog_force_sum / 5.0 < 50e3, "mean peak COG force {:.1} kN (the hard guard's)", cog_force_sum / 5e3);
 }
 
 /// The HMC on the thesis's own model (scenarios/hmc-thesis-model.toml: eq. 4.65 without the precessed pair's
-/// −ω × h, no end stops within reach, no x-loop yaw decoupling, an 80° guard; docs/controller-design.md §7.6)
-/// against table 5.2's HMC column, seeds 1–5, 600 s, the study's window. Table 5.2 is one realisation; the
-/// tolerances are the issue's for the baseline (±15 % on the radial maximum) and the study's targets.
-/// Measured: max radial 130.6 / 100.2 / 106.2 / 90.3 / 116.7 mm (mean 108.8 mm, study 99.9 mm, +9 %), reduction
-/// 80.3–86.7 % (mean 84.0 %, study 85.5 %), axial ≥ 98.4 % (96.2 %), gyroscope ≤ 81.5° (77.6°), COG stroke
-/// range 2.55–4.74 m (mean 3.65 m, study 3.43 m). Asserted: the mean radial maximum within ±15 % of 99.9 mm, a
-/// mean radial reduction ≥ 80 % (≥ 75 % on every seed), the axial target on every seed, the gyroscopes below
-/// 85°, the mean COG range within ±25 % of 3.43 m. ≈ 25 s in release.
+/// −ω × h, no end stops within reach, no x-loop yaw decoupling, an 80° guard, no COG-shift rate limit;
+/// docs/controller-design.md §7.6–7.7) against table 5.2's HMC column,
+/// seeds 1–5, 600 s, the study's window. Table 5.2 is one realisation; the tolerances are the issue's for the
+/// baseline (±15 % on the radial maximum) and the study's targets. Measured: max radial 118.0 / 97.7 / 119.0 /
+/// 88.6 / 96.9 mm (mean 104.0 mm, study 99.9 mm, +4 %), reduction 82.2–87.5 % (mean 84.7 %, study 85.5 %), axial
+/// ≥ 98.0 % (96.2 %), gyroscope ≤ 80.0° (77.6°), COG stroke range 2.50–4.75 m (mean 3.65 m, study 3.43 m), peak
+/// COG force 12.2–17.8 kN (mean 15.5 kN, study 13 kN, +19 %). Asserted: the mean radial maximum within ±15 % of
+/// 99.9 mm, a mean radial reduction ≥ 80 % (≥ 75 % on every seed), the axial target on every seed, the gyroscopes
+/// below 85°, the mean COG range within ±25 % of 3.43 m, the mean peak COG force within ±40 % of 13 kN (the hard
+/// guard and the 0.15 m/s rate limit gave 83 kN). ≈ 25 s in release.
 #[test]
 fn hmc_on_the_thesis_model_reproduces_table_5_2() {
     let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/hmc-thesis-model.toml");
-    let (mut radial, mut reduction, mut cog_range) = (0.0, 0.0, 0.0);
+    let (mut radial, mut reduction, mut cog_range, mut cog_force) = (0.0, 0.0, 0.0, 0.0);
     for seed in 1..=5 {
         let mut s = Scenario::load(Some(std::path::Path::new(file)), &[]).expect("scenarios/hmc-thesis-model.toml");
         assert!(!s.plant.gyroscope.body_rotation_moment, "the study's gyroscope moment");
@@ -179,7 +198,7 @@ fn hmc_on_the_thesis_model_reproduces_table_5_2() {
         let axial = 1.0 - hmc.max_axial / base.max_axial;
         let range = hmc.cog_stroke.1 - hmc.cog_stroke.0;
         println!(
-            "seed {seed}: radial {:.1} → {:.1} mm ({:.1} %), axial {:.1} → {:.1} mm ({:.1} %), gyro {:.1}°, COG range {:.2} m",
+            "seed {seed}: radial {:.1} → {:.1} mm ({:.1} %), axial {:.1} → {:.1} mm ({:.1} %), gyro {:.1}°, COG range {:.2} m, COG force {:.1} kN, gyro torque {:.2} kN m",
             base.max_radial * 1e3,
             hmc.max_radial * 1e3,
             r * 100.0,
@@ -187,29 +206,36 @@ fn hmc_on_the_thesis_model_reproduces_table_5_2() {
             hmc.max_axial * 1e3,
             axial * 100.0,
             hmc.max_gyro.to_degrees(),
-            range
+            range,
+            hmc.max_cog_force / 1e3,
+            hmc.max_gyro_torque / 1e3
         );
+        cog_force += hmc.max_cog_force / 5.0;
         assert!(r >= 0.75, "seed {seed}: radial reduction {:.1} %", r * 100.0);
         assert!(axial >= 0.96, "seed {seed}: axial reduction {:.1} %", axial * 100.0);
         assert!(hmc.max_gyro < 85f64.to_radians(), "seed {seed}: gyro {:.1}°", hmc.max_gyro.to_degrees());
         (radial, reduction, cog_range) = (radial + hmc.max_radial / 5.0, reduction + r / 5.0, cog_range + range / 5.0);
     }
     println!(
-        "mean: max radial {:.1} mm (table 5.2: 99.9), reduction {:.1} % (85.5), COG range {cog_range:.2} m (3.43)",
+        "mean: max radial {:.1} mm (table 5.2: 99.9), reduction {:.1} % (85.5), COG range {cog_range:.2} m (3.43), \
+         COG force {:.1} kN (13)",
         radial * 1e3,
-        reduction * 100.0
+        reduction * 100.0,
+        cog_force / 1e3
     );
     assert!((radial / 0.0999 - 1.0).abs() <= 0.15, "mean max radial {:.1} mm against 99.9 mm", radial * 1e3);
     assert!(reduction >= 0.80, "mean radial reduction {:.1} %", reduction * 100.0);
     assert!((cog_range / 3.43 - 1.0).abs() <= 0.25, "mean COG stroke range {cog_range:.2} m against 3.43 m");
+    assert!((cog_force / 13e3 - 1.0).abs() <= 0.40, "mean peak COG force {:.1} kN against 13 kN", cog_force / 1e3);
 }
 
 /// The default HMC on 60 winds of the reference case (seeds 1–60, 600 s, the last 200 s): every run stays
 /// bounded. Before session 13 the default (20° guard, no yaw decoupling) diverged in 12–16 of these 60 winds
 /// (max radial 1.5–4.7 m, x cylinder at its end stops with 1–2 MN), although seeds 1–5 were all fine; the
 /// loops were linearly unstable for θ_gy ≳ 5° (docs/controller-design.md §7.4). Measured with the default on
-/// the 5 m turbulence grid (docs/plant.md, decision 8): max radial ≤ 383 mm, mean 227 mm; peak x force ≤ 72 kN
-/// (10 m grid: ≤ 450 mm, mean 268 mm, ≤ 421 kN). Asserted: max radial below 0.6 m on every seed (the
+/// the 5 m turbulence grid (docs/plant.md, decision 8) and the guard braked over 2 s (§7.7): max radial ≤ 385 mm,
+/// mean 220 mm (the hard guard: ≤ 383 mm, mean 227 mm, peak x force ≤ 72 kN; 10 m grid: ≤ 450 mm, mean 268 mm,
+/// ≤ 421 kN). Asserted: max radial below 0.6 m on every seed (the
 /// diverging runs exceed 1 m) and the mean below 0.3 m. ≈ 75 s in release on two threads (HMC runs only).
 #[test]
 fn hmc_stays_bounded_on_sixty_winds() {

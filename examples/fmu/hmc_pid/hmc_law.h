@@ -29,6 +29,7 @@ enum {
     VR_X_YAW_CORNER = 30,
     VR_COG_SHIFT_INPUT = 31, /* Integer: 0 gyro angle, 1 root height */
     VR_HOOK_FRAME = 32,      /* Boolean */
+    VR_GUARD_BRAKING = 33,   /* gyroscope guard braking time T_b [s] (0: hard guard) */
     VR_IN0 = 40,             /* inputs 40..51 */
     VR_OUT0 = 60,            /* outputs 60..63 */
 };
@@ -49,6 +50,7 @@ static const double DEFAULT_PID[N_LOOPS][N_PID] = {
 };
 static const double DEFAULT_LEVER_ARM = 28.62;
 static const double DEFAULT_GUARD = 0.2617993877991494; /* 15° */
+static const double DEFAULT_GUARD_BRAKING = 2.0;         /* T_b [s] */
 static const double DEFAULT_YAW_CORNER = 0.3;          /* x loop yaw decoupling f_c [Hz] */
 
 typedef struct {
@@ -66,7 +68,7 @@ typedef struct {
 /* The controller's state and variables (no FMI types: hmc_pid.c and fmi3/hmc_pid.c wrap it). */
 typedef struct {
     double par[N_LOOPS][N_PID];
-    double lever_arm, guard, yaw_corner;
+    double lever_arm, guard, guard_braking, yaw_corner;
     int cog_input, hook_frame;
     double in[N_IN], out[N_OUT];
     Pid pid[N_LOOPS];
@@ -139,6 +141,7 @@ static void set_defaults(Hmc *c) {
     memcpy(c->par, DEFAULT_PID, sizeof c->par);
     c->lever_arm = DEFAULT_LEVER_ARM;
     c->guard = DEFAULT_GUARD;
+    c->guard_braking = DEFAULT_GUARD_BRAKING;
     c->yaw_corner = DEFAULT_YAW_CORNER;
     c->cog_input = 0;
     c->hook_frame = 1;
@@ -181,8 +184,13 @@ static void hmc_step(Hmc *c, double dt) {
     double inf = INFINITY;
     c->out[OUT_XY_X] = pid_update(&c->pid[0], exy[0], dt, -inf, inf);
     c->out[OUT_XY_Y] = pid_update(&c->pid[1], exy[1], dt, -inf, inf);
+    /* The angle guard (control/src/angle_guard.rs): braking over T_b, or the hard guard. */
     double lo = -inf, hi = inf;
-    if (m[IN_GYRO_ANGLE] >= c->guard) hi = 0.0;
+    if (c->guard_braking > 0.0) {
+        double to_neg = c->guard + m[IN_GYRO_ANGLE], to_pos = c->guard - m[IN_GYRO_ANGLE];
+        lo = -(to_neg > 0.0 ? to_neg : 0.0) / c->guard_braking;
+        hi = (to_pos > 0.0 ? to_pos : 0.0) / c->guard_braking;
+    } else if (m[IN_GYRO_ANGLE] >= c->guard) hi = 0.0;
     else if (m[IN_GYRO_ANGLE] <= -c->guard) lo = 0.0;
     c->out[OUT_GYRO_RATE] = pid_update(&c->pid[2], ephi, dt, lo, hi);
     c->out[OUT_COG_SHIFT] = pid_update(&c->pid[3], e2, dt, -inf, inf);
@@ -193,6 +201,7 @@ static double *real_ref(Hmc *c, unsigned vr) {
     if (vr < N_LOOPS * N_PID) return &c->par[vr / N_PID][vr % N_PID];
     if (vr == VR_ROOT_LEVER_ARM) return &c->lever_arm;
     if (vr == VR_GYRO_ANGLE_GUARD) return &c->guard;
+    if (vr == VR_GUARD_BRAKING) return &c->guard_braking;
     if (vr == VR_X_YAW_CORNER) return &c->yaw_corner;
     if (vr >= VR_IN0 && vr < VR_IN0 + N_IN) return &c->in[vr - VR_IN0];
     if (vr >= VR_OUT0 && vr < VR_OUT0 + N_OUT) return &c->out[vr - VR_OUT0];

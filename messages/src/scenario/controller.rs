@@ -211,6 +211,15 @@ pub struct ControllerParams {
     /// With the decoupling at 0.3 Hz, 15° keeps all 60 bounded (docs/controller-design.md §7.4). The study's
     /// 80° (5° below the 85° acceptance limit) is right for body_rotation_moment = false.
     pub gyro_angle_guard: f64,
+    /// Braking time T_b of the gyroscope guard \[s\] (issue #13, session 18; 0 = the hard guard of sessions
+    /// 1–17): the precession-rate reference is bounded by the distance to the guard it heads for,
+    /// −(θ_g + θ)/T_b ≤ θ̇_ref ≤ (θ_g − θ)/T_b, so the pair slows exponentially with time constant T_b as it
+    /// nears either guard instead of stopping within the speed loop's 0.1 s. A hard stop is a step of the
+    /// pair's moment n·H_s·θ̇·cos θ on the lower block (0.4–1.7 MN m at 0.07–0.14 rad/s) that rings the COG
+    /// counterweight's cylinder (≈ 2 Hz) and the XY cylinders: 80 kN peak COG force over seeds 1–60 at
+    /// 15 m/s with the hard guard, 48 kN at T_b = 2 s, with a max radial error of 227 and 220 mm
+    /// (docs/controller-design.md §7.7). 2 s costs no precision at 9–18 m/s (`hmc study S1`).
+    pub gyro_guard_braking_time: f64,
     /// Corner frequency f_c of the x^h loop's yaw decoupling \[Hz\] (issue #13; 0 = off, the study's loop).
     /// The x^h PID acts on e_h,x + ℓ·HP(sin γ), HP(s) = s/(s + 2π f_c), ℓ = `root_lever_arm`, γ the measured
     /// blade yaw: the yaw-driven root motion (ℓ sin γ along x) reaches the x loop only below f_c. Why: with
@@ -345,6 +354,7 @@ impl Default for ControllerParams {
             },
             root_lever_arm: 28.62,
             gyro_angle_guard: 15.0_f64.to_radians(),
+            gyro_guard_braking_time: 2.0,
             x_yaw_decoupling_corner: 0.3,
             error_in_hook_frame: true,
             cog_shift_input: CogShiftInput::GyroAngle,
@@ -373,6 +383,7 @@ impl ControllerParams {
         check_range("controller.x_yaw_decoupling_corner", self.x_yaw_decoupling_corner, 0.0, 10.0)?;
         // Above π/2 the guard never engages (the study's unsaturated gyroscope of table 4.6 precesses freely).
         check_range("controller.gyro_angle_guard", self.gyro_angle_guard, 0.0, 1e3)?;
+        check_range("controller.gyro_guard_braking_time", self.gyro_guard_braking_time, 0.0, 1e3)?;
         self.feedforward.validate()?;
         self.scheduling.validate()?;
         self.hub_tracking.validate()?;

@@ -493,6 +493,12 @@ pub struct GyroParams {
     /// by default. `false` reproduces the study's idealised gyroscope run of section 4.4.4 / table 4.6
     /// ("neglecting the saturation dynamics", eq. 4.72: n·H_s·θ̇ at any angle; then no −ω × h either).
     pub saturation: bool,
+    /// The gimbal feels the gyroscopic reaction of the carrying body's roll rate, −H_s·ω_x·cos θ per wheel,
+    /// which the gearbox must hold (the counterpart of eq. 4.65's moment: without it the pair's moment on the
+    /// body does work n·H_s·θ̇·cos θ·ω_x that no motor supplies). On by default; `false` is eq. 4.64 as
+    /// printed, whose gearbox torque is only (I_gy + J_gb)·θ̈ and the damper's: table 5.2's 1.41 kN m "max.
+    /// effort gyroscopes" against 38 kN m with it (docs/plant.md, "Actuator effort").
+    pub gimbal_reaction: bool,
 }
 
 impl Default for GyroParams {
@@ -510,6 +516,7 @@ impl Default for GyroParams {
             saturation_angle: 85f64.to_radians(),
             body_rotation_moment: true,
             saturation: true,
+            gimbal_reaction: true,
         }
     }
 }

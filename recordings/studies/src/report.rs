@@ -239,13 +239,16 @@ pub fn display(unit: &str) -> (f64, &'static str) {
 
 /// The headline columns of `summary.md` after the accuracy KPIs (the first [`ACCURACY_KPIS`] of
 /// `KpiRow::NAMES`: radial, axial, root speed, blade angle).
-const HEADLINE_KPIS: [&str; 10] = [
+const HEADLINE_KPIS: [&str; 13] = [
     "mean_power_total",
     "stroke_xy_x",
     "stroke_xy_y",
     "stroke_cog",
     "max_gyro_angle",
     "max_force_xy",
+    "max_force_cog",
+    "max_torque_gyro",
+    "max_torque_drive",
     "min_tugger_tension",
     "max_uqc_moment_z",
     "mean_wind_roll_moment",

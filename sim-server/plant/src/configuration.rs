@@ -255,6 +255,7 @@ impl PlantModel {
             saturation_angle: gy.saturation_angle,
             body_rotation_moment: gy.body_rotation_moment && gy.saturation,
             saturation: gy.saturation,
+            gimbal_reaction: gy.gimbal_reaction,
             cached_step: (h, (-h / gy.speed_loop_time_constant).exp()),
         });
         let drive = |d: &hmc_messages::scenario::plant::DriveParams| MotorGearbox {

@@ -147,6 +147,51 @@ fn gyroscope_moment_follows_eq_4_65_and_falls_to_zero_at_90_degrees() {
 }
 
 #[test]
+fn the_gimbal_holds_the_carrying_body_s_roll_reaction_unless_eq_4_64_is_read_as_printed() {
+    // Constant precession rate ω = 0.02 rad/s on the yoke (AM4), no wind: the pair's moment rolls the load,
+    // and each gimbal feels the gyroscopic reaction −H_s·ω_x·cos θ of that roll rate, which the gearbox holds.
+    // With the precession steady ((I_gy + J_gb)·θ̈ ≈ 0), the pair's gearbox torque is n·H_s·ω_x·cos θ.
+    // Tolerance: 5 % of the largest reaction, 8.4 kN m (the gimbal's inertia and damper and the 31 rad/s
+    // gearbox mode; measured 266 N m, 3.2 %). With `gimbal_reaction = false` (eq. 4.64 as printed) only those
+    // load the gearbox: below 5 % of the reaction it would carry (measured 243 N m, 2.8 %). This is what separates table 5.2's 1.41 kN m
+    // "max. effort gyroscopes" from the reaction-carrying gearbox (docs/plant.md, "Actuator effort").
+    let run = |reaction: bool| {
+        let mut sc = scenario(Configuration::Gyroscopes, 30.0);
+        sc.plant.gyroscope.gimbal_reaction = reaction;
+        let model = PlantModel::new(&sc).unwrap();
+        let g = &model.scenario.plant.gyroscope;
+        let nh = g.count as f64 * g.spin_inertia * g.spin_speed;
+        let (mut worst, mut peak_reaction, mut peak_torque) = (0.0f64, 0.0f64, 0.0f64);
+        runner::run(
+            &model,
+            |_| Default::default(),
+            |_| Some(hmc_messages::Command { gyro_rate: 0.02, ..command() }),
+            |s| {
+                if s.sim_time > 2.0 {
+                    let gy = &s.actuators.gyroscope;
+                    // The yoke's roll rate about its own x (G and yoke axes differ by < 1e-3 rad here).
+                    let want = nh * s.bodies.blade.angular_velocity[0] * gy.angle.cos();
+                    worst = worst.max((gy.motor_torque - want).abs());
+                    peak_reaction = peak_reaction.max(want.abs());
+                    peak_torque = peak_torque.max(gy.motor_torque.abs());
+                }
+            },
+        )
+        .unwrap();
+        (worst, peak_reaction, peak_torque)
+    };
+    let (worst, reaction, _) = run(true);
+    let (_, reaction_off, torque_off) = run(false);
+    eprintln!(
+        "with the reaction: largest deviation {worst:.0} N m of a {reaction:.0} N m reaction; without: torque \
+         {torque_off:.0} N m (roll reaction it would carry {reaction_off:.0} N m)"
+    );
+    assert!(reaction > 5e3, "the test needs a roll rate: {reaction}");
+    assert!(worst < 0.05 * reaction, "{worst} vs {reaction}");
+    assert!(torque_off < 0.05 * reaction_off, "{torque_off} vs {reaction_off}");
+}
+
+#[test]
 fn the_counterweight_cylinders_force_is_newton_s_second_law_on_the_counterweight() {
     // AM1, no wind, force limits lifted, a sinusoidal x stroke (0.2 m at 0.1 Hz). Along the cylinder axis x of
     // the counterweight's own frame the only force on the XY counterweight is its CWH cylinder's (eq. 4.48:

@@ -5,7 +5,8 @@
 //! - Precession (eq. 4.64): (I_gy + J_gb)·θ̈ = k_gb(θ_m − θ) + c_gb(θ̇_m − θ̇) − H_s·ω_x·cos θ.
 //!   The last term is the gyroscopic reaction of the lower block's roll rate ω_x on the gimbal; the study
 //!   leaves it out, it is kept here because without it the pair would create energy (the moment on the
-//!   block does work n·H_s·θ̇·cos θ·ω_x that the motors must supply).
+//!   block does work n·H_s·θ̇·cos θ·ω_x that the motors must supply). Switch: `gimbal_reaction` (off is eq.
+//!   4.64 as printed).
 //! - Moment on the carrying body about its x axis (eq. 4.65): n·H_s·θ̇·cos θ — it vanishes at θ = 90° (the
 //!   real saturation, never switched off). The body is the lower-block frame in the HMC and the yoke in AM4
 //!   (section 2.4.4).
@@ -38,6 +39,8 @@ pub struct Gyroscope {
     /// The moment follows the precession angle (eq. 4.65, 4.71); `false` is the study's idealised run of
     /// section 4.4.4, "the exerted moment is independent of the precession angle" (eq. 4.72).
     pub saturation: bool,
+    /// The gimbal feels −H_s·ω_x·cos θ (see the module doc); `false` is eq. 4.64 as printed.
+    pub gimbal_reaction: bool,
     /// Cached (h, e^(−h/τ)).
     pub cached_step: (f64, f64),
 }
@@ -100,7 +103,7 @@ impl Gyroscope {
         s.motor_rate = s.reference + (s.motor_rate - s.reference) * a;
         s.motor_angle += h * s.motor_rate;
         s.torque = self.stiffness * (s.motor_angle - s.angle) + self.damping * (s.motor_rate - s.rate);
-        let reaction = -s.spin_momentum * omega_x * self.projection(s.angle);
+        let reaction = if self.gimbal_reaction { -s.spin_momentum * omega_x * self.projection(s.angle) } else { 0.0 };
         s.rate += h * (s.torque + reaction) / self.precession_inertia;
         s.angle += h * s.rate;
     }
