@@ -350,3 +350,43 @@ async fn realtime_wind_and_recorder_losses_never_stop_the_schedule() {
         started.elapsed(),
     );
 }
+
+/// Lockstep: the built-in nodes answer in their subscriber callbacks (issue #16), and what runs on the
+/// node's task still works — a `controller/control` reset query mid-run is carried out (the reply says so,
+/// the run goes on), and the nodes' statuses count what the callbacks received and published.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn lockstep_a_controller_reset_query_mid_run_is_answered_and_the_run_goes_on() {
+    let run = Run::start("ctl-reset", sets("lockstep", 600.0, &[]));
+    let (session, w) = run.under_control().await;
+    let key = format!("{}/{}", run.net.topics().prefix(), hmc_controller_node::CONTROL_KEY);
+    let replies = session
+        .get(&key)
+        .payload(hmc_messages::encode(&hmc_messages::ControlRequest::Reset))
+        .timeout(Duration::from_secs(10))
+        .await
+        .expect("query controller/control");
+    let reply = replies.recv_async().await.expect("a reply from controller-node");
+    let bytes = reply.result().expect("an ok reply").payload().to_bytes();
+    let reply: hmc_messages::ControlReply = serde_json::from_slice(&bytes).expect("a ControlReply");
+    assert!(reply.ok && reply.message.contains("controller reset"), "{reply:?}\n{}", run.logs());
+    assert!(advances(&w, 200, Duration::from_secs(30)), "the run goes on after the reset\n{}", run.logs());
+    // The statuses (1 Hz) count the callbacks' work: every state received was accepted and answered.
+    assert!(
+        poll(Duration::from_secs(5), || {
+            let (Some(c), Some(wn)) = (w.node("controller-node"), w.node("wind-node")) else { return false };
+            let state_in = |s: &hmc_messages::NodeStatus| {
+                s.inputs.iter().find(|i| i.topic == "plant/state").map(|i| (i.received, i.accepted))
+            };
+            let out = |s: &hmc_messages::NodeStatus, t: &str| s.published.get(t).copied().unwrap_or(0);
+            matches!(state_in(&c), Some((r, a)) if r > 100 && a == r)
+                && matches!(state_in(&wn), Some((r, a)) if r > 100 && a == r)
+                && out(&c, "controller/command") > 100
+                && out(&wn, "wind/loads") > 100
+                && out(&wn, "wind/hub") > 100
+        }),
+        "node statuses count the states and the answers: {:?} / {:?}",
+        w.node("controller-node"),
+        w.node("wind-node")
+    );
+    assert!(!run.server.log().contains("ERROR"), "{}", run.logs());
+}

@@ -378,6 +378,19 @@ where
     }
 }
 
+/// A subscriber that queues its samples (Zenoh's default FIFO channel).
+pub type QueuedSubscriber = zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>;
+
+/// The next sample of an optional queued subscriber; without one it never resolves, so a `tokio::select!`
+/// branch on it is simply off (a node that answers in the subscriber callback instead, or does not read
+/// that topic).
+pub async fn next_sample(sub: Option<&QueuedSubscriber>) -> zenoh::Result<zenoh::sample::Sample> {
+    match sub {
+        Some(s) => s.recv_async().await,
+        None => std::future::pending().await,
+    }
+}
+
 /// Decode a payload received on `topic`, counting it in `stats` (every valid payload counts as accepted).
 pub fn decode_counted<T>(stats: &InputStats, topic: &str, bytes: &[u8]) -> Option<T>
 where
@@ -409,10 +422,41 @@ pub struct NodeHandle {
     _token: zenoh::liveliness::LivelinessToken,
     /// Input counters reported in this node's status.
     pub stats: InputStats,
-    published: Arc<Mutex<BTreeMap<String, u64>>>,
-    faults: Arc<Mutex<BTreeMap<String, u64>>>,
+    counters: NodeCounters,
     state: Arc<Mutex<(String, Option<String>)>>,
     tasks: Vec<tokio::task::JoinHandle<()>>,
+}
+
+/// What a node counts for its status (inputs, publications, faults), shared: a clone counts into the same
+/// status. [`NodeHandle::counters`] hands one to code that runs outside the node's task, e.g. a Zenoh
+/// subscriber callback that answers on the receiving thread (issue #16).
+#[derive(Debug, Clone, Default)]
+pub struct NodeCounters {
+    /// Input counters (the node's [`NodeHandle::stats`]).
+    pub stats: InputStats,
+    published: Arc<Mutex<BTreeMap<String, u64>>>,
+    faults: Arc<Mutex<BTreeMap<String, u64>>>,
+}
+
+impl NodeCounters {
+    /// Count one message published on `topic` (relative key) for the status.
+    pub fn count_published(&self, topic: &str) {
+        if let Ok(mut p) = self.published.lock() {
+            *p.entry(topic.to_string()).or_insert(0) += 1;
+        }
+    }
+
+    /// Count one fault named `name` for the status (`NodeStatus.faults`); returns the count so far.
+    pub fn count_fault(&self, name: &str) -> u64 {
+        match self.faults.lock() {
+            Ok(mut f) => {
+                let n = f.entry(name.to_string()).or_insert(0);
+                *n += 1;
+                *n
+            }
+            Err(_) => 0,
+        }
+    }
 }
 
 impl NodeHandle {
@@ -424,7 +468,6 @@ impl NodeHandle {
             .await
             .map_err(|e| anyhow!("cannot declare liveliness token for {name}: {e}"))?;
         let stats = InputStats::new();
-        let published = Arc::new(Mutex::new(BTreeMap::new()));
         let state = Arc::new(Mutex::new(("running".to_string(), None)));
         let mut tasks = Vec::new();
         {
@@ -455,9 +498,8 @@ impl NodeHandle {
             topics: topics.clone(),
             session: session.clone(),
             _token: token,
+            counters: NodeCounters { stats: stats.clone(), ..Default::default() },
             stats,
-            published,
-            faults: Arc::new(Mutex::new(BTreeMap::new())),
             state,
             tasks,
         };
@@ -486,8 +528,8 @@ impl NodeHandle {
     fn status_source(&self) -> impl Fn(u64) -> hmc_messages::NodeStatus + Send + 'static {
         let name = self.name.clone();
         let stats = self.stats.clone();
-        let published = self.published.clone();
-        let faults = self.faults.clone();
+        let published = self.counters.published.clone();
+        let faults = self.counters.faults.clone();
         let state = self.state.clone();
         move |seq| {
             let (st, err) = state.lock().map(|s| s.clone()).unwrap_or_default();
@@ -506,21 +548,17 @@ impl NodeHandle {
 
     /// Count one message published on `topic` (relative key) for the status.
     pub fn count_published(&self, topic: &str) {
-        if let Ok(mut p) = self.published.lock() {
-            *p.entry(topic.to_string()).or_insert(0) += 1;
-        }
+        self.counters.count_published(topic);
     }
 
     /// Count one fault named `name` for the status (`NodeStatus.faults`); returns the count so far.
     pub fn count_fault(&self, name: &str) -> u64 {
-        match self.faults.lock() {
-            Ok(mut f) => {
-                let n = f.entry(name.to_string()).or_insert(0);
-                *n += 1;
-                *n
-            }
-            Err(_) => 0,
-        }
+        self.counters.count_fault(name)
+    }
+
+    /// The node's counters, to count from another thread (a subscriber callback) into the same status.
+    pub fn counters(&self) -> NodeCounters {
+        self.counters.clone()
     }
 
     /// Set the free-form state and error reported in the status.

@@ -20,6 +20,7 @@ use anyhow::{anyhow, Result};
 use hmc_bus::{decode_counted, CommonArgs, Mode, NodeHandle};
 use hmc_control::{from_scenario, ControlError};
 use hmc_messages::{ControlReply, ControlRequest, Pacing, PlantState, SCHEMA_VERSION};
+use zenoh::Wait;
 
 /// Node name: liveliness `alive/<NODE_NAME>`, status `node/<NODE_NAME>/status`.
 pub const NODE_NAME: &str = "controller-node";
@@ -57,7 +58,6 @@ pub async fn run(args: ControllerNodeArgs) -> Result<()> {
     let session = hmc_bus::open_session(&args.common.zenoh, Mode::Client).await?;
     let node = NodeHandle::declare(&session, &topics, NODE_NAME).await?;
     let state_key = topics.plant_state();
-    let sub = session.declare_subscriber(&state_key).await.map_err(hmc_bus::zerr("subscribe plant/state"))?;
     // Feed-forward controllers (hmc_control::FeedForwardController) read the wind loads. The others do not
     // subscribe: one message less routed to this process and one wake-up less per exchange (issue #16).
     let loads_sub = if controller.uses_wind_loads() {
@@ -70,6 +70,34 @@ pub async fn run(args: ControllerNodeArgs) -> Result<()> {
         .congestion_control(hmc_bus::data_congestion(scenario.run.pacing))
         .await
         .map_err(hmc_bus::zerr("declare controller/command"))?;
+    let publisher = std::sync::Arc::new(publisher);
+    // Lockstep with a library controller that reads only the state: each state is answered inside the Zenoh
+    // subscriber callback, on the thread that received it, so the command leaves without waking this task
+    // (one thread wake-up less per exchange, issue #16). An FMU (stepped on its own thread, with a time
+    // bound), a controller that waits for the wind loads, and real time answer on this task.
+    let (sub, answering) = match controller {
+        NodeController::Lib(c, _) if scenario.run.pacing == Pacing::Lockstep && !c.uses_wind_loads() => {
+            let answerer = std::sync::Arc::new(std::sync::Mutex::new(CallbackAnswerer {
+                controller: c,
+                publisher: publisher.clone(),
+                counters: node.counters(),
+                seq: 0,
+            }));
+            controller = NodeController::OnCallback(answerer.clone());
+            let sub = session
+                .declare_subscriber(&state_key)
+                .callback(move |sample| {
+                    answerer.lock().unwrap_or_else(|p| p.into_inner()).answer(&sample.payload().to_bytes())
+                })
+                .await
+                .map_err(hmc_bus::zerr("subscribe plant/state"))?;
+            (None, Some(sub))
+        }
+        other => {
+            controller = other;
+            (Some(session.declare_subscriber(&state_key).await.map_err(hmc_bus::zerr("subscribe plant/state"))?), None)
+        }
+    };
     let control_key = format!("{}/{CONTROL_KEY}", topics.prefix());
     let queryable =
         session.declare_queryable(&control_key).await.map_err(hmc_bus::zerr("declare controller/control"))?;
@@ -131,7 +159,7 @@ pub async fn run(args: ControllerNodeArgs) -> Result<()> {
                 }
                 break;
             }
-            s = sub.recv_async() => {
+            s = hmc_bus::next_sample(sub.as_ref()) => {
                 let Ok(sample) = s else {
                     result = Err(anyhow!("plant/state subscriber closed"));
                     break;
@@ -146,12 +174,7 @@ pub async fn run(args: ControllerNodeArgs) -> Result<()> {
                     break;
                 }
             }
-            l = async {
-                match &loads_sub {
-                    Some(sub) => sub.recv_async().await,
-                    None => std::future::pending().await,
-                }
-            } => {
+            l = hmc_bus::next_sample(loads_sub.as_ref()) => {
                 let Ok(sample) = l else { continue };
                 let bytes = sample.payload().to_bytes();
                 if let Some(loads) = decode_counted::<hmc_messages::WindLoads>(&node.stats, "wind/loads", &bytes) {
@@ -184,6 +207,10 @@ pub async fn run(args: ControllerNodeArgs) -> Result<()> {
             }
         }
     }
+    drop(answering);
+    if let NodeController::OnCallback(a) = &controller {
+        seq = a.lock().unwrap_or_else(|p| p.into_inner()).seq;
+    }
     node.set_state(if result.is_ok() { "finished" } else { "failed" }, result.as_ref().err().map(|e| e.to_string()));
     node.close().await;
     let _ = session.close().await;
@@ -202,13 +229,39 @@ enum NodeController {
     /// A library controller and the `wind/loads` received since its last update (passed with the next state).
     Lib(Box<dyn hmc_control::Controller>, Option<hmc_messages::WindLoads>),
     Fmu(fmu::FmuWorker),
+    /// A library controller answering in the subscriber callback (lockstep).
+    OnCallback(std::sync::Arc<std::sync::Mutex<CallbackAnswerer>>),
+}
+
+/// A library controller and the command publisher, answering each `plant/state` payload on the thread
+/// that received it.
+struct CallbackAnswerer {
+    controller: Box<dyn hmc_control::Controller>,
+    publisher: std::sync::Arc<zenoh::pubsub::Publisher<'static>>,
+    counters: hmc_bus::NodeCounters,
+    /// Commands published (the next command's `seq`).
+    seq: u64,
+}
+
+impl CallbackAnswerer {
+    fn answer(&mut self, bytes: &[u8]) {
+        let Some(state) = decode_counted::<PlantState>(&self.counters.stats, "plant/state", bytes) else { return };
+        let Some(mut cmd) = self.controller.update(&state, None) else { return };
+        cmd.seq = self.seq;
+        self.seq += 1;
+        match self.publisher.put(hmc_messages::encode(&cmd)).wait() {
+            Ok(()) => self.counters.count_published("controller/command"),
+            Err(e) => tracing::warn!("publish controller/command for step {}: {e}", state.step),
+        }
+    }
 }
 
 impl NodeController {
-    fn id(&self) -> &str {
+    fn id(&self) -> String {
         match self {
-            NodeController::Lib(c, _) => c.id(),
-            NodeController::Fmu(f) => f.id(),
+            NodeController::Lib(c, _) => c.id().to_string(),
+            NodeController::Fmu(f) => f.id().to_string(),
+            NodeController::OnCallback(a) => a.lock().unwrap_or_else(|p| p.into_inner()).controller.id().to_string(),
         }
     }
 
@@ -230,6 +283,10 @@ impl NodeController {
                 Ok(())
             }
             NodeController::Fmu(f) => f.reset().await,
+            NodeController::OnCallback(a) => {
+                a.lock().unwrap_or_else(|p| p.into_inner()).controller.reset();
+                Ok(())
+            }
         }
     }
 }
@@ -246,6 +303,8 @@ async fn answer(
 ) -> Result<()> {
     let command = match controller {
         NodeController::Lib(c, fresh) => c.update(state, fresh.take().as_ref()),
+        // Answered in the subscriber callback; the task never receives a state.
+        NodeController::OnCallback(_) => None,
         NodeController::Fmu(f) => match f.update(state).await {
             Ok(a) => {
                 if timing.real_time && a.elapsed.as_secs_f64() > timing.interval {

@@ -23,6 +23,7 @@ use anyhow::{anyhow, Context, Result};
 use hmc_bus::{decode_counted, CommonArgs, Mode, NodeHandle};
 use hmc_messages::{HubWind, Pacing, PlantState, Validate, SCHEMA_VERSION};
 use hmc_wind::{Aero, WindField};
+use zenoh::Wait;
 
 /// Node name: liveliness `alive/<NODE_NAME>`, status `node/<NODE_NAME>/status`.
 pub const NODE_NAME: &str = "wind-node";
@@ -197,36 +198,95 @@ impl WindNode {
     }
 }
 
+/// The wind node's publishers, counting what they publish in the node's status.
+struct WindPublishers {
+    loads: zenoh::pubsub::Publisher<'static>,
+    hub_wind: zenoh::pubsub::Publisher<'static>,
+    hub_motion: Option<zenoh::pubsub::Publisher<'static>>,
+    counters: hmc_bus::NodeCounters,
+}
+
+impl WindPublishers {
+    /// Publish the answer to plant state `step`: the hub of the next state first (sim-server needs it before
+    /// it steps on these loads), then `wind/loads` and `wind/hub`.
+    fn publish(&self, step: u64, answer: &WindAnswer) {
+        if let (Some(m), Some(p)) = (&answer.hub_motion, self.hub_motion.as_ref()) {
+            match p.put(hmc_messages::encode(m)).wait() {
+                Ok(()) => self.counters.count_published("hub/motion"),
+                Err(e) => tracing::warn!("publish hub/motion for step {}: {e}", step + 1),
+            }
+        }
+        match self.loads.put(hmc_messages::encode(&answer.loads)).wait() {
+            Ok(()) => self.counters.count_published("wind/loads"),
+            Err(e) => tracing::warn!("publish wind/loads for step {step}: {e}"),
+        }
+        match self.hub_wind.put(hmc_messages::encode(&answer.hub_wind)).wait() {
+            Ok(()) => self.counters.count_published("wind/hub"),
+            Err(e) => tracing::warn!("publish wind/hub for step {step}: {e}"),
+        }
+    }
+
+    /// Decode one `plant/state` payload and publish the answer to it; an error stops the node.
+    fn answer(&self, wind: &mut WindNode, bytes: &[u8]) -> Result<()> {
+        let Some(state) = decode_counted::<PlantState>(&self.counters.stats, "plant/state", bytes) else {
+            return Ok(());
+        };
+        if let Some(a) = wind.answer(&state)? {
+            self.publish(state.step, &a);
+        }
+        Ok(())
+    }
+}
+
 /// Run the wind node until the run ends or the process is signalled.
+///
+/// Lockstep: each state is answered inside the Zenoh subscriber callback, on the thread that received it,
+/// so the answer leaves without waking this task (one thread wake-up less per exchange, issue #16). Real
+/// time: the callback queues the states and this task answers only the newest (the skipped ones count as
+/// `stale`), so a node that falls behind catches up instead of answering old steps.
 pub async fn run(args: WindNodeArgs) -> Result<()> {
     let scenario = args.common.scenario()?;
     let topics = args.common.topics(&scenario);
-    let mut wind = WindNode::from_scenario(&scenario)?;
+    let wind = WindNode::from_scenario(&scenario)?;
     let real_time = scenario.run.pacing == Pacing::RealTime;
     let session = hmc_bus::open_session(&args.common.zenoh, Mode::Client).await?;
     let node = NodeHandle::declare(&session, &topics, NODE_NAME).await?;
-    let sub = session.declare_subscriber(topics.plant_state()).await.map_err(hmc_bus::zerr("subscribe plant/state"))?;
     let cc = hmc_bus::data_congestion(scenario.run.pacing);
-    let loads_pub = session
-        .declare_publisher(topics.wind_loads())
-        .congestion_control(cc)
-        .await
-        .map_err(hmc_bus::zerr("declare wind/loads"))?;
-    let hub_pub = session
-        .declare_publisher(topics.hub_wind())
-        .congestion_control(cc)
-        .await
-        .map_err(hmc_bus::zerr("declare wind/hub"))?;
-    let hub_motion_pub = if wind.moves_hub() {
-        Some(
-            session
-                .declare_publisher(topics.hub_motion())
-                .congestion_control(cc)
-                .await
-                .map_err(hmc_bus::zerr("declare hub/motion"))?,
-        )
+    let declare = |key: String| {
+        session.declare_publisher(key.clone()).congestion_control(cc).wait().map_err(|e| anyhow!("declare {key}: {e}"))
+    };
+    let pubs = WindPublishers {
+        loads: declare(topics.wind_loads())?,
+        hub_wind: declare(topics.hub_wind())?,
+        hub_motion: if wind.moves_hub() { Some(declare(topics.hub_motion())?) } else { None },
+        counters: node.counters(),
+    };
+    let wind = std::sync::Arc::new(std::sync::Mutex::new(wind));
+    // A failure on the callback's thread (the hub source) reaches the loop here, once.
+    let (fail_tx, mut fail_rx) = tokio::sync::mpsc::unbounded_channel::<anyhow::Error>();
+    let pubs = std::sync::Arc::new(pubs);
+    let (queued, answering) = if real_time {
+        let sub =
+            session.declare_subscriber(topics.plant_state()).await.map_err(hmc_bus::zerr("subscribe plant/state"))?;
+        (Some(sub), None)
     } else {
-        None
+        let (wind, pubs) = (wind.clone(), pubs.clone());
+        let failed = std::sync::atomic::AtomicBool::new(false);
+        let sub = session
+            .declare_subscriber(topics.plant_state())
+            .callback(move |sample| {
+                if failed.load(std::sync::atomic::Ordering::Relaxed) {
+                    return;
+                }
+                let mut wind = wind.lock().unwrap_or_else(|p| p.into_inner());
+                if let Err(e) = pubs.answer(&mut wind, &sample.payload().to_bytes()) {
+                    failed.store(true, std::sync::atomic::Ordering::Relaxed);
+                    let _ = fail_tx.send(e);
+                }
+            })
+            .await
+            .map_err(hmc_bus::zerr("subscribe plant/state"))?;
+        (None, Some(sub))
     };
     // Real time: this process's threads under SCHED_FIFO, busy-poll if asked (run.realtime_priority, run.busy_poll).
     let _realtime = hmc_bus::realtime::prepare(&scenario.run, NODE_NAME);
@@ -242,50 +302,34 @@ pub async fn run(args: WindNodeArgs) -> Result<()> {
                 }
                 break;
             }
-            s = sub.recv_async() => {
-                let Ok(mut sample) = s else {
+            Some(e) = fail_rx.recv() => {
+                result = Err(e);
+                break;
+            }
+            s = hmc_bus::next_sample(queued.as_ref()) => {
+                let (Ok(mut sample), Some(sub)) = (s, queued.as_ref()) else {
                     result = Err(anyhow!("plant/state subscriber closed"));
                     break;
                 };
-                if real_time {
-                    // Answer only the newest state; the skipped ones are stale.
-                    while let Ok(Some(newer)) = sub.try_recv() {
-                        node.stats.received("plant/state");
-                        node.stats.stale("plant/state");
-                        sample = newer;
-                    }
+                // Answer only the newest state; the skipped ones are stale.
+                while let Ok(Some(newer)) = sub.try_recv() {
+                    node.stats.received("plant/state");
+                    node.stats.stale("plant/state");
+                    sample = newer;
                 }
-                let bytes = sample.payload().to_bytes();
-                let Some(state) = decode_counted::<PlantState>(&node.stats, "plant/state", &bytes) else { continue };
-                let answer = match wind.answer(&state) {
-                    Ok(Some(a)) => a,
-                    Ok(None) => continue,
-                    Err(e) => {
-                        result = Err(e);
-                        break;
-                    }
-                };
-                // The hub of the next state first (sim-server needs it before it steps on these loads).
-                if let (Some(m), Some(p)) = (&answer.hub_motion, hub_motion_pub.as_ref()) {
-                    match p.put(hmc_messages::encode(m)).await {
-                        Ok(()) => node.count_published("hub/motion"),
-                        Err(e) => tracing::warn!("publish hub/motion for step {}: {e}", state.step + 1),
-                    }
-                }
-                match loads_pub.put(hmc_messages::encode(&answer.loads)).await {
-                    Ok(()) => node.count_published("wind/loads"),
-                    Err(e) => tracing::warn!("publish wind/loads for step {}: {e}", state.step),
-                }
-                match hub_pub.put(hmc_messages::encode(&answer.hub_wind)).await {
-                    Ok(()) => node.count_published("wind/hub"),
-                    Err(e) => tracing::warn!("publish wind/hub for step {}: {e}", state.step),
+                let mut wind = wind.lock().unwrap_or_else(|p| p.into_inner());
+                if let Err(e) = pubs.answer(&mut wind, &sample.payload().to_bytes()) {
+                    result = Err(e);
+                    break;
                 }
             }
         }
     }
+    drop(answering);
     node.set_state(if result.is_ok() { "finished" } else { "failed" }, result.as_ref().err().map(|e| e.to_string()));
     node.close().await;
     let _ = session.close().await;
+    let wind = wind.lock().unwrap_or_else(|p| p.into_inner());
     tracing::info!(answered = wind.answered(), unusable = wind.unusable(), "wind-node stopped");
     result
 }
