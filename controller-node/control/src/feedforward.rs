@@ -159,11 +159,10 @@ impl Controller for FeedForwardController {
             let (dr, ds) = (self.gyro_rate_limit * self.h, self.cog_rate_limit * self.h);
             cmd.cog_shift =
                 (cmd.cog_shift + s_ff).clamp(-self.cog_limit, self.cog_limit).clamp(prev_shift - ds, prev_shift + ds);
-            let mut rate = (cmd.gyro_rate + rate_ff)
+            let rate = (cmd.gyro_rate + rate_ff)
                 .clamp(-self.gyro_limit, self.gyro_limit)
                 .clamp(prev_rate - dr, prev_rate + dr);
-            rate = self.guard.clamp(m.gyro_angle, rate);
-            cmd.gyro_rate = rate;
+            cmd.gyro_rate = self.guard.clamp(m.gyro_angle, rate);
             self.terms = (rate_ff, s_ff);
         }
         self.steps.answered(state.step, &cmd);
