@@ -252,13 +252,13 @@ pub async fn run(args: WindNodeArgs) -> Result<()> {
     let session = hmc_bus::open_session(&args.common.zenoh, Mode::Client).await?;
     let node = NodeHandle::declare(&session, &topics, NODE_NAME).await?;
     let cc = hmc_bus::data_congestion(scenario.run.pacing);
-    let declare = |key: String| {
-        session.declare_publisher(key.clone()).congestion_control(cc).wait().map_err(|e| anyhow!("declare {key}: {e}"))
+    let declare = |key: String, what: &'static str| {
+        session.declare_publisher(key).congestion_control(cc).wait().map_err(hmc_bus::zerr(what))
     };
     let pubs = WindPublishers {
-        loads: declare(topics.wind_loads())?,
-        hub_wind: declare(topics.hub_wind())?,
-        hub_motion: if wind.moves_hub() { Some(declare(topics.hub_motion())?) } else { None },
+        loads: declare(topics.wind_loads(), "declare wind/loads")?,
+        hub_wind: declare(topics.hub_wind(), "declare wind/hub")?,
+        hub_motion: if wind.moves_hub() { Some(declare(topics.hub_motion(), "declare hub/motion")?) } else { None },
         counters: node.counters(),
     };
     let wind = std::sync::Arc::new(std::sync::Mutex::new(wind));
