@@ -683,3 +683,51 @@ fn the_assemblys_pitch_mode_is_damped_by_the_tugger_lines_alone() {
     let (_, _, undamped) = pitch_mode(0.0);
     assert!(undamped < 1e-3, "without tugger damping ζ = {undamped}");
 }
+
+#[test]
+fn the_cog_shift_cylinders_force_is_newton_s_second_law_on_its_counterweight() {
+    // AM5.B (the COG-shifting counterweight moved along y^h), force limit lifted, a sinusoidal stroke (0.5 m at
+    // 0.1 Hz) and a steady roll moment of 1.5 MN m that tilts the lower block, so that gravity has a part along
+    // the rail. Along y of the counterweight's own frame the only forces on it are its cylinder's and gravity's
+    // (the joint's other directions are k_uqc, orthogonal to y), so M_cw a·ŷ = F_cog + M_cw g·ŷ at every
+    // exchange (a by central differences of the reported velocity, Δt = 10 ms). This is what table 4.6's
+    // "max. actuator effort" of COG shifting measures here: the counterweight's inertia as the load sways plus
+    // gravity on the tilted rail (docs/plant.md, "Actuator effort"). Tolerance: 1 % of the peak force (the
+    // finite difference; measured: 50 N of 24.6 kN, of which gravity along the rail up to 8.9 kN).
+    let mut sc = scenario(Configuration::CogShiftCounterweight, 40.0);
+    sc.plant.cog_shift.force_limit = 1e9;
+    let m_cw = sc.plant.masses.cog_shift_counterweight.cog_counterweight_mass;
+    let model = PlantModel::new(&sc).unwrap();
+    let (amp, w) = (0.5, 2.0 * std::f64::consts::PI * 0.1);
+    let mut states = Vec::new();
+    runner::run(
+        &model,
+        |_| force([0.0; 3], [1.5e6, 0.0, 0.0]),
+        |s| Some(hmc_messages::Command { cog_shift: amp * (w * s.sim_time).sin(), ..command() }),
+        |s| states.push((s.sim_time, s.bodies.cog_counterweight.clone(), s.actuators.cog_shift.force)),
+    )
+    .unwrap();
+    let g = nalgebra::Vector3::new(0.0, 0.0, -sc.plant.gravity);
+    let (mut worst, mut peak, mut peak_gravity) = (0.0f64, 0.0f64, 0.0f64);
+    for k in 1..states.len() - 1 {
+        let (t, body, force) = &states[k];
+        if *t < 10.0 {
+            continue;
+        }
+        let dt = states[k + 1].0 - states[k - 1].0;
+        let a = (nalgebra::Vector3::from(states[k + 1].1.velocity) - nalgebra::Vector3::from(states[k - 1].1.velocity))
+            / dt;
+        let y = attitude(body) * nalgebra::Vector3::y();
+        let newton = m_cw * (a - g).dot(&y);
+        worst = worst.max((newton - force).abs());
+        peak = peak.max(force.abs());
+        peak_gravity = peak_gravity.max((m_cw * g.dot(&y)).abs());
+    }
+    println!(
+        "peak COG-cylinder force {peak:.0} N (gravity along the rail up to {peak_gravity:.0} N), largest \
+         |M a·y − M g·y − F| {worst:.0} N"
+    );
+    assert!(peak > 5e3, "the cylinder carries the counterweight's inertia: peak {peak} N");
+    assert!(peak_gravity > 100.0, "the roll moment tilts the rail: gravity along it {peak_gravity} N");
+    assert!(worst < 0.01 * peak, "Newton's second law along y: residual {worst} N of {peak} N");
+}
