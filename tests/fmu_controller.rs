@@ -119,6 +119,7 @@ fn parameters_of(s: &Scenario) -> String {
     t.push_str(&format!("gyro_angle_guard = {:?}\n", c.gyro_angle_guard));
     t.push_str(&format!("gyro_guard_braking_time = {:?}\n", c.gyro_guard_braking_time));
     t.push_str(&format!("x_yaw_decoupling_corner = {:?}\n", c.x_yaw_decoupling_corner));
+    t.push_str(&format!("cog_shift_reference_corner = {:?}\n", c.cog_shift_reference_corner));
     t.push_str(&format!("error_in_hook_frame = {}\n", c.error_in_hook_frame));
     let cog = match c.cog_shift_input {
         hmc_messages::scenario::controller::CogShiftInput::GyroAngle => 0,

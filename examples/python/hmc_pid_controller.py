@@ -20,7 +20,8 @@ Loops (MODEL.md section 6; gains default to the scenario defaults of messages/sr
              (x^h: + lever_arm * HP(sin yaw), the yaw decoupling above f_c = 0.3 Hz)
   gyroscopes theta_dot = PID(e_phi), e_phi = -(p_hub - p_root)_z / lever_arm [rad -> rad/s]
              bounded by the angle guard: -(guard + theta)/T_b <= theta_dot <= (guard - theta)/T_b, T_b = 2 s
-  COG shift  s_ref     = PI(-theta_gy)                                       [rad -> m]
+  COG shift  s_ref     = LP2(PI(-theta_gy))                                  [rad -> m]
+             LP2 = 1/(tau s + 1)^2, tau = 1/(2 pi f_s), f_s = 0.3 Hz: the reference's rate never steps
 """
 
 import argparse
@@ -118,6 +119,32 @@ class YawDecoupling:
         return self.lever_arm * (u - low)
 
 
+class CriticallyDamped:
+    """The COG-shift reference's smoothing, as hmc_control's filters::CriticallyDamped: two first-order
+    low-passes of tau = 1/(2 pi f_c), each by backward Euler at the step's interval, starting at rest on the
+    first input (0 = off: the input passes)."""
+
+    def __init__(self, corner_hz):
+        self.tau = 1.0 / (2.0 * math.pi * corner_hz) if corner_hz > 0.0 else 0.0
+        self.state = None
+
+    def reset(self):
+        self.state = None
+
+    def update(self, u, dt):
+        if self.tau <= 0.0:
+            return u
+        if self.state is None:
+            a, b = u, u
+        else:
+            a, b = self.state
+            k = dt / (self.tau + dt)
+            a = a + k * (u - a)
+            b = b + k * (a - b)
+        self.state = (a, b)
+        return b
+
+
 class HmcController:
     """The study's HMC controller, same behaviour as hmc_control::HmcController."""
 
@@ -135,6 +162,7 @@ class HmcController:
         self.gyro = Pid(args.gyro_kp, args.gyro_ti, args.gyro_td, args.n, args.gyro_limit, args.gyro_rate_limit, h)
         self.cog = Pid(args.cog_kp, args.cog_ti, 0.0, args.n, args.cog_limit, args.cog_rate_limit, h)
         self.yaw = YawDecoupling(args.x_yaw_decoupling_corner, args.root_lever_arm)
+        self.cog_smoothing = CriticallyDamped(args.cog_shift_reference_corner)
         self.last_step = None
         self.last_command = None
         self.seq = 0
@@ -143,6 +171,7 @@ class HmcController:
         for p in self.xy + [self.gyro, self.cog]:
             p.reset()
         self.yaw.reset()
+        self.cog_smoothing.reset()
         self.last_step = None
         self.last_command = None
 
@@ -179,7 +208,7 @@ class HmcController:
         elif m["gyro_angle"] <= -self.guard:
             lo = 0.0
         rate = self.gyro.update(ephi, dt, lo, hi)
-        shift = self.cog.update(e2, dt)
+        shift = self.cog_smoothing.update(self.cog.update(e2, dt), dt)
         cmd = {
             "schema_version": SCHEMA_VERSION,
             "seq": self.seq,
@@ -234,6 +263,8 @@ def parse_args(argv=None):
     p.add_argument("--gyro-guard-braking-time", type=float, default=2.0,
                    help="guard braking time T_b [s]: |rate| towards a guard at most its distance / T_b (0: hard guard)")
     p.add_argument("--x-yaw-decoupling-corner", type=float, default=0.3, help="x loop yaw decoupling f_c [Hz] (0: off)")
+    p.add_argument("--cog-shift-reference-corner", type=float, default=0.3,
+                   help="COG-shift reference smoothing 1/(tau s + 1)^2, corner [Hz] (0: off)")
     p.add_argument(
         "--controller-json",
         metavar="FILE",
@@ -265,6 +296,8 @@ def apply_controller_section(args, c):
         args.gyro_guard_braking_time = float(c["gyro_guard_braking_time"])
     if "x_yaw_decoupling_corner" in c:
         args.x_yaw_decoupling_corner = float(c["x_yaw_decoupling_corner"])
+    if "cog_shift_reference_corner" in c:
+        args.cog_shift_reference_corner = float(c["cog_shift_reference_corner"])
 
 
 def run_stdio(ctrl):

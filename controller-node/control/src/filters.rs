@@ -35,6 +35,49 @@ impl Tustin {
     }
 }
 
+/// A critically damped second-order low-pass 1/(τs + 1)², τ = 1/(2π f_c): two first-order sections, each
+/// discretised by backward Euler at the interval of its step, y_k = y_{k−1} + Δt/(τ + Δt)·(u_k − y_{k−1}).
+/// Its impulse response is non-negative, so the output is a weighted mean of past inputs and never leaves
+/// their range (a reference within the stroke limits stays within them), and a step in the input's rate
+/// leaves the output's rate continuous (the COG-shift reference, `controller.cog_shift_reference_corner`).
+/// It starts at rest on its first input. Corner 0: off (the input passes unchanged).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct CriticallyDamped {
+    tau: f64,
+    /// The two sections' outputs; `None` before the first input.
+    state: Option<(f64, f64)>,
+}
+
+impl CriticallyDamped {
+    /// The filter of corner `corner_hz` \[Hz\] (0: off).
+    pub(crate) fn new(corner_hz: f64) -> Self {
+        let tau = if corner_hz > 0.0 { 1.0 / (2.0 * std::f64::consts::PI * corner_hz) } else { 0.0 };
+        Self { tau, state: None }
+    }
+
+    /// The next output for input `u`, `dt` \[s\] after the last.
+    pub(crate) fn update(&mut self, u: f64, dt: f64) -> f64 {
+        if self.tau <= 0.0 {
+            return u;
+        }
+        let (a, b) = match self.state {
+            Some((a, b)) => {
+                let k = dt / (self.tau + dt);
+                let a = a + k * (u - a);
+                (a, b + k * (a - b))
+            }
+            None => (u, u),
+        };
+        self.state = Some((a, b));
+        b
+    }
+
+    /// Forget the past: the next input starts the filter at rest again.
+    pub(crate) fn reset(&mut self) {
+        self.state = None;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -61,5 +104,41 @@ mod tests {
         assert!(lead.update(3.0) > 2.0 + 1.0, "a step through the lead overshoots (high-frequency gain > 1)");
         lead.reset();
         assert!((lead.update(-3.0) + 3.0).abs() < 1e-12, "a reset starts it at rest again");
+    }
+
+    #[test]
+    fn the_critically_damped_low_pass_has_the_analytic_step_response_and_stays_within_its_inputs() {
+        // f_c = 0.3 Hz (τ = 0.531 s) at h = 0.01 s, at rest on 0, then a unit step: the continuous response is
+        // 1 − (1 + t/τ)·e^{−t/τ}. Backward Euler lags it by about one sample per section; measured: 2.9e-3
+        // at most over 5 s, tolerance 4e-3. The output's rate starts near 0 (0.034 1/s in the first sample),
+        // not at the step's.
+        let (h, fc) = (0.01, 0.3);
+        let tau = 1.0 / (2.0 * std::f64::consts::PI * fc);
+        let mut f = CriticallyDamped::new(fc);
+        assert_eq!(f.update(0.0, h), 0.0);
+        let (mut worst, mut prev, mut first_rate) = (0.0f64, 0.0, None);
+        for k in 1..=500 {
+            let t = k as f64 * h;
+            let y = f.update(1.0, h);
+            let exact = 1.0 - (1.0 + t / tau) * (-t / tau).exp();
+            worst = worst.max((y - exact).abs());
+            first_rate.get_or_insert((y - prev) / h);
+            prev = y;
+        }
+        assert!(worst < 4e-3, "largest deviation from the analytic step response: {worst}");
+        assert!(first_rate.unwrap() < 0.05, "the rate does not step: {first_rate:?} 1/s after the step");
+        // A ramp to a limit (0.2 m/s to 4 m), held, and back down at 0.4 m/s, with one step three intervals
+        // long: the output never leaves [0, 4], so it never overshoots the hold.
+        let mut f = CriticallyDamped::new(fc);
+        for k in 0..3000 {
+            let t = k as f64 * h;
+            let u = if t < 20.0 { (0.2 * t).min(4.0) } else { (4.0 - 0.4 * (t - 20.0)).max(0.0) };
+            let y = f.update(u, if k == 1000 { 3.0 * h } else { h });
+            assert!((0.0..=4.0).contains(&y), "{y} at t = {t}");
+        }
+        // Corner 0: off.
+        let mut off = CriticallyDamped::new(0.0);
+        assert_eq!(off.update(1.5, h), 1.5);
+        assert_eq!(off.update(-2.0, h), -2.0);
     }
 }

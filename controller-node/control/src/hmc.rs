@@ -13,6 +13,8 @@
 //!   positive moment about x, i.e. it fights a steady negative wind moment; a counterweight at s < 0 along y^h
 //!   adds the positive gravity moment −s·M_cw2·g about x^h and lets the gyroscope PID bring θ back to 0.
 //! - COG shift alone (`controller.cog_shift_input = "root_height"`, AM5/AM5.B): e = e₁z/ℓ; +shift raises the root.
+//! - COG-shift reference smoothing: s_ref passes 1/(τs + 1)² (`cog_shift_reference_corner`, 0.3 Hz; 0 = the
+//!   study's PI output as is), so its rate never steps ([`crate::filters::CriticallyDamped`]).
 //! - Angle guard: the rate reference stays within [`AngleGuard::bounds`] (`gyro_angle_guard`, braking over
 //!   `gyro_guard_braking_time`; the PID's anti-windup sees it as a limit).
 
@@ -20,6 +22,7 @@ use hmc_messages::scenario::controller::{CogShiftInput, ControllerParams};
 use hmc_messages::scenario::Scenario;
 use hmc_messages::{Command, PlantState, WindLoads, SCHEMA_VERSION};
 
+use crate::filters::CriticallyDamped;
 use crate::step_guard::{Exchange, StepGuard};
 use crate::{AngleGuard, ControlError, Controller, Pid};
 
@@ -108,6 +111,8 @@ pub(crate) struct HmcLoops {
     gyro: Pid,
     cog: Pid,
     yaw: YawDecoupling,
+    /// The COG-shift reference's smoothing (`controller.cog_shift_reference_corner`).
+    cog_smoothing: CriticallyDamped,
     hub: crate::HubTracking,
 }
 
@@ -171,6 +176,7 @@ impl HmcLoops {
             gyro: Pid::new(&p.gyroscope, exchange_interval).map_err(ctx("gyroscope"))?,
             cog: Pid::new(&p.cog_shift, exchange_interval).map_err(ctx("cog_shift"))?,
             yaw: YawDecoupling::new(p.x_yaw_decoupling_corner, p.root_lever_arm),
+            cog_smoothing: CriticallyDamped::new(p.cog_shift_reference_corner),
             hub: crate::HubTracking::new(&p.hub_tracking),
         })
     }
@@ -182,6 +188,7 @@ impl HmcLoops {
         self.gyro.reset();
         self.cog.reset();
         self.yaw.reset();
+        self.cog_smoothing.reset();
     }
 
     /// G → H by the measured yaw γ (the study's passive R₃ of eq. 5.5), when `error_in_hook_frame`.
@@ -241,7 +248,9 @@ impl HmcLoops {
         let (lo_u, hi_u) = (lo.max(-gl) * cos, hi.min(gl) * cos);
         let u = self.gyro.update_bounded(ephi, dt, lo_u - u_ff, hi_u - u_ff) + u_ff;
         let gyro_rate = (u / cos).clamp(-gl, gl);
-        let cog_shift = self.cog.update_bounded(e2, dt, -inf, inf);
+        // The PI's reference through the critically damped low-pass: its rate never steps, so the 100 t
+        // counterweight does not ring on its cylinder when the PI leaves a limit (controller-design §7.8).
+        let cog_shift = self.cog_smoothing.update(self.cog.update_bounded(e2, dt, -inf, inf), dt);
         LoopOutput { xy_table: [dx, dy], gyro_rate, cog_shift }
     }
 }

@@ -112,17 +112,18 @@ fn hmc_settles_in_steady_wind_without_a_limit_cycle() {
 /// Issue 13's acceptance, in-process, on the corrected plant (body_rotation_moment on): 600 s of the reference
 /// case (U = 15 m/s, TI = 0.18), lockstep, seeds 1–5, the study's window (the last 200 s, table 5.2).
 /// The issue's target is ≥ 85 % radial and ≥ 96 % axial reduction; the robust tuning (x-loop yaw decoupling
-/// at 0.3 Hz, 15° guard braked over 2 s: docs/controller-design.md §7.4, §7.7) does not reach the radial part.
-/// Measured on the 5 m turbulence grid (docs/plant.md, decision 8; controller-design §7.5) radial 61.5 / 68.9 /
-/// 73.2 / 72.0 / 69.3 % (mean 69.0 %), axial 97.7 / 98.4 / 98.8 / 97.1 / 98.0 %, gyro ≤ 15.1°, x force ≤ 24 kN,
-/// peak COG force 55 / 10 / 16 / 51 / 69 kN (mean 40 kN; 79 kN with the hard guard of sessions 1–17, §7.7). What this test
+/// at 0.3 Hz, 15° guard braked over 2 s, the COG-shift reference smoothed at 0.3 Hz: docs/controller-design.md
+/// §7.4, §7.7, §7.8) does not reach the radial part. Measured on the 5 m turbulence grid (docs/plant.md, decision
+/// 8; controller-design §7.5) radial 61.3 / 68.2 / 73.3 / 71.8 / 69.3 % (mean 68.8 %), axial 97.4 / 98.3 / 98.6 /
+/// 97.3 / 97.9 %, gyro ≤ 15.1°, x force ≤ 25 kN, peak COG force 12 / 9 / 13 / 12 / 13 kN (mean 12.0 kN, table
+/// 5.2: 13 kN; 40 kN without the smoothing, 79 kN with the hard guard of sessions 1–17, §7.7–7.8). What this test
 /// asserts: the issue's axial target on every seed; a radial reduction ≥ 60 % on every seed and ≥ 66 % on the
 /// mean (≈ 2 points under the measurements; on the 10 m grid of sessions 1–13 they were ≥ 65 % and ≥ 68 %,
 /// against a baseline 17 % larger while the HMC's residual was only 10 % larger: the denominator changed, not
 /// the controller. The test fails if the x loop goes unstable again, which drives the radial error above the
 /// baseline, or if the tuning loses a tenth of its rejection); the gyroscopes below the guard + 5°; the x
 /// cylinder's peak force below 2× its 100 kN limit (the unstable loop reaches 1.1–2 MN, the end stops);
-/// the mean peak COG-cylinder force below 50 kN (the hard guard's 79 kN fails it); commands within the
+/// the mean peak COG-cylinder force within 1.5× table 5.2's 13 kN (without the smoothing, 40 kN, it fails); commands within the
 /// actuator limits. ≈ 25 s in release. `hmc_stays_bounded_on_sixty_winds` checks the same tuning on 60 winds.
 #[test]
 fn hmc_meets_the_reference_acceptance_on_five_seeds() {
@@ -171,7 +172,11 @@ fn hmc_meets_the_reference_acceptance_on_five_seeds() {
         cog_force_sum / 5e3
     );
     assert!(mean >= 0.66, "mean radial reduction {:.1} %", mean * 100.0);
-    assert!(cog_force_sum / 5.0 < 50e3, "mean peak COG force {:.1} kN (the hard guard's)", cog_force_sum / 5e3);
+    assert!(
+        cog_force_sum / 5.0 < 1.5 * 13e3,
+        "mean peak COG force {:.1} kN against table 5.2's 13 kN (the reference's smoothing, §7.8)",
+        cog_force_sum / 5e3
+    );
 }
 
 /// The HMC on the thesis's own model (scenarios/hmc-thesis-model.toml: eq. 4.65 without the precessed pair's

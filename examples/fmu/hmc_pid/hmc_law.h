@@ -30,6 +30,7 @@ enum {
     VR_COG_SHIFT_INPUT = 31, /* Integer: 0 gyro angle, 1 root height */
     VR_HOOK_FRAME = 32,      /* Boolean */
     VR_GUARD_BRAKING = 33,   /* gyroscope guard braking time T_b [s] (0: hard guard) */
+    VR_COG_REF_CORNER = 34,  /* COG-shift reference smoothing 1/(tau s + 1)^2, corner [Hz] (0: off) */
     VR_IN0 = 40,             /* inputs 40..51 */
     VR_OUT0 = 60,            /* outputs 60..63 */
 };
@@ -52,6 +53,7 @@ static const double DEFAULT_LEVER_ARM = 28.62;
 static const double DEFAULT_GUARD = 0.2617993877991494; /* 15° */
 static const double DEFAULT_GUARD_BRAKING = 2.0;         /* T_b [s] */
 static const double DEFAULT_YAW_CORNER = 0.3;          /* x loop yaw decoupling f_c [Hz] */
+static const double DEFAULT_COG_REF_CORNER = 0.3;      /* COG-shift reference smoothing f_s [Hz] */
 
 typedef struct {
     double kp, ti, td, n, limit, rate_limit, tracking_param;
@@ -65,14 +67,20 @@ typedef struct {
     int has_low;
 } Yaw;
 
+typedef struct { /* filters::CriticallyDamped */
+    double tau, a, b;
+    int started;
+} Smooth;
+
 /* The controller's state and variables (no FMI types: hmc_pid.c and fmi3/hmc_pid.c wrap it). */
 typedef struct {
     double par[N_LOOPS][N_PID];
-    double lever_arm, guard, guard_braking, yaw_corner;
+    double lever_arm, guard, guard_braking, yaw_corner, cog_ref_corner;
     int cog_input, hook_frame;
     double in[N_IN], out[N_OUT];
     Pid pid[N_LOOPS];
     Yaw yaw;
+    Smooth cog_smooth;
     int running; /* a doStep has configured the loops (first step done) */
     double time;
 } Hmc;
@@ -137,12 +145,27 @@ static double yaw_update(Yaw *y, double yaw, double dt) { /* YawDecoupling::upda
     return y->lever_arm * (u - low);
 }
 
+static double smooth_update(Smooth *f, double u, double dt) { /* CriticallyDamped::update */
+    if (f->tau <= 0.0) return u;
+    if (!f->started) {
+        f->a = u;
+        f->b = u;
+        f->started = 1;
+    } else {
+        double k = dt / (f->tau + dt);
+        f->a = f->a + k * (u - f->a);
+        f->b = f->b + k * (f->a - f->b);
+    }
+    return f->b;
+}
+
 static void set_defaults(Hmc *c) {
     memcpy(c->par, DEFAULT_PID, sizeof c->par);
     c->lever_arm = DEFAULT_LEVER_ARM;
     c->guard = DEFAULT_GUARD;
     c->guard_braking = DEFAULT_GUARD_BRAKING;
     c->yaw_corner = DEFAULT_YAW_CORNER;
+    c->cog_ref_corner = DEFAULT_COG_REF_CORNER;
     c->cog_input = 0;
     c->hook_frame = 1;
     memset(c->in, 0, sizeof c->in);
@@ -160,6 +183,10 @@ static void hmc_step(Hmc *c, double dt) {
         c->yaw.lever_arm = c->lever_arm;
         c->yaw.has_low = 0;
         c->yaw.low = 0.0;
+        c->cog_smooth.tau = c->cog_ref_corner > 0.0 ? 1.0 / (2.0 * M_PI * c->cog_ref_corner) : 0.0;
+        c->cog_smooth.started = 0;
+        c->cog_smooth.a = 0.0;
+        c->cog_smooth.b = 0.0;
     }
     double e[3] = {m[IN_TARGET_X] - m[IN_ROOT_X], m[IN_TARGET_Y] - m[IN_ROOT_Y], m[IN_TARGET_Z] - m[IN_ROOT_Z]};
     double exy[2];
@@ -193,7 +220,7 @@ static void hmc_step(Hmc *c, double dt) {
     } else if (m[IN_GYRO_ANGLE] >= c->guard) hi = 0.0;
     else if (m[IN_GYRO_ANGLE] <= -c->guard) lo = 0.0;
     c->out[OUT_GYRO_RATE] = pid_update(&c->pid[2], ephi, dt, lo, hi);
-    c->out[OUT_COG_SHIFT] = pid_update(&c->pid[3], e2, dt, -inf, inf);
+    c->out[OUT_COG_SHIFT] = smooth_update(&c->cog_smooth, pid_update(&c->pid[3], e2, dt, -inf, inf), dt);
 }
 
 /* The Float64/Real variable of value reference vr (parameters, inputs, outputs), or NULL. */
@@ -203,6 +230,7 @@ static double *real_ref(Hmc *c, unsigned vr) {
     if (vr == VR_GYRO_ANGLE_GUARD) return &c->guard;
     if (vr == VR_GUARD_BRAKING) return &c->guard_braking;
     if (vr == VR_X_YAW_CORNER) return &c->yaw_corner;
+    if (vr == VR_COG_REF_CORNER) return &c->cog_ref_corner;
     if (vr >= VR_IN0 && vr < VR_IN0 + N_IN) return &c->in[vr - VR_IN0];
     if (vr >= VR_OUT0 && vr < VR_OUT0 + N_OUT) return &c->out[vr - VR_OUT0];
     return NULL;
@@ -219,6 +247,7 @@ static const char *hmc_initialise(Hmc *c) {
             return "hmc_pid: a PID parameter is out of range (ti, td, limits >= 0, derivative_filter >= 1)";
     }
     if (!(c->lever_arm > 0.0)) return "hmc_pid: root_lever_arm must be > 0";
+    if (!(c->cog_ref_corner >= 0.0)) return "hmc_pid: cog_shift_reference_corner must be >= 0";
     c->running = 0;
     return NULL;
 }

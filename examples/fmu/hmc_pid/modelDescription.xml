@@ -50,6 +50,7 @@
     <ScalarVariable name="cog_shift_input" valueReference="31" causality="parameter" variability="fixed" initial="exact" description="0: COG loop on the gyroscope angle (HMC); 1: on the root height"><Integer start="0"/></ScalarVariable>
     <ScalarVariable name="error_in_hook_frame" valueReference="32" causality="parameter" variability="fixed" initial="exact" description="rotate the horizontal error into the hook frame by the blade yaw"><Boolean start="true"/></ScalarVariable>
     <ScalarVariable name="gyro_guard_braking_time" valueReference="33" causality="parameter" variability="fixed" initial="exact" description="gyroscope guard braking time T_b: |rate| towards a guard at most its distance / T_b (0: hard guard)"><Real start="2.0" unit="s"/></ScalarVariable>
+    <ScalarVariable name="cog_shift_reference_corner" valueReference="34" causality="parameter" variability="fixed" initial="exact" description="COG-shift reference smoothing 1/(tau s + 1)^2, corner [Hz] (0: off)"><Real start="0.3"/></ScalarVariable>
     <ScalarVariable name="root_position_x" valueReference="40" causality="input" variability="continuous" description="measured root position x (G)"><Real start="0.0" unit="m"/></ScalarVariable>
     <ScalarVariable name="root_position_y" valueReference="41" causality="input" variability="continuous" description="measured root position y (G)"><Real start="0.0" unit="m"/></ScalarVariable>
     <ScalarVariable name="root_position_z" valueReference="42" causality="input" variability="continuous" description="measured root position z (G)"><Real start="0.0" unit="m"/></ScalarVariable>
@@ -69,10 +70,10 @@
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="47"/>
       <Unknown index="48"/>
       <Unknown index="49"/>
       <Unknown index="50"/>
+      <Unknown index="51"/>
     </Outputs>
   </ModelStructure>
 </fmiModelDescription>

@@ -230,6 +230,15 @@ pub struct ControllerParams {
     /// no longer follows above f_c (radial reduction 70.6 % on seeds 1–5 against 76.3 % without it, which
     /// diverged in 12–16 of 60 winds); docs/controller-design.md §7.4. 0 = off.
     pub x_yaw_decoupling_corner: f64,
+    /// Corner frequency f_s of the COG-shift reference's smoothing \[Hz\] (issue #13, session 20; 0 = off, the
+    /// study's PI): the COG-shift PI's output passes a critically damped second-order low-pass 1/(τs + 1)²,
+    /// τ = 1/(2π f_s), before it becomes the counterweight reference, so the reference's rate never steps. A
+    /// step Δv in that rate (the PI leaving its 4 m output limit at K_p·θ̇ ≈ 0.07 m/s, the rate limit letting
+    /// go) rings the 100 t counterweight on its cylinder, a 1.95 Hz oscillator (table E.1's k_h, c_h), with
+    /// ≈ Δv·√(k_h M_cw2) = 1.23e6 N s/m × Δv: 40 ± 26 kN peak COG force over seeds 1–5 without it, 12 ± 2 kN
+    /// at 0.3 Hz (table 5.2: 13 kN), the max radial error unchanged (212 → 213 mm; seeds 1–60: 220 ± 52 mm
+    /// either way); docs/controller-design.md §7.8. 0.3 Hz is 6.5× below that mode (attenuated 42×).
+    pub cog_shift_reference_corner: f64,
     /// Rotate the horizontal root error from G into the hook frame H by the measured blade yaw before the
     /// XY-table PIDs (the cylinders act along x^h, y^h). True by default.
     pub error_in_hook_frame: bool,
@@ -356,6 +365,7 @@ impl Default for ControllerParams {
             gyro_angle_guard: 15.0_f64.to_radians(),
             gyro_guard_braking_time: 2.0,
             x_yaw_decoupling_corner: 0.3,
+            cog_shift_reference_corner: 0.3,
             error_in_hook_frame: true,
             cog_shift_input: CogShiftInput::GyroAngle,
             feedforward: FeedForwardParams::default(),
@@ -381,6 +391,7 @@ impl ControllerParams {
         self.wind_vanes.validate("controller.wind_vanes")?;
         check_range("controller.root_lever_arm", self.root_lever_arm, 0.1, 200.0)?;
         check_range("controller.x_yaw_decoupling_corner", self.x_yaw_decoupling_corner, 0.0, 10.0)?;
+        check_range("controller.cog_shift_reference_corner", self.cog_shift_reference_corner, 0.0, 10.0)?;
         // Above π/2 the guard never engages (the study's unsaturated gyroscope of table 4.6 precesses freely).
         check_range("controller.gyro_angle_guard", self.gyro_angle_guard, 0.0, 1e3)?;
         check_range("controller.gyro_guard_braking_time", self.gyro_guard_braking_time, 0.0, 1e3)?;
