@@ -35,46 +35,72 @@ impl Tustin {
     }
 }
 
-/// A critically damped second-order low-pass 1/(τs + 1)², τ = 1/(2π f_c): two first-order sections, each
-/// discretised by backward Euler at the interval of its step, y_k = y_{k−1} + Δt/(τ + Δt)·(u_k − y_{k−1}).
-/// Its impulse response is non-negative, so the output is a weighted mean of past inputs and never leaves
-/// their range (a reference within the stroke limits stays within them), and a step in the input's rate
-/// leaves the output's rate continuous (the COG-shift reference, `controller.cog_shift_reference_corner`).
+/// A first-order low-pass 1/(τs + 1), τ = 1/(2π f_c), by backward Euler at the interval of each step:
+/// y_k = y_{k−1} + Δt/(τ + Δt)·(u_k − y_{k−1}). It starts at rest on its first input. Corner 0: off (the input
+/// passes unchanged). The x loop's yaw decoupling and [`CriticallyDamped`] are built on it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct LowPass {
+    tau: f64,
+    /// The last output; `None` before the first input.
+    y: Option<f64>,
+}
+
+impl LowPass {
+    /// The section of corner `corner_hz` \[Hz\] (0: off).
+    pub(crate) fn new(corner_hz: f64) -> Self {
+        let tau = if corner_hz > 0.0 { 1.0 / (2.0 * std::f64::consts::PI * corner_hz) } else { 0.0 };
+        Self { tau, y: None }
+    }
+
+    /// True for corner 0 (the input passes unchanged).
+    pub(crate) fn is_off(&self) -> bool {
+        self.tau <= 0.0
+    }
+
+    /// The next output for input `u`, `dt` \[s\] after the last.
+    pub(crate) fn update(&mut self, u: f64, dt: f64) -> f64 {
+        if self.is_off() {
+            return u;
+        }
+        let y = match self.y {
+            Some(y) => y + dt / (self.tau + dt) * (u - y),
+            None => u,
+        };
+        self.y = Some(y);
+        y
+    }
+
+    /// Forget the past: the next input starts the section at rest again.
+    pub(crate) fn reset(&mut self) {
+        self.y = None;
+    }
+}
+
+/// A critically damped second-order low-pass 1/(τs + 1)²: two [`LowPass`] sections of the same corner in
+/// series. Its impulse response is non-negative, so the output is a weighted mean of past inputs and never
+/// leaves their range (a reference within the stroke limits stays within them), and a step in the input's
+/// rate leaves the output's rate continuous (the COG-shift reference, `controller.cog_shift_reference_corner`).
 /// It starts at rest on its first input. Corner 0: off (the input passes unchanged).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct CriticallyDamped {
-    tau: f64,
-    /// The two sections' outputs; `None` before the first input.
-    state: Option<(f64, f64)>,
+    sections: [LowPass; 2],
 }
 
 impl CriticallyDamped {
     /// The filter of corner `corner_hz` \[Hz\] (0: off).
     pub(crate) fn new(corner_hz: f64) -> Self {
-        let tau = if corner_hz > 0.0 { 1.0 / (2.0 * std::f64::consts::PI * corner_hz) } else { 0.0 };
-        Self { tau, state: None }
+        Self { sections: [LowPass::new(corner_hz); 2] }
     }
 
     /// The next output for input `u`, `dt` \[s\] after the last.
     pub(crate) fn update(&mut self, u: f64, dt: f64) -> f64 {
-        if self.tau <= 0.0 {
-            return u;
-        }
-        let (a, b) = match self.state {
-            Some((a, b)) => {
-                let k = dt / (self.tau + dt);
-                let a = a + k * (u - a);
-                (a, b + k * (a - b))
-            }
-            None => (u, u),
-        };
-        self.state = Some((a, b));
-        b
+        let first = self.sections[0].update(u, dt);
+        self.sections[1].update(first, dt)
     }
 
     /// Forget the past: the next input starts the filter at rest again.
     pub(crate) fn reset(&mut self) {
-        self.state = None;
+        self.sections.iter_mut().for_each(LowPass::reset);
     }
 }
 

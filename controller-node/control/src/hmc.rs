@@ -22,7 +22,7 @@ use hmc_messages::scenario::controller::{CogShiftInput, ControllerParams};
 use hmc_messages::scenario::Scenario;
 use hmc_messages::{Command, PlantState, WindLoads, SCHEMA_VERSION};
 
-use crate::filters::CriticallyDamped;
+use crate::filters::{CriticallyDamped, LowPass};
 use crate::step_guard::{Exchange, StepGuard};
 use crate::{AngleGuard, ControlError, Controller, Pid};
 
@@ -257,37 +257,31 @@ impl HmcLoops {
 
 /// The x^h loop's yaw decoupling (`controller.x_yaw_decoupling_corner`, issue #13): ℓ·HP(sin γ) with
 /// HP(s) = s/(s + ω_c), added to e_h,x so that the x PID sees the yaw-driven root motion ℓ sin γ only below
-/// ω_c. The low-pass LP = 1 − HP is discretised by backward Euler, LP_k = LP_{k−1} + h/(τ + h)(u_k − LP_{k−1}),
-/// τ = 1/ω_c, and starts at the first input (no step). Corner 0: off (output 0).
+/// ω_c. The low-pass LP = 1 − HP is a [`LowPass`] (backward Euler, LP_k = LP_{k−1} + h/(τ + h)(u_k − LP_{k−1}),
+/// τ = 1/ω_c), which starts at the first input (no step). Corner 0: off (output 0).
 #[derive(Debug, Clone)]
 pub(crate) struct YawDecoupling {
-    tau: f64,
+    /// LP of sin γ.
+    low: LowPass,
     lever_arm: f64,
-    low: Option<f64>,
 }
 
 impl YawDecoupling {
     pub(crate) fn new(corner_hz: f64, lever_arm: f64) -> Self {
-        let tau = if corner_hz > 0.0 { 1.0 / (2.0 * std::f64::consts::PI * corner_hz) } else { 0.0 };
-        Self { tau, lever_arm, low: None }
+        Self { low: LowPass::new(corner_hz), lever_arm }
     }
 
     pub(crate) fn reset(&mut self) {
-        self.low = None;
+        self.low.reset();
     }
 
     /// The term to add to e_h,x [m] for the measured yaw γ [rad] after `dt` [s].
     pub(crate) fn update(&mut self, yaw: f64, dt: f64) -> f64 {
-        if self.tau <= 0.0 {
+        if self.low.is_off() {
             return 0.0;
         }
         let u = yaw.sin();
-        let low = match self.low {
-            Some(l) => l + dt / (self.tau + dt) * (u - l),
-            None => u,
-        };
-        self.low = Some(low);
-        self.lever_arm * (u - low)
+        self.lever_arm * (u - self.low.update(u, dt))
     }
 }
 
