@@ -206,6 +206,51 @@ fn vanes_follow_eq_4_59_to_4_63_and_oppose_the_blades_yaw_moment() {
 }
 
 #[test]
+fn the_vane_pair_in_oblique_inflow_follows_eq_4_59_to_4_61_and_damps_a_lateral_motion() {
+    // Eq. 4.59–4.61 for the pair at ±θ_v in an inflow at angle γ = atan2(v, u) (blade frame), V² = u² + v²,
+    // q = ½ρV²·W·H per vane: α = γ ∓ θ_v, drag 2 sin²α along the inflow (cos γ, sin γ), lift 2 sin α cos α
+    // along z^b × inflow (−sin γ, cos γ). Summed over the two vanes, with sin²(γ−θ) + sin²(γ+θ) = 1 − cos 2γ cos 2θ
+    // and sin 2(γ−θ) + sin 2(γ+θ) = 2 sin 2γ cos 2θ:
+    //   F_x = 4q·sin²θ_v·cos γ,  F_y = 4q·cos²θ_v·sin γ.
+    // So a lateral gust v (or the yoke moving at ẏ, v = −ẏ) loads the pair along y with F_y = 2ρ·U·W·H·cos²θ_v·v
+    // to first order: the force that drives the wind-vane case's axial sway and, with the opposite sign for the
+    // motion, the aerodynamic damping of that sway (docs/STUDY.md, "Single methods").
+    let s = Scenario::default();
+    let w = &s.wind;
+    assert_eq!(w.vane_count, 2, "the derivation is for the study's pair");
+    let aero = Aero::new(w).expect("aero");
+    let area = w.vane_width * w.vane_height;
+    for (speed, gamma_deg) in [(15.0f64, 5.0f64), (15.0, -8.0), (12.0, 14.0)] {
+        let gamma = gamma_deg.to_radians();
+        let field = WindField::steady(speed, gamma);
+        let blade = blade_at_rest();
+        let q = 0.5 * w.air_density * speed * speed * area;
+        for deg in [10.0f64, 29.4, 60.0] {
+            let th = deg.to_radians();
+            let v = aero.vane_loads(&field, 0.0, &blade, blade.position, th).expect("vanes");
+            let want = [4.0 * q * th.sin().powi(2) * gamma.cos(), 4.0 * q * th.cos().powi(2) * gamma.sin()];
+            for i in 0..2 {
+                assert!(
+                    (v.force[i] - want[i]).abs() < 1e-9 * q,
+                    "U {speed}, γ {gamma_deg}°, θ {deg}°: F[{i}] = {} against {}",
+                    v.force[i],
+                    want[i]
+                );
+            }
+        }
+    }
+    // The same law seen from the structure: the yoke moving along +y at ẏ in a steady wind U along +x sees
+    // v = −ẏ, so F_y = −c·ẏ with c = 2ρ·U·W·H·cos²θ_v to first order in ẏ/U: positive damping.
+    let (u, ydot, th) = (15.0f64, 0.05f64, 29.4f64.to_radians());
+    let field = WindField::steady(u, 0.0);
+    let moving = BodyState { velocity: [0.0, ydot, 0.0], ..blade_at_rest() };
+    let f_y = aero.vane_loads(&field, 0.0, &moving, moving.position, th).expect("vanes").force[1];
+    let c = 2.0 * w.air_density * u * area * th.cos().powi(2);
+    println!("c = {c:.0} N s/m at θ_v = 29.4°, F_y = {f_y:.2} N at ẏ = {ydot} m/s");
+    assert!((f_y / (-c * ydot) - 1.0).abs() < 1e-3, "F_y {f_y} against −c·ẏ = {}", -c * ydot);
+}
+
+#[test]
 fn loads_copy_the_step_and_report_the_hub_wind() {
     let mut s = Scenario::default();
     s.wind.model = WindModel::Steady;
