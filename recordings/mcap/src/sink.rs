@@ -27,6 +27,11 @@ pub const SCHEMA_ENCODING: &str = "jsonschema";
 pub const PROFILE: &str = "";
 /// Target chunk size before compression \[bytes\]; chunks are finished earlier by the flush interval.
 pub const CHUNK_SIZE: u64 = 4 << 20;
+/// zstd level of the chunks. Level 1 writes the reference run's message mix twice as fast as zstd's default
+/// (3) and, on these JSON chunks, smaller: 165 k against 83 k messages/s, 8.7 against 9.9 MB per simulated minute
+/// (`cargo bench -p hmc-recordings --bench recorder`), and the recorder then takes less of the cores a lockstep
+/// run shares with the nodes (docs/BENCHMARKS.md, "Session 21").
+pub const ZSTD_LEVEL: u32 = 1;
 
 /// Schema of a visualisation topic `viz/<name>` (Foxglove well-known schemas), once the live bridge
 /// publishes them: (schema name, schema encoding, schema data). Hook for the bridge: none are known yet, so
@@ -245,6 +250,7 @@ impl McapSink {
             .profile(PROFILE)
             .library(format!("hmc-recordings {}", env!("CARGO_PKG_VERSION")))
             .compression(Some(Compression::Zstd))
+            .compression_level(ZSTD_LEVEL)
             .chunk_size(Some(CHUNK_SIZE))
             .disable_seeking(true);
         let mut writer = options
