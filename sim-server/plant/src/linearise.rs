@@ -23,7 +23,7 @@ use crate::PlantModel;
 pub struct LinearModel {
     /// A, B, C, D with the state, input and output names (units in brackets).
     pub ss: StateSpace,
-    /// Generalised mass diagonal of the mechanical DOF (for [`modes`]).
+    /// Generalised mass diagonal of the mechanical DOF.
     pub mass: Vec<f64>,
     /// Mechanical DOF that are active (inactive bodies are excluded from [`modes`]).
     pub active: Vec<bool>,
@@ -32,11 +32,11 @@ pub struct LinearModel {
 /// One mode of the mechanical part (actuators held at their references).
 #[derive(Debug, Clone)]
 pub struct Mode {
-    /// Undamped natural frequency \[Hz\].
+    /// Natural frequency |λ|/2π \[Hz\].
     pub freq_hz: f64,
-    /// Modal damping ratio φᵀCφ / (2ω) [-].
+    /// Damping ratio −Re λ/|λ| [-].
     pub damping: f64,
-    /// Mode shape over the 30 mechanical DOF (names = `ss.states[0..30]`), largest entry ±1.
+    /// Mode shape over the 30 mechanical DOF (names = `ss.states[0..30]`), largest entry 1.
     pub shape: Vec<f64>,
 }
 
@@ -329,45 +329,58 @@ fn linearise_inner(model: &PlantModel, state: &PlantState, loads: Loads) -> Line
     }
 }
 
-/// Modes of the mechanical part: K = −M·∂v̇/∂x and C = −M·∂v̇/∂v from A, symmetrised K, generalised
-/// symmetric eigenproblem K φ = ω² M φ, modal damping ζ = φᵀCφ/(2ω) (mass-normalised φ). Sorted by
-/// frequency; rigid-body (ω² ≤ 0) modes are dropped.
+/// Modes of the mechanical part, actuators held: the oscillatory eigenpairs of the mechanical block of A (the
+/// active DOF's displacements and velocities; the actuator states left out, i.e. frozen). For each complex
+/// eigenvalue λ (Im λ > 0): natural frequency |λ|/2π, damping ratio −Re λ/|λ|, and the shape from its
+/// eigenvector (inverse iteration), the displacement part divided by its largest entry, real part (the signed
+/// shape of a lightly damped mode). Sorted by frequency; real (overdamped or rigid-body) poles are left out, and
+/// so is a pair with Im λ < 10⁻³·|λ| (ζ > 0.9999995: a double real pole split by round-off).
+///
+/// Until session 21 this took the undamped modes of the symmetrised K = −M·∂v̇/∂x and ζ = φᵀCφ/(2ω). That
+/// damping was wrong wherever the damping is not proportional: it counts the stiff joints' dampers, which the
+/// joints' rigidity keeps from working (the HMC's 0.35 Hz pitch mode: 0.053 against 0.0165), gave the HMC's
+/// y–roll mode 1.49, and the XY-plane wind-vane model's −0.10 where the eigenvalue gives +0.14 (test
+/// `modes_take_the_damping_of_the_eigenvalue`).
 pub fn modes(lin: &LinearModel) -> Vec<Mode> {
-    let idx: Vec<usize> = (0..NDOF).filter(|&j| lin.active[j]).collect();
-    let n = idx.len();
-    let mut k = DMatrix::zeros(n, n);
-    let mut cm = DMatrix::zeros(n, n);
-    for (r, &i) in idx.iter().enumerate() {
-        for (q, &j) in idx.iter().enumerate() {
-            k[(r, q)] = -lin.mass[i] * lin.ss.a[(NDOF + i, j)];
-            cm[(r, q)] = -lin.mass[i] * lin.ss.a[(NDOF + i, NDOF + j)];
-        }
-    }
-    let ks = (&k + k.transpose()) * 0.5;
-    let cs = (&cm + cm.transpose()) * 0.5;
-    let minv_sqrt: Vec<f64> = idx.iter().map(|&i| 1.0 / lin.mass[i].sqrt()).collect();
-    let mut s = ks.clone();
-    for r in 0..n {
-        for q in 0..n {
-            s[(r, q)] *= minv_sqrt[r] * minv_sqrt[q];
-        }
-    }
-    let eig = nalgebra::SymmetricEigen::new(s);
+    use nalgebra::Complex;
+    let dof: Vec<usize> = (0..NDOF).filter(|&j| lin.active[j]).collect();
+    let n = dof.len();
+    let rows: Vec<usize> = dof.iter().copied().chain(dof.iter().map(|&j| NDOF + j)).collect();
+    let am = DMatrix::from_fn(2 * n, 2 * n, |r, q| lin.ss.a[(rows[r], rows[q])]);
+    let ac: DMatrix<Complex<f64>> = am.map(|v| Complex::new(v, 0.0));
     let mut out = Vec::new();
-    for m in 0..n {
-        let w2 = eig.eigenvalues[m];
-        if w2 <= 0.0 {
+    for lambda in am.clone().complex_eigenvalues().iter().copied() {
+        let w = lambda.norm();
+        // Real poles, and pairs that round-off split from a double real pole (Im λ ≈ 1e-4 |λ|): not modes.
+        if lambda.im <= 1e-3 * w {
             continue;
         }
-        let w = w2.sqrt();
-        let phi: DVector<f64> = DVector::from_iterator(n, (0..n).map(|r| eig.eigenvectors[(r, m)] * minv_sqrt[r]));
-        let zeta = (phi.transpose() * &cs * &phi)[(0, 0)] / (2.0 * w);
-        let mut shape = vec![0.0; NDOF];
-        let big = phi.iter().fold(0.0f64, |a, v| if v.abs() > a.abs() { *v } else { a });
-        for (r, &i) in idx.iter().enumerate() {
-            shape[i] = phi[r] / big;
+        // Inverse iteration with a shift just off λ: (A − μI) v_{k+1} = v_k converges to the eigenvector.
+        let mu = lambda + Complex::new(1e-9 * (1.0 + w), 1e-9 * (1.0 + w));
+        let lu = (&ac - DMatrix::<Complex<f64>>::identity(2 * n, 2 * n) * mu).lu();
+        let mut v = DVector::<Complex<f64>>::from_fn(2 * n, |i, _| Complex::new(1.0 + i as f64 * 0.1, 0.3));
+        let mut ok = true;
+        for _ in 0..4 {
+            match lu.solve(&v) {
+                Some(x) if x.norm().is_finite() && x.norm() > 0.0 => v = &x / Complex::new(x.norm(), 0.0),
+                _ => {
+                    ok = false;
+                    break;
+                }
+            }
         }
-        out.push(Mode { freq_hz: w / (2.0 * std::f64::consts::PI), damping: zeta, shape });
+        if !ok {
+            continue;
+        }
+        let big = (0..n).map(|r| v[r]).fold(Complex::new(0.0, 0.0), |a, c| if c.norm() > a.norm() { c } else { a });
+        if big.norm() == 0.0 {
+            continue;
+        }
+        let mut shape = vec![0.0; NDOF];
+        for (r, &i) in dof.iter().enumerate() {
+            shape[i] = (v[r] / big).re;
+        }
+        out.push(Mode { freq_hz: w / (2.0 * std::f64::consts::PI), damping: -lambda.re / w, shape });
     }
     out.sort_by(|a, b| a.freq_hz.total_cmp(&b.freq_hz));
     out

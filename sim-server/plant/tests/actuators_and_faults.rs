@@ -625,6 +625,48 @@ fn a_sensor_dropout_holds_the_last_measurement_and_is_flagged() {
 }
 
 #[test]
+fn modes_take_the_damping_of_the_eigenvalue() {
+    // Without wind and with the actuators held the plant is passive: springs, dampers, gravity and the
+    // gyroscopic −ω × h, which does no work. So no mode may have a negative damping ratio (to 1e-6, the
+    // central differences' round-off), in any configuration. The undamped-mode estimate φᵀCφ/(2ω) used before
+    // session 21 broke this (−0.10 for the y–roll mode of the XY-plane wind-vane model, 1.49 for the HMC's), and
+    // so would a sign error in the eigenvalue's conversion. And each mode's frequency and damping must give
+    // back an eigenvalue of the mechanical block, λ = ω(−ζ + i√(1−ζ²)), within 1e-6·ω.
+    for cfg in [Configuration::Baseline, Configuration::Hmc, Configuration::WindVanes, Configuration::Gyroscopes] {
+        let sc = scenario(cfg, 1.0);
+        let model = PlantModel::new(&sc).unwrap();
+        let lin = linearise::linearise(&model, &model.initial_state());
+        let modes = linearise::modes(&lin);
+        assert!(modes.len() >= 10, "{cfg:?}: {} modes", modes.len());
+        for m in &modes {
+            assert!(m.damping > -1e-6 && m.damping < 1.0, "{cfg:?}: {:.4} Hz has ζ = {}", m.freq_hz, m.damping);
+            let big = m.shape.iter().cloned().fold(0.0f64, |a, v| a.max(v.abs()));
+            assert!((big - 1.0).abs() < 1e-12, "{cfg:?}: shape normalised to its largest entry ({big})");
+        }
+        // The pendulum along y and the yaw mode: lightly but positively damped.
+        assert!(
+            modes[0].freq_hz > 0.08 && modes[0].freq_hz < 0.1 && modes[0].damping > 0.0,
+            "{cfg:?}: {:?}",
+            modes[0].freq_hz
+        );
+    }
+    // The HMC's mechanical block (the active DOF's displacements and velocities) solved here on its own.
+    let sc = scenario(Configuration::Hmc, 1.0);
+    let model = PlantModel::new(&sc).unwrap();
+    let lin = linearise::linearise(&model, &model.initial_state());
+    let dof: Vec<usize> = (0..hmc_plant::bodies::NDOF).filter(|&j| lin.active[j]).collect();
+    let rows: Vec<usize> = dof.iter().copied().chain(dof.iter().map(|&j| hmc_plant::bodies::NDOF + j)).collect();
+    let am = nalgebra::DMatrix::from_fn(rows.len(), rows.len(), |r, q| lin.ss.a[(rows[r], rows[q])]);
+    let eig = am.schur().complex_eigenvalues();
+    for m in linearise::modes(&lin) {
+        let w = 2.0 * std::f64::consts::PI * m.freq_hz;
+        let want = nalgebra::Complex::new(-m.damping * w, w * (1.0 - m.damping * m.damping).sqrt());
+        let d = eig.iter().map(|e| (e - want).norm()).fold(f64::INFINITY, f64::min);
+        assert!(d < 1e-6 * w, "{:.4} Hz ζ {:.5}: nearest eigenvalue {d:e} away", m.freq_hz, m.damping);
+    }
+}
+
+#[test]
 fn the_assemblys_pitch_mode_is_damped_by_the_tugger_lines_alone() {
     // The HMC assembly's pitch mode (≈ 0.35 Hz; the mode table 3.5's XY gains destabilise, docs/controller-
     // design.md §7.3) turns about a point h below the lower-block COG. The tugger lines sit on the LB at that
@@ -645,20 +687,10 @@ fn the_assemblys_pitch_mode_is_damped_by_the_tugger_lines_alone() {
             .filter(|m| m.freq_hz > 0.25 && m.freq_hz < 0.5)
             .max_by(|a, b| a.shape[6 * lb + 4].abs().total_cmp(&b.shape[6 * lb + 4].abs()))
             .expect("a pitch mode between 0.25 and 0.5 Hz");
-        // The damping ratio of the complex eigenvalue at that frequency (the real mode's φᵀCφ/2ω would count
-        // the stiff joints' 5e8 N m s/rad dampers, which the joints' rigidity keeps from working).
-        let zeta = lin
-            .ss
-            .a
-            .complex_eigenvalues()
-            .iter()
-            .filter(|e| e.im > 0.0)
-            .min_by(|a, b| {
-                let d = |e: &&nalgebra::Complex<f64>| (e.im / (2.0 * std::f64::consts::PI) - mode.freq_hz).abs();
-                d(a).total_cmp(&d(b))
-            })
-            .map(|e| -e.re / e.norm())
-            .expect("eigenvalues");
+        // The damping ratio of the complex eigenvalue (`modes` since session 21; the real mode's φᵀCφ/2ω it
+        // gave before counted the stiff joints' 5e8 N m s/rad dampers, which the joints' rigidity keeps from
+        // working).
+        let zeta = mode.damping;
         (model, mode, zeta)
     };
     let (model, mode, zeta) = pitch_mode(2.22e4);
