@@ -8,7 +8,8 @@
 //! 2. For every precession angle θ₀ of `--angles` [deg]: sets the gyroscope pair to θ₀ (motor angle with it,
 //!    so the gearbox torque is unchanged), linearises the plant there (`hmc_plant::linearise`), closes the
 //!    loops of `--loops` with the continuous PIDs of the scenario (C(s) = K_p(1 + 1/(T_i s) + T_d s/(1 + T_d s/N)),
-//!    the discrete controller's continuous law; limits and the 10 ms sampling left out) and prints the
+//!    the discrete controller's continuous law, the COG-shift loop's reference smoothing 1/(τs + 1)² of
+//!    `controller.cog_shift_reference_corner` with it; limits and the 10 ms sampling left out) and prints the
 //!    closed-loop eigenvalues with the least damping (unstable ones first), and for the loop named by
 //!    `--open` the loop transfer L(jω) = −C(jω)·G(jω) with every other listed loop closed: gain crossover,
 //!    phase margin, and |L|, ∠L at the frequencies of `--freqs` [Hz].
@@ -29,12 +30,20 @@ struct Loop {
     notches: Vec<(f64, f64, f64)>,
     /// First-order high-pass s/(s + 2π f_c) in front, and a gain.
     hp: Option<(f64, f64)>,
+    /// Critically damped low-pass 1/(τs + 1)², τ = 1/(2π f_s), on the output (the COG-shift reference's
+    /// smoothing, `controller.cog_shift_reference_corner`; placed in front here, the same transfer for one loop).
+    lp: Option<f64>,
 }
 
 impl Loop {
     /// A plain PID loop on e = row · x driving plant input `input`.
     fn new(name: &'static str, row: DVector<f64>, input: usize, pid: &PidParams) -> Self {
-        Loop { name, row, input, pid: pid.clone(), notches: vec![], hp: None }
+        Loop { name, row, input, pid: pid.clone(), notches: vec![], hp: None, lp: None }
+    }
+
+    fn with_low_pass(mut self, corner: f64) -> Self {
+        self.lp = (corner > 0.0).then_some(corner);
+        self
     }
 
     fn with_notches(mut self, notches: &[(f64, f64, f64)]) -> Self {
@@ -93,6 +102,26 @@ fn ctrl_ss(l: &Loop) -> (DMatrix<f64>, DVector<f64>, DVector<f64>, f64) {
         c = c2;
         d *= gain;
     }
+    if let Some(fs) = l.lp {
+        let inv_tau = 2.0 * std::f64::consts::PI * fs;
+        // z1' = (e − z1)/τ, z2' = (z1 − z2)/τ, then the previous block on e_f = z2.
+        let k = a.nrows();
+        let mut a2 = DMatrix::zeros(k + 2, k + 2);
+        a2[(0, 0)] = -inv_tau;
+        a2[(1, 0)] = inv_tau;
+        a2[(1, 1)] = -inv_tau;
+        a2.view_mut((2, 2), (k, k)).copy_from(&a);
+        a2.view_mut((2, 1), (k, 1)).copy_from(&b);
+        let mut b2 = DVector::zeros(k + 2);
+        b2[0] = inv_tau;
+        let mut c2 = DVector::zeros(k + 2);
+        c2[1] = d;
+        c2.rows_mut(2, k).copy_from(&c);
+        a = a2;
+        b = b2;
+        c = c2;
+        d = 0.0;
+    }
     (a, b, c, d)
 }
 
@@ -105,6 +134,10 @@ fn ctrl_response(l: &Loop, w: f64) -> Complex<f64> {
     }
     if let Some((fc, gain)) = l.hp {
         r *= s / (s + 2.0 * std::f64::consts::PI * fc) * gain;
+    }
+    if let Some(fs) = l.lp {
+        let q = s / (2.0 * std::f64::consts::PI * fs) + 1.0;
+        r /= q * q;
     }
     r
 }
@@ -268,7 +301,7 @@ fn main() -> anyhow::Result<()> {
             Loop::new("x", -(&rx * cg + &ry * sg), x_input, &c.xy_table).with_notches(&notches),
             Loop::new("y", -(&ry * cg - &rx * sg), input("xy_table[1]")?, &c.xy_table_y),
             Loop::new("gyro", &rz / c.root_lever_arm, input("gyro_rate")?, &c.gyroscope),
-            Loop::new("cog", -ga, input("cog_shift")?, &c.cog_shift),
+            Loop::new("cog", -ga, input("cog_shift")?, &c.cog_shift).with_low_pass(c.cog_shift_reference_corner),
         ];
         let pure = |kp: f64| PidParams {
             kp,

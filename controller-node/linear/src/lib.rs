@@ -33,6 +33,24 @@ pub fn pid_response(kp: f64, ti: f64, td: f64, n: f64, omega: f64) -> Complex<f6
     c * kp
 }
 
+/// The unit eigenvector of `a` for its eigenvalue `lambda`, by inverse iteration with a shift just off λ:
+/// (A − μI) v_{k+1} = v_k, four steps from a fixed start (the design toolkit's modes and the plant's).
+pub fn eigenvector(a: &DMatrix<C64>, lambda: C64) -> Result<DVector<C64>, LinearError> {
+    let n = a.nrows();
+    let mu = lambda + C64::new(1e-9 * (1.0 + lambda.norm()), 1e-9 * (1.0 + lambda.norm()));
+    let lu = (a - DMatrix::<C64>::identity(n, n) * mu).lu();
+    let mut v = DVector::<C64>::from_fn(n, |i, _| C64::new(1.0 + i as f64 * 0.1, 0.3));
+    for _ in 0..4 {
+        v = lu.solve(&v).ok_or_else(|| LinearError("singular inverse iteration".into()))?;
+        let nv = v.norm();
+        if !(nv.is_finite() && nv > 0.0) {
+            return Err(LinearError("inverse iteration diverged".into()));
+        }
+        v /= C64::new(nv, 0.0);
+    }
+    Ok(v)
+}
+
 /// ẋ = A x + B u, y = C x + D u, with names for reports.
 #[derive(Debug, Clone)]
 pub struct StateSpace {
@@ -257,7 +275,6 @@ impl StateSpace {
     /// Eigenmodes: one per real pole and per conjugate pair, with the relative amplitude of each state named
     /// in `coordinates` (typically the positions), from the eigenvector found by inverse iteration.
     pub fn eigenmodes(&self, coordinates: &[&str]) -> Result<Vec<Mode>, LinearError> {
-        let n = self.order();
         let idx: Vec<usize> = coordinates
             .iter()
             .map(|c| self.states.iter().position(|s| s == c).ok_or_else(|| LinearError(format!("no state named {c}"))))
@@ -269,19 +286,7 @@ impl StateSpace {
                 continue;
             }
             let lambda = pole.value;
-            // Inverse iteration with a shift just off λ: (A − μI) v_{k+1} = v_k converges to the eigenvector.
-            let mu = lambda + C64::new(1e-9 * (1.0 + lambda.norm()), 1e-9 * (1.0 + lambda.norm()));
-            let m = &ac - DMatrix::<C64>::identity(n, n) * mu;
-            let lu = m.lu();
-            let mut v = DVector::<C64>::from_fn(n, |i, _| C64::new(1.0 + i as f64 * 0.1, 0.3));
-            for _ in 0..4 {
-                v = lu.solve(&v).ok_or_else(|| LinearError("singular inverse iteration".into()))?;
-                let nv = v.norm();
-                if !(nv.is_finite() && nv > 0.0) {
-                    return Err(LinearError("inverse iteration diverged".into()));
-                }
-                v /= C64::new(nv, 0.0);
-            }
+            let v = eigenvector(&ac, lambda)?;
             let amps: Vec<f64> = idx.iter().map(|&i| v[i].norm()).collect();
             let max = amps.iter().cloned().fold(0.0, f64::max).max(f64::MIN_POSITIVE);
             let period = if lambda.im.abs() > 1e-12 {

@@ -332,7 +332,7 @@ fn linearise_inner(model: &PlantModel, state: &PlantState, loads: Loads) -> Line
 /// Modes of the mechanical part, actuators held: the oscillatory eigenpairs of the mechanical block of A (the
 /// active DOF's displacements and velocities; the actuator states left out, i.e. frozen). For each complex
 /// eigenvalue λ (Im λ > 0): natural frequency |λ|/2π, damping ratio −Re λ/|λ|, and the shape from its
-/// eigenvector (inverse iteration), the displacement part divided by its largest entry, real part (the signed
+/// eigenvector ([`hmc_linear::eigenvector`]), the displacement part divided by its largest entry, real part (the signed
 /// shape of a lightly damped mode). Sorted by frequency; real (overdamped or rigid-body) poles are left out, and
 /// so is a pair with Im λ < 10⁻³·|λ| (ζ > 0.9999995: a double real pole split by round-off).
 ///
@@ -355,23 +355,9 @@ pub fn modes(lin: &LinearModel) -> Vec<Mode> {
         if lambda.im <= 1e-3 * w {
             continue;
         }
-        // Inverse iteration with a shift just off λ: (A − μI) v_{k+1} = v_k converges to the eigenvector.
-        let mu = lambda + Complex::new(1e-9 * (1.0 + w), 1e-9 * (1.0 + w));
-        let lu = (&ac - DMatrix::<Complex<f64>>::identity(2 * n, 2 * n) * mu).lu();
-        let mut v = DVector::<Complex<f64>>::from_fn(2 * n, |i, _| Complex::new(1.0 + i as f64 * 0.1, 0.3));
-        let mut ok = true;
-        for _ in 0..4 {
-            match lu.solve(&v) {
-                Some(x) if x.norm().is_finite() && x.norm() > 0.0 => v = &x / Complex::new(x.norm(), 0.0),
-                _ => {
-                    ok = false;
-                    break;
-                }
-            }
-        }
-        if !ok {
+        let Ok(v) = hmc_linear::eigenvector(&ac, lambda) else {
             continue;
-        }
+        };
         let big = (0..n).map(|r| v[r]).fold(Complex::new(0.0, 0.0), |a, c| if c.norm() > a.norm() { c } else { a });
         if big.norm() == 0.0 {
             continue;

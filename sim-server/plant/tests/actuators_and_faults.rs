@@ -191,6 +191,26 @@ fn the_gimbal_holds_the_carrying_body_s_roll_reaction_unless_eq_4_64_is_read_as_
     assert!(torque_off < 0.05 * reaction_off, "{torque_off} vs {reaction_off}");
 }
 
+/// Calls `f` with every recorded sample from `t0` on (but the first and last) and the acceleration of its body
+/// by central differences of the reported velocity, (v_{k+1} − v_{k−1})/(t_{k+1} − t_{k−1}): the Newton tests'
+/// left-hand side. `at` gives a sample's time and body.
+fn for_each_acceleration<T>(
+    samples: &[T],
+    at: impl Fn(&T) -> (f64, &hmc_messages::BodyState),
+    t0: f64,
+    mut f: impl FnMut(&T, nalgebra::Vector3<f64>),
+) {
+    for k in 1..samples.len().saturating_sub(1) {
+        let (t, _) = at(&samples[k]);
+        if t < t0 {
+            continue;
+        }
+        let ((t_prev, prev), (t_next, next)) = (at(&samples[k - 1]), at(&samples[k + 1]));
+        let a = (nalgebra::Vector3::from(next.velocity) - nalgebra::Vector3::from(prev.velocity)) / (t_next - t_prev);
+        f(&samples[k], a);
+    }
+}
+
 #[test]
 fn the_counterweight_cylinders_force_is_newton_s_second_law_on_the_counterweight() {
     // AM1, no wind, force limits lifted, a sinusoidal x stroke (0.2 m at 0.1 Hz). Along the cylinder axis x of
@@ -233,24 +253,22 @@ fn the_counterweight_cylinders_force_is_newton_s_second_law_on_the_counterweight
     let (mut worst_power, mut peak_power) = (0.0f64, 0.0f64);
     let v = |b: &hmc_messages::BodyState| nalgebra::Vector3::from(b.velocity);
     let p = |b: &hmc_messages::BodyState| nalgebra::Vector3::from(b.position);
-    for k in 1..states.len() - 1 {
-        let (t, body, force, block, (p_cw, p_blade, drawn)) = &states[k];
-        if *t < 10.0 {
-            continue;
-        }
-        let dt = states[k + 1].0 - states[k - 1].0;
-        let a = (nalgebra::Vector3::from(states[k + 1].1.velocity) - nalgebra::Vector3::from(states[k - 1].1.velocity))
-            / dt;
-        let x = attitude(body) * nalgebra::Vector3::x();
-        let newton = m_cw * (a - g).dot(&x);
-        worst = worst.max((newton - force).abs());
-        peak = peak.max(force.abs());
-        let frame = v(block) + nalgebra::Vector3::from(block.angular_velocity).cross(&(p(body) - p(block)));
-        let power = force * (v(body) - frame).dot(&x);
-        worst_power = worst_power.max((power - p_cw).abs());
-        peak_power = peak_power.max(p_cw.abs());
-        assert_eq!(*drawn, p_blade.abs() + p_cw.abs(), "the axis draws both sides' |P|");
-    }
+    for_each_acceleration(
+        &states,
+        |s| (s.0, &s.1),
+        10.0,
+        |(_, body, force, block, (p_cw, p_blade, drawn)), a| {
+            let x = attitude(body) * nalgebra::Vector3::x();
+            let newton = m_cw * (a - g).dot(&x);
+            worst = worst.max((newton - force).abs());
+            peak = peak.max(force.abs());
+            let frame = v(block) + nalgebra::Vector3::from(block.angular_velocity).cross(&(p(body) - p(block)));
+            let power = force * (v(body) - frame).dot(&x);
+            worst_power = worst_power.max((power - p_cw).abs());
+            peak_power = peak_power.max(p_cw.abs());
+            assert_eq!(*drawn, p_blade.abs() + p_cw.abs(), "the axis draws both sides' |P|");
+        },
+    );
     println!("peak counterweight-side power {peak_power:.0} W, largest |F v_rel − P| {worst_power:.0} W");
     assert!(peak_power > 100.0, "the counterweight side does work: peak {peak_power} W");
     assert!(worst_power < 0.03 * peak_power, "P = F v on the counterweight side: {worst_power} W of {peak_power} W");
@@ -741,20 +759,18 @@ fn the_cog_shift_cylinders_force_is_newton_s_second_law_on_its_counterweight() {
     .unwrap();
     let g = nalgebra::Vector3::new(0.0, 0.0, -sc.plant.gravity);
     let (mut worst, mut peak, mut peak_gravity) = (0.0f64, 0.0f64, 0.0f64);
-    for k in 1..states.len() - 1 {
-        let (t, body, force) = &states[k];
-        if *t < 10.0 {
-            continue;
-        }
-        let dt = states[k + 1].0 - states[k - 1].0;
-        let a = (nalgebra::Vector3::from(states[k + 1].1.velocity) - nalgebra::Vector3::from(states[k - 1].1.velocity))
-            / dt;
-        let y = attitude(body) * nalgebra::Vector3::y();
-        let newton = m_cw * (a - g).dot(&y);
-        worst = worst.max((newton - force).abs());
-        peak = peak.max(force.abs());
-        peak_gravity = peak_gravity.max((m_cw * g.dot(&y)).abs());
-    }
+    for_each_acceleration(
+        &states,
+        |s| (s.0, &s.1),
+        10.0,
+        |(_, body, force), a| {
+            let y = attitude(body) * nalgebra::Vector3::y();
+            let newton = m_cw * (a - g).dot(&y);
+            worst = worst.max((newton - force).abs());
+            peak = peak.max(force.abs());
+            peak_gravity = peak_gravity.max((m_cw * g.dot(&y)).abs());
+        },
+    );
     println!(
         "peak COG-cylinder force {peak:.0} N (gravity along the rail up to {peak_gravity:.0} N), largest \
          |M a·y − M g·y − F| {worst:.0} N"
