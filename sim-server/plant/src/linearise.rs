@@ -18,13 +18,11 @@ use crate::PlantModel;
 
 /// The plant linearised: ẋ = A x + B u, y = C x + D u in deviations from the linearisation point (the one
 /// state-space type of the project, [`StateSpace`], so the design toolkit analyses it as it is), with the
-/// mechanical DOF's mass data for [`modes`].
+/// mechanical DOF that [`modes`] takes.
 #[derive(Debug, Clone)]
 pub struct LinearModel {
     /// A, B, C, D with the state, input and output names (units in brackets).
     pub ss: StateSpace,
-    /// Generalised mass diagonal of the mechanical DOF.
-    pub mass: Vec<f64>,
     /// Mechanical DOF that are active (inactive bodies are excluded from [`modes`]).
     pub active: Vec<bool>,
 }
@@ -324,7 +322,6 @@ fn linearise_inner(model: &PlantModel, state: &PlantState, loads: Loads) -> Line
     let active = (0..NDOF).map(|j| j < 6 || model.bodies.active[j / 6]).collect();
     LinearModel {
         ss: StateSpace { a, b, c, d, states: state_names, inputs: input_names, outputs: output_names },
-        mass: model.mass_diagonal.iter().copied().collect(),
         active,
     }
 }
