@@ -261,7 +261,7 @@ impl StateSpace {
 
     /// Eigenvalues of A, sorted by |λ| then by Im λ (conjugates together, upper first).
     pub fn poles(&self) -> Vec<Pole> {
-        let mut p: Vec<Pole> = self.a.clone().complex_eigenvalues().iter().map(|&l| Pole::new(l)).collect();
+        let mut p: Vec<Pole> = self.a.complex_eigenvalues().iter().map(|&l| Pole::new(l)).collect();
         p.sort_by(|x, y| {
             x.value
                 .norm()

@@ -346,7 +346,7 @@ pub fn modes(lin: &LinearModel) -> Vec<Mode> {
     let am = DMatrix::from_fn(2 * n, 2 * n, |r, q| lin.ss.a[(rows[r], rows[q])]);
     let ac: DMatrix<Complex<f64>> = am.map(|v| Complex::new(v, 0.0));
     let mut out = Vec::new();
-    for lambda in am.clone().complex_eigenvalues().iter().copied() {
+    for lambda in am.complex_eigenvalues().iter().copied() {
         let w = lambda.norm();
         // Real poles, and pairs that round-off split from a double real pole (Im λ ≈ 1e-4 |λ|): not modes.
         if lambda.im <= 1e-3 * w {
