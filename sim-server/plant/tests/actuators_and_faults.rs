@@ -685,6 +685,43 @@ fn modes_take_the_damping_of_the_eigenvalue() {
 }
 
 #[test]
+fn the_stiff_joints_leave_a_slow_real_pole_at_minus_k_over_c() {
+    // The locked UQC, the XY table's frame and the COG rail hold their non-driven DOF with K = D = 5e8
+    // (eq. 4.37, 4.41, 4.45; MODEL.md: K_qc = D_qc). A joint DOF of effective inertia m is then overdamped
+    // (D² > 4mK for m < 1.25e8) and its two real roots are ≈ −D/m (fast) and −K/D·(1 + mK/D²) (slow): a cluster
+    // at −K/D = −1 1/s, shifted by mK/D² ≈ 2e-4 for the lower block's 1.5e5 kg. That cluster is the "double
+    // real pole at −1 1/s" every configuration showed (sessions 20–21). Checked: real eigenvalues of the
+    // mechanical block within 1 % of −K/D, at least 4 (baseline: the UQC's DOF the 1.3e8 kg m² blade does not
+    // make underdamped) and 10 (HMC: UQC, XY frame, COG rail); with D = 1e9 none is left near −1 and at least
+    // as many sit within 1 % of −0.5.
+    let real_poles_near = |cfg: Configuration, damping: Option<f64>, at: f64| {
+        let mut sc = scenario(cfg, 1.0);
+        if let Some(d) = damping {
+            sc.plant.uqc.damping = d;
+        }
+        let model = PlantModel::new(&sc).unwrap();
+        let lin = linearise::linearise(&model, &model.initial_state());
+        let dof: Vec<usize> = (0..hmc_plant::bodies::NDOF).filter(|&j| lin.active[j]).collect();
+        let rows: Vec<usize> = dof.iter().copied().chain(dof.iter().map(|&j| hmc_plant::bodies::NDOF + j)).collect();
+        let am = nalgebra::DMatrix::from_fn(rows.len(), rows.len(), |r, q| lin.ss.a[(rows[r], rows[q])]);
+        let eig = am.schur().complex_eigenvalues();
+        let k_over_d = sc.plant.uqc.stiffness / sc.plant.uqc.damping;
+        let n = eig.iter().filter(|e| e.im.abs() < 1e-3 && (e.re / (at * k_over_d) - 1.0).abs() < 0.01).count();
+        (n, k_over_d)
+    };
+    for (cfg, least) in [(Configuration::Baseline, 4), (Configuration::Hmc, 10)] {
+        let (n0, k_over_d) = real_poles_near(cfg, None, -1.0);
+        assert!((k_over_d - 1.0).abs() < 1e-12, "the study's K = D: {k_over_d}");
+        assert!(n0 >= least, "{cfg:?}: {n0} real poles within 1 % of −K/D");
+        let (n_at_one, _) = real_poles_near(cfg, Some(1e9), -2.0);
+        assert_eq!(n_at_one, 0, "{cfg:?}: with D = 1e9 the cluster must leave −1 1/s");
+        let (n1, k_over_d) = real_poles_near(cfg, Some(1e9), -1.0);
+        assert!((k_over_d - 0.5).abs() < 1e-12);
+        assert!(n1 >= n0, "{cfg:?}: {n1} real poles within 1 % of −0.5 1/s with D = 1e9, {n0} at −1 with 5e8");
+    }
+}
+
+#[test]
 fn the_assemblys_pitch_mode_is_damped_by_the_tugger_lines_alone() {
     // The HMC assembly's pitch mode (≈ 0.35 Hz; the mode table 3.5's XY gains destabilise, docs/controller-
     // design.md §7.3) turns about a point h below the lower-block COG. The tugger lines sit on the LB at that
