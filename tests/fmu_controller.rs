@@ -23,6 +23,8 @@
 //! 4. `fmi3_step_faults_are_counted_or_stop_the_node`: tests/fmu/stall3/ (the same as FMI 3.0, with a `mode`):
 //!    `fmi3Discard` in real time is counted as `fmu_step_discarded` and the run goes on; `terminateSimulation`
 //!    and a hung `fmi3DoStep` stop the controller-node with that error (three runs side by side).
+//! 5. `the_fmus_start_values_are_the_built_in_defaults`: every parameter's start value in both model descriptions
+//!    is the built-in default (output limits clipped to the plant's), read from the XML.
 
 use crate::common;
 
@@ -340,6 +342,48 @@ print("fmpy: validate_fmu found no problems; simulated", len(r), "points")
     }
     assert!(worst <= 1e-9, "FMPy's outputs vs the recorded commands: max |Δ| = {worst:e}");
     eprintln!("{tag}: FMPy vs recorded commands over {} steps: max |Δ| = {worst:e}", commands.len());
+}
+
+#[test]
+fn the_fmus_start_values_are_the_built_in_defaults() {
+    // Both model descriptions give every parameter a start value (what an importer such as FMPy uses when it
+    // sets nothing). They must be the built-in controller's defaults with the output limits clipped to the
+    // plant's, i.e. what `parameters_of(&Scenario::default())` sets; session 22 moved the COG-shift smoothing's
+    // default and nothing checked the two files followed. Parsed from the XML text (name="…" … start="…").
+    let want: std::collections::BTreeMap<String, f64> = parameters_of(&Scenario::default())
+        .lines()
+        .filter_map(|l| l.split_once(" = "))
+        .map(|(k, v)| {
+            let v = match v {
+                "true" => 1.0,
+                "false" => 0.0,
+                v => v.parse::<f64>().unwrap_or_else(|e| panic!("{k} = {v}: {e}")),
+            };
+            (k.trim_matches('"').to_string(), v)
+        })
+        .collect();
+    assert!(want.len() >= 30, "{want:?}");
+    for file in ["examples/fmu/hmc_pid/modelDescription.xml", "examples/fmu/hmc_pid/fmi3/modelDescription.xml"] {
+        let xml = std::fs::read_to_string(repo().join(file)).expect(file);
+        let mut seen = 0;
+        for line in xml.lines().filter(|l| l.contains("causality=\"parameter\"")) {
+            let attr = |a: &str| {
+                let key = format!("{a}=\"");
+                let i = line.find(&key).unwrap_or_else(|| panic!("{file}: no {a} in {line}")) + key.len();
+                line[i..].split('"').next().unwrap_or_default().to_string()
+            };
+            let name = attr("name");
+            let start = match attr("start").as_str() {
+                "true" => 1.0,
+                "false" => 0.0,
+                v => v.parse::<f64>().unwrap_or_else(|e| panic!("{file}: {name} start {v}: {e}")),
+            };
+            let w = want.get(&name).unwrap_or_else(|| panic!("{file}: parameter {name} is not a scenario key"));
+            assert_eq!(start, *w, "{file}: {name} starts at {start}, the built-in default is {w}");
+            seen += 1;
+        }
+        assert_eq!(seen, want.len(), "{file}: {seen} parameters with a start value, {} defaults", want.len());
+    }
 }
 
 #[test]
