@@ -21,7 +21,7 @@ Loops (MODEL.md section 6; gains default to the scenario defaults of messages/sr
   gyroscopes theta_dot = PID(e_phi), e_phi = -(p_hub - p_root)_z / lever_arm [rad -> rad/s]
              bounded by the angle guard: -(guard + theta)/T_b <= theta_dot <= (guard - theta)/T_b, T_b = 2 s
   COG shift  s_ref     = LP2(PI(-theta_gy))                                  [rad -> m]
-             LP2 = 1/(tau s + 1)^2, tau = 1/(2 pi f_s), f_s = 0.3 Hz: the reference's rate never steps
+             LP2 = 1/(tau s + 1)^2, tau = 1/(2 pi f_s), f_s = 0.5 Hz: the reference's rate never steps
 """
 
 import argparse
@@ -263,7 +263,7 @@ def parse_args(argv=None):
     p.add_argument("--gyro-guard-braking-time", type=float, default=2.0,
                    help="guard braking time T_b [s]: |rate| towards a guard at most its distance / T_b (0: hard guard)")
     p.add_argument("--x-yaw-decoupling-corner", type=float, default=0.3, help="x loop yaw decoupling f_c [Hz] (0: off)")
-    p.add_argument("--cog-shift-reference-corner", type=float, default=0.3,
+    p.add_argument("--cog-shift-reference-corner", type=float, default=0.5,
                    help="COG-shift reference smoothing 1/(tau s + 1)^2, corner [Hz] (0: off)")
     p.add_argument(
         "--controller-json",

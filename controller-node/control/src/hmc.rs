@@ -13,7 +13,7 @@
 //!   positive moment about x, i.e. it fights a steady negative wind moment; a counterweight at s < 0 along y^h
 //!   adds the positive gravity moment −s·M_cw2·g about x^h and lets the gyroscope PID bring θ back to 0.
 //! - COG shift alone (`controller.cog_shift_input = "root_height"`, AM5/AM5.B): e = e₁z/ℓ; +shift raises the root.
-//! - COG-shift reference smoothing: s_ref passes 1/(τs + 1)² (`cog_shift_reference_corner`, 0.3 Hz; 0 = the
+//! - COG-shift reference smoothing: s_ref passes 1/(τs + 1)² (`cog_shift_reference_corner`, 0.5 Hz; 0 = the
 //!   study's PI output as is), so its rate never steps ([`crate::filters::CriticallyDamped`]).
 //! - Angle guard: the rate reference stays within [`AngleGuard::bounds`] (`gyro_angle_guard`, braking over
 //!   `gyro_guard_braking_time`; the PID's anti-windup sees it as a limit).

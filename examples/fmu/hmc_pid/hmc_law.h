@@ -53,7 +53,7 @@ static const double DEFAULT_LEVER_ARM = 28.62;
 static const double DEFAULT_GUARD = 0.2617993877991494; /* 15° */
 static const double DEFAULT_GUARD_BRAKING = 2.0;         /* T_b [s] */
 static const double DEFAULT_YAW_CORNER = 0.3;          /* x loop yaw decoupling f_c [Hz] */
-static const double DEFAULT_COG_REF_CORNER = 0.3;      /* COG-shift reference smoothing f_s [Hz] */
+static const double DEFAULT_COG_REF_CORNER = 0.5;      /* COG-shift reference smoothing f_s [Hz] */
 
 typedef struct {
     double kp, ti, td, n, limit, rate_limit, tracking_param;

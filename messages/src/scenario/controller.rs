@@ -235,9 +235,11 @@ pub struct ControllerParams {
     /// τ = 1/(2π f_s), before it becomes the counterweight reference, so the reference's rate never steps. A
     /// step Δv in that rate (the PI leaving its 4 m output limit at K_p·θ̇ ≈ 0.07 m/s, the rate limit letting
     /// go) rings the 100 t counterweight on its cylinder, a 1.95 Hz oscillator (table E.1's k_h, c_h), with
-    /// ≈ Δv·√(k_h M_cw2) = 1.23e6 N s/m × Δv: 40 ± 26 kN peak COG force over seeds 1–5 without it, 12 ± 2 kN
-    /// at 0.3 Hz (table 5.2: 13 kN), the max radial error unchanged (212 → 213 mm; seeds 1–60: 220 ± 52 mm
-    /// either way); docs/controller-design.md §7.8. 0.3 Hz is 6.5× below that mode (attenuated 42×).
+    /// ≈ Δv·√(k_h M_cw2) = 1.23e6 N s/m × Δv: 40 ± 26 kN peak COG force over seeds 1–5 without it, 13.4 kN
+    /// at 0.5 Hz (table 5.2: 13 kN), the max radial error unchanged (212 mm; seeds 1–60: 220 ± 52 mm either
+    /// way); docs/controller-design.md §7.8. 0.5 Hz (session 22; 0.3 Hz in sessions 20–21) is 3.9× below that
+    /// mode (attenuated 16×) and leaves the load's 0.087 Hz sway along y damped (ζ +0.0011), which the lag
+    /// of 0.3 Hz turned slightly unstable (ζ −0.0001).
     pub cog_shift_reference_corner: f64,
     /// Rotate the horizontal root error from G into the hook frame H by the measured blade yaw before the
     /// XY-table PIDs (the cylinders act along x^h, y^h). True by default.
@@ -365,7 +367,7 @@ impl Default for ControllerParams {
             gyro_angle_guard: 15.0_f64.to_radians(),
             gyro_guard_braking_time: 2.0,
             x_yaw_decoupling_corner: 0.3,
-            cog_shift_reference_corner: 0.3,
+            cog_shift_reference_corner: 0.5,
             error_in_hook_frame: true,
             cog_shift_input: CogShiftInput::GyroAngle,
             feedforward: FeedForwardParams::default(),

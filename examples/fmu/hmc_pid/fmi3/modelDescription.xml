@@ -51,7 +51,7 @@
     <Int32 name="cog_shift_input" valueReference="31" causality="parameter" variability="fixed" initial="exact" description="0: COG loop on the gyroscope angle (HMC); 1: on the root height" start="0"/>
     <Boolean name="error_in_hook_frame" valueReference="32" causality="parameter" variability="fixed" initial="exact" description="rotate the horizontal error into the hook frame by the blade yaw" start="true"/>
     <Float64 name="gyro_guard_braking_time" valueReference="33" causality="parameter" variability="fixed" initial="exact" description="gyroscope guard braking time T_b: |rate| towards a guard at most its distance / T_b (0: hard guard)" start="2.0" unit="s"/>
-    <Float64 name="cog_shift_reference_corner" valueReference="34" causality="parameter" variability="fixed" initial="exact" description="COG-shift reference smoothing 1/(tau s + 1)^2, corner [Hz] (0: off)" start="0.3"/>
+    <Float64 name="cog_shift_reference_corner" valueReference="34" causality="parameter" variability="fixed" initial="exact" description="COG-shift reference smoothing 1/(tau s + 1)^2, corner [Hz] (0: off)" start="0.5"/>
     <Float64 name="root_position_x" valueReference="40" causality="input" variability="continuous" description="measured root position x (G)" start="0.0" unit="m"/>
     <Float64 name="root_position_y" valueReference="41" causality="input" variability="continuous" description="measured root position y (G)" start="0.0" unit="m"/>
     <Float64 name="root_position_z" valueReference="42" causality="input" variability="continuous" description="measured root position z (G)" start="0.0" unit="m"/>
