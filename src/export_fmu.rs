@@ -54,6 +54,15 @@ pub fn run(a: ExportFmuArgs) -> Result<()> {
         );
     }
     let binary = std::fs::read(&library).with_context(|| format!("cannot read {}", library.display()))?;
+    if !hmc_plant_fmu::library_matches_this_build(&binary) {
+        bail!(
+            "the plant FMU's shared library {} was not built from the sources this hmc was (it has no {}): \
+             cargo rebuilds it only with `cargo build --release --workspace` (a plain `cargo build` leaves it \
+             stale after a change to the plant); rebuild it that way, or give the matching one with --library FILE.so",
+            library.display(),
+            hmc_plant_fmu::SOURCE_FINGERPRINT
+        );
+    }
     // A TurbSim wind file travels inside the FMU; the packed scenario names it relative to resources/.
     let bts = if s.wind.model == WindModel::Bts {
         let src = PathBuf::from(&s.wind.bts_file);

@@ -11,7 +11,8 @@
 //!    step that is not a multiple of the exchange interval and a NaN input are fmi3Error with a log message
 //!    that says why; fmi3SetFMUState restores a saved state after the error, and stepping on from it gives the
 //!    states of an uninterrupted instance; fmi3Reset goes back to the equilibrium. `hmc export-fmu` without the
-//!    shared library, or with an invalid scenario, is an error that says what to do.
+//!    shared library, with a library from other sources (stale), or with an invalid scenario, is an error that
+//!    says what to do.
 
 use crate::common;
 
@@ -243,7 +244,7 @@ a.terminate(); a.freeInstance(); b.terminate(); b.freeInstance()
     let reset = line("reset");
     assert!(reset.starts_with("reset [0.0, 0.0, "), "after fmi3Reset: t = 0, inputs 0: {reset}");
 
-    // hmc export-fmu: no library, invalid scenario.
+    // hmc export-fmu: no library, a stale library, invalid scenario.
     let bad = |name: &str, args: &[&str], expect: &[&str]| {
         let args: Vec<String> = args.iter().map(|s| s.to_string()).collect();
         let mut p = common::Proc::spawn(name, &args);
@@ -259,6 +260,16 @@ a.terminate(); a.freeInstance(); b.terminate(); b.freeInstance()
         "export-fmu-no-library",
         &["export-fmu", &out, "--library", "/nonexistent/libhmc_plant_fmu.so"],
         &["/nonexistent/libhmc_plant_fmu.so does not exist", "cargo build --release --workspace"],
+    );
+    // A library from other sources (here: a file without this build's fingerprint, as a cdylib cargo did not
+    // rebuild after a change to the plant would be) is refused, naming the fix.
+    let stale = dir.join("libstale.so");
+    std::fs::write(&stale, b"\x7fELF a shared library from other sources").expect("write");
+    let stale = stale.display().to_string();
+    bad(
+        "export-fmu-stale-library",
+        &["export-fmu", &out, "--library", &stale],
+        &["was not built from the sources this hmc was", "hmc-plant-fmu-sources-", "cargo build --release --workspace"],
     );
     bad(
         "export-fmu-bad-scenario",

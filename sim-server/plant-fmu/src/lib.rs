@@ -75,8 +75,22 @@ pub const LOG_CATEGORIES: [(&str, &str); 3] = [
     ("logEvents", "instantiation and initialisation (the scenario and exchange interval used)"),
 ];
 
-/// `instantiationToken`: this crate's version and a hash of the variable table, so that a binary only
-/// instantiates with a modelDescription.xml that has its variables.
+/// This build's source fingerprint (`build.rs`: a hash of every file the FMU is built from). It is in the
+/// shared library as these bytes, which `hmc export-fmu` looks for in the library it packs
+/// ([`library_matches_this_build`]).
+pub const SOURCE_FINGERPRINT: &str = concat!("hmc-plant-fmu-sources-", env!("HMC_PLANT_FMU_SOURCES"));
+
+/// Whether the shared library `binary` was built from the same sources as this code: it contains
+/// [`SOURCE_FINGERPRINT`]. A library next to `hmc` that cargo did not rebuild after a change to the plant
+/// (it builds the cdylib only with `--workspace`) fails this.
+pub fn library_matches_this_build(binary: &[u8]) -> bool {
+    let tag = SOURCE_FINGERPRINT.as_bytes();
+    binary.windows(tag.len()).any(|w| w == tag)
+}
+
+/// `instantiationToken`: this crate's version and a hash of the variable table and of the build's source
+/// fingerprint, so that a binary only instantiates with a modelDescription.xml that has its variables and
+/// was written from the same sources.
 pub fn instantiation_token() -> String {
     // FNV-1a, 64 bit: stable across builds and platforms.
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -97,5 +111,6 @@ pub fn instantiation_token() -> String {
         eat(v.unit);
         eat(role);
     }
+    eat(SOURCE_FINGERPRINT);
     format!("{{hmc-plant-fmu-{}-{h:016x}}}", env!("CARGO_PKG_VERSION"))
 }
