@@ -298,6 +298,9 @@ def apply_controller_section(args, c):
         args.x_yaw_decoupling_corner = float(c["x_yaw_decoupling_corner"])
     if "cog_shift_reference_corner" in c:
         args.cog_shift_reference_corner = float(c["cog_shift_reference_corner"])
+    if float(c.get("x_yaw_notch_frequency", 0.0)) > 0.0:
+        sys.exit("controller.x_yaw_notch_frequency > 0: this example implements the first-order yaw decoupling "
+                 "only (docs/controller-design.md section 7.9); set it to 0 or use the built-in controller")
 
 
 def run_stdio(ctrl):

@@ -9,7 +9,8 @@
 //!    so the gearbox torque is unchanged), linearises the plant there (`hmc_plant::linearise`), closes the
 //!    loops of `--loops` with the continuous PIDs of the scenario (C(s) = K_p(1 + 1/(T_i s) + T_d s/(1 + T_d s/N)),
 //!    the discrete controller's continuous law, the COG-shift loop's reference smoothing 1/(τs + 1)² of
-//!    `controller.cog_shift_reference_corner` with it; limits and the 10 ms sampling left out) and prints the
+//!    `controller.cog_shift_reference_corner` and the x loop's yaw decoupling, first-order or the notch of
+//!    `controller.x_yaw_notch_frequency`, with it; limits and the 10 ms sampling left out) and prints the
 //!    closed-loop eigenvalues with the least damping (unstable ones first), and for the loop named by
 //!    `--open` the loop transfer L(jω) = −C(jω)·G(jω) with every other listed loop closed: gain crossover,
 //!    phase margin, and |L|, ∠L at the frequencies of `--freqs` [Hz].
@@ -281,6 +282,10 @@ fn main() -> anyhow::Result<()> {
     let probed =
         hmc_messages::scenario::Scenario::from_toml_with("", &all_overrides).map_err(|e| anyhow::anyhow!("{e}"))?;
     let c = &probed.controller;
+    // The scenario's notch form of the decoupling (`controller.x_yaw_notch_frequency`), unless `--yawnotch`.
+    if yaw_notch.is_empty() && c.x_yaw_notch_frequency > 0.0 {
+        yaw_notch.push((c.x_yaw_notch_frequency, 0.0, c.x_yaw_notch_damping));
+    }
     let yaw_hp = yaw_hp.unwrap_or(if c.x_yaw_decoupling_corner > 0.0 {
         (c.x_yaw_decoupling_corner, c.root_lever_arm)
     } else {

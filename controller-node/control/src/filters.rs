@@ -104,9 +104,100 @@ impl CriticallyDamped {
     }
 }
 
+/// A notch N(s) = (s² + ω_n²)/(s² + 2ζ_n ω_n s + ω_n²), ω_n = 2π f_n, by the bilinear transform prewarped
+/// at ω_n (K = ω_n / tan(ω_n Δt/2) for s = K(1 − z⁻¹)/(1 + z⁻¹), so the discrete zero sits exactly at f_n) at
+/// the interval of each step. DC and high-frequency gain 1, gain 0 at f_n, −3 dB at f_n(√(1 + ζ_n²) ± ζ_n).
+/// It starts at rest on its first input (the output starts at it). The x loop's yaw decoupling as a notch
+/// (`controller.x_yaw_notch_frequency`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Notch {
+    omega: f64,
+    zeta: f64,
+    /// (u_{k−1}, u_{k−2}, y_{k−1}, y_{k−2}); `None` before the first input.
+    state: Option<[f64; 4]>,
+}
+
+impl Notch {
+    /// The notch at `freq_hz` \[Hz\] (> 0) with pole damping `zeta` [-].
+    pub(crate) fn new(freq_hz: f64, zeta: f64) -> Self {
+        Self { omega: 2.0 * std::f64::consts::PI * freq_hz, zeta, state: None }
+    }
+
+    /// The next output for input `u`, `dt` \[s\] after the last.
+    pub(crate) fn update(&mut self, u: f64, dt: f64) -> f64 {
+        let [u1, u2, y1, y2] = self.state.unwrap_or([u, u, u, u]);
+        let w = self.omega;
+        let k = w / (w * dt / 2.0).tan();
+        let (kk, ww, zk) = (k * k, w * w, 2.0 * self.zeta * w * k);
+        let a0 = kk + zk + ww;
+        // b0 = b2 = K² + ω², b1 = a1 = 2(ω² − K²), a2 = K² − 2ζωK + ω².
+        let (b0, b1, a2) = (kk + ww, 2.0 * (ww - kk), kk - zk + ww);
+        let y = (b0 * (u + u2) + b1 * (u1 - y1) - a2 * y2) / a0;
+        self.state = Some([u, u1, y, y1]);
+        y
+    }
+
+    /// Forget the past: the next input starts the notch at rest again.
+    pub(crate) fn reset(&mut self) {
+        self.state = None;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Gain and phase [rad] of a filter's steady response to sin(2π f t) at interval h: the last ten periods
+    /// of a 60-period run, fitted by correlation with sin and cos.
+    fn response(mut step: impl FnMut(f64) -> f64, f: f64, h: f64) -> (f64, f64) {
+        let w = 2.0 * std::f64::consts::PI * f;
+        let n = (60.0 / f / h).round() as usize;
+        let m = (10.0 / f / h).round() as usize;
+        let (mut s, mut c) = (0.0, 0.0);
+        for k in 0..n {
+            let t = k as f64 * h;
+            let y = step((w * t).sin());
+            if k >= n - m {
+                s += y * (w * t).sin();
+                c += y * (w * t).cos();
+            }
+        }
+        let (s, c) = (2.0 * s / m as f64, 2.0 * c / m as f64);
+        (s.hypot(c), c.atan2(s))
+    }
+
+    #[test]
+    fn the_notch_has_the_analytic_frequency_response() {
+        // f_n = 0.387 Hz, ζ_n = 0.1, h = 0.01 s: the steady response to a sine against
+        // |N| = |1 − r²| / √((1 − r²)² + (2ζ r)²), ∠N = −atan2(2ζ r, 1 − r²) (r = f/f_n; +180° above f_n for
+        // the numerator's sign), within 2e-3 in gain and 0.3° in phase (the fit over ten periods; the bilinear
+        // map's warping at 0.1–1 Hz is below 1e-4); at f_n the gain is 0 to 2e-3.
+        let (fn_, z, h) = (0.387, 0.1, 0.01);
+        for f in [0.05, 0.107, 0.2, 0.387, 0.6, 1.0, 2.0] {
+            let mut n = Notch::new(fn_, z);
+            let (g, p) = response(|u| n.update(u, h), f, h);
+            let r = f / fn_;
+            let (re, im) = (1.0 - r * r, 2.0 * z * r);
+            let want_g = re.abs() / re.hypot(im);
+            assert!((g - want_g).abs() < 2e-3, "{f} Hz: gain {g}, analytic {want_g}");
+            if want_g > 0.05 {
+                let want_p = -(im.atan2(re)) + if re < 0.0 { std::f64::consts::PI } else { 0.0 };
+                let d =
+                    (p - want_p + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
+                assert!(d.abs() < 0.3f64.to_radians(), "{f} Hz: phase {p}, analytic {want_p}");
+            }
+        }
+        // At rest on its first input, DC gain 1 exactly, and a reset starts it at rest again.
+        let mut n = Notch::new(fn_, z);
+        assert_eq!(n.update(2.5, h), 2.5);
+        let mut y = 0.0;
+        for _ in 0..5000 {
+            y = n.update(2.5, h);
+        }
+        assert!((y - 2.5).abs() < 1e-12, "{y}");
+        n.reset();
+        assert_eq!(n.update(-1.0, h), -1.0);
+    }
 
     #[test]
     fn starts_at_rest_keeps_its_dc_gain_and_has_the_low_pass_step_response() {

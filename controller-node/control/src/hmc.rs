@@ -22,7 +22,7 @@ use hmc_messages::scenario::controller::{CogShiftInput, ControllerParams};
 use hmc_messages::scenario::Scenario;
 use hmc_messages::{Command, PlantState, WindLoads, SCHEMA_VERSION};
 
-use crate::filters::{CriticallyDamped, LowPass};
+use crate::filters::{CriticallyDamped, LowPass, Notch};
 use crate::step_guard::{Exchange, StepGuard};
 use crate::{AngleGuard, ControlError, Controller, Pid};
 
@@ -175,7 +175,12 @@ impl HmcLoops {
             ],
             gyro: Pid::new(&p.gyroscope, exchange_interval).map_err(ctx("gyroscope"))?,
             cog: Pid::new(&p.cog_shift, exchange_interval).map_err(ctx("cog_shift"))?,
-            yaw: YawDecoupling::new(p.x_yaw_decoupling_corner, p.root_lever_arm),
+            yaw: YawDecoupling::new(
+                p.x_yaw_decoupling_corner,
+                p.x_yaw_notch_frequency,
+                p.x_yaw_notch_damping,
+                p.root_lever_arm,
+            ),
             cog_smoothing: CriticallyDamped::new(p.cog_shift_reference_corner),
             hub: crate::HubTracking::new(&p.hub_tracking),
         })
@@ -258,29 +263,40 @@ impl HmcLoops {
 /// The x^h loop's yaw decoupling (`controller.x_yaw_decoupling_corner`, issue #13): ℓ·HP(sin γ) with
 /// HP(s) = s/(s + ω_c), added to e_h,x so that the x PID sees the yaw-driven root motion ℓ sin γ only below
 /// ω_c. The low-pass LP = 1 − HP is a [`LowPass`] (backward Euler, LP_k = LP_{k−1} + h/(τ + h)(u_k − LP_{k−1}),
-/// τ = 1/ω_c), which starts at the first input (no step). Corner 0: off (output 0).
+/// τ = 1/ω_c), which starts at the first input (no step). Corner 0: off (output 0). With
+/// `controller.x_yaw_notch_frequency` > 0 the term is ℓ·(1 − N)(sin γ) instead, N a [`Notch`] (session 22,
+/// docs/controller-design.md §7.9): the x PID sees the yaw-driven motion through the notch.
 #[derive(Debug, Clone)]
 pub(crate) struct YawDecoupling {
     /// LP of sin γ.
     low: LowPass,
+    /// The notch form, when chosen.
+    notch: Option<Notch>,
     lever_arm: f64,
 }
 
 impl YawDecoupling {
-    pub(crate) fn new(corner_hz: f64, lever_arm: f64) -> Self {
-        Self { low: LowPass::new(corner_hz), lever_arm }
+    pub(crate) fn new(corner_hz: f64, notch_hz: f64, notch_zeta: f64, lever_arm: f64) -> Self {
+        let notch = (notch_hz > 0.0).then(|| Notch::new(notch_hz, notch_zeta));
+        Self { low: LowPass::new(corner_hz), notch, lever_arm }
     }
 
     pub(crate) fn reset(&mut self) {
         self.low.reset();
+        if let Some(n) = self.notch.as_mut() {
+            n.reset();
+        }
     }
 
     /// The term to add to e_h,x [m] for the measured yaw γ [rad] after `dt` [s].
     pub(crate) fn update(&mut self, yaw: f64, dt: f64) -> f64 {
+        let u = yaw.sin();
+        if let Some(n) = self.notch.as_mut() {
+            return self.lever_arm * (u - n.update(u, dt));
+        }
         if self.low.is_off() {
             return 0.0;
         }
-        let u = yaw.sin();
         self.lever_arm * (u - self.low.update(u, dt))
     }
 }

@@ -230,6 +230,18 @@ pub struct ControllerParams {
     /// no longer follows above f_c (radial reduction 70.6 % on seeds 1–5 against 76.3 % without it, which
     /// diverged in 12–16 of 60 winds); docs/controller-design.md §7.4. 0 = off.
     pub x_yaw_decoupling_corner: f64,
+    /// Notch frequency f_n of the x^h loop's yaw decoupling as a notch \[Hz\] (issue #13, session 22; 0 = off,
+    /// the default): instead of the first-order high-pass above, the x^h PID acts on e_h,x + ℓ·BP(sin γ) with
+    /// BP = 1 − N, N(s) = (s² + ω_n²)/(s² + 2ζ_n ω_n s + ω_n²), so the yaw-driven root motion reaches the x loop
+    /// through the notch N: nothing of it at the 0.39 Hz pitch/yaw mode the x loop destabilises, and at the
+    /// 0.1 Hz yaw mode almost all of it (0.387 Hz, ζ_n = 0.1: gain 0.998, 3.4° of lag, against 0.95 and 20° for
+    /// the 0.3 Hz high-pass). Measured, not the default: docs/controller-design.md §7.9. Needs
+    /// `x_yaw_decoupling_corner = 0` (one decoupling at a time). The built-in loops only: the Python example
+    /// and the C FMU implement the first-order decoupling.
+    pub x_yaw_notch_frequency: f64,
+    /// Damping ratio ζ_n of the notch's poles (`x_yaw_notch_frequency`) [-]: its width, −3 dB at
+    /// ω_n(√(1 + ζ_n²) ± ζ_n).
+    pub x_yaw_notch_damping: f64,
     /// Corner frequency f_s of the COG-shift reference's smoothing \[Hz\] (issue #13, session 20; 0 = off, the
     /// study's PI): the COG-shift PI's output passes a critically damped second-order low-pass 1/(τs + 1)²,
     /// τ = 1/(2π f_s), before it becomes the counterweight reference, so the reference's rate never steps. A
@@ -367,6 +379,8 @@ impl Default for ControllerParams {
             gyro_angle_guard: 15.0_f64.to_radians(),
             gyro_guard_braking_time: 2.0,
             x_yaw_decoupling_corner: 0.3,
+            x_yaw_notch_frequency: 0.0,
+            x_yaw_notch_damping: 0.1,
             cog_shift_reference_corner: 0.5,
             error_in_hook_frame: true,
             cog_shift_input: CogShiftInput::GyroAngle,
@@ -393,6 +407,15 @@ impl ControllerParams {
         self.wind_vanes.validate("controller.wind_vanes")?;
         check_range("controller.root_lever_arm", self.root_lever_arm, 0.1, 200.0)?;
         check_range("controller.x_yaw_decoupling_corner", self.x_yaw_decoupling_corner, 0.0, 10.0)?;
+        check_range("controller.x_yaw_notch_frequency", self.x_yaw_notch_frequency, 0.0, 10.0)?;
+        check_range("controller.x_yaw_notch_damping", self.x_yaw_notch_damping, 0.01, 5.0)?;
+        if self.x_yaw_notch_frequency > 0.0 && self.x_yaw_decoupling_corner > 0.0 {
+            return Err(ScenarioError::range(
+                "controller.x_yaw_notch_frequency",
+                self.x_yaw_notch_frequency,
+                "replaces the first-order yaw decoupling: set controller.x_yaw_decoupling_corner = 0 with it",
+            ));
+        }
         check_range("controller.cog_shift_reference_corner", self.cog_shift_reference_corner, 0.0, 10.0)?;
         // Above π/2 the guard never engages (the study's unsaturated gyroscope of table 4.6 precesses freely).
         check_range("controller.gyro_angle_guard", self.gyro_angle_guard, 0.0, 1e3)?;
@@ -592,5 +615,21 @@ mod tests {
         assert!(e.contains("controller.gyroscope.ti"), "{e}");
         let e = Scenario::from_toml_with("", &["controller.kind=\"nope\"".into()]).unwrap_err().to_string();
         assert!(e.contains("controller.kind"), "{e}");
+    }
+
+    #[test]
+    fn the_yaw_notch_replaces_the_first_order_decoupling_and_says_so() {
+        // One decoupling at a time: the notch with the default 0.3 Hz corner is refused, naming the fix.
+        let e =
+            Scenario::from_toml_with("", &["controller.x_yaw_notch_frequency=0.387".into()]).unwrap_err().to_string();
+        assert!(e.contains("controller.x_yaw_notch_frequency") && e.contains("x_yaw_decoupling_corner = 0"), "{e}");
+        let s = Scenario::from_toml_with(
+            "",
+            &["controller.x_yaw_notch_frequency=0.387".into(), "controller.x_yaw_decoupling_corner=0".into()],
+        )
+        .unwrap();
+        assert_eq!((s.controller.x_yaw_notch_frequency, s.controller.x_yaw_notch_damping), (0.387, 0.1));
+        let e = Scenario::from_toml_with("", &["controller.x_yaw_notch_damping=0".into()]).unwrap_err().to_string();
+        assert!(e.contains("controller.x_yaw_notch_damping"), "{e}");
     }
 }
