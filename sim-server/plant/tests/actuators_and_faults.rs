@@ -642,6 +642,15 @@ fn a_sensor_dropout_holds_the_last_measurement_and_is_flagged() {
     assert_ne!(first.blade_root.position, last.blade_root.position);
 }
 
+/// The eigenvalues of the mechanical block of A (the active DOF's displacements and velocities, actuator
+/// states left out), solved here on their own, independently of `linearise::modes`.
+fn mechanical_block_eigenvalues(lin: &linearise::LinearModel) -> nalgebra::DVector<nalgebra::Complex<f64>> {
+    let dof: Vec<usize> = (0..hmc_plant::bodies::NDOF).filter(|&j| lin.active[j]).collect();
+    let rows: Vec<usize> = dof.iter().copied().chain(dof.iter().map(|&j| hmc_plant::bodies::NDOF + j)).collect();
+    let am = nalgebra::DMatrix::from_fn(rows.len(), rows.len(), |r, q| lin.ss.a[(rows[r], rows[q])]);
+    am.schur().complex_eigenvalues()
+}
+
 #[test]
 fn modes_take_the_damping_of_the_eigenvalue() {
     // Without wind and with the actuators held the plant is passive: springs, dampers, gravity and the
@@ -672,10 +681,7 @@ fn modes_take_the_damping_of_the_eigenvalue() {
     let sc = scenario(Configuration::Hmc, 1.0);
     let model = PlantModel::new(&sc).unwrap();
     let lin = linearise::linearise(&model, &model.initial_state());
-    let dof: Vec<usize> = (0..hmc_plant::bodies::NDOF).filter(|&j| lin.active[j]).collect();
-    let rows: Vec<usize> = dof.iter().copied().chain(dof.iter().map(|&j| hmc_plant::bodies::NDOF + j)).collect();
-    let am = nalgebra::DMatrix::from_fn(rows.len(), rows.len(), |r, q| lin.ss.a[(rows[r], rows[q])]);
-    let eig = am.schur().complex_eigenvalues();
+    let eig = mechanical_block_eigenvalues(&lin);
     for m in linearise::modes(&lin) {
         let w = 2.0 * std::f64::consts::PI * m.freq_hz;
         let want = nalgebra::Complex::new(-m.damping * w, w * (1.0 - m.damping * m.damping).sqrt());
@@ -700,11 +706,7 @@ fn the_stiff_joints_leave_a_slow_real_pole_at_minus_k_over_c() {
             sc.plant.uqc.damping = d;
         }
         let model = PlantModel::new(&sc).unwrap();
-        let lin = linearise::linearise(&model, &model.initial_state());
-        let dof: Vec<usize> = (0..hmc_plant::bodies::NDOF).filter(|&j| lin.active[j]).collect();
-        let rows: Vec<usize> = dof.iter().copied().chain(dof.iter().map(|&j| hmc_plant::bodies::NDOF + j)).collect();
-        let am = nalgebra::DMatrix::from_fn(rows.len(), rows.len(), |r, q| lin.ss.a[(rows[r], rows[q])]);
-        let eig = am.schur().complex_eigenvalues();
+        let eig = mechanical_block_eigenvalues(&linearise::linearise(&model, &model.initial_state()));
         let k_over_d = sc.plant.uqc.stiffness / sc.plant.uqc.damping;
         let n = eig.iter().filter(|e| e.im.abs() < 1e-3 && (e.re / (at * k_over_d) - 1.0).abs() < 0.01).count();
         (n, k_over_d)
