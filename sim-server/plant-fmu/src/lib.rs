@@ -92,7 +92,7 @@ pub fn library_matches_this_build(binary: &[u8]) -> bool {
 /// fingerprint, so that a binary only instantiates with a modelDescription.xml that has its variables and
 /// was written from the same sources.
 pub fn instantiation_token() -> String {
-    // FNV-1a, 64 bit: stable across builds and platforms.
+    // FNV-1a, 64 bit: the same on every platform for the same sources (the fingerprint changes with them).
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     let mut eat = |s: &str| {
         for b in s.bytes().chain([0u8]) {
